@@ -1,0 +1,78 @@
+//! The component lifecycle: instantiate → set parameters → initialise → `do_step` … →
+//! terminate. Inputs and outputs are passed as slices ordered like the description's
+//! inputs and outputs (the FMU "value references").
+
+use crate::description::ModelDescription;
+use crate::values::Parameters;
+
+/// A failure inside a component, reported with the component's name by the host.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ComponentError {
+    pub message: String,
+}
+
+impl ComponentError {
+    pub fn new(message: impl Into<String>) -> Self {
+        ComponentError {
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for ComponentError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for ComponentError {}
+
+/// A simulation component (plant, controller or source).
+pub trait Component: Send {
+    /// Receives every parameter and state start value; checks them. Called once, before
+    /// [`Component::initialize`].
+    fn set_parameters(&mut self, parameters: &Parameters) -> Result<(), ComponentError>;
+
+    /// Values of the calculated parameters, valid after `set_parameters`.
+    fn calculated_parameters(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+
+    /// Enters the run at `t0` with the inputs' start values. A continuous component leaves
+    /// its outputs at `t0`; a discrete one may leave them untouched (its first `do_step`
+    /// produces them).
+    fn initialize(
+        &mut self,
+        t0: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), ComponentError>;
+
+    /// Advances over `[t, t + h)` with the inputs held; see
+    /// [`crate::description::StepTiming`] for where the outputs sit in time.
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), ComponentError>;
+
+    fn terminate(&mut self) -> Result<(), ComponentError> {
+        Ok(())
+    }
+}
+
+/// A component kind: its description and how to make one.
+#[derive(Clone, Copy)]
+pub struct Kind {
+    pub name: &'static str,
+    pub describe: fn() -> ModelDescription,
+    pub instantiate: fn() -> Box<dyn Component>,
+}
+
+impl std::fmt::Debug for Kind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Kind({})", self.name)
+    }
+}

@@ -1,0 +1,267 @@
+//! Model description: what a component exposes, in the spirit of an FMU's
+//! `modelDescription.xml` — named variables with causality, type, unit and start value.
+
+use crate::values::Value;
+
+/// What a variable is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    /// Fixed for the run, set before initialisation.
+    Parameter,
+    /// Derived by the component from its parameters (a design result such as `l_f` for a
+    /// target understeer gradient); reported, never set.
+    CalculatedParameter,
+    /// Read by the component every step; connected to another component's output.
+    Input,
+    /// Produced by the component every step.
+    Output,
+    /// Internal; may have a settable start value (a state that is not an output).
+    Local,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculated parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+/// The type of a variable's value. Inputs and outputs are always `Real` (the transport
+/// carries `f64`); integer-valued signals such as a gear are reals with unit `1`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VariableType {
+    Real,
+    Integer,
+    Boolean,
+    /// One of a fixed set of words.
+    Choice(&'static [&'static str]),
+    /// Rows of numbers; one SI unit per column.
+    Table(&'static [&'static str]),
+    /// A path to a data file, relative to the config file that names it.
+    File,
+}
+
+impl VariableType {
+    pub fn name(&self) -> &'static str {
+        match self {
+            VariableType::Real => "real",
+            VariableType::Integer => "integer",
+            VariableType::Boolean => "boolean",
+            VariableType::Choice(_) => "choice",
+            VariableType::Table(_) => "table",
+            VariableType::File => "file",
+        }
+    }
+}
+
+/// One variable of a component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub causality: Causality,
+    pub ty: VariableType,
+    /// SI unit symbol from [`crate::units::UNITS`] (`"1"` for dimensionless).
+    pub unit: &'static str,
+    /// Default value. A parameter without one must be set by the config; an input without
+    /// one must be connected (or given a start value).
+    pub start: Option<Value>,
+    /// Whether a config may set the start value of this output or local (a state).
+    pub start_settable: bool,
+    /// Another name a config may use, with the factor that converts it to this variable
+    /// (`C_f_axle` for the per-tire `C_f`: factor 0.5).
+    pub alias: Option<(&'static str, f64)>,
+    pub description: &'static str,
+}
+
+impl Variable {
+    fn new(
+        name: &'static str,
+        causality: Causality,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        Variable {
+            name,
+            causality,
+            ty: VariableType::Real,
+            unit,
+            start: None,
+            start_settable: false,
+            alias: None,
+            description,
+        }
+    }
+
+    /// A real parameter that the config must set.
+    pub fn parameter(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        Self::new(name, Causality::Parameter, unit, description)
+    }
+
+    /// A parameter chosen among fixed words, with its default.
+    pub fn choice(
+        name: &'static str,
+        choices: &'static [&'static str],
+        default: &'static str,
+        description: &'static str,
+    ) -> Self {
+        Variable {
+            ty: VariableType::Choice(choices),
+            start: Some(Value::Text(default.to_string())),
+            ..Self::new(name, Causality::Parameter, "1", description)
+        }
+    }
+
+    /// A table parameter (rows of numbers, one SI unit per column).
+    pub fn table(
+        name: &'static str,
+        column_units: &'static [&'static str],
+        description: &'static str,
+    ) -> Self {
+        Variable {
+            ty: VariableType::Table(column_units),
+            ..Self::new(name, Causality::Parameter, "1", description)
+        }
+    }
+
+    /// A data-file parameter.
+    pub fn file(name: &'static str, description: &'static str) -> Self {
+        Variable {
+            ty: VariableType::File,
+            ..Self::new(name, Causality::Parameter, "1", description)
+        }
+    }
+
+    pub fn calculated(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        Self::new(name, Causality::CalculatedParameter, unit, description)
+    }
+
+    /// An input that must be connected (or given a start value).
+    pub fn input(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        Self::new(name, Causality::Input, unit, description)
+    }
+
+    pub fn output(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        Self::new(name, Causality::Output, unit, description)
+    }
+
+    pub fn local(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        Self::new(name, Causality::Local, unit, description)
+    }
+
+    /// Gives a real variable a default: an optional parameter, or an input that may stay
+    /// unconnected.
+    pub fn default(mut self, value: f64) -> Self {
+        self.start = Some(Value::Real(value));
+        self
+    }
+
+    /// Marks an output or local as a state whose start value the config may set.
+    pub fn state(mut self, start: f64) -> Self {
+        self.start = Some(Value::Real(start));
+        self.start_settable = true;
+        self
+    }
+
+    pub fn with_type(mut self, ty: VariableType) -> Self {
+        self.ty = ty;
+        self
+    }
+
+    pub fn with_start(mut self, value: Value) -> Self {
+        self.start = Some(value);
+        self
+    }
+
+    pub fn alias(mut self, name: &'static str, factor: f64) -> Self {
+        self.alias = Some((name, factor));
+        self
+    }
+}
+
+/// Where a component's outputs sit in time after `do_step(t_k, h)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepTiming {
+    /// Sampled and held (controllers, sources): `do_step(t_k, h)` reads the inputs at
+    /// `t_k` and produces the outputs held over `[t_k, t_k + h)`. Outputs may depend on
+    /// the inputs of the same instant, so the master steps these in dependency order.
+    Discrete,
+    /// Integrated (plants): outputs are functions of the state; `do_step(t_k, h)`
+    /// integrates over `[t_k, t_k + h)` with the inputs held and leaves the outputs at
+    /// `t_k + h`. `initialize` leaves them at `t_0`.
+    Continuous,
+}
+
+/// What kind of process hosts a component: shown as the process name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Plant,
+    Controller,
+    Source,
+}
+
+impl Role {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+            Role::Source => "source",
+        }
+    }
+}
+
+/// Everything the orchestrator needs to know about a component kind before running it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDescription {
+    pub kind: &'static str,
+    pub role: Role,
+    pub timing: StepTiming,
+    pub summary: &'static str,
+    pub variables: Vec<Variable>,
+}
+
+impl ModelDescription {
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    pub fn with_causality(&self, causality: Causality) -> impl Iterator<Item = &Variable> {
+        self.variables
+            .iter()
+            .filter(move |v| v.causality == causality)
+    }
+
+    /// Inputs in the order of the `inputs` slice of `do_step`.
+    pub fn inputs(&self) -> impl Iterator<Item = &Variable> {
+        self.with_causality(Causality::Input)
+    }
+
+    /// Outputs in the order of the `outputs` slice of `do_step`.
+    pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
+        self.with_causality(Causality::Output)
+    }
+
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs().position(|v| v.name == name)
+    }
+
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs().position(|v| v.name == name)
+    }
+
+    /// A stable digest of the description, exchanged in the handshake so that a
+    /// component process built from other code is refused.
+    pub fn fingerprint(&self) -> u64 {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        let text = format!("{:?}", self);
+        for byte in text.bytes() {
+            hash ^= u64::from(byte);
+            hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+        hash
+    }
+}

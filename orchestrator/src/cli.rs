@@ -1,0 +1,189 @@
+//! The command line.
+//!
+//! Exit codes: 0 the run completed; 1 it failed (a component failed, died or timed out);
+//! 2 the config or the command line is wrong (nothing was started); 3 the results could
+//! not be written; 128 + n stopped by signal n (130 for Ctrl-C, 143 for SIGTERM).
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::config::{Hosting, Scenario};
+use crate::execution::{self, Ending, RunOptions};
+use crate::hosting::component_process::{self, ComponentArgs};
+use crate::{bench, registry, signals};
+
+pub const EXIT_FAILED: i32 = 1;
+pub const EXIT_CONFIG: i32 = 2;
+pub const EXIT_IO: i32 = 3;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "orchestrator",
+    about = "Runs a co-simulation scenario: components as processes over iceoryx2, one lockstep clock",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Debug, Clone, clap::Args)]
+struct RunArgs {
+    /// Scenario config (TOML), e.g. configs/hw1_step_50kph.toml
+    #[arg(required = true)]
+    config: Option<PathBuf>,
+    /// Host every component inside the orchestrator's process.
+    #[arg(long)]
+    in_process: bool,
+    /// Run folder for the results (default: runs/<scenario>/<date-time>-<pid>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print only the run folder.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scenario (the default command).
+    Run(RunArgs),
+    /// Validate a scenario without running it.
+    Check { config: PathBuf },
+    /// List the component kinds, or show one kind's model description.
+    Describe { kind: Option<String> },
+    /// Measure per-step overhead: process hosting next to in-process hosting.
+    Bench(bench::BenchArgs),
+    /// Host one component (started by the orchestrator itself).
+    #[command(hide = true)]
+    Component(ComponentArgs),
+}
+
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Component(args)) => component_process::run(&args),
+        Some(Command::Run(args)) => run(&args),
+        Some(Command::Check { config }) => check(&config),
+        Some(Command::Describe { kind }) => describe(kind.as_deref()),
+        Some(Command::Bench(args)) => bench::run(&args),
+        None => run(&cli.run),
+    }
+}
+
+/// Loads and validates a scenario, printing every error.
+pub fn load(path: &std::path::Path) -> Option<Scenario> {
+    match Scenario::load(path) {
+        Ok(s) => Some(s),
+        Err(errors) => {
+            eprintln!("{errors}");
+            None
+        }
+    }
+}
+
+fn run(args: &RunArgs) -> i32 {
+    let Some(path) = &args.config else {
+        eprintln!("error: no scenario config given");
+        return EXIT_CONFIG;
+    };
+    let Some(scenario) = load(path) else {
+        return EXIT_CONFIG;
+    };
+    signals::install();
+    cosim::transport::quiet_iceoryx_logging();
+    let options = RunOptions {
+        hosting: if args.in_process {
+            Hosting::InProcess
+        } else {
+            scenario.run.hosting
+        },
+        out_dir: args.out.clone(),
+    };
+    let report = match execution::execute(&scenario, &options) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: cannot write the results: {e}");
+            return EXIT_IO;
+        }
+    };
+    if !args.quiet {
+        print!("{}", report.summary.text());
+    }
+    if let Some(error) = &report.summary.error {
+        eprintln!("error: {error}");
+    }
+    println!("results: {}", report.run_dir.display());
+    match report.ending {
+        Ending::Completed => 0,
+        Ending::Failed => EXIT_FAILED,
+        Ending::Interrupted(signal) => 128 + signal,
+    }
+}
+
+fn check(path: &std::path::Path) -> i32 {
+    let Some(scenario) = load(path) else {
+        return EXIT_CONFIG;
+    };
+    println!(
+        "{}: ok ({} components, {} steps of {} s)",
+        path.display(),
+        scenario.components.len(),
+        scenario.run.steps,
+        scenario.run.step_size
+    );
+    0
+}
+
+fn describe(kind: Option<&str>) -> i32 {
+    let Some(name) = kind else {
+        for k in registry::all() {
+            let d = (k.describe)();
+            println!("{:<20} {:<10} {}", k.name, d.role.as_str(), d.summary);
+        }
+        return 0;
+    };
+    let Some(k) = registry::find(name) else {
+        eprintln!(
+            "error: unknown kind '{name}'; known kinds: {}",
+            registry::names().join(", ")
+        );
+        return EXIT_CONFIG;
+    };
+    let d = (k.describe)();
+    println!(
+        "{} ({}, {:?}): {}",
+        d.kind,
+        d.role.as_str(),
+        d.timing,
+        d.summary
+    );
+    for v in &d.variables {
+        let start = match &v.start {
+            None => "required".to_string(),
+            Some(cosim::Value::Real(x)) if x.is_nan() => "optional".to_string(),
+            Some(cosim::Value::Real(x)) => format!("{x}"),
+            Some(cosim::Value::Text(s)) => format!("\"{s}\""),
+            Some(cosim::Value::Integer(i)) => format!("{i}"),
+            Some(cosim::Value::Boolean(b)) => format!("{b}"),
+            Some(cosim::Value::Table(_)) => "[]".to_string(),
+        };
+        let alias = v
+            .alias
+            .map(|(a, f)| format!(" (alias {a}, x{f})"))
+            .unwrap_or_default();
+        println!(
+            "  {:<22} {:<20} {:<8} {:<12} {:<10} {}{alias}",
+            v.name,
+            v.causality.as_str(),
+            v.ty.name(),
+            v.unit,
+            start,
+            v.description
+        );
+    }
+    0
+}

@@ -1,0 +1,474 @@
+//! The `[components.<name>]` tables: kind, parameters (with units) and start values.
+
+use cosim::units::{self, KEY_SUFFIXES};
+use cosim::{Causality, Parameters, Value, Variable, VariableType};
+
+use super::{join, ComponentSpec, Context, Entry, InputSource, Item, Node, Origin};
+use crate::registry;
+
+/// A component being validated: its spec and where it was written.
+pub(crate) struct Resolved {
+    pub spec: ComponentSpec,
+    pub origin: Origin,
+    /// Per input: whether it has a value without a connection (a default or a start).
+    pub input_has_value: Vec<bool>,
+    /// Per input: whether a connection feeds it.
+    pub input_connected: Vec<bool>,
+}
+
+const START: &str = "start";
+const KIND: &str = "kind";
+
+pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
+    let Some(entry) = entry else {
+        cx.errors.push(super::ConfigError::new(
+            None,
+            "components",
+            "no [components.<name>] table: a scenario needs at least one component",
+        ));
+        return Vec::new();
+    };
+    let Some(table) = cx.table(entry, "components") else {
+        return Vec::new();
+    };
+    table
+        .entries
+        .iter()
+        .filter_map(|e| read_component(cx, e))
+        .collect()
+}
+
+fn valid_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && name.len() <= 32
+}
+
+fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
+    let name = entry.key.as_str();
+    let path = join("components", name);
+    let table = cx.table(entry, &path)?;
+    let errors_before = cx.errors.len();
+    if !valid_name(name) {
+        let message =
+            "a component name is a letter or '_' followed by letters, digits or '_' (at most 32)";
+        cx.error(entry.key_origin, &path, message);
+    }
+    let Some(kind_entry) = table.get(KIND) else {
+        cx.error(
+            entry.key_origin,
+            &path,
+            format!(
+                "'kind' is missing; known kinds: {}",
+                registry::names().join(", ")
+            ),
+        );
+        return None;
+    };
+    let kind_name = cx.string(&kind_entry.item, &join(&path, KIND))?;
+    let Some(kind) = registry::find(kind_name) else {
+        let message = format!(
+            "unknown component kind '{kind_name}'; known kinds: {}",
+            registry::names().join(", ")
+        );
+        cx.error(kind_entry.item.origin, &join(&path, KIND), message);
+        return None;
+    };
+    let description = (kind.describe)();
+    let mut parameters = Parameters::new();
+    for v in &description.variables {
+        let settable = v.causality == Causality::Parameter || v.start_settable;
+        if let (true, Some(start)) = (settable, &v.start) {
+            parameters.set(v.name, start.clone());
+        }
+    }
+    let inputs: Vec<&Variable> = description.inputs().collect();
+    let mut input_starts: Vec<f64> = inputs
+        .iter()
+        .map(|v| real_start(v).unwrap_or(0.0))
+        .collect();
+    let mut input_has_value: Vec<bool> = inputs.iter().map(|v| v.start.is_some()).collect();
+    let mut given: Vec<&'static str> = Vec::new();
+
+    for e in &table.entries {
+        let key = join(&path, &e.key);
+        match e.key.as_str() {
+            KIND => {}
+            START => {
+                let Some(starts) = cx.table(e, &key) else {
+                    continue;
+                };
+                for s in &starts.entries {
+                    let key = join(&join(&path, START), &s.key);
+                    let Some((var, unit, factor)) = resolve_key(&description.variables, &s.key)
+                    else {
+                        let message = format!(
+                            "'{}' has no variable '{}'{}",
+                            name,
+                            s.key,
+                            listing(&description.variables, is_startable)
+                        );
+                        cx.error(s.key_origin, &key, message);
+                        continue;
+                    };
+                    if !is_startable(var) {
+                        let message = format!(
+                            "'{}' is a {} of {}; only inputs and states take a start value",
+                            var.name,
+                            var.causality.as_str(),
+                            kind.name
+                        );
+                        cx.error(s.key_origin, &key, message);
+                        continue;
+                    }
+                    let Some(Value::Real(x)) = convert(cx, var, &s.item, &key, unit, factor) else {
+                        continue;
+                    };
+                    if var.causality == Causality::Input {
+                        let i = description.input_index(var.name).expect("input listed");
+                        input_starts[i] = x;
+                        input_has_value[i] = true;
+                    } else {
+                        parameters.set(var.name, Value::Real(x));
+                    }
+                }
+            }
+            other => {
+                let Some((var, unit, factor)) = resolve_key(&description.variables, other) else {
+                    let message = format!(
+                        "'{kind_name}' has no parameter '{other}'{}",
+                        listing(&description.variables, |v| v.causality
+                            == Causality::Parameter)
+                    );
+                    cx.error(e.key_origin, &key, message);
+                    continue;
+                };
+                if var.causality != Causality::Parameter {
+                    let hint = if is_startable(var) {
+                        format!("; set its start value under [{path}.start]")
+                    } else {
+                        String::new()
+                    };
+                    let message = format!(
+                        "'{}' is a {} of {kind_name}, not a parameter{hint}",
+                        var.name,
+                        var.causality.as_str()
+                    );
+                    cx.error(e.key_origin, &key, message);
+                    continue;
+                }
+                if given.contains(&var.name) {
+                    cx.error(
+                        e.key_origin,
+                        &key,
+                        format!("parameter '{}' is set twice", var.name),
+                    );
+                    continue;
+                }
+                given.push(var.name);
+                if let Some(value) = convert(cx, var, &e.item, &key, unit, factor) {
+                    parameters.set(var.name, value);
+                }
+            }
+        }
+    }
+    for v in description.with_causality(Causality::Parameter) {
+        if v.start.is_none() && !given.contains(&v.name) {
+            let message = format!(
+                "parameter '{}' [{}] ({}) is not set",
+                v.name, v.unit, v.description
+            );
+            cx.error(entry.key_origin, &path, message);
+        }
+    }
+    let mut calculated = Vec::new();
+    if cx.errors.len() == errors_before {
+        let mut component = (kind.instantiate)();
+        match component.set_parameters(&parameters) {
+            Ok(()) => calculated = component.calculated_parameters(),
+            Err(e) => cx.error(
+                entry.key_origin,
+                &path,
+                format!("{kind_name} refuses its parameters: {e}"),
+            ),
+        }
+    }
+    let spec = ComponentSpec {
+        name: name.to_string(),
+        kind,
+        inputs: input_starts
+            .iter()
+            .map(|&x| InputSource::Fixed(x))
+            .collect(),
+        input_starts,
+        parameters,
+        calculated,
+        description,
+    };
+    Some(Resolved {
+        origin: entry.key_origin,
+        input_connected: vec![false; input_has_value.len()],
+        input_has_value,
+        spec,
+    })
+}
+
+fn is_startable(v: &Variable) -> bool {
+    v.causality == Causality::Input || v.start_settable
+}
+
+fn real_start(v: &Variable) -> Option<f64> {
+    match v.start {
+        Some(Value::Real(x)) => Some(x),
+        _ => None,
+    }
+}
+
+fn listing(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> String {
+    let names: Vec<_> = variables
+        .iter()
+        .filter(|v| keep(v))
+        .map(|v| v.name)
+        .collect();
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(" (it has: {})", names.join(", "))
+    }
+}
+
+/// Finds the variable a config key names: its name, its alias, or either with a unit
+/// suffix (`v_x_kph`). Returns the variable, the suffix's unit, and the alias factor.
+fn resolve_key<'v>(
+    variables: &'v [Variable],
+    key: &str,
+) -> Option<(&'v Variable, Option<&'static str>, f64)> {
+    let by_name = |name: &str| {
+        variables.iter().find_map(|v| match v.alias {
+            _ if v.name == name => Some((v, 1.0)),
+            Some((alias, factor)) if alias == name => Some((v, factor)),
+            _ => None,
+        })
+    };
+    if let Some((v, factor)) = by_name(key) {
+        return Some((v, None, factor));
+    }
+    KEY_SUFFIXES.iter().find_map(|(suffix, unit)| {
+        let base = key.strip_suffix(suffix)?;
+        by_name(base).map(|(v, factor)| (v, Some(*unit), factor))
+    })
+}
+
+/// Converts a config value to the variable's type and SI unit.
+fn convert(
+    cx: &mut Context,
+    var: &Variable,
+    item: &Item,
+    key: &str,
+    suffix_unit: Option<&'static str>,
+    alias_factor: f64,
+) -> Option<Value> {
+    let wrong = |cx: &mut Context, wanted: &str| {
+        let message = format!("'{}' must be {wanted}, not {}", var.name, item.node.kind());
+        cx.error(item.origin, key, message);
+        None
+    };
+    match &var.ty {
+        VariableType::Real => {
+            let (number, unit) = match &item.node {
+                Node::Float(x) => (*x, suffix_unit),
+                Node::Int(i) => (*i as f64, suffix_unit),
+                Node::Table(t) => {
+                    if suffix_unit.is_some() {
+                        cx.error(
+                            item.origin,
+                            key,
+                            "a key with a unit suffix takes a plain number",
+                        );
+                        return None;
+                    }
+                    cx.check_keys(t, key, &["value", "unit"]);
+                    let value = t
+                        .get("value")
+                        .and_then(|e| cx.number(&e.item, &join(key, "value")));
+                    let unit = t
+                        .get("unit")
+                        .and_then(|e| cx.string(&e.item, &join(key, "unit")));
+                    match (value, unit) {
+                        (Some(v), Some(u)) => (v, Some(units::find(u).map_or(u, |u| u.symbol))),
+                        _ => {
+                            cx.error(item.origin, key, "a value with a unit is written { value = <number>, unit = \"<unit>\" }");
+                            return None;
+                        }
+                    }
+                }
+                _ => return wrong(cx, &format!("a number in {}", var.unit)),
+            };
+            let factor = match unit {
+                None => 1.0,
+                Some(u) => match units::factor_to_si(u, var.unit) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        cx.error(
+                            item.origin,
+                            key,
+                            format!("{e} (the unit of '{}')", var.name),
+                        );
+                        return None;
+                    }
+                },
+            };
+            Some(Value::Real(number * factor * alias_factor))
+        }
+        VariableType::Integer => match item.node {
+            Node::Int(i) => Some(Value::Integer(i)),
+            _ => wrong(cx, "an integer"),
+        },
+        VariableType::Boolean => match item.node {
+            Node::Bool(b) => Some(Value::Boolean(b)),
+            _ => wrong(cx, "true or false"),
+        },
+        VariableType::Choice(choices) => match &item.node {
+            Node::Str(s) if choices.contains(&s.as_str()) => Some(Value::Text(s.clone())),
+            Node::Str(s) => {
+                let message = format!("'{s}' is not one of: {}", choices.join(", "));
+                cx.error(item.origin, key, message);
+                None
+            }
+            _ => wrong(cx, &format!("one of: {}", choices.join(", "))),
+        },
+        VariableType::File => match &item.node {
+            Node::Str(s) => {
+                let dir = cx
+                    .sources
+                    .path(item.origin)
+                    .and_then(|p| p.parent())
+                    .unwrap_or(std::path::Path::new("."));
+                let path = dir.join(s);
+                if path.is_file() {
+                    Some(Value::Text(path.to_string_lossy().into_owned()))
+                } else {
+                    cx.error(
+                        item.origin,
+                        key,
+                        format!("file '{}' does not exist", path.display()),
+                    );
+                    None
+                }
+            }
+            _ => wrong(cx, "a file name"),
+        },
+        VariableType::Table(columns) => read_table(cx, var, columns, item, key, suffix_unit),
+    }
+}
+
+/// A table is `[[x, y], …]` in SI, or `{ units = ["s", "deg"], rows = [[x, y], …] }`.
+fn read_table(
+    cx: &mut Context,
+    var: &Variable,
+    columns: &[&'static str],
+    item: &Item,
+    key: &str,
+    suffix_unit: Option<&str>,
+) -> Option<Value> {
+    if suffix_unit.is_some() {
+        cx.error(
+            item.origin,
+            key,
+            "give a table's units as { units = [...], rows = [...] }, not as a key suffix",
+        );
+        return None;
+    }
+    let (rows_item, factors) = match &item.node {
+        Node::Array(_) => (item, vec![1.0; columns.len()]),
+        Node::Table(t) => {
+            cx.check_keys(t, key, &["units", "rows"]);
+            let rows = t.get("rows").map(|e| &e.item);
+            let units_given: Option<Vec<String>> =
+                t.get("units").and_then(|e| match &e.item.node {
+                    Node::Array(items) => items
+                        .iter()
+                        .map(|i| match &i.node {
+                            Node::Str(s) => Some(s.clone()),
+                            _ => None,
+                        })
+                        .collect(),
+                    _ => None,
+                });
+            let (Some(rows), Some(units_given)) = (rows, units_given) else {
+                cx.error(item.origin, key, "a table with units is written { units = [\"s\", \"deg\"], rows = [[0, 0], ...] }");
+                return None;
+            };
+            if units_given.len() != columns.len() {
+                let message = format!(
+                    "'{}' has {} columns ({}), {} units given",
+                    var.name,
+                    columns.len(),
+                    columns.join(", "),
+                    units_given.len()
+                );
+                cx.error(item.origin, key, message);
+                return None;
+            }
+            let mut factors = Vec::new();
+            for (given, si) in units_given.iter().zip(columns) {
+                match units::factor_to_si(given, si) {
+                    Ok(f) => factors.push(f),
+                    Err(e) => {
+                        cx.error(
+                            item.origin,
+                            key,
+                            format!("{e} (a column of '{}')", var.name),
+                        );
+                        return None;
+                    }
+                }
+            }
+            (rows, factors)
+        }
+        _ => {
+            let message = format!(
+                "'{}' must be a table: rows [{}]",
+                var.name,
+                columns.join(", ")
+            );
+            cx.error(item.origin, key, message);
+            return None;
+        }
+    };
+    let Node::Array(rows) = &rows_item.node else {
+        cx.error(
+            rows_item.origin,
+            key,
+            "the rows must be an array of arrays of numbers",
+        );
+        return None;
+    };
+    let mut table = Vec::with_capacity(rows.len());
+    for (r, row) in rows.iter().enumerate() {
+        let row_key = format!("{key}[{r}]");
+        let Node::Array(cells) = &row.node else {
+            cx.error(row.origin, &row_key, "a row must be an array of numbers");
+            return None;
+        };
+        if cells.len() != columns.len() {
+            let message = format!(
+                "a row has {} numbers, {} expected ({})",
+                cells.len(),
+                columns.len(),
+                columns.join(", ")
+            );
+            cx.error(row.origin, &row_key, message);
+            return None;
+        }
+        let mut values = Vec::with_capacity(cells.len());
+        for (cell, factor) in cells.iter().zip(&factors) {
+            values.push(cx.number(cell, &row_key)? * factor);
+        }
+        table.push(values);
+    }
+    Some(Value::Table(table))
+}

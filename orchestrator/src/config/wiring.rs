@@ -1,0 +1,245 @@
+//! `connections = ["driver.delta_f -> plant.delta_f", …]` and the `[log]` selection.
+
+use cosim::Causality;
+
+use super::components::Resolved;
+use super::{join, Context, Entry, InputSource, Item, Node, Signal};
+
+pub(crate) fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
+    let items: &[Item] = match entry.map(|e| &e.item.node) {
+        None => &[],
+        Some(Node::Array(items)) => items,
+        Some(other) => {
+            let e = entry.expect("present");
+            let message = format!(
+                "must be an array of \"a.out -> b.in\" strings, not {}",
+                other.kind()
+            );
+            cx.error(e.item.origin, "connections", message);
+            &[]
+        }
+    };
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("connections[{i}]");
+        let Some(text) = cx.string(item, &key) else {
+            continue;
+        };
+        let Some((from, to)) = text.split_once("->") else {
+            cx.error(
+                item.origin,
+                &key,
+                format!("'{text}' is not of the form \"component.output -> component.input\""),
+            );
+            continue;
+        };
+        let from = endpoint(cx, components, item, &key, from.trim(), Causality::Output);
+        let to = endpoint(cx, components, item, &key, to.trim(), Causality::Input);
+        let (Some((fc, fv)), Some((tc, tv))) = (from, to) else {
+            continue;
+        };
+        let out = components[fc]
+            .spec
+            .description
+            .outputs()
+            .nth(fv)
+            .expect("output")
+            .clone();
+        let inp = components[tc]
+            .spec
+            .description
+            .inputs()
+            .nth(tv)
+            .expect("input")
+            .clone();
+        if out.unit != inp.unit {
+            let message = format!(
+                "unit mismatch: {}.{} is in {}, {}.{} in {}",
+                components[fc].spec.name,
+                out.name,
+                out.unit,
+                components[tc].spec.name,
+                inp.name,
+                inp.unit
+            );
+            cx.error(item.origin, &key, message);
+            continue;
+        }
+        if components[tc].input_connected[tv] {
+            let message = format!(
+                "input {}.{} is connected twice",
+                components[tc].spec.name, inp.name
+            );
+            cx.error(item.origin, &key, message);
+            continue;
+        }
+        components[tc].input_connected[tv] = true;
+        components[tc].spec.inputs[tv] = InputSource::Connected {
+            component: fc,
+            output: fv,
+        };
+    }
+    for c in components.iter() {
+        for (i, v) in c.spec.description.inputs().enumerate() {
+            if !c.input_connected[i] && !c.input_has_value[i] {
+                let message = format!(
+                    "input {}.{} [{}] ({}) is not connected; connect it or give it a value under [components.{}.start]",
+                    c.spec.name, v.name, v.unit, v.description, c.spec.name
+                );
+                let key = join("components", &c.spec.name);
+                cx.error(c.origin, &key, message);
+            }
+        }
+    }
+}
+
+/// Resolves `component.variable` and checks its causality; returns (component, index
+/// among that causality).
+fn endpoint(
+    cx: &mut Context,
+    components: &[Resolved],
+    item: &Item,
+    key: &str,
+    text: &str,
+    wanted: Causality,
+) -> Option<(usize, usize)> {
+    let Some((component, variable)) = text.split_once('.') else {
+        cx.error(
+            item.origin,
+            key,
+            format!("'{text}' is not of the form component.variable"),
+        );
+        return None;
+    };
+    let Some(c) = components.iter().position(|c| c.spec.name == component) else {
+        let names: Vec<_> = components.iter().map(|c| c.spec.name.as_str()).collect();
+        let message = format!(
+            "unknown component '{component}' (components: {})",
+            names.join(", ")
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    };
+    let description = &components[c].spec.description;
+    let Some(var) = description.variable(variable) else {
+        let names: Vec<_> = description.with_causality(wanted).map(|v| v.name).collect();
+        let message = format!(
+            "unknown variable '{variable}' of component '{component}' ({} {}s: {})",
+            description.kind,
+            wanted.as_str(),
+            names.join(", ")
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    };
+    if var.causality != wanted {
+        let side = if wanted == Causality::Output {
+            "from"
+        } else {
+            "to"
+        };
+        let message = format!(
+            "causality mismatch: {component}.{variable} is a {}, but a connection goes {side} an {}",
+            var.causality.as_str(),
+            wanted.as_str()
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    }
+    let index = match wanted {
+        Causality::Output => description.output_index(variable),
+        _ => description.input_index(variable),
+    };
+    index.map(|i| (c, i))
+}
+
+/// `[log] signals = ["plant.*", "driver.delta_f"]`; by default every output.
+pub(crate) fn logged_signals(
+    cx: &mut Context,
+    entry: Option<&Entry>,
+    components: &[Resolved],
+) -> Vec<Signal> {
+    let mut patterns: Vec<(String, Option<&Item>)> = vec![("*.*".to_string(), None)];
+    if let Some(entry) = entry {
+        if let Some(table) = cx.table(entry, "log") {
+            cx.check_keys(table, "log", &["signals"]);
+            if let Some(signals) = table.get("signals") {
+                match &signals.item.node {
+                    Node::Array(items) => {
+                        patterns.clear();
+                        for (i, item) in items.iter().enumerate() {
+                            if let Some(s) = cx.string(item, &format!("log.signals[{i}]")) {
+                                patterns.push((s.to_string(), Some(item)));
+                            }
+                        }
+                    }
+                    other => {
+                        let message = format!(
+                            "must be an array of \"component.output\" patterns, not {}",
+                            other.kind()
+                        );
+                        cx.error(signals.item.origin, "log.signals", message);
+                    }
+                }
+            }
+        }
+    }
+    let mut selected: Vec<Signal> = Vec::new();
+    for (i, (pattern, item)) in patterns.iter().enumerate() {
+        let (cp, vp) = pattern.split_once('.').unwrap_or((pattern.as_str(), "*"));
+        let mut matched = false;
+        for (ci, c) in components.iter().enumerate() {
+            if !glob(cp, &c.spec.name) {
+                continue;
+            }
+            for (oi, v) in c.spec.description.outputs().enumerate() {
+                if glob(vp, v.name) {
+                    matched = true;
+                    if !selected.iter().any(|s| s.component == ci && s.output == oi) {
+                        selected.push(Signal {
+                            component: ci,
+                            output: oi,
+                            name: format!("{}.{}", c.spec.name, v.name),
+                            unit: v.unit,
+                        });
+                    }
+                }
+            }
+        }
+        if let (false, Some(item)) = (matched, item) {
+            cx.error(
+                item.origin,
+                &format!("log.signals[{i}]"),
+                format!("'{pattern}' matches no output"),
+            );
+        }
+    }
+    selected
+}
+
+/// `*` matches any run of characters; everything else matches itself.
+fn glob(pattern: &str, text: &str) -> bool {
+    match pattern.split_once('*') {
+        None => pattern == text,
+        Some((head, tail)) => {
+            let Some(rest) = text.strip_prefix(head) else {
+                return false;
+            };
+            (0..=rest.len()).any(|i| rest.is_char_boundary(i) && glob(tail, &rest[i..]))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob;
+
+    #[test]
+    fn globbing() {
+        assert!(glob("*", "beta"));
+        assert!(glob("plant", "plant"));
+        assert!(glob("delta_*", "delta_f"));
+        assert!(glob("*_dot", "beta_dot"));
+        assert!(!glob("delta_*", "beta"));
+        assert!(glob("a*b*c", "aXbYc"));
+    }
+}

@@ -1,0 +1,17 @@
+//! `orchestrator`: the co-simulation master of the bench. See `cli` for the commands.
+
+mod bench;
+mod cli;
+mod config;
+mod execution;
+mod hosting;
+mod master;
+mod observers;
+mod params_file;
+mod registry;
+mod run_dir;
+mod signals;
+
+fn main() {
+    std::process::exit(cli::main());
+}

@@ -1,0 +1,6 @@
+//! Observers read what the master produces and never change it: the signal log, the
+//! latency statistics and the run summary.
+
+pub mod csv_log;
+pub mod latency;
+pub mod summary;

@@ -1,0 +1,109 @@
+//! A component's parameters as a TOML file: how the orchestrator hands them to a
+//! component process (set-up only; nothing is serialised on the step path). The file
+//! stays in the run folder as the record of what each component was given.
+
+use std::path::Path;
+
+use cosim::{Parameters, Value};
+
+fn to_toml(value: &Value) -> toml::Value {
+    match value {
+        Value::Real(x) => toml::Value::Float(*x),
+        Value::Integer(i) => toml::Value::Integer(*i),
+        Value::Boolean(b) => toml::Value::Boolean(*b),
+        Value::Text(s) => toml::Value::String(s.clone()),
+        Value::Table(rows) => toml::Value::Array(
+            rows.iter()
+                .map(|row| toml::Value::Array(row.iter().map(|x| toml::Value::Float(*x)).collect()))
+                .collect(),
+        ),
+    }
+}
+
+fn from_toml(name: &str, value: &toml::Value) -> Result<Value, String> {
+    Ok(match value {
+        toml::Value::Float(x) => Value::Real(*x),
+        toml::Value::Integer(i) => Value::Integer(*i),
+        toml::Value::Boolean(b) => Value::Boolean(*b),
+        toml::Value::String(s) => Value::Text(s.clone()),
+        toml::Value::Array(rows) => Value::Table(
+            rows.iter()
+                .map(|row| match row {
+                    toml::Value::Array(cells) => cells
+                        .iter()
+                        .map(|c| {
+                            c.as_float()
+                                .ok_or_else(|| format!("'{name}': a table cell is not a number"))
+                        })
+                        .collect(),
+                    _ => Err(format!("'{name}': a table row is not an array")),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        _ => return Err(format!("'{name}' has an unsupported value")),
+    })
+}
+
+pub fn to_string(parameters: &Parameters) -> String {
+    let mut table = toml::Table::new();
+    for (name, value) in parameters.iter() {
+        table.insert(name.clone(), to_toml(value));
+    }
+    toml::to_string(&table).expect("a table of plain values serialises")
+}
+
+pub fn write(path: &Path, parameters: &Parameters) -> std::io::Result<()> {
+    std::fs::write(path, to_string(parameters))
+}
+
+pub fn from_str(text: &str) -> Result<Parameters, String> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+    let mut parameters = Parameters::new();
+    for (name, value) in &table {
+        parameters.set(name.clone(), from_toml(name, value)?);
+    }
+    Ok(parameters)
+}
+
+pub fn read(path: &Path) -> Result<Parameters, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    from_str(&text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_bit_exact() {
+        let mut p = Parameters::new();
+        let awkward = [
+            0.1,
+            1.0 / 3.0,
+            1e-300,
+            123_456_789.123_456_78,
+            -0.0,
+            f64::MAX,
+            5e-324,
+            67248.0,
+        ];
+        for (i, x) in awkward.iter().enumerate() {
+            p.set(format!("x{i}"), Value::Real(*x));
+        }
+        p.set("nan", Value::Real(f64::NAN));
+        p.set("word", Value::Text("s1".into()));
+        p.set("n", Value::Integer(-3));
+        p.set("flag", Value::Boolean(true));
+        p.set(
+            "table",
+            Value::Table(vec![vec![0.0, 0.1], vec![1.0, 1.0 / 3.0]]),
+        );
+        let back = from_str(&to_string(&p)).unwrap();
+        for (name, value) in p.iter() {
+            match (value, back.get(name).unwrap()) {
+                (Value::Real(a), Value::Real(b)) => assert_eq!(a.to_bits(), b.to_bits(), "{name}"),
+                (a, b) => assert_eq!(a, b),
+            }
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! Vehicle models. Each model is a [`cosim::Component`]; the physics it shares with the
+//! analysis tools (understeer gradient, design inverses, steady state) lives in
+//! [`bicycle`].
+
+pub mod bicycle;
+pub mod integrate;
+pub mod linear_bicycle;
+pub mod lookup;
+
+use cosim::Kind;
+
+/// Every plant kind this crate provides.
+pub fn kinds() -> Vec<Kind> {
+    vec![linear_bicycle::KIND]
+}
