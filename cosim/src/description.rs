@@ -29,6 +29,17 @@ impl Causality {
             Causality::Local => "local",
         }
     }
+
+    /// "a parameter", "an input", … for messages.
+    pub fn with_article(self) -> String {
+        let word = self.as_str();
+        let article = if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+            "an"
+        } else {
+            "a"
+        };
+        format!("{article} {word}")
+    }
 }
 
 /// The type of a variable's value. Inputs and outputs are always `Real` (the transport

@@ -116,9 +116,9 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     };
                     if !is_startable(var) {
                         let message = format!(
-                            "'{}' is a {} of {}; only inputs and states take a start value",
+                            "'{}' is {} of {}; only inputs and states take a start value",
                             var.name,
-                            var.causality.as_str(),
+                            var.causality.with_article(),
                             kind.name
                         );
                         cx.error(s.key_origin, &key, message);
@@ -153,9 +153,9 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                         String::new()
                     };
                     let message = format!(
-                        "'{}' is a {} of {kind_name}, not a parameter{hint}",
+                        "'{}' is {} of {kind_name}, not a parameter{hint}",
                         var.name,
-                        var.causality.as_str()
+                        var.causality.with_article()
                     );
                     cx.error(e.key_origin, &key, message);
                     continue;

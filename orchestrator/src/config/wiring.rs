@@ -138,9 +138,9 @@ fn endpoint(
             "to"
         };
         let message = format!(
-            "causality mismatch: {component}.{variable} is a {}, but a connection goes {side} an {}",
-            var.causality.as_str(),
-            wanted.as_str()
+            "causality mismatch: {component}.{variable} is {}, but a connection goes {side} {}",
+            var.causality.with_article(),
+            wanted.with_article()
         );
         cx.error(item.origin, key, message);
         return None;

@@ -1,0 +1,243 @@
+//! Helpers shared by the integration tests: they run the real `orchestrator` binary on
+//! real configs and read the files it writes.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+pub fn orchestrator() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_orchestrator"));
+    command.current_dir(repo());
+    command
+}
+
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
+}
+
+pub fn config(name: &str) -> PathBuf {
+    repo().join("configs").join(format!("{name}.toml"))
+}
+
+/// A fresh, empty folder for one test's files.
+pub fn scratch(name: &str) -> PathBuf {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+pub struct Run {
+    pub output: Output,
+    pub dir: PathBuf,
+}
+
+impl Run {
+    pub fn code(&self) -> Option<i32> {
+        self.output.status.code()
+    }
+    pub fn stderr(&self) -> String {
+        String::from_utf8_lossy(&self.output.stderr).into_owned()
+    }
+    pub fn stdout(&self) -> String {
+        String::from_utf8_lossy(&self.output.stdout).into_owned()
+    }
+    pub fn log(&self) -> Log {
+        Log::read(&self.dir.join("log.csv"))
+    }
+    pub fn summary(&self) -> serde_json::Value {
+        let text = std::fs::read_to_string(self.dir.join("summary.json")).expect("summary.json");
+        serde_json::from_str(&text).expect("summary is JSON")
+    }
+    pub fn log_bytes(&self) -> Vec<u8> {
+        std::fs::read(self.dir.join("log.csv")).expect("log.csv")
+    }
+    /// Fails the test with the run's output unless it completed.
+    pub fn assert_ok(&self) -> &Self {
+        assert_eq!(
+            self.code(),
+            Some(0),
+            "run failed:\n{}\n{}",
+            self.stdout(),
+            self.stderr()
+        );
+        self
+    }
+}
+
+/// Runs a scenario to completion with its results in a scratch folder.
+pub fn run(config: &Path, extra: &[&str]) -> Run {
+    let dir = scratch(config.file_stem().and_then(|s| s.to_str()).unwrap_or("run"));
+    let output = orchestrator()
+        .arg(config)
+        .arg("--out")
+        .arg(&dir)
+        .args(extra)
+        .output()
+        .expect("orchestrator runs");
+    Run { output, dir }
+}
+
+/// A signal log: header names without units, and the rows.
+pub struct Log {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Log {
+    /// Reads a log, checking that every row is complete and numeric.
+    pub fn read(path: &Path) -> Log {
+        let text = std::fs::read_to_string(path).expect("log.csv");
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .expect("header")
+            .split(',')
+            .map(|h| h.split(" [").next().unwrap_or(h).to_string())
+            .collect();
+        let rows = lines
+            .enumerate()
+            .map(|(i, line)| {
+                let cells: Vec<f64> = line
+                    .split(',')
+                    .map(|c| {
+                        c.parse()
+                            .unwrap_or_else(|_| panic!("row {}: '{c}' is not a number", i + 2))
+                    })
+                    .collect();
+                assert_eq!(
+                    cells.len(),
+                    header.len(),
+                    "row {} is incomplete: {line}",
+                    i + 2
+                );
+                cells
+            })
+            .collect();
+        Log { header, rows }
+    }
+
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+
+    pub fn last(&self, name: &str) -> f64 {
+        *self.column(name).last().expect("rows")
+    }
+}
+
+pub fn relative_error(actual: f64, expected: f64) -> f64 {
+    (actual - expected).abs() / expected.abs()
+}
+
+/// Process ids of the children of `parent` (from /proc), with their command lines.
+pub fn children(parent: u32) -> Vec<(u32, String)> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return found;
+    };
+    for entry in entries.flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        let Some((_, rest)) = stat.rsplit_once(')') else {
+            continue;
+        };
+        let ppid: u32 = rest
+            .split_whitespace()
+            .nth(1)
+            .and_then(|p| p.parse().ok())
+            .unwrap_or(0);
+        if ppid == parent {
+            let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+            found.push((pid, cmdline));
+        }
+    }
+    found
+}
+
+/// The child of `parent` hosting component `instance`.
+pub fn component_pid(parent: u32, instance: &str) -> Option<u32> {
+    let needle = format!("--instance {instance} ");
+    children(parent)
+        .into_iter()
+        .find(|(_, cmd)| cmd.contains(&needle))
+        .map(|(pid, _)| pid)
+}
+
+/// Whether a process exists and is not a zombie.
+pub fn alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => !stat
+            .rsplit_once(')')
+            .is_some_and(|(_, rest)| rest.trim_start().starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if condition() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    condition()
+}
+
+/// Files iceoryx2 keeps for the runs of orchestrator `pid`.
+pub fn shared_memory_of(pid: u32) -> Vec<PathBuf> {
+    let prefix = format!("simbench_{pid}_");
+    let mut found = Vec::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2"] {
+        collect(Path::new(dir), &prefix, &mut found);
+    }
+    found
+}
+
+fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            collect(&path, prefix, found);
+        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path);
+        }
+    }
+}
+
+/// A config that extends a shipped one and changes a few keys.
+pub fn variant(dir: &Path, base: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        "extends = {:?}\n{extra}\n",
+        config(base).display().to_string()
+    );
+    write(dir, &format!("{base}_variant.toml"), &text)
+}

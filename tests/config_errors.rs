@@ -1,0 +1,325 @@
+//! Config mistakes are refused before anything starts, each with file, line and key.
+
+mod common;
+
+use common::{orchestrator, scratch, write};
+
+/// A valid scenario; each case below breaks one thing in it.
+const VALID: &str = r#"
+connections = ["driver.delta_f -> plant.delta_f"]
+
+[run]
+stop_time = 1.0
+
+[components.plant]
+kind = "linear_bicycle"
+m = 1723.8
+I_z = 4175
+L = 2.7
+l_f = 1.24
+C_f = 67248
+C_r = 53248
+v_x_kph = 50
+
+[components.driver]
+kind = "steering_maneuver"
+form = "constant"
+initial_deg = 1.0
+"#;
+
+struct Checked {
+    code: Option<i32>,
+    stderr: String,
+    path: String,
+}
+
+fn check(name: &str, text: &str) -> Checked {
+    let dir = scratch(name);
+    let path = write(&dir, "scenario.toml", text);
+    let output = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .output()
+        .expect("orchestrator runs");
+    Checked {
+        code: output.status.code(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        path: path.display().to_string(),
+    }
+}
+
+/// Replaces `from` (which must occur) in the valid scenario.
+fn broken(from: &str, to: &str) -> String {
+    assert!(VALID.contains(from), "{from}");
+    VALID.replacen(from, to, 1)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle in text")
+        + 1
+}
+
+/// Asserts a refusal with exit code 2, at `file:line`, naming `key`, saying `message`.
+fn assert_refused(name: &str, text: &str, line_needle: &str, key: &str, message: &str) {
+    let c = check(name, text);
+    assert_eq!(c.code, Some(2), "{name}: {}", c.stderr);
+    let line = line_of(text, line_needle);
+    let at = format!("{}:{line}:", c.path);
+    let found = c
+        .stderr
+        .lines()
+        .any(|l| l.contains(&at) && l.contains(&format!("key '{key}'")) && l.contains(message));
+    assert!(
+        found,
+        "{name}: expected '{at}' key '{key}' '{message}' in:\n{}",
+        c.stderr
+    );
+}
+
+#[test]
+fn the_valid_scenario_passes() {
+    let c = check("valid", VALID);
+    assert_eq!(c.code, Some(0), "{}", c.stderr);
+}
+
+#[test]
+fn unknown_component_in_a_connection() {
+    let text = broken(
+        "\"driver.delta_f -> plant.delta_f\"",
+        "\"drvr.delta_f -> plant.delta_f\"",
+    );
+    assert_refused(
+        "unknown-component",
+        &text,
+        "drvr.delta_f",
+        "connections[0]",
+        "unknown component 'drvr'",
+    );
+}
+
+#[test]
+fn unknown_variable_in_a_connection() {
+    let text = broken("-> plant.delta_f", "-> plant.steer");
+    assert_refused(
+        "unknown-variable",
+        &text,
+        "plant.steer",
+        "connections[0]",
+        "unknown variable 'steer' of component 'plant'",
+    );
+}
+
+#[test]
+fn unknown_unit() {
+    let text = broken("v_x_kph = 50", "v_x = { value = 50, unit = \"furlong/h\" }");
+    assert_refused(
+        "unknown-unit",
+        &text,
+        "furlong",
+        "components.plant.v_x",
+        "unknown unit 'furlong/h'",
+    );
+}
+
+#[test]
+fn unit_of_the_wrong_dimension() {
+    let text = broken("v_x_kph = 50", "v_x_deg = 50");
+    assert_refused(
+        "wrong-dimension",
+        &text,
+        "v_x_deg",
+        "components.plant.v_x_deg",
+        "cannot be converted to 'm/s'",
+    );
+}
+
+#[test]
+fn unconnected_input() {
+    let text = broken("connections = [\"driver.delta_f -> plant.delta_f\"]", "");
+    assert_refused(
+        "unconnected",
+        &text,
+        "[components.plant]",
+        "components.plant",
+        "input plant.delta_f [rad]",
+    );
+}
+
+#[test]
+fn type_mismatch() {
+    let text = broken("m = 1723.8", "m = \"heavy\"");
+    assert_refused(
+        "type",
+        &text,
+        "heavy",
+        "components.plant.m",
+        "must be a number",
+    );
+}
+
+#[test]
+fn causality_mismatch_in_a_connection() {
+    let text = broken("-> plant.delta_f", "-> plant.beta");
+    assert_refused(
+        "causality-to",
+        &text,
+        "plant.beta",
+        "connections[0]",
+        "causality mismatch: plant.beta is an output",
+    );
+    let text = broken(
+        "\"driver.delta_f -> plant.delta_f\"",
+        "\"plant.delta_f -> plant.delta_f\"",
+    );
+    assert_refused(
+        "causality-from",
+        &text,
+        "plant.delta_f -> plant",
+        "connections[0]",
+        "plant.delta_f is an input",
+    );
+}
+
+#[test]
+fn an_output_set_as_a_parameter() {
+    let text = broken("m = 1723.8", "m = 1723.8\nbeta = 0.1");
+    assert_refused(
+        "causality-param",
+        &text,
+        "beta = 0.1",
+        "components.plant.beta",
+        "is an output of linear_bicycle, not a parameter",
+    );
+}
+
+#[test]
+fn unit_mismatch_in_a_connection() {
+    let text = broken("-> plant.delta_f", "-> plant.M_z");
+    assert_refused(
+        "unit-mismatch",
+        &text,
+        "plant.M_z",
+        "connections[0]",
+        "unit mismatch",
+    );
+}
+
+#[test]
+fn unknown_kind_and_unknown_parameter() {
+    let text = broken("kind = \"steering_maneuver\"", "kind = \"steering_wheel\"");
+    assert_refused(
+        "unknown-kind",
+        &text,
+        "steering_wheel",
+        "components.driver.kind",
+        "unknown component kind 'steering_wheel'",
+    );
+    let text = broken("I_z = 4175", "Iz = 4175");
+    assert_refused(
+        "unknown-parameter",
+        &text,
+        "Iz = 4175",
+        "components.plant.Iz",
+        "has no parameter 'Iz'",
+    );
+}
+
+#[test]
+fn missing_parameter_and_bad_choice() {
+    let text = broken("m = 1723.8\n", "");
+    assert_refused(
+        "missing",
+        &text,
+        "[components.plant]",
+        "components.plant",
+        "parameter 'm' [kg]",
+    );
+    let text = broken("form = \"constant\"", "form = \"zigzag\"");
+    assert_refused(
+        "choice",
+        &text,
+        "zigzag",
+        "components.driver.form",
+        "'zigzag' is not one of",
+    );
+}
+
+#[test]
+fn run_settings() {
+    let text = broken("stop_time = 1.0", "stop_time = 1.0005\nstep_size = 0.001");
+    assert_refused(
+        "steps",
+        &text,
+        "stop_time",
+        "run.stop_time",
+        "not a whole number of steps",
+    );
+    let text = broken("stop_time = 1.0", "stop_time = 1.0\nstep = 0.001");
+    assert_refused("run-key", &text, "step = 0.001", "run.step", "unknown key");
+}
+
+#[test]
+fn invalid_toml_points_at_the_line() {
+    let text = broken("L = 2.7", "L = 2.7.1");
+    let c = check("toml", &text);
+    assert_eq!(c.code, Some(2));
+    let line = line_of(&text, "L = 2.7.1");
+    assert!(
+        c.stderr.contains(&format!("{}:{line}:", c.path)),
+        "{}",
+        c.stderr
+    );
+    assert!(c.stderr.contains("invalid TOML"), "{}", c.stderr);
+}
+
+#[test]
+fn a_missing_base_is_named_with_its_line() {
+    let text = format!("extends = \"nowhere.toml\"\n{VALID}");
+    assert_refused("extends", &text, "nowhere", "extends", "base config");
+}
+
+#[test]
+fn the_component_refuses_impossible_parameters() {
+    // A CoG behind the rear axle: the component's own validation, still before any run.
+    let text = broken("l_f = 1.24", "l_f = 3.5");
+    assert_refused(
+        "component-refuses",
+        &text,
+        "[components.plant]",
+        "components.plant",
+        "must lie inside the wheelbase",
+    );
+}
+
+#[test]
+fn every_mistake_is_reported_at_once() {
+    let text = broken("m = 1723.8", "m = \"heavy\"").replace("-> plant.delta_f", "-> plant.steer");
+    let c = check("several", &text);
+    assert_eq!(c.code, Some(2));
+    assert!(
+        c.stderr.contains("must be a number") && c.stderr.contains("unknown variable 'steer'"),
+        "{}",
+        c.stderr
+    );
+}
+
+#[test]
+fn a_run_with_a_bad_config_starts_nothing() {
+    let dir = scratch("bad-run");
+    let path = write(
+        &dir,
+        "scenario.toml",
+        &broken("m = 1723.8", "m = \"heavy\""),
+    );
+    let out = dir.join("out");
+    let output = orchestrator()
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    assert!(!out.exists(), "no run folder for a refused config");
+}
