@@ -57,6 +57,13 @@ enum Command {
     Describe { kind: Option<String> },
     /// Measure per-step overhead: process hosting next to in-process hosting.
     Bench(bench::BenchArgs),
+    /// Phase-plane analysis over the config's [phase_plane] grid (in-process, all cores).
+    PhasePlane {
+        config: PathBuf,
+        /// Folder for the results (default: runs/<scenario>/<date-time>-<pid>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Host one component (started by the orchestrator itself).
     #[command(hide = true)]
     Component(ComponentArgs),
@@ -70,6 +77,7 @@ pub fn main() -> i32 {
         Some(Command::Check { config }) => check(&config),
         Some(Command::Describe { kind }) => describe(kind.as_deref()),
         Some(Command::Bench(args)) => bench::run(&args),
+        Some(Command::PhasePlane { config, out }) => phase_plane(&config, out.as_deref()),
         None => run(&cli.run),
     }
 }
@@ -124,6 +132,30 @@ fn run(args: &RunArgs) -> i32 {
     }
 }
 
+fn phase_plane(path: &std::path::Path, out: Option<&std::path::Path>) -> i32 {
+    let Some(scenario) = load(path) else {
+        return EXIT_CONFIG;
+    };
+    let Some(spec) = &scenario.phase_plane else {
+        eprintln!("error: {}: no [phase_plane] table", path.display());
+        return EXIT_CONFIG;
+    };
+    let result = crate::run_dir::create(out, &scenario.name).and_then(|dir| {
+        crate::analysis::phase_plane::analyse(&scenario, spec, &dir).map(|r| (dir, r))
+    });
+    match result {
+        Ok((dir, report)) => {
+            print!("{}", report.text());
+            println!("results: {}", dir.display());
+            0
+        }
+        Err(e) => {
+            eprintln!("error: cannot write the results: {e}");
+            EXIT_IO
+        }
+    }
+}
+
 fn check(path: &std::path::Path) -> i32 {
     let Some(scenario) = load(path) else {
         return EXIT_CONFIG;
@@ -162,7 +194,12 @@ fn describe(kind: Option<&str>) -> i32 {
         d.summary
     );
     for v in &d.variables {
+        let takes_value = matches!(
+            v.causality,
+            cosim::Causality::Parameter | cosim::Causality::Input
+        ) || v.start_settable;
         let start = match &v.start {
+            _ if !takes_value => "-".to_string(),
             None => "required".to_string(),
             Some(cosim::Value::Real(x)) if x.is_nan() => "optional".to_string(),
             Some(cosim::Value::Real(x)) => format!("{x}"),

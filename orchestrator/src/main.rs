@@ -1,5 +1,6 @@
 //! `orchestrator`: the co-simulation master of the bench. See `cli` for the commands.
 
+mod analysis;
 mod bench;
 mod cli;
 mod config;

@@ -7,6 +7,7 @@
 mod components;
 pub mod document;
 pub mod error;
+pub mod phase_plane;
 mod wiring;
 
 use std::path::{Path, PathBuf};
@@ -108,6 +109,8 @@ pub struct Scenario {
     pub components: Vec<ComponentSpec>,
     pub plan: Plan,
     pub logged: Vec<Signal>,
+    /// The grid of a phase-plane analysis, if the config has one.
+    pub phase_plane: Option<phase_plane::PhasePlaneSpec>,
 }
 
 impl Scenario {
@@ -118,13 +121,20 @@ impl Scenario {
 
     pub fn from_document(document: &Document) -> Result<Scenario, ConfigErrors> {
         let mut cx = Context::new(&document.sources);
-        let top_keys = ["run", "components", "connections", "log"];
+        let top_keys = ["run", "components", "connections", "log", "phase_plane"];
         cx.check_keys(&document.root, "", &top_keys);
         let run = cx.run_settings(document.root.get("run"));
         let mut components = components::read(&mut cx, document.root.get("components"));
         wiring::connect(&mut cx, document.root.get("connections"), &mut components);
         let logged = wiring::logged_signals(&mut cx, document.root.get("log"), &components);
         let plan = cx.finish_plan(&components);
+        let step_size = run.as_ref().map(|r| r.step_size);
+        let phase_plane = phase_plane::read(
+            &mut cx,
+            document.root.get("phase_plane"),
+            &components,
+            step_size,
+        );
         if !cx.errors.is_empty() {
             return Err(ConfigErrors(cx.errors));
         }
@@ -143,6 +153,7 @@ impl Scenario {
             components,
             plan,
             logged,
+            phase_plane,
         })
     }
 }

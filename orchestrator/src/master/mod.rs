@@ -133,6 +133,26 @@ pub fn run(
     outcome
 }
 
+/// The outputs of component `probe` at `t_0` after a zero-length step: for a plant whose
+/// derivative outputs are evaluated with the held inputs (`beta_dot`, …), its vector field
+/// at the start state under what the discrete components apply at `t_0` (open or closed
+/// loop). Used by the phase-plane analysis to find equilibria.
+pub fn probe_at_start(
+    scenario: &Scenario,
+    backend: &mut dyn Backend,
+    probe: usize,
+) -> Result<Vec<f64>, Vec<Fault>> {
+    let mut master = Master::new(scenario);
+    let all: Vec<usize> = (0..scenario.components.len()).collect();
+    master.initialize(backend, &all)?;
+    let t0 = scenario.run.start_time;
+    for level in &scenario.plan.discrete_levels {
+        master.step(backend, level, 0, t0, scenario.run.step_size)?;
+    }
+    master.step(backend, &[probe], 0, t0, 0.0)?;
+    Ok(master.outputs.swap_remove(probe))
+}
+
 /// The signals of the current instant and the input buffers.
 struct Master<'a> {
     scenario: &'a Scenario,

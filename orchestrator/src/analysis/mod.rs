@@ -1,0 +1,4 @@
+//! Analyses built on the same components the runs use.
+
+pub mod equilibria;
+pub mod phase_plane;
