@@ -323,3 +323,20 @@ fn a_run_with_a_bad_config_starts_nothing() {
     assert_eq!(output.status.code(), Some(2));
     assert!(!out.exists(), "no run folder for a refused config");
 }
+
+#[test]
+fn a_wrong_override_names_itself() {
+    let dir = scratch("override");
+    let path = write(&dir, "scenario.toml", VALID);
+    let output = orchestrator()
+        .arg(&path)
+        .args(["--set", "components.plant.v_x_kph=\"fast\""])
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("--set #1:1:") && stderr.contains("must be a number"),
+        "{stderr}"
+    );
+}

@@ -59,3 +59,15 @@ fn the_summary_records_the_run() {
         "the run folder is printed"
     );
 }
+
+#[test]
+fn a_command_line_override_equals_the_variant_file() {
+    let overridden = run(
+        &config("hw1_step_50kph"),
+        &["--set", "components.plant.v_x_kph=30"],
+    );
+    let variant = run(&config("hw1_step_30kph"), &[]);
+    overridden.assert_ok();
+    variant.assert_ok();
+    assert!(overridden.log_bytes() == variant.log_bytes());
+}

@@ -45,6 +45,9 @@ struct RunArgs {
     /// Print only the run folder.
     #[arg(long, short)]
     quiet: bool,
+    /// Override a config value, in TOML syntax: --set components.plant.v_x_kph=30
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -84,7 +87,15 @@ pub fn main() -> i32 {
 
 /// Loads and validates a scenario, printing every error.
 pub fn load(path: &std::path::Path) -> Option<Scenario> {
-    match Scenario::load(path) {
+    report(Scenario::load(path))
+}
+
+pub fn load_with(path: &std::path::Path, overrides: &[String]) -> Option<Scenario> {
+    report(Scenario::load_with(path, overrides))
+}
+
+fn report(loaded: Result<Scenario, crate::config::ConfigErrors>) -> Option<Scenario> {
+    match loaded {
         Ok(s) => Some(s),
         Err(errors) => {
             eprintln!("{errors}");
@@ -98,7 +109,7 @@ fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    let Some(scenario) = load(path) else {
+    let Some(scenario) = load_with(path, &args.overrides) else {
         return EXIT_CONFIG;
     };
     signals::install();

@@ -158,6 +158,42 @@ impl Document {
     }
 }
 
+impl Document {
+    /// Lays command-line overrides (`components.plant.v_x_kph=30`, values in TOML syntax)
+    /// over the merged document; an error points at the override that is wrong.
+    pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<(), ConfigError> {
+        for (i, text) in overrides.iter().enumerate() {
+            let name = PathBuf::from(format!("--set #{}", i + 1));
+            let Some((key, value)) = text.split_once('=') else {
+                return Err(ConfigError::new(
+                    None,
+                    "",
+                    format!("--set '{text}' is not of the form key=value"),
+                ));
+            };
+            let key = key.trim();
+            let valid_key = !key.is_empty()
+                && key.split('.').all(|part| {
+                    !part.is_empty()
+                        && part
+                            .chars()
+                            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+                });
+            if !valid_key {
+                return Err(ConfigError::new(
+                    None,
+                    "",
+                    format!("--set '{text}': '{key}' is not a dotted key"),
+                ));
+            }
+            let toml = format!("{key} = {}\n", value.trim());
+            let overlay = parse_file(&name, toml, &mut self.sources, &mut Vec::new())?;
+            self.root.merge(overlay);
+        }
+        Ok(())
+    }
+}
+
 fn load_file(
     path: &Path,
     sources: &mut Sources,

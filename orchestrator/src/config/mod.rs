@@ -115,7 +115,13 @@ pub struct Scenario {
 
 impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ConfigErrors> {
-        let document = Document::load(path)?;
+        Scenario::load_with(path, &[])
+    }
+
+    /// Loads with command-line overrides (`--set key=value`) laid over the config.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigErrors> {
+        let mut document = Document::load(path)?;
+        document.apply_overrides(overrides)?;
         Scenario::from_document(&document)
     }
 
