@@ -71,3 +71,86 @@ fn a_command_line_override_equals_the_variant_file() {
     variant.assert_ok();
     assert!(overridden.log_bytes() == variant.log_bytes());
 }
+
+#[test]
+fn wait_strategies_and_pinning_give_identical_logs() {
+    let name = config("hw1_lf_os1");
+    let reference = run(&name, &[]);
+    reference.assert_ok();
+    for extra in [&["--wait", "yield"][..], &["--cpus", "0"], &["--cpus", "0", "--wait", "yield"], &["--cpus", "0,1"]] {
+        let other = run(&name, extra);
+        other.assert_ok();
+        assert_eq!(other.summary()["wait"], if extra.contains(&"yield") { "yield" } else { "blocking" });
+        assert!(reference.log_bytes() == other.log_bytes(), "{extra:?} differs");
+    }
+}
+
+#[test]
+fn a_cpu_hog_does_not_change_the_log() {
+    let name = config("hw1_step_70kph");
+    let reference = run(&name, &["--in-process"]);
+    let mut hogs: Vec<_> = (0..2)
+        .map(|_| {
+            std::process::Command::new("sh")
+                .args(["-c", "while :; do :; done"])
+                .spawn()
+                .expect("hog starts")
+        })
+        .collect();
+    let loaded = run(&name, &[]);
+    let loaded_yield = run(&name, &["--wait", "yield"]);
+    for hog in &mut hogs {
+        let _ = hog.kill();
+        let _ = hog.wait();
+    }
+    loaded.assert_ok();
+    loaded_yield.assert_ok();
+    assert!(reference.log_bytes() == loaded.log_bytes());
+    assert!(reference.log_bytes() == loaded_yield.log_bytes());
+}
+
+#[test]
+fn four_concurrent_runs_of_one_config_do_not_meet() {
+    let name = config("hw1_split_us2");
+    let reference = run(&name, &["--in-process"]);
+    reference.assert_ok();
+    let runs: Vec<_> = (0..4)
+        .map(|i| {
+            let dir = common::scratch(&format!("concurrent-{i}"));
+            let child = common::orchestrator()
+                .arg(&name)
+                .arg("--out")
+                .arg(&dir)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("orchestrator starts");
+            (child, dir)
+        })
+        .collect();
+    for (child, dir) in runs {
+        let output = child.wait_with_output().unwrap();
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        let log = std::fs::read(dir.join("log.csv")).unwrap();
+        assert!(log == reference.log_bytes(), "a concurrent run differs");
+    }
+}
+
+#[test]
+fn realtime_pacing_keeps_to_the_wall_clock_and_the_log() {
+    // One second of the HW1 run at 10x real time: at least 0.1 s of wall time.
+    let name = config("hw1_step_50kph");
+    let paced = run(&name, &["--realtime=10", "--set", "run.stop_time=1.0"]);
+    let unpaced = run(&name, &["--set", "run.stop_time=1.0"]);
+    paced.assert_ok();
+    unpaced.assert_ok();
+    assert!(paced.log_bytes() == unpaced.log_bytes());
+    let s = paced.summary();
+    let wall = s["wall_time_s"].as_f64().unwrap();
+    assert!(wall >= 0.099, "1 s at 10x real time takes at least 0.1 s, took {wall}");
+    let realtime = &s["realtime"];
+    assert_eq!(realtime["factor"], 10.0);
+    assert!(realtime["deadline_misses"].as_u64().is_some());
+    assert!(realtime["start_jitter"]["count"].as_u64().unwrap() >= 1000);
+    assert!(unpaced.summary()["realtime"].is_null());
+}

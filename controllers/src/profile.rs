@@ -1,10 +1,17 @@
-//! Signals of time that sources play back: constant, piecewise-linear table, ramp, and
-//! sine window. The parameter names are the same in every source that uses one.
+//! Signals of time that sources play back: constant, piecewise-linear table, steps, ramp,
+//! and sine window, with their exact integrals. The parameter names are the same in every
+//! source that uses one.
 
-use cosim::{ComponentError, Parameters, Variable};
+use cosim::{ComponentError, Parameters, Table, Variable};
 use plant::lookup::Curve;
 
 const FORMS: &[&str] = &["constant", "table", "ramp", "sine"];
+/// The forms of a [`Signal`]: a profile's, or steps.
+const SIGNAL_FORMS: &[&str] = &["constant", "table", "steps", "ramp", "sine"];
+
+/// Times within this of a step count as reached: `t_k = k·h` is a rounded product, and a
+/// step at 5 s must apply at the sample meant to be 5 s.
+const TIME_TOLERANCE: f64 = 1e-9;
 
 /// A signal `u(t)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -140,6 +147,180 @@ impl Profile {
     }
 }
 
+impl Profile {
+    /// `∫ u dt` from `a` to `b`, exact for every form (a table's segments are trapezoids).
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        self.antiderivative(b) - self.antiderivative(a)
+    }
+
+    /// An antiderivative `U(t)` of the signal (its constant differs by form).
+    fn antiderivative(&self, t: f64) -> f64 {
+        match self {
+            Profile::Constant(value) => value * t,
+            Profile::Table(curve) => {
+                // U = 0 at the first breakpoint; trapezoids up to the segment holding t.
+                let xs = curve.breakpoints();
+                let first = xs[0];
+                if t <= first {
+                    return curve.eval(first) * (t - first);
+                }
+                let mut area = 0.0;
+                for pair in xs.windows(2) {
+                    let (x0, x1) = (pair[0], pair[1]);
+                    let end = t.min(x1);
+                    area += (end - x0) * (curve.eval(x0) + curve.eval(end)) / 2.0;
+                    if t <= x1 {
+                        return area;
+                    }
+                }
+                let last = xs[xs.len() - 1];
+                area + curve.eval(last) * (t - last)
+            }
+            Profile::Ramp {
+                initial,
+                target,
+                start,
+                end,
+            } => {
+                let duration = end - start;
+                let tau = (t - start).clamp(0.0, duration);
+                initial * (t - start)
+                    + (target - initial) * (tau * tau / (2.0 * duration) + (t - end).max(0.0))
+            }
+            Profile::Sine {
+                initial,
+                amplitude,
+                frequency,
+                start,
+                end,
+            } => {
+                let omega = 2.0 * std::f64::consts::PI * frequency;
+                let tau = (t - start).clamp(0.0, end - start);
+                initial * t + amplitude * (1.0 - (omega * tau).cos()) / omega
+            }
+        }
+    }
+}
+
+/// A staircase: rows `[time, value]`, each value held from its time (inclusive) to the
+/// next row's, the first value before the first time. A step is exact this way, which a
+/// linear table cannot be (its times must increase strictly).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Steps {
+    rows: Vec<(f64, f64)>,
+}
+
+impl Steps {
+    pub fn from_rows(name: &str, rows: &Table) -> Result<Self, ComponentError> {
+        // The same checks as a linear table: two finite columns, times increasing.
+        Curve::from_rows(name, rows)?;
+        Ok(Steps {
+            rows: rows.iter().map(|r| (r[0], r[1])).collect(),
+        })
+    }
+
+    /// The row in effect at `t`: the last whose time is reached, or the first.
+    fn index(&self, t: f64) -> usize {
+        self.rows
+            .partition_point(|&(start, _)| start <= t + TIME_TOLERANCE)
+            .saturating_sub(1)
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        self.rows[self.index(t)].1
+    }
+
+    /// An antiderivative, 0 at the first time: rectangles up to `t`.
+    fn antiderivative(&self, t: f64) -> f64 {
+        let (first, first_value) = self.rows[0];
+        if t <= first {
+            return first_value * (t - first);
+        }
+        let mut area = 0.0;
+        for (i, &(start, value)) in self.rows.iter().enumerate() {
+            let end = self.rows.get(i + 1).map_or(t, |next| t.min(next.0));
+            if end <= start {
+                break;
+            }
+            area += value * (end - start);
+        }
+        area
+    }
+}
+
+/// What the speed sources play back: a [`Profile`] or [`Steps`], chosen by `form`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Signal {
+    Profile(Profile),
+    Steps(Steps),
+}
+
+/// The parameters of a [`Signal`]: those of a profile, with `steps` among the forms.
+pub fn signal_variables(
+    unit: &'static str,
+    table_columns: &'static [&'static str],
+) -> Vec<Variable> {
+    variables(unit, table_columns)
+        .into_iter()
+        .map(|v| match v.name {
+            "form" => Variable::choice(
+                "form",
+                SIGNAL_FORMS,
+                "constant",
+                "shape of the signal: constant, table (linear), steps (each row from its time on), ramp or sine",
+            ),
+            "table" => Variable::table(
+                "table",
+                table_columns,
+                "rows [time, value]: linear between and held outside (table), or each held from its time on (steps)",
+            )
+            .with_start(cosim::Value::Table(Vec::new())),
+            _ => v,
+        })
+        .collect()
+}
+
+impl Signal {
+    pub fn from_parameters(p: &Parameters) -> Result<Self, ComponentError> {
+        match p.text("form")? {
+            "steps" => Ok(Signal::Steps(Steps::from_rows("table", p.table("table")?)?)),
+            _ => Ok(Signal::Profile(Profile::from_parameters(p)?)),
+        }
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        match self {
+            Signal::Profile(profile) => profile.eval(t),
+            Signal::Steps(steps) => steps.eval(t),
+        }
+    }
+
+    /// `∫ u dt` from `a` to `b`, exact.
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        match self {
+            Signal::Profile(profile) => profile.integral(a, b),
+            Signal::Steps(steps) => steps.antiderivative(b) - steps.antiderivative(a),
+        }
+    }
+
+    /// The values at the signal's corners: it never leaves their range.
+    pub fn corner_values(&self) -> Vec<f64> {
+        match self {
+            Signal::Steps(steps) => steps.rows.iter().map(|r| r.1).collect(),
+            Signal::Profile(Profile::Constant(value)) => vec![*value],
+            Signal::Profile(Profile::Table(curve)) => {
+                curve.breakpoints().iter().map(|&t| curve.eval(t)).collect()
+            }
+            Signal::Profile(Profile::Ramp {
+                initial, target, ..
+            }) => vec![*initial, *target],
+            Signal::Profile(Profile::Sine {
+                initial, amplitude, ..
+            }) => vec![initial - amplitude.abs(), initial + amplitude.abs()],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,6 +364,106 @@ mod tests {
         assert_eq!(sine.eval(0.9), 0.0);
         assert!((sine.eval(1.5) - 1.0).abs() < 1e-12);
         assert_eq!(sine.eval(3.1), 0.0);
+    }
+
+    fn table(rows: &[[f64; 2]]) -> Value {
+        Value::Table(rows.iter().map(|r| r.to_vec()).collect())
+    }
+
+    fn signal_params(entries: &[(&str, Value)]) -> Parameters {
+        let mut p = Parameters::new();
+        for v in signal_variables("m/s", &["s", "m/s"]) {
+            p.set(v.name, v.start.clone().unwrap_or(Value::Real(f64::NAN)));
+        }
+        for (name, value) in entries {
+            p.set(*name, value.clone());
+        }
+        p
+    }
+
+    #[test]
+    fn steps_apply_from_their_time_on() {
+        let p = signal_params(&[
+            ("form", Value::Text("steps".into())),
+            ("table", table(&[[0.0, 60.0], [5.0, 80.0], [30.0, 50.0]])),
+        ]);
+        let steps = Signal::from_parameters(&p).unwrap();
+        assert_eq!(steps.eval(-1.0), 60.0);
+        assert_eq!(steps.eval(4.999), 60.0);
+        assert_eq!(steps.eval(5.0), 80.0);
+        // t_k = k·h may round just below the step time.
+        assert_eq!(steps.eval(5.0 - 1e-12), 80.0);
+        assert_eq!(steps.eval(29.0), 80.0);
+        assert_eq!(steps.eval(100.0), 50.0);
+        assert!((steps.integral(0.0, 10.0) - (5.0 * 60.0 + 5.0 * 80.0)).abs() < 1e-9);
+        assert!(
+            (steps.integral(-1.0, 40.0) - (6.0 * 60.0 + 25.0 * 80.0 + 10.0 * 50.0)).abs() < 1e-9
+        );
+        let p = signal_params(&[
+            ("form", Value::Text("steps".into())),
+            ("table", table(&[[5.0, 1.0], [5.0, 2.0]])),
+        ]);
+        assert!(Signal::from_parameters(&p).is_err());
+        // The other forms are a profile's.
+        let p = signal_params(&[("initial", Value::Real(3.0))]);
+        assert_eq!(Signal::from_parameters(&p).unwrap().eval(1.0), 3.0);
+    }
+
+    #[test]
+    fn table_integral_is_exact() {
+        let p = params(&[
+            ("form", Value::Text("table".into())),
+            (
+                "table",
+                table(&[[0.0, 10.0], [10.0, 10.0], [20.0, 0.0], [30.0, 20.0]]),
+            ),
+        ]);
+        let u = Profile::from_parameters(&p).unwrap();
+        // Rectangle, triangle, triangle, then held at 20.
+        assert!((u.integral(0.0, 10.0) - 100.0).abs() < 1e-12);
+        assert!((u.integral(0.0, 20.0) - 150.0).abs() < 1e-12);
+        assert!((u.integral(0.0, 15.0) - (100.0 + 5.0 * 7.5)).abs() < 1e-12);
+        assert!((u.integral(0.0, 30.0) - 250.0).abs() < 1e-12);
+        assert!((u.integral(0.0, 35.0) - 350.0).abs() < 1e-12);
+        assert!((u.integral(-2.0, 0.0) - 20.0).abs() < 1e-12);
+        assert!(
+            (u.integral(12.0, 27.0) - (u.integral(0.0, 27.0) - u.integral(0.0, 12.0))).abs()
+                < 1e-12
+        );
+        // Against a fine midpoint sum.
+        let n = 100_000;
+        let dt = 33.0 / n as f64;
+        let sum: f64 = (0..n).map(|i| u.eval((i as f64 + 0.5) * dt) * dt).sum();
+        assert!((u.integral(0.0, 33.0) - sum).abs() < 1e-6, "{sum}");
+    }
+
+    #[test]
+    fn ramp_and_sine_integrals_match_a_sum() {
+        let forms = [
+            params(&[
+                ("form", Value::Text("ramp".into())),
+                ("initial", Value::Real(1.0)),
+                ("target", Value::Real(3.0)),
+                ("start_time", Value::Real(1.0)),
+                ("end_time", Value::Real(2.0)),
+            ]),
+            params(&[
+                ("form", Value::Text("sine".into())),
+                ("initial", Value::Real(0.5)),
+                ("amplitude", Value::Real(2.0)),
+                ("frequency", Value::Real(0.7)),
+                ("start_time", Value::Real(1.0)),
+                ("end_time", Value::Real(2.2)),
+            ]),
+            params(&[("initial", Value::Real(4.0))]),
+        ];
+        for p in forms {
+            let u = Profile::from_parameters(&p).unwrap();
+            let n = 200_000;
+            let dt = 4.0 / n as f64;
+            let sum: f64 = (0..n).map(|i| u.eval((i as f64 + 0.5) * dt) * dt).sum();
+            assert!((u.integral(0.0, 4.0) - sum).abs() < 1e-6, "{u:?}: {sum}");
+        }
     }
 
     #[test]

@@ -45,6 +45,18 @@ struct RunArgs {
     /// Print only the run folder.
     #[arg(long, short)]
     quiet: bool,
+    /// How processes wait for each other: blocking (default) or yield (polling).
+    #[arg(long, value_name = "STRATEGY")]
+    wait: Option<String>,
+    /// Pin every process of the run to these CPUs, e.g. --cpus 0 or --cpus 0,1.
+    #[arg(long, value_delimiter = ',')]
+    cpus: Option<Vec<usize>>,
+    /// Pace the steps to the wall clock, FACTOR times real time (default 1).
+    #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
+    realtime: Option<f64>,
+    /// With --realtime: what a missed deadline does, warn (count it) or abort.
+    #[arg(long, value_name = "POLICY")]
+    overrun: Option<String>,
     /// Override a config value, in TOML syntax: --set components.plant.v_x_kph=30
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
@@ -109,9 +121,44 @@ fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    let Some(scenario) = load_with(path, &args.overrides) else {
+    let Some(mut scenario) = load_with(path, &args.overrides) else {
         return EXIT_CONFIG;
     };
+    if let Some(text) = &args.wait {
+        let Some(wait) = cosim::transport::WaitStrategy::parse(text) else {
+            eprintln!("error: --wait {text}: expected 'blocking' or 'yield'");
+            return EXIT_CONFIG;
+        };
+        scenario.run.wait = wait;
+    }
+    if let Some(cpus) = &args.cpus {
+        scenario.run.cpus = cpus.clone();
+    }
+    if let Some(factor) = args.realtime {
+        if !(factor.is_finite() && factor > 0.0) {
+            eprintln!("error: --realtime {factor}: the factor must be > 0");
+            return EXIT_CONFIG;
+        }
+        let overrun = scenario.run.pacing.map_or(crate::config::Overrun::Warn, |p| p.overrun);
+        scenario.run.pacing = Some(crate::config::Pacing { factor, overrun });
+    }
+    if let Some(policy) = &args.overrun {
+        let overrun = match policy.as_str() {
+            "warn" => crate::config::Overrun::Warn,
+            "abort" => crate::config::Overrun::Abort,
+            other => {
+                eprintln!("error: --overrun {other}: expected 'warn' or 'abort'");
+                return EXIT_CONFIG;
+            }
+        };
+        match &mut scenario.run.pacing {
+            Some(pacing) => pacing.overrun = overrun,
+            None => {
+                eprintln!("error: --overrun needs --realtime (or realtime_factor in [run])");
+                return EXIT_CONFIG;
+            }
+        }
+    }
     signals::install();
     cosim::transport::quiet_iceoryx_logging();
     let options = RunOptions {

@@ -11,8 +11,9 @@ use crate::hosting::processes::{Launch, Processes};
 use crate::hosting::{Backend, Fault};
 use crate::master::{self, Outcome, StepObserver, Stop};
 use crate::observers::csv_log::CsvLog;
-use crate::observers::latency::Percentiles;
-use crate::observers::summary::{ComponentSummary, Summary};
+use crate::config::Overrun;
+use crate::observers::latency::{Histogram, Percentiles};
+use crate::observers::summary::{ComponentSummary, RealtimeSummary, Summary};
 use crate::{params_file, signals};
 
 pub const LOG_FILE: &str = "log.csv";
@@ -44,6 +45,8 @@ pub struct RunReport {
 /// failure of the run itself is in the report.
 pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<RunReport> {
     let run_dir = crate::run_dir::create(options.out_dir.as_deref(), &scenario.name)?;
+    // Before any thread starts, so that the log writer is pinned too.
+    crate::hosting::processes::pin_current_thread(&scenario.run.cpus).map_err(std::io::Error::from)?;
     let mut log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
     let (outcome, pids, late_faults) = match options.hosting {
         Hosting::InProcess => {
@@ -117,11 +120,15 @@ fn host_and_run<B: Backend>(
                     time: scenario.run.start_time,
                     faults,
                 }),
+                non_finite: Vec::new(),
+                pacing: None,
+                component_latencies: Vec::new(),
             };
             return (outcome, Vec::new(), Vec::new());
         }
     };
-    let outcome = master::run(scenario, &mut backend, log, &signals::interrupted);
+    let mut outcome = master::run(scenario, &mut backend, log, &signals::interrupted);
+    outcome.component_latencies = backend.take_latencies();
     let pids = backend.pids();
     let faults = backend.shutdown();
     (outcome, pids, faults)
@@ -165,6 +172,27 @@ fn summarize(
         wall_time_s: wall,
         real_time_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
         step_latency: Percentiles::of(&outcome.step_latencies),
+        step_latency_histogram: Histogram::of(&outcome.step_latencies),
+        wait: scenario.run.wait.as_str(),
+        cpus: scenario.run.cpus.clone(),
+        non_finite: outcome.non_finite.clone(),
+        realtime: outcome.pacing.as_ref().zip(scenario.run.pacing).map(|(record, pacing)| RealtimeSummary {
+            factor: pacing.factor,
+            overrun: match pacing.overrun {
+                Overrun::Warn => "warn",
+                Overrun::Abort => "abort",
+            },
+            deadline_misses: record.misses.len(),
+            worst_miss_us: record.misses.iter().map(|(_, d)| d.as_secs_f64() * 1e6).fold(0.0, f64::max),
+            first_misses: record
+                .misses
+                .iter()
+                .take(20)
+                .map(|(k, d)| (*k, d.as_secs_f64() * 1e6))
+                .collect(),
+            start_jitter: Percentiles::of(&record.start_lateness),
+            start_jitter_histogram: Histogram::of(&record.start_lateness),
+        }),
         components: scenario
             .components
             .iter()
@@ -174,6 +202,8 @@ fn summarize(
                 kind: c.kind.name,
                 role: c.description.role.as_str(),
                 pid: pids.get(i).copied().flatten(),
+                step_latency: outcome.component_latencies.get(i).map(|l| Percentiles::of(l)).unwrap_or_default(),
+                step_latency_histogram: outcome.component_latencies.get(i).map(|l| Histogram::of(l)).unwrap_or_default(),
                 calculated_parameters: c
                     .calculated
                     .iter()

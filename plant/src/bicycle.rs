@@ -165,6 +165,149 @@ pub fn cog_from_axle_load(wheelbase: f64, mass: f64, front_axle_mass: f64) -> f6
     wheelbase * (mass - front_axle_mass) / mass
 }
 
+/// Ackermann (kinematic) road-wheel angle `L/R` [rad] for a circle of radius `radius` [m].
+pub fn ackermann_angle(wheelbase: f64, radius: f64) -> f64 {
+    wheelbase / radius
+}
+
+/// What the sign of the understeer gradient makes of the vehicle, and the speed that goes
+/// with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HandlingSpeed {
+    /// Understeer (`K_us > 0`): the characteristic speed `sqrt(L/K_us)` [m/s], where the
+    /// steady-state yaw-rate gain peaks, at half the neutral car's `v/L`.
+    Characteristic(f64),
+    /// Oversteer (`K_us < 0`): the critical speed `sqrt(L/|K_us|)` [m/s], above which the
+    /// linear model has no stable steady state.
+    Critical(f64),
+    /// Neutral steer: neither exists.
+    Neutral,
+}
+
+/// The free motion of the linear 2×2 lateral system `[β, γ]` at one speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateralModes {
+    /// `tr A` [1/s].
+    pub trace: f64,
+    /// `det A` [1/s²].
+    pub determinant: f64,
+    /// The two eigenvalues of `A` as `(re, im)` [1/s]; a complex pair has `im` of both signs.
+    pub eigenvalues: [(f64, f64); 2],
+    /// Undamped natural frequency `ω_n = sqrt(det A)` [rad/s]; `None` where `det A ≤ 0`
+    /// (a saddle: above the critical speed).
+    pub natural_frequency: Option<f64>,
+    /// Damping ratio `ζ = −tr A/(2ω_n)` [1]; `None` where `ω_n` is.
+    pub damping_ratio: Option<f64>,
+}
+
+impl LateralModes {
+    /// Both eigenvalues in the open left half-plane.
+    pub fn is_stable(&self) -> bool {
+        self.eigenvalues.iter().all(|(re, _)| *re < 0.0)
+    }
+}
+
+impl BicycleParams {
+    /// Static axle loads as masses `(m·l_r/L, m·l_f/L)` [kg] (front, rear).
+    pub fn static_axle_loads(&self) -> (f64, f64) {
+        (self.m * self.l_r() / self.l, self.m * self.l_f / self.l)
+    }
+
+    /// Road-wheel angle [rad] needed in steady state on a circle of radius `radius` [m] at
+    /// lateral acceleration `a_y` [m/s²]: `δ_f = L/R + K_us·a_y`.
+    pub fn steering_angle_for(&self, radius: f64, a_y: f64) -> f64 {
+        ackermann_angle(self.l, radius) + self.understeer_gradient() * a_y
+    }
+
+    /// The characteristic (understeer) or critical (oversteer) speed.
+    pub fn handling_speed(&self) -> HandlingSpeed {
+        let k = self.understeer_gradient();
+        if k > 0.0 {
+            HandlingSpeed::Characteristic((self.l / k).sqrt())
+        } else if k < 0.0 {
+            HandlingSpeed::Critical((self.l / -k).sqrt())
+        } else {
+            HandlingSpeed::Neutral
+        }
+    }
+
+    /// Steady-state yaw-rate gain `γ/δ_f = v/(L + K_us·v²)` [1/s] at `v_x` [m/s]
+    /// (infinite at the critical speed, negative above it, where it is not reached).
+    pub fn yaw_rate_gain(&self, v_x: f64) -> f64 {
+        v_x / (self.l + self.understeer_gradient() * v_x * v_x)
+    }
+
+    /// Steady-state body-slip gain `β/δ_f = (l_r − m·l_f·v²/(2C_r·L))/(L + K_us·v²)` [1].
+    pub fn slip_angle_gain(&self, v_x: f64) -> f64 {
+        let numerator = self.l_r() - self.m * self.l_f * v_x * v_x / (2.0 * self.c_r * self.l);
+        numerator / (self.l + self.understeer_gradient() * v_x * v_x)
+    }
+
+    /// Steady-state lateral-acceleration gain `a_y/δ_f = v²/(L + K_us·v²)` [(m/s²)/rad].
+    pub fn lateral_acceleration_gain(&self, v_x: f64) -> f64 {
+        v_x * self.yaw_rate_gain(v_x)
+    }
+
+    /// The speed [m/s] where the steady-state body slip changes sign (positive below, the
+    /// rear axle's slip then outgrowing the geometric angle): `sqrt(2C_r·L·l_r/(m·l_f))`.
+    pub fn slip_sign_change_speed(&self) -> f64 {
+        (2.0 * self.c_r * self.l * self.l_r() / (self.m * self.l_f)).sqrt()
+    }
+
+    /// Eigenvalues, natural frequency and damping of the lateral system at `v_x` [m/s].
+    pub fn lateral_modes(&self, v_x: f64) -> LateralModes {
+        let (a, _, _) = self.lateral_matrices(v_x);
+        let trace = a.trace();
+        let determinant = a.determinant();
+        let discriminant = trace * trace / 4.0 - determinant;
+        let eigenvalues = if discriminant >= 0.0 {
+            let root = discriminant.sqrt();
+            [(trace / 2.0 - root, 0.0), (trace / 2.0 + root, 0.0)]
+        } else {
+            let root = (-discriminant).sqrt();
+            [(trace / 2.0, root), (trace / 2.0, -root)]
+        };
+        let natural_frequency = (determinant > 0.0).then(|| determinant.sqrt());
+        LateralModes {
+            trace,
+            determinant,
+            eigenvalues,
+            natural_frequency,
+            damping_ratio: natural_frequency.map(|w| -trace / (2.0 * w)),
+        }
+    }
+
+    /// The front tire stiffness [N/rad] (all else kept) that gives understeer gradient
+    /// `k_us` [rad/(m/s²)]: from `l_r/C_f = 2L·K_us/m + l_f/C_r`.
+    pub fn c_f_for_understeer(&self, k_us: f64) -> Result<f64, DesignError> {
+        let denominator = 2.0 * self.l * k_us / self.m + self.l_f / self.c_r;
+        let c_f = self.l_r() / denominator;
+        if denominator > 0.0 && c_f.is_finite() {
+            Ok(c_f)
+        } else {
+            Err(DesignError(format!(
+                "no front stiffness gives K_us = {k_us} rad/(m/s^2) with C_r = {} N/rad",
+                self.c_r
+            )))
+        }
+    }
+
+    /// The rear tire stiffness [N/rad] (all else kept) that gives understeer gradient
+    /// `k_us` [rad/(m/s²)]: from `l_f/C_r = l_r/C_f − 2L·K_us/m`.
+    pub fn c_r_for_understeer(&self, k_us: f64) -> Result<f64, DesignError> {
+        let denominator = self.l_r() / self.c_f - 2.0 * self.l * k_us / self.m;
+        let c_r = self.l_f / denominator;
+        if denominator > 0.0 && c_r.is_finite() {
+            Ok(c_r)
+        } else {
+            Err(DesignError(format!(
+                "no rear stiffness gives K_us = {k_us} rad/(m/s^2) with C_f = {} N/rad",
+                self.c_f
+            )))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,5 +363,137 @@ mod tests {
     fn cog_from_the_lecture_axle_loads() {
         // 1600 kg with 880 kg on the front axle, wheelbase 2.54 m: l_f = 2.54·720/1600.
         assert!(relative(cog_from_axle_load(2.54, 1600.0, 880.0), 1.143) < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod steady_state_tests {
+    use super::*;
+
+    const HW1: BicycleParams = BicycleParams {
+        m: 1723.8,
+        i_z: 4175.0,
+        l: 2.7,
+        l_f: 1.24,
+        c_f: 67248.0,
+        c_r: 53248.0,
+    };
+
+    /// The lecture's practice-session car: 3000 N/deg per axle, so 1500 N/deg per tire,
+    /// CoG from 880 kg of 1600 kg on the front axle.
+    fn lecture() -> BicycleParams {
+        let per_tire = 1500.0 / 1f64.to_radians();
+        BicycleParams {
+            m: 1600.0,
+            i_z: 2800.0,
+            l: 2.54,
+            l_f: cog_from_axle_load(2.54, 1600.0, 880.0),
+            c_f: per_tire,
+            c_r: per_tire,
+        }
+    }
+
+    fn relative(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn axle_loads_give_back_the_cog() {
+        let car = lecture();
+        let (front, rear) = car.static_axle_loads();
+        assert!(relative(front, 880.0) < 1e-12 && relative(rear, 720.0) < 1e-12);
+    }
+
+    #[test]
+    fn lecture_eg_is_the_axle_load_over_axle_stiffness_difference() {
+        // EG = m_FA/C_FA − m_RA/C_RA with C per axle in N/deg gives deg/(m/s²).
+        let expected = (880.0 - 720.0) / 3000.0;
+        let eg_deg = lecture().understeer_gradient().to_degrees();
+        assert!(relative(eg_deg, expected) < 1e-12, "{eg_deg}");
+        match lecture().handling_speed() {
+            HandlingSpeed::Characteristic(v) => {
+                assert!(relative(v, (2.54 / lecture().understeer_gradient()).sqrt()) < 1e-12)
+            }
+            other => panic!("the lecture car understeers, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn steering_angle_adds_the_understeer_to_ackermann() {
+        let car = lecture();
+        let delta = car.steering_angle_for(100.0, 4.0);
+        let expected = 2.54 / 100.0 + ((880.0 - 720.0) / 3000.0 * 4.0f64).to_radians();
+        assert!(relative(delta, expected) < 1e-12);
+        assert_eq!(ackermann_angle(2.54, 100.0), 0.0254);
+    }
+
+    #[test]
+    fn gains_match_the_steady_state_of_the_matrices() {
+        for car in [HW1, lecture()] {
+            for v in [5.0, 10.0, 20.0, 30.0] {
+                let ss = car.steady_state(v, 1.0).unwrap();
+                assert!(relative(car.slip_angle_gain(v), ss[0]) < 1e-10, "{v}");
+                assert!(relative(car.yaw_rate_gain(v), ss[1]) < 1e-10, "{v}");
+                assert!(relative(car.lateral_acceleration_gain(v), v * ss[1]) < 1e-10);
+            }
+        }
+    }
+
+    #[test]
+    fn slip_changes_sign_where_the_gain_vanishes() {
+        for car in [HW1, lecture()] {
+            let v = car.slip_sign_change_speed();
+            assert!(car.slip_angle_gain(v).abs() < 1e-12);
+            assert!(car.slip_angle_gain(0.9 * v) > 0.0 && car.slip_angle_gain(1.1 * v) < 0.0);
+        }
+    }
+
+    #[test]
+    fn modes_match_the_closed_form_determinant_and_trace() {
+        // det A = 4C_fC_rL²/(m I_z v²) + 2(l_r C_r − l_f C_f)/I_z,
+        // tr A = −2(C_f + C_r)/(m v) − 2(l_f²C_f + l_r²C_r)/(I_z v).
+        for car in [HW1, lecture()] {
+            let (m, i, l, lf, lr, cf, cr) = (car.m, car.i_z, car.l, car.l_f, car.l_r(), car.c_f, car.c_r);
+            for v in [10.0, 20.0, 40.0] {
+                let modes = car.lateral_modes(v);
+                let det = 4.0 * cf * cr * l * l / (m * i * v * v) + 2.0 * (lr * cr - lf * cf) / i;
+                let tr = -2.0 * (cf + cr) / (m * v) - 2.0 * (lf * lf * cf + lr * lr * cr) / (i * v);
+                assert!(relative(modes.determinant, det) < 1e-10);
+                assert!(relative(modes.trace, tr) < 1e-12);
+                let w = modes.natural_frequency.unwrap();
+                assert!(relative(w * w, det) < 1e-10);
+                assert!(relative(modes.damping_ratio.unwrap(), -tr / (2.0 * w)) < 1e-12);
+                let sum: f64 = modes.eigenvalues.iter().map(|e| e.0).sum();
+                assert!(relative(sum, tr) < 1e-12);
+                assert!(modes.is_stable());
+            }
+        }
+    }
+
+    #[test]
+    fn the_oversteering_car_loses_stability_at_its_critical_speed() {
+        let HandlingSpeed::Critical(v) = HW1.handling_speed() else {
+            panic!("the hw1 car oversteers");
+        };
+        assert!(HW1.lateral_modes(v).determinant.abs() < 1e-9);
+        assert!(HW1.lateral_modes(0.95 * v).is_stable());
+        let above = HW1.lateral_modes(1.05 * v);
+        assert!(!above.is_stable() && above.natural_frequency.is_none());
+    }
+
+    #[test]
+    fn stiffness_inverses_round_trip() {
+        for car in [HW1, lecture()] {
+            for k in [-1e-3, 0.0, 5e-4, 2e-3] {
+                let c_f = car.c_f_for_understeer(k).unwrap();
+                let designed = BicycleParams { c_f, ..car };
+                assert!((designed.understeer_gradient() - k).abs() < 1e-15, "{k}");
+                let c_r = car.c_r_for_understeer(k).unwrap();
+                let designed = BicycleParams { c_r, ..car };
+                assert!((designed.understeer_gradient() - k).abs() < 1e-15, "{k}");
+            }
+        }
+        // A rear stiffness for K_us = 1 rad/(m/s²) would have to be negative.
+        assert!(lecture().c_r_for_understeer(1.0).is_err());
     }
 }

@@ -5,11 +5,19 @@
 pub mod bicycle;
 pub mod integrate;
 pub mod linear_bicycle;
+pub mod longitudinal;
 pub mod lookup;
+pub mod nonlinear_bicycle;
+pub mod powertrain;
+pub mod tire;
 
 use cosim::Kind;
 
 /// Every plant kind this crate provides.
 pub fn kinds() -> Vec<Kind> {
-    vec![linear_bicycle::KIND]
+    vec![
+        linear_bicycle::KIND,
+        nonlinear_bicycle::KIND,
+        longitudinal::KIND,
+    ]
 }

@@ -10,13 +10,14 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use super::samples::{encode_message, Command, Op, Report, Status, MAX_PORT_VALUES};
-use super::{failed, service_name, RunPrefix, TransportError, MASTER_WAKE};
+use super::{failed, service_name, RunPrefix, TransportError, WaitStrategy, MASTER_WAKE};
 use crate::component::Component;
 use crate::description::ModelDescription;
 
 pub struct ComponentLink {
     instance: String,
     index: usize,
+    strategy: WaitStrategy,
     command: Subscriber<ipc::Service, Command, ()>,
     report: Publisher<ipc::Service, Report, ()>,
     wake_master: Notifier<ipc::Service>,
@@ -26,7 +27,7 @@ pub struct ComponentLink {
 
 impl ComponentLink {
     /// Opens the services the master created for component `index`, named `instance`.
-    pub fn open(run: &RunPrefix, instance: &str, index: usize) -> Result<Self, TransportError> {
+    pub fn open(run: &RunPrefix, instance: &str, index: usize, strategy: WaitStrategy) -> Result<Self, TransportError> {
         let node = run.node(instance)?;
         let command = node
             .service_builder(&service_name(instance, "command")?)
@@ -64,6 +65,7 @@ impl ComponentLink {
         Ok(ComponentLink {
             instance: instance.to_string(),
             index,
+            strategy,
             command,
             report,
             wake_master,
@@ -106,9 +108,11 @@ impl ComponentLink {
         sample
             .send()
             .map_err(|e| failed(format!("sending a report of '{}'", self.instance), e))?;
-        self.wake_master
-            .notify()
-            .map_err(|e| failed(format!("waking the master from '{}'", self.instance), e))?;
+        if self.strategy == WaitStrategy::Blocking {
+            self.wake_master
+                .notify()
+                .map_err(|e| failed(format!("waking the master from '{}'", self.instance), e))?;
+        }
         Ok(())
     }
 
@@ -126,10 +130,26 @@ impl ComponentLink {
         if let Some(command) = self.try_take()? {
             return Ok(Some(command));
         }
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map_err(|e| failed(format!("waiting for commands of '{}'", self.instance), e))?;
-        self.try_take()
+        match self.strategy {
+            WaitStrategy::Blocking => {
+                self.listener
+                    .timed_wait(|_| {}, timeout)
+                    .map_err(|e| failed(format!("waiting for commands of '{}'", self.instance), e))?;
+                self.try_take()
+            }
+            WaitStrategy::Yield => {
+                let deadline = Instant::now() + timeout;
+                loop {
+                    std::thread::yield_now();
+                    if let Some(command) = self.try_take()? {
+                        return Ok(Some(command));
+                    }
+                    if Instant::now() >= deadline {
+                        return Ok(None);
+                    }
+                }
+            }
+        }
     }
 
     pub fn index(&self) -> usize {

@@ -10,7 +10,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use super::samples::{Command, Op, Report, Status, MAX_PORT_VALUES};
-use super::{failed, service_name, RunPrefix, TransportError, MASTER_WAKE};
+use super::{failed, service_name, RunPrefix, TransportError, WaitStrategy, MASTER_WAKE};
 
 struct ComponentPorts {
     instance: String,
@@ -32,6 +32,7 @@ pub struct ReceivedReport {
 
 pub struct MasterLink {
     ports: Vec<ComponentPorts>,
+    strategy: WaitStrategy,
     listener: Listener<ipc::Service>,
     // Declared last: dropped after the ports, which removes the run's services.
     node: Node<ipc::Service>,
@@ -40,7 +41,7 @@ pub struct MasterLink {
 impl MasterLink {
     /// Creates every service of the run before any component exists, so that no sample
     /// can be sent into the void.
-    pub fn create(run: &RunPrefix, instances: &[&str]) -> Result<Self, TransportError> {
+    pub fn create(run: &RunPrefix, instances: &[&str], strategy: WaitStrategy) -> Result<Self, TransportError> {
         let node = run.node("orchestrator")?;
         let wake_service = node
             .service_builder(&service_name(MASTER_WAKE, "wake")?)
@@ -100,6 +101,7 @@ impl MasterLink {
         }
         Ok(MasterLink {
             ports,
+            strategy,
             listener,
             node,
         })
@@ -147,18 +149,28 @@ impl MasterLink {
         sample
             .send()
             .map_err(|e| failed(format!("sending a command to '{}'", port.instance), e))?;
-        port.wake
-            .notify()
-            .map_err(|e| failed(format!("waking '{}'", port.instance), e))?;
+        if self.strategy == WaitStrategy::Blocking {
+            port.wake
+                .notify()
+                .map_err(|e| failed(format!("waking '{}'", port.instance), e))?;
+        }
         Ok(port.sequence)
     }
 
-    /// Blocks until some component has notified, or `timeout` passed.
+    /// Waits for reports: blocks until some component has notified or `timeout` passed,
+    /// or, when polling, yields the CPU once.
     pub fn wait(&self, timeout: Duration) -> Result<(), TransportError> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| failed("waiting for reports", e))
+        match self.strategy {
+            WaitStrategy::Blocking => self
+                .listener
+                .timed_wait(|_| {}, timeout)
+                .map(|_| ())
+                .map_err(|e| failed("waiting for reports", e)),
+            WaitStrategy::Yield => {
+                std::thread::yield_now();
+                Ok(())
+            }
+        }
     }
 
     /// Takes the next report of a component, if one arrived; its values go to `values`.

@@ -21,6 +21,34 @@ use iceoryx2::prelude::*;
 pub use component_side::{serve, ComponentLink, ServeOptions};
 pub use master_side::{MasterLink, ReceivedReport};
 
+/// How a waiting side of the exchange waits for the other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WaitStrategy {
+    /// Sleep in the kernel until notified (an iceoryx2 event): CPU-friendly.
+    #[default]
+    Blocking,
+    /// Poll the subscriber, yielding the CPU between polls; no events are sent. Fastest
+    /// when the processes share a core; never spin without yielding on a 2-core machine.
+    Yield,
+}
+
+impl WaitStrategy {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WaitStrategy::Blocking => "blocking",
+            WaitStrategy::Yield => "yield",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "blocking" => Some(WaitStrategy::Blocking),
+            "yield" => Some(WaitStrategy::Yield),
+            _ => None,
+        }
+    }
+}
+
 /// The start every run prefix shares.
 pub const PREFIX_START: &str = "simbench_";
 
@@ -72,7 +100,8 @@ impl RunPrefix {
         self.0[PREFIX_START.len()..].split('_').next()?.parse().ok()
     }
 
-    pub(crate) fn config(&self) -> Result<Config, TransportError> {
+    /// The iceoryx2 config of the run: every setting default but the file prefix.
+    pub fn config(&self) -> Result<Config, TransportError> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.0.as_bytes())
             .map_err(|e| failed(format!("run prefix '{}'", self.0), e))?;

@@ -14,10 +14,17 @@ pub(crate) struct Resolved {
     pub input_has_value: Vec<bool>,
     /// Per input: whether a connection feeds it.
     pub input_connected: Vec<bool>,
+    /// The parameters the config set (itself or through `parameters_from`).
+    given: Vec<&'static str>,
+    /// `parameters_from = "plant"`: the component whose given parameters this one shares.
+    parameters_from: Option<(String, Origin)>,
+    /// Whether reading the table found errors (then the dry set-up is skipped).
+    faulty: bool,
 }
 
 const START: &str = "start";
 const KIND: &str = "kind";
+const PARAMETERS_FROM: &str = "parameters_from";
 
 pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(entry) = entry else {
@@ -31,11 +38,73 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(table) = cx.table(entry, "components") else {
         return Vec::new();
     };
-    table
-        .entries
-        .iter()
-        .filter_map(|e| read_component(cx, e))
-        .collect()
+    let mut components: Vec<Resolved> = table.entries.iter().filter_map(|e| read_component(cx, e)).collect();
+    share_parameters(cx, &mut components);
+    for c in &mut components {
+        finish(cx, c);
+    }
+    components
+}
+
+/// `parameters_from = "plant"`: a component takes every parameter the named component was
+/// given that it declares too (same name and unit) and does not set itself — a
+/// model-based controller shares its plant's vehicle parameters this way.
+fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
+    for i in 0..components.len() {
+        let Some((source, origin)) = components[i].parameters_from.clone() else { continue };
+        let key = join(&join("components", &components[i].spec.name), PARAMETERS_FROM);
+        let Some(j) = components.iter().position(|c| c.spec.name == source) else {
+            cx.error(origin, &key, format!("no component '{source}' to take parameters from"));
+            components[i].faulty = true;
+            continue;
+        };
+        if j == i || components[j].parameters_from.is_some() {
+            let message = format!("'{source}' must be another component that does not itself use parameters_from");
+            cx.error(origin, &key, message);
+            components[i].faulty = true;
+            continue;
+        }
+        let shared: Vec<(&'static str, Value)> = components[i]
+            .spec
+            .description
+            .with_causality(Causality::Parameter)
+            .filter(|v| !components[i].given.contains(&v.name))
+            .filter_map(|v| {
+                let theirs = components[j].spec.description.variable(v.name)?;
+                let same = theirs.causality == Causality::Parameter && theirs.unit == v.unit && theirs.ty == v.ty;
+                let value = components[j].spec.parameters.get(v.name)?;
+                (same && components[j].given.contains(&v.name)).then(|| (v.name, value.clone()))
+            })
+            .collect();
+        for (name, value) in shared {
+            components[i].spec.parameters.set(name, value);
+            components[i].given.push(name);
+        }
+    }
+}
+
+/// Reports parameters left unset and, if all is well, lets the component check its
+/// parameters in a dry set-up (which also yields its calculated parameters).
+fn finish(cx: &mut Context, c: &mut Resolved) {
+    let path = join("components", &c.spec.name);
+    let errors_before = cx.errors.len();
+    for v in c.spec.description.with_causality(Causality::Parameter) {
+        if v.start.is_none() && !c.given.contains(&v.name) {
+            let message = format!("parameter '{}' [{}] ({}) is not set", v.name, v.unit, v.description);
+            cx.error(c.origin, &path, message);
+        }
+    }
+    if c.faulty || cx.errors.len() != errors_before {
+        return;
+    }
+    let mut component = (c.spec.kind.instantiate)();
+    match component.set_parameters(&c.spec.parameters) {
+        Ok(()) => c.spec.calculated = component.calculated_parameters(),
+        Err(e) => {
+            let message = format!("{} refuses its parameters: {e}", c.spec.kind.name);
+            cx.error(c.origin, &path, message);
+        }
+    }
 }
 
 fn valid_name(name: &str) -> bool {
@@ -92,11 +161,17 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         .collect();
     let mut input_has_value: Vec<bool> = inputs.iter().map(|v| v.start.is_some()).collect();
     let mut given: Vec<&'static str> = Vec::new();
+    let mut parameters_from = None;
 
     for e in &table.entries {
         let key = join(&path, &e.key);
         match e.key.as_str() {
             KIND => {}
+            PARAMETERS_FROM => {
+                if let Some(source) = cx.string(&e.item, &key) {
+                    parameters_from = Some((source.to_string(), e.item.origin));
+                }
+            }
             START => {
                 let Some(starts) = cx.table(e, &key) else {
                     continue;
@@ -175,27 +250,6 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             }
         }
     }
-    for v in description.with_causality(Causality::Parameter) {
-        if v.start.is_none() && !given.contains(&v.name) {
-            let message = format!(
-                "parameter '{}' [{}] ({}) is not set",
-                v.name, v.unit, v.description
-            );
-            cx.error(entry.key_origin, &path, message);
-        }
-    }
-    let mut calculated = Vec::new();
-    if cx.errors.len() == errors_before {
-        let mut component = (kind.instantiate)();
-        match component.set_parameters(&parameters) {
-            Ok(()) => calculated = component.calculated_parameters(),
-            Err(e) => cx.error(
-                entry.key_origin,
-                &path,
-                format!("{kind_name} refuses its parameters: {e}"),
-            ),
-        }
-    }
     let spec = ComponentSpec {
         name: name.to_string(),
         kind,
@@ -205,7 +259,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             .collect(),
         input_starts,
         parameters,
-        calculated,
+        calculated: Vec::new(),
         description,
     };
     Some(Resolved {
@@ -213,6 +267,9 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         input_connected: vec![false; input_has_value.len()],
         input_has_value,
         spec,
+        given,
+        parameters_from,
+        faulty: cx.errors.len() != errors_before,
     })
 }
 
@@ -349,6 +406,7 @@ fn convert(
                     .unwrap_or(std::path::Path::new("."));
                 let path = dir.join(s);
                 if path.is_file() {
+                    let path = path.canonicalize().unwrap_or(path);
                     Some(Value::Text(path.to_string_lossy().into_owned()))
                 } else {
                     cx.error(

@@ -102,12 +102,19 @@ impl Table {
         Some(self.entries.remove(i))
     }
 
-    /// Lays `overlay` over `self`: tables merge key by key, any other value is replaced.
+    /// Lays `overlay` over `self`: tables merge key by key, the root's `connections` are
+    /// added to the base's, any other value is replaced.
     fn merge(&mut self, overlay: Table) {
+        self.merge_with(overlay, APPENDED_AT_ROOT);
+    }
+
+    fn merge_with(&mut self, overlay: Table, appended: &[&str]) {
         for entry in overlay.entries {
+            let append = appended.contains(&entry.key.as_str());
             match self.entries.iter_mut().find(|e| e.key == entry.key) {
                 Some(existing) => match (&mut existing.item.node, entry.item.node) {
-                    (Node::Table(base), Node::Table(top)) => base.merge(top),
+                    (Node::Table(base), Node::Table(top)) => base.merge_with(top, &[]),
+                    (Node::Array(base), Node::Array(top)) if append => base.extend(top),
                     (_, node) => {
                         existing.item = Item {
                             node,
@@ -121,6 +128,10 @@ impl Table {
         }
     }
 }
+
+/// Root arrays that a file adds to its bases' instead of replacing: a variant wires what
+/// it adds, the base keeps its own wiring.
+const APPENDED_AT_ROOT: &[&str] = &["connections"];
 
 /// A loaded document: the merged root table and its sources.
 #[derive(Debug, Clone)]
@@ -370,12 +381,10 @@ mod tests {
     fn overlay_replaces_values_and_merges_tables() {
         let dir = std::env::temp_dir().join(format!("doc-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("base.toml"), "x = 1\n[t]\na = 1\nb = 2\n").unwrap();
-        std::fs::write(
-            dir.join("top.toml"),
-            "extends = 'base.toml'\nx = 2\n[t]\nb = 3\n",
-        )
-        .unwrap();
+        let base = "x = 1\nconnections = ['a']\n[t]\na = 1\nb = 2\n";
+        std::fs::write(dir.join("base.toml"), base).unwrap();
+        let top = "extends = 'base.toml'\nx = 2\nconnections = ['b']\n[t]\nb = 3\n";
+        std::fs::write(dir.join("top.toml"), top).unwrap();
         let doc = Document::load(&dir.join("top.toml")).unwrap();
         assert_eq!(doc.root.get("x").unwrap().item.node, Node::Int(2));
         let Node::Table(t) = &doc.root.get("t").unwrap().item.node else {
@@ -383,6 +392,8 @@ mod tests {
         };
         assert_eq!(t.get("a").unwrap().item.node, Node::Int(1));
         assert_eq!(t.get("b").unwrap().item.node, Node::Int(3));
+        let Node::Array(wires) = &doc.root.get("connections").unwrap().item.node else { panic!() };
+        assert_eq!(wires.len(), 2, "connections add up");
         std::fs::write(dir.join("loop.toml"), "extends = 'loop.toml'\n").unwrap();
         let err = Document::load(&dir.join("loop.toml")).unwrap_err();
         assert!(err.message.contains("extends itself"), "{err}");

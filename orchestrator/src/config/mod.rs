@@ -13,6 +13,7 @@ mod wiring;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use cosim::transport::WaitStrategy;
 use cosim::{Kind, ModelDescription, Parameters};
 use sha2::{Digest, Sha256};
 
@@ -53,6 +54,38 @@ pub struct RunSettings {
     /// Longest wait for a component process to start and connect.
     pub startup_timeout: Duration,
     pub hosting: Hosting,
+    /// How the master and the component processes wait for each other.
+    pub wait: WaitStrategy,
+    /// CPUs every process of the run is pinned to (none: the OS decides).
+    pub cpus: Vec<usize>,
+    /// What a NaN or infinite output does.
+    pub on_non_finite: NonFinitePolicy,
+    /// Real-time pacing (none: as fast as possible).
+    pub pacing: Option<Pacing>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NonFinitePolicy {
+    /// Stop the run naming the signal and the step (default).
+    Stop,
+    /// Go on, recording the event in the summary.
+    Continue,
+}
+
+/// Steps paced to the wall clock: simulated time runs `factor` times real time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pacing {
+    pub factor: f64,
+    pub overrun: Overrun,
+}
+
+/// What a missed real-time deadline does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overrun {
+    /// Count it and go on (default).
+    Warn,
+    /// Stop the run.
+    Abort,
 }
 
 impl RunSettings {
@@ -300,6 +333,42 @@ impl<'a> Context<'a> {
                 None => None,
             },
         };
+        let wait = match table.get("wait") {
+            None => Some(WaitStrategy::Blocking),
+            Some(e) => match self.string(&e.item, "run.wait") {
+                Some(text) => WaitStrategy::parse(text).or_else(|| {
+                    let message = format!("unknown wait strategy '{text}'; expected 'blocking' or 'yield'");
+                    self.error(e.item.origin, "run.wait", message);
+                    None
+                }),
+                None => None,
+            },
+        };
+        let cpus = match table.get("cpus") {
+            None => Some(Vec::new()),
+            Some(e) => self.cpu_list(&e.item),
+        };
+        let on_non_finite = match self.word(table, "run.on_non_finite", "on_non_finite", &["stop", "continue"]) {
+            Some(Some("continue")) => Some(NonFinitePolicy::Continue),
+            Some(_) => Some(NonFinitePolicy::Stop),
+            None => None,
+        };
+        let overrun = match self.word(table, "run.overrun", "overrun", &["warn", "abort"]) {
+            Some(Some("abort")) => Some(Overrun::Abort),
+            Some(_) => Some(Overrun::Warn),
+            None => None,
+        };
+        let pacing = match table.get("realtime_factor") {
+            None => Some(None),
+            Some(e) => match self.number(&e.item, "run.realtime_factor") {
+                Some(f) if f.is_finite() && f > 0.0 => overrun.map(|overrun| Some(Pacing { factor: f, overrun })),
+                Some(f) => {
+                    self.error(e.item.origin, "run.realtime_factor", format!("must be > 0, got {f}"));
+                    None
+                }
+                None => None,
+            },
+        };
         let ((start, _), (stop, stop_at), (step, step_at)) = (start?, stop?, step?);
         let mut valid = true;
         if !(step.is_finite() && step > 0.0) {
@@ -352,7 +421,45 @@ impl<'a> Context<'a> {
             step_timeout: step_timeout?,
             startup_timeout: startup_timeout?,
             hosting: hosting?,
+            wait: wait?,
+            cpus: cpus?,
+            on_non_finite: on_non_finite?,
+            pacing: pacing?,
         })
+    }
+
+    /// An optional word among `choices`: `Some(None)` when absent, `None` when wrong.
+    fn word<'t>(&mut self, table: &'t Table, key: &str, name: &str, choices: &[&str]) -> Option<Option<&'t str>> {
+        let Some(e) = table.get(name) else { return Some(None) };
+        let text = self.string(&e.item, key)?;
+        if choices.contains(&text) {
+            Some(Some(text))
+        } else {
+            let message = format!("'{text}' is not one of: {}", choices.join(", "));
+            self.error(e.item.origin, key, message);
+            None
+        }
+    }
+
+    /// `cpus = [0, 1]`: indices of CPUs this machine has.
+    fn cpu_list(&mut self, item: &Item) -> Option<Vec<usize>> {
+        let available = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let wrong = |cx: &mut Self, origin| {
+            let message = format!("must be a list of CPU numbers from 0 to {}", available - 1);
+            cx.error(origin, "run.cpus", message);
+            None
+        };
+        let Node::Array(items) = &item.node else {
+            return wrong(self, item.origin);
+        };
+        let mut cpus = Vec::new();
+        for i in items {
+            match i.node {
+                Node::Int(n) if n >= 0 && (n as usize) < available.max(64) => cpus.push(n as usize),
+                _ => return wrong(self, i.origin),
+            }
+        }
+        Some(cpus)
     }
 
     fn finish_plan(&mut self, components: &[components::Resolved]) -> Option<Plan> {

@@ -31,6 +31,9 @@ pub struct ComponentArgs {
     /// Seconds without a command after which the component gives up [s].
     #[arg(long)]
     pub idle_timeout: f64,
+    /// How to wait for commands: blocking or yield.
+    #[arg(long, default_value = "blocking")]
+    pub wait: String,
 }
 
 /// Exit codes of a component process.
@@ -72,7 +75,10 @@ pub fn run(args: &ComponentArgs) -> i32 {
         Ok(p) => p,
         Err(e) => return fail(e.to_string()),
     };
-    let link = match ComponentLink::open(&prefix, &args.instance, args.index) {
+    let Some(strategy) = transport::WaitStrategy::parse(&args.wait) else {
+        return fail(format!("unknown wait strategy '{}'", args.wait));
+    };
+    let link = match ComponentLink::open(&prefix, &args.instance, args.index, strategy) {
         Ok(link) => link,
         Err(e) => return fail(e.to_string()),
     };

@@ -14,6 +14,7 @@ pub struct InProcess {
     answers: Vec<Vec<f64>>,
     /// …or why that command failed.
     failures: Vec<Option<String>>,
+    latencies: Vec<Vec<std::time::Duration>>,
 }
 
 impl InProcess {
@@ -39,6 +40,7 @@ impl InProcess {
                 .map(|c| vec![0.0; c.description.outputs().count()])
                 .collect(),
             failures: vec![None; scenario.components.len()],
+            latencies: vec![Vec::new(); scenario.components.len()],
             components,
         })
     }
@@ -54,6 +56,7 @@ impl Backend for InProcess {
         step_size: f64,
         inputs: &[f64],
     ) -> Result<(), Fault> {
+        let started = std::time::Instant::now();
         let component = &mut self.components[c];
         let outputs = &mut self.answers[c];
         // A panicking component must not take the orchestrator down: it is a failure of
@@ -68,6 +71,9 @@ impl Backend for InProcess {
             Ok(Err(e)) => Some(e.message),
             Err(panic) => Some(format!("panicked: {}", panic_text(&panic))),
         };
+        if op == Op::Step {
+            self.latencies[c].push(started.elapsed());
+        }
         Ok(())
     }
 
@@ -88,6 +94,10 @@ impl Backend for InProcess {
         } else {
             Err(faults)
         }
+    }
+
+    fn take_latencies(&mut self) -> Vec<Vec<std::time::Duration>> {
+        std::mem::take(&mut self.latencies)
     }
 
     fn shutdown(&mut self) -> Vec<Fault> {

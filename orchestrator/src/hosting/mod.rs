@@ -32,6 +32,9 @@ pub trait Backend {
     fn pids(&self) -> Vec<Option<u32>> {
         Vec::new()
     }
+
+    /// Per component, the time each `Step` took from command to answer.
+    fn take_latencies(&mut self) -> Vec<Vec<std::time::Duration>>;
 }
 
 /// What went wrong with one component.
@@ -52,6 +55,8 @@ pub enum FaultKind {
     TimedOut,
     /// The transport failed or the component broke the protocol.
     Transport,
+    /// The run missed a real-time deadline (with `overrun = "abort"`).
+    Deadline,
 }
 
 impl std::fmt::Display for Fault {
@@ -61,6 +66,7 @@ impl std::fmt::Display for Fault {
             FaultKind::Died => "died",
             FaultKind::TimedOut => "timed out",
             FaultKind::Transport => "lost its connection",
+            FaultKind::Deadline => "missed a deadline",
         };
         write!(f, "component '{}' {what}: {}", self.component, self.detail)
     }

@@ -41,6 +41,8 @@ struct ComponentProcess {
     awaiting: Option<u64>,
     /// What the awaited command was, for messages.
     awaiting_op: Op,
+    sent_at: Instant,
+    latencies: Vec<Duration>,
 }
 
 pub struct Processes {
@@ -65,7 +67,7 @@ impl Processes {
             .iter()
             .map(|c| c.name.as_str())
             .collect();
-        let link = MasterLink::create(launch.prefix, &names).map_err(|e| {
+        let link = MasterLink::create(launch.prefix, &names, scenario.run.wait).map_err(|e| {
             vec![Fault {
                 component: "orchestrator".into(),
                 kind: FaultKind::Transport,
@@ -77,6 +79,13 @@ impl Processes {
             processes: Vec::new(),
             step_timeout: scenario.run.step_timeout,
         };
+        let cpus = cpu_set(&scenario.run.cpus).map_err(|e| {
+            vec![Fault {
+                component: "orchestrator".into(),
+                kind: FaultKind::Transport,
+                detail: format!("cannot pin to CPUs {:?}: {e}", scenario.run.cpus),
+            }]
+        })?;
         let idle_timeout = scenario.run.startup_timeout
             + scenario.run.step_timeout * (scenario.plan.discrete_levels.len() as u32 + 2)
             + Duration::from_secs(5);
@@ -110,6 +119,7 @@ impl Processes {
                 .arg(&params_path)
                 .args(["--master-pid", &master.to_string()])
                 .args(["--idle-timeout", &idle_timeout.as_secs_f64().to_string()])
+                .args(["--wait", scenario.run.wait.as_str()])
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
                 .stderr(stderr);
@@ -118,6 +128,9 @@ impl Processes {
             unsafe {
                 command.pre_exec(move || {
                     let _ = nix::unistd::setpgid(Pid::from_raw(0), Pid::from_raw(0));
+                    if let Some(set) = &cpus {
+                        nix::sched::sched_setaffinity(Pid::from_raw(0), set).map_err(std::io::Error::from)?;
+                    }
                     nix::sys::prctl::set_pdeathsig(Signal::SIGKILL)
                         .map_err(std::io::Error::from)?;
                     if nix::unistd::getppid().as_raw() as u32 != master {
@@ -141,6 +154,8 @@ impl Processes {
                 fingerprint: spec.description.fingerprint(),
                 awaiting: Some(0),
                 awaiting_op: Op::Initialize,
+                sent_at: Instant::now(),
+                latencies: Vec::with_capacity(scenario.run.steps as usize + 1),
             });
         }
         backend.await_ready(scenario.run.startup_timeout)?;
@@ -165,7 +180,7 @@ impl Processes {
         let deadline = Instant::now() + timeout;
         let mut faults = Vec::new();
         let mut waiting: Vec<usize> = group.to_vec();
-        let mut quiet_wait = false;
+        let mut last_health_check = Instant::now();
         loop {
             let mut i = 0;
             while i < waiting.len() {
@@ -184,8 +199,9 @@ impl Processes {
             if waiting.is_empty() {
                 break;
             }
-            // Only after a wait that saw no event: look at the processes' health.
-            if quiet_wait {
+            // Only after a while without all answers: look at the processes' health.
+            if last_health_check.elapsed() >= POLL {
+                last_health_check = Instant::now();
                 waiting.retain(|&c| match self.check_alive(c) {
                     Ok(()) => true,
                     Err(fault) => {
@@ -204,7 +220,6 @@ impl Processes {
                 }
                 break;
             }
-            let before = Instant::now();
             if let Err(e) = self.link.wait(POLL.min(deadline - now)) {
                 for &c in &waiting {
                     faults.push(Fault {
@@ -215,7 +230,6 @@ impl Processes {
                 }
                 break;
             }
-            quiet_wait = before.elapsed() >= POLL.min(deadline - now);
         }
         faults.sort_by(|a, b| a.component.cmp(&b.component));
         if faults.is_empty() {
@@ -253,6 +267,9 @@ impl Processes {
             return Err(fault(FaultKind::Transport, detail));
         }
         process.awaiting = None;
+        if process.awaiting_op == Op::Step {
+            process.latencies.push(process.sent_at.elapsed());
+        }
         match report.status {
             status if status == expected => Ok(true),
             Status::Error => Err(fault(FaultKind::Failed, report.message)),
@@ -339,6 +356,7 @@ impl Backend for Processes {
         let process = &mut self.processes[c];
         process.awaiting = Some(sequence);
         process.awaiting_op = op;
+        process.sent_at = Instant::now();
         Ok(())
     }
 
@@ -381,6 +399,10 @@ impl Backend for Processes {
         faults
     }
 
+    fn take_latencies(&mut self) -> Vec<Vec<Duration>> {
+        self.processes.iter_mut().map(|p| std::mem::take(&mut p.latencies)).collect()
+    }
+
     fn pids(&self) -> Vec<Option<u32>> {
         self.processes.iter().map(|p| Some(p.child.id())).collect()
     }
@@ -415,6 +437,26 @@ fn stderr_tail(path: &Path) -> String {
     }
     let tail = &lines[lines.len().saturating_sub(3)..];
     format!("; its stderr ends: {}", tail.join(" | "))
+}
+
+/// The CPU set for `cpus` (none when empty).
+pub fn cpu_set(cpus: &[usize]) -> nix::Result<Option<nix::sched::CpuSet>> {
+    if cpus.is_empty() {
+        return Ok(None);
+    }
+    let mut set = nix::sched::CpuSet::new();
+    for &cpu in cpus {
+        set.set(cpu)?;
+    }
+    Ok(Some(set))
+}
+
+/// Pins the calling thread (and the threads it starts later) to `cpus`.
+pub fn pin_current_thread(cpus: &[usize]) -> nix::Result<()> {
+    match cpu_set(cpus)? {
+        Some(set) => nix::sched::sched_setaffinity(Pid::from_raw(0), &set),
+        None => Ok(()),
+    }
 }
 
 /// Whether a process is stopped (SIGSTOP): field 3 of `/proc/<pid>/stat` is `T`.

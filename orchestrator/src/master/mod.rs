@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 
 use cosim::transport::samples::Op;
 
-use crate::config::{InputSource, Scenario};
-use crate::hosting::{Backend, Fault};
+use crate::config::{InputSource, NonFinitePolicy, Overrun, Pacing, Scenario};
+use crate::hosting::{Backend, Fault, FaultKind};
 
 /// Sees the signals of every step, in order.
 pub trait StepObserver {
@@ -63,6 +63,31 @@ pub struct Outcome {
     pub step_latencies: Vec<Duration>,
     pub wall_time: Duration,
     pub stop: Option<Stop>,
+    /// Outputs that were NaN or infinite (under `on_non_finite = "continue"`).
+    pub non_finite: Vec<NonFinite>,
+    /// Real-time pacing figures, if the run was paced.
+    pub pacing: Option<PacingRecord>,
+    /// Per component, the time each step took from command to answer (set by the host).
+    pub component_latencies: Vec<Vec<Duration>>,
+}
+
+/// The first time an output was not finite, and how often it was.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NonFinite {
+    pub signal: String,
+    pub first_step: Option<u64>,
+    pub first_time: f64,
+    pub first_value: String,
+    pub count: u64,
+}
+
+/// How a paced run kept to the wall clock.
+#[derive(Debug, Clone, Default)]
+pub struct PacingRecord {
+    /// How late each step started against its wall-clock time.
+    pub start_lateness: Vec<Duration>,
+    /// Each step that finished after its deadline (the next step's wall-clock time): by how much.
+    pub misses: Vec<(u64, Duration)>,
 }
 
 /// Runs the scenario to its end, or to the first failure or interruption.
@@ -79,6 +104,9 @@ pub fn run(
         step_latencies: Vec::with_capacity(scenario.run.steps as usize),
         wall_time: Duration::ZERO,
         stop: None,
+        non_finite: Vec::new(),
+        pacing: scenario.run.pacing.map(|_| PacingRecord::default()),
+        component_latencies: Vec::new(),
     };
     let t0 = scenario.run.start_time;
     let all: Vec<usize> = (0..scenario.components.len()).collect();
@@ -89,11 +117,21 @@ pub fn run(
             faults,
         });
         outcome.wall_time = started.elapsed();
+        outcome.non_finite = master.non_finite;
         return outcome;
     }
     let h = scenario.run.step_size;
+    let clock_start = Instant::now();
+    let wall_time_of = |k: u64, pacing: &Pacing| {
+        clock_start + Duration::from_secs_f64((scenario.run.time(k) - t0) / pacing.factor)
+    };
     for k in 0..=scenario.run.steps {
         let t = scenario.run.time(k);
+        if let (Some(pacing), Some(record)) = (&scenario.run.pacing, &mut outcome.pacing) {
+            let due = wall_time_of(k, pacing);
+            wait_until(due);
+            record.start_lateness.push(Instant::now().saturating_duration_since(due));
+        }
         let fail = |faults| {
             Some(Stop::Failed {
                 step: Some(k),
@@ -124,13 +162,46 @@ pub fn run(
         }
         exchange += stage_start.elapsed();
         outcome.step_latencies.push(exchange);
+        if let (Some(pacing), Some(record)) = (&scenario.run.pacing, &mut outcome.pacing) {
+            let deadline = wall_time_of(k + 1, pacing);
+            let now = Instant::now();
+            if now > deadline {
+                let late = now - deadline;
+                record.misses.push((k, late));
+                if pacing.overrun == Overrun::Abort {
+                    outcome.stop = fail(vec![Fault {
+                        component: "orchestrator".into(),
+                        kind: FaultKind::Deadline,
+                        detail: format!(
+                            "step {k} ended {:.1} us after its real-time deadline (overrun = \"abort\")",
+                            late.as_secs_f64() * 1e6
+                        ),
+                    }]);
+                    break;
+                }
+            }
+        }
         if interrupted() {
             outcome.stop = Some(Stop::Interrupted { step: k, time: t });
             break;
         }
     }
     outcome.wall_time = started.elapsed();
+    outcome.non_finite = master.non_finite;
     outcome
+}
+
+/// Sleeps most of the way to `due`, then yields to it: `sleep` alone overshoots by tens of
+/// microseconds on this kind of machine.
+fn wait_until(due: Instant) {
+    const SPIN: Duration = Duration::from_micros(200);
+    let now = Instant::now();
+    if due > now + SPIN {
+        std::thread::sleep(due - now - SPIN);
+    }
+    while Instant::now() < due {
+        std::thread::yield_now();
+    }
 }
 
 /// The outputs of component `probe` at `t_0` after a zero-length step: for a plant whose
@@ -158,6 +229,7 @@ struct Master<'a> {
     scenario: &'a Scenario,
     outputs: Vec<Vec<f64>>,
     inputs: Vec<Vec<f64>>,
+    non_finite: Vec<NonFinite>,
 }
 
 impl<'a> Master<'a> {
@@ -174,6 +246,45 @@ impl<'a> Master<'a> {
                 .iter()
                 .map(|c| c.input_starts.clone())
                 .collect(),
+            non_finite: Vec::new(),
+        }
+    }
+
+    /// Checks the outputs a group just produced: a NaN or infinity stops the run naming
+    /// the signal, or is recorded and let through, as the config says.
+    fn check_finite(&mut self, group: &[usize], step: Option<u64>, time: f64) -> Result<(), Vec<Fault>> {
+        let mut faults = Vec::new();
+        for &c in group {
+            for (i, &x) in self.outputs[c].iter().enumerate() {
+                if x.is_finite() {
+                    continue;
+                }
+                let spec = &self.scenario.components[c];
+                let name = spec.description.outputs().nth(i).map_or("?", |v| v.name);
+                let signal = format!("{}.{name}", spec.name);
+                match self.non_finite.iter_mut().find(|e| e.signal == signal) {
+                    Some(event) => event.count += 1,
+                    None => self.non_finite.push(NonFinite {
+                        signal: signal.clone(),
+                        first_step: step,
+                        first_time: time,
+                        first_value: x.to_string(),
+                        count: 1,
+                    }),
+                }
+                if self.scenario.run.on_non_finite == NonFinitePolicy::Stop {
+                    faults.push(Fault {
+                        component: spec.name.clone(),
+                        kind: FaultKind::Failed,
+                        detail: format!("output {signal} is {x}"),
+                    });
+                }
+            }
+        }
+        if faults.is_empty() {
+            Ok(())
+        } else {
+            Err(faults)
         }
     }
 
@@ -192,7 +303,8 @@ impl<'a> Master<'a> {
                 )
                 .map_err(|f| vec![f])?;
         }
-        backend.finish(all, &mut self.outputs)
+        backend.finish(all, &mut self.outputs)?;
+        self.check_finite(all, None, t0)
     }
 
     /// Steps a group of independent components: all start, then all answer.
@@ -216,6 +328,17 @@ impl<'a> Master<'a> {
                 .start(c, Op::Step, k, t, h, inputs)
                 .map_err(|f| vec![f])?;
         }
-        backend.finish(group, &mut self.outputs)
+        backend.finish(group, &mut self.outputs)?;
+        // Outputs of the continuous stage belong to the next instant.
+        let (step, time) = if h > 0.0 && group.iter().any(|&c| self.is_continuous(c)) {
+            (k + 1, self.scenario.run.time(k + 1))
+        } else {
+            (k, t)
+        };
+        self.check_finite(group, Some(step), time)
+    }
+
+    fn is_continuous(&self, c: usize) -> bool {
+        self.scenario.components[c].description.timing == cosim::StepTiming::Continuous
     }
 }

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::latency::Percentiles;
+use super::latency::{Histogram, Percentiles};
+use crate::master::NonFinite;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct ComponentSummary {
@@ -14,8 +15,26 @@ pub struct ComponentSummary {
     pub role: &'static str,
     /// Process id under process hosting.
     pub pid: Option<u32>,
+    /// Time from each step command to this component's answer (in-process: the call).
+    pub step_latency: Percentiles,
+    pub step_latency_histogram: Histogram,
     /// Design results and other calculated parameters, SI.
     pub calculated_parameters: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RealtimeSummary {
+    /// Simulated seconds per wall-clock second the run was paced to.
+    pub factor: f64,
+    pub overrun: &'static str,
+    /// Steps that ended after their wall-clock deadline.
+    pub deadline_misses: usize,
+    pub worst_miss_us: f64,
+    /// `(step, by how much [µs])` of the first misses.
+    pub first_misses: Vec<(u64, f64)>,
+    /// How late steps started against their wall-clock time.
+    pub start_jitter: Percentiles,
+    pub start_jitter_histogram: Histogram,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -39,6 +58,15 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// Exchange time of each step, all components together.
     pub step_latency: Percentiles,
+    pub step_latency_histogram: Histogram,
+    /// `blocking` or `yield`.
+    pub wait: &'static str,
+    /// CPUs the run was pinned to (empty: not pinned).
+    pub cpus: Vec<usize>,
+    /// Outputs that were NaN or infinite.
+    pub non_finite: Vec<NonFinite>,
+    /// Real-time pacing, if the run was paced.
+    pub realtime: Option<RealtimeSummary>,
     pub components: Vec<ComponentSummary>,
     pub log_file: String,
 }
@@ -68,6 +96,18 @@ impl Summary {
             l.max_us,
             self.hosting
         );
+        if let Some(r) = &self.realtime {
+            out.push_str(&format!(
+                "realtime   x{} ({}): {} deadline misses (worst {:.1} us), start jitter p99 {:.1} us\n",
+                r.factor, r.overrun, r.deadline_misses, r.worst_miss_us, r.start_jitter.p99_us
+            ));
+        }
+        for e in &self.non_finite {
+            out.push_str(&format!(
+                "non-finite {} = {} first at t = {} s, {} times\n",
+                e.signal, e.first_value, e.first_time, e.count
+            ));
+        }
         for c in &self.components {
             if !c.calculated_parameters.is_empty() {
                 let values: Vec<String> = c

@@ -1,0 +1,596 @@
+//! HW5's smart cruise control: an upper level that turns set speed and clearance into a
+//! desired acceleration, and a lower level that tracks it with a throttle PI or a brake
+//! PI (one at a time, with hysteresis between them).
+//!
+//! Both levels are sampled at `t_k` with the plant's outputs at `t_k`; they are one
+//! component (see [`KIND`]) but separate types, tested apart.
+
+use cosim::{
+    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Value,
+    Variable, VariableType,
+};
+use plant::longitudinal::{BRAKE_PRESSURE_MAX, THROTTLE_MAX};
+
+/// Distance-mode gain on the clearance error [1/s² = (m/s²)/m]. A constant because the
+/// bench's unit list has no 1/s² for a parameter to declare.
+pub const CLEARANCE_GAIN: f64 = 0.2;
+
+pub const KIND: Kind = Kind {
+    name: "smart_cruise_control",
+    describe,
+    instantiate: || Box::<SmartCruiseControl>::default(),
+};
+
+/// Input positions, in description order.
+const IN_V_SET: usize = 0;
+const IN_V: usize = 1;
+const IN_A_X: usize = 2;
+const IN_S: usize = 3;
+const IN_S_P: usize = 4;
+const IN_V_P: usize = 5;
+
+fn describe() -> ModelDescription {
+    let variables = vec![
+        Variable::parameter(
+            "preceding_vehicle",
+            "1",
+            "whether a vehicle ahead is followed (then s, s_p and v_p must be connected)",
+        )
+        .with_type(VariableType::Boolean)
+        .with_start(Value::Boolean(false)),
+        Variable::parameter(
+            "speed_gain",
+            "1/s",
+            "speed mode: a_des = speed_gain·(v_set − v)",
+        ),
+        Variable::parameter(
+            "standstill_distance",
+            "m",
+            "desired clearance at standstill c_0",
+        ),
+        Variable::parameter(
+            "time_gap",
+            "s",
+            "desired clearance c_des = c_0 + time_gap·v",
+        ),
+        Variable::parameter(
+            "relative_speed_gain",
+            "1/s",
+            "distance mode: a_des = 0.2 1/s²·(c − c_des) + relative_speed_gain·(v_p − v)",
+        ),
+        Variable::parameter(
+            "a_des_min",
+            "m/s^2",
+            "lower limit of the desired acceleration",
+        ),
+        Variable::parameter(
+            "a_des_max",
+            "m/s^2",
+            "upper limit of the desired acceleration",
+        ),
+        Variable::parameter(
+            "brake_mode_on",
+            "m/s^2",
+            "to brake mode when a_des is below this",
+        ),
+        Variable::parameter(
+            "brake_mode_off",
+            "m/s^2",
+            "back to throttle mode when a_des is at or above this",
+        ),
+        Variable::parameter(
+            "K_P_throttle",
+            "%/(m/s^2)",
+            "throttle PI: θ = −K_P·(a_x − a_des) − K_I·∫(a_x − a_des)",
+        ),
+        Variable::parameter("K_I_throttle", "%/(m/s)", "throttle PI integral gain"),
+        Variable::parameter(
+            "K_P_brake",
+            "Pa/(m/s^2)",
+            "brake PI: P_b = K_P·(a_x − a_des) + K_I·∫(a_x − a_des)",
+        ),
+        Variable::parameter("K_I_brake", "Pa/(m/s)", "brake PI integral gain"),
+        Variable::parameter(
+            "throttle_max",
+            "%",
+            "throttle range [0, throttle_max]: output and integrator limit",
+        )
+        .default(THROTTLE_MAX),
+        Variable::parameter(
+            "brake_pressure_max",
+            "Pa",
+            "brake range [0, brake_pressure_max]: output and integrator limit",
+        )
+        .default(BRAKE_PRESSURE_MAX),
+        Variable::input("v_set", "m/s", "set speed"),
+        Variable::input("v", "m/s", "speed of the subject vehicle"),
+        Variable::input(
+            "a_x",
+            "m/s^2",
+            "longitudinal acceleration of the subject vehicle",
+        ),
+        Variable::input("s", "m", "position of the subject vehicle").default(f64::NAN),
+        Variable::input("s_p", "m", "position of the preceding vehicle").default(f64::NAN),
+        Variable::input("v_p", "m/s", "speed of the preceding vehicle").default(f64::NAN),
+        Variable::output("throttle", "%", "throttle command"),
+        Variable::output("P_b", "Pa", "brake pressure command"),
+        Variable::output("a_des", "m/s^2", "desired acceleration (limited)"),
+        Variable::output("mode", "1", "upper level: 0 speed mode, 1 distance mode"),
+        Variable::output(
+            "actuator",
+            "1",
+            "lower level: 0 throttle mode, 1 brake mode",
+        ),
+        Variable::output(
+            "clearance",
+            "m",
+            "c = s_p − s (0 without a preceding vehicle: outputs stay finite)",
+        ),
+        Variable::output("clearance_des", "m", "desired clearance c_0 + time_gap·v"),
+        Variable::output("a_des_speed", "m/s^2", "speed-mode demand before limiting"),
+        Variable::output(
+            "a_des_distance",
+            "m/s^2",
+            "distance-mode demand before limiting (0 without a preceding vehicle)",
+        ),
+        Variable::output("throttle_integral", "%", "integral part of the throttle PI"),
+        Variable::output("brake_integral", "Pa", "integral part of the brake PI"),
+    ];
+    ModelDescription {
+        kind: "smart_cruise_control",
+        role: Role::Controller,
+        timing: StepTiming::Discrete,
+        summary:
+            "smart cruise control (HW5): speed/distance upper level, throttle/brake PI lower level",
+        variables,
+    }
+}
+
+/// Which demand the upper level passes on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpacingMode {
+    Speed,
+    Distance,
+}
+
+/// What the upper level decides at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Demand {
+    pub a_des: f64,
+    pub mode: SpacingMode,
+    pub a_speed: f64,
+    /// 0 without a preceding vehicle, like the clearance (the bench refuses non-finite
+    /// outputs, so there is no NaN for "none").
+    pub a_distance: f64,
+    pub clearance: f64,
+    pub clearance_des: f64,
+}
+
+/// The preceding vehicle as the subject's sensors see it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lead {
+    /// Clearance `s_p − s` [m].
+    pub clearance: f64,
+    pub speed: f64,
+}
+
+/// Set speed and clearance → desired acceleration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpperLevel {
+    pub speed_gain: f64,
+    pub standstill_distance: f64,
+    pub time_gap: f64,
+    pub clearance_gain: f64,
+    pub relative_speed_gain: f64,
+    pub a_min: f64,
+    pub a_max: f64,
+}
+
+impl UpperLevel {
+    fn from_parameters(p: &Parameters) -> Result<Self, ComponentError> {
+        let upper = UpperLevel {
+            speed_gain: p.positive("speed_gain")?,
+            standstill_distance: p.positive("standstill_distance")?,
+            time_gap: p.positive("time_gap")?,
+            clearance_gain: CLEARANCE_GAIN,
+            relative_speed_gain: p.positive("relative_speed_gain")?,
+            a_min: p.finite("a_des_min")?,
+            a_max: p.finite("a_des_max")?,
+        };
+        if !(upper.a_min < 0.0 && upper.a_max > 0.0) {
+            return Err(ComponentError::new(format!(
+                "the desired acceleration range [{}, {}] m/s^2 must contain 0 inside",
+                upper.a_min, upper.a_max
+            )));
+        }
+        Ok(upper)
+    }
+
+    /// Speed mode alone, or the smaller of speed and distance mode with a lead; limited.
+    pub fn demand(&self, v_set: f64, v: f64, lead: Option<Lead>) -> Demand {
+        let a_speed = self.speed_gain * (v_set - v);
+        let clearance_des = self.standstill_distance + self.time_gap * v;
+        let (mode, unlimited, a_distance, clearance) = match lead {
+            None => (SpacingMode::Speed, a_speed, 0.0, 0.0),
+            Some(lead) => {
+                let a_distance = self.clearance_gain * (lead.clearance - clearance_des)
+                    + self.relative_speed_gain * (lead.speed - v);
+                if a_distance < a_speed {
+                    (
+                        SpacingMode::Distance,
+                        a_distance,
+                        a_distance,
+                        lead.clearance,
+                    )
+                } else {
+                    (SpacingMode::Speed, a_speed, a_distance, lead.clearance)
+                }
+            }
+        };
+        Demand {
+            a_des: unlimited.clamp(self.a_min, self.a_max),
+            mode,
+            a_speed,
+            a_distance,
+            clearance,
+            clearance_des,
+        }
+    }
+}
+
+/// Which actuator the lower level drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Actuator {
+    #[default]
+    Throttle,
+    Brake,
+}
+
+/// The lower level's commands at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    pub throttle: f64,
+    pub brake_pressure: f64,
+}
+
+/// A PI whose integral part lives in actuator units, limited to `[0, max]` (anti-windup).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pi {
+    pub k_p: f64,
+    pub k_i: f64,
+    pub max: f64,
+    /// `k_i·∫ error dt`, forward Euler.
+    pub integral: f64,
+}
+
+impl Pi {
+    /// The output for `error` with the integral so far, then the integral advanced over
+    /// `h` (forward Euler: the output at `t_k` uses the integral up to `t_k`).
+    pub fn step(&mut self, error: f64, h: f64) -> f64 {
+        let output = (self.k_p * error + self.integral).clamp(0.0, self.max);
+        self.integral = (self.integral + self.k_i * error * h).clamp(0.0, self.max);
+        output
+    }
+
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+    }
+}
+
+/// Desired acceleration → throttle or brake pressure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowerLevel {
+    /// Error sign folded in: the throttle PI runs on `a_des − a_x`, the brake PI on
+    /// `a_x − a_des`, so both gains are positive.
+    pub throttle: Pi,
+    pub brake: Pi,
+    pub brake_on: f64,
+    pub brake_off: f64,
+    pub actuator: Actuator,
+}
+
+impl LowerLevel {
+    fn from_parameters(p: &Parameters) -> Result<Self, ComponentError> {
+        let pi = |k_p: &str, k_i: &str, max: &str| -> Result<Pi, ComponentError> {
+            Ok(Pi {
+                k_p: p.positive(k_p)?,
+                k_i: p.positive(k_i)?,
+                max: p.positive(max)?,
+                integral: 0.0,
+            })
+        };
+        let (brake_on, brake_off) = (p.finite("brake_mode_on")?, p.finite("brake_mode_off")?);
+        if brake_on >= brake_off {
+            return Err(ComponentError::new(format!(
+                "brake_mode_on ({brake_on} m/s^2) must be below brake_mode_off ({brake_off} m/s^2), or the modes chatter"
+            )));
+        }
+        Ok(LowerLevel {
+            throttle: pi("K_P_throttle", "K_I_throttle", "throttle_max")?,
+            brake: pi("K_P_brake", "K_I_brake", "brake_pressure_max")?,
+            brake_on,
+            brake_off,
+            actuator: Actuator::Throttle,
+        })
+    }
+
+    /// Switches mode on `a_des` (hysteresis), then runs the active PI; the other
+    /// actuator is 0 and its integrator held at 0.
+    pub fn step(&mut self, a_des: f64, a_x: f64, h: f64) -> Command {
+        self.actuator = match self.actuator {
+            Actuator::Throttle if a_des < self.brake_on => Actuator::Brake,
+            Actuator::Brake if a_des >= self.brake_off => Actuator::Throttle,
+            same => same,
+        };
+        let error = a_x - a_des;
+        match self.actuator {
+            Actuator::Throttle => {
+                self.brake.reset();
+                Command {
+                    throttle: self.throttle.step(-error, h),
+                    brake_pressure: 0.0,
+                }
+            }
+            Actuator::Brake => {
+                self.throttle.reset();
+                Command {
+                    throttle: 0.0,
+                    brake_pressure: self.brake.step(error, h),
+                }
+            }
+        }
+    }
+}
+
+#[derive(Default)]
+pub struct SmartCruiseControl {
+    levels: Option<(UpperLevel, LowerLevel)>,
+    with_lead: bool,
+}
+
+fn finite_input(name: &str, x: f64) -> Result<f64, ComponentError> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(ComponentError::new(format!(
+            "input '{name}' is {x}; is it connected?"
+        )))
+    }
+}
+
+impl Component for SmartCruiseControl {
+    fn set_parameters(&mut self, p: &Parameters) -> Result<(), ComponentError> {
+        self.with_lead = p.boolean("preceding_vehicle")?;
+        self.levels = Some((
+            UpperLevel::from_parameters(p)?,
+            LowerLevel::from_parameters(p)?,
+        ));
+        Ok(())
+    }
+
+    fn initialize(
+        &mut self,
+        _t0: f64,
+        _inputs: &[f64],
+        _outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        _t: f64,
+        h: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        let with_lead = self.with_lead;
+        let (upper, lower) = self
+            .levels
+            .as_mut()
+            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let v_set = finite_input("v_set", inputs[IN_V_SET])?;
+        let v = finite_input("v", inputs[IN_V])?;
+        let a_x = finite_input("a_x", inputs[IN_A_X])?;
+        let lead = if with_lead {
+            let s = finite_input("s", inputs[IN_S])?;
+            Some(Lead {
+                clearance: finite_input("s_p", inputs[IN_S_P])? - s,
+                speed: finite_input("v_p", inputs[IN_V_P])?,
+            })
+        } else {
+            if let Some(i) = [IN_S_P, IN_V_P].into_iter().find(|&i| !inputs[i].is_nan()) {
+                return Err(ComponentError::new(format!(
+                    "input '{}' has a value but preceding_vehicle is false",
+                    ["s_p", "v_p"][i - IN_S_P]
+                )));
+            }
+            None
+        };
+        let demand = upper.demand(v_set, v, lead);
+        let command = lower.step(demand.a_des, a_x, h);
+        outputs.copy_from_slice(&[
+            command.throttle,
+            command.brake_pressure,
+            demand.a_des,
+            match demand.mode {
+                SpacingMode::Speed => 0.0,
+                SpacingMode::Distance => 1.0,
+            },
+            match lower.actuator {
+                Actuator::Throttle => 0.0,
+                Actuator::Brake => 1.0,
+            },
+            demand.clearance,
+            demand.clearance_des,
+            demand.a_speed,
+            demand.a_distance,
+            lower.throttle.integral,
+            lower.brake.integral,
+        ]);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The HW5 numbers (SCENARIOS.md), in SI.
+    fn hw5(preceding: bool) -> Parameters {
+        let mut p = Parameters::new();
+        for v in describe().variables {
+            if let Some(start) = v.start {
+                p.set(v.name, start);
+            }
+        }
+        for (name, x) in [
+            ("speed_gain", 0.4),
+            ("standstill_distance", 5.0),
+            ("time_gap", 1.4),
+            ("relative_speed_gain", 0.6),
+            ("a_des_min", -3.0),
+            ("a_des_max", 1.5),
+            ("brake_mode_on", -0.5),
+            ("brake_mode_off", 0.0),
+            ("K_P_throttle", 20.0),
+            ("K_I_throttle", 200.0),
+            ("K_P_brake", 0.5e6),
+            ("K_I_brake", 3e6),
+        ] {
+            p.set(name, Value::Real(x));
+        }
+        p.set("preceding_vehicle", Value::Boolean(preceding));
+        p
+    }
+
+    fn levels() -> (UpperLevel, LowerLevel) {
+        let p = hw5(true);
+        (
+            UpperLevel::from_parameters(&p).unwrap(),
+            LowerLevel::from_parameters(&p).unwrap(),
+        )
+    }
+
+    #[test]
+    fn upper_level_takes_the_smaller_demand_and_limits_it() {
+        let (upper, _) = levels();
+        // Speed mode: 0.4·(25 − 20) = 2 → limited to 1.5.
+        let d = upper.demand(25.0, 20.0, None);
+        assert_eq!((d.mode, d.a_des), (SpacingMode::Speed, 1.5));
+        assert_eq!((d.clearance, d.a_distance), (0.0, 0.0));
+        let d = upper.demand(20.0, 21.0, None);
+        assert!((d.a_des + 0.4).abs() < 1e-12);
+        // Distance: c_des = 5 + 1.4·20 = 33; 0.2·(40 − 33) + 0.6·(22 − 20) = 2.6 vs 0.4.
+        let lead = Lead {
+            clearance: 40.0,
+            speed: 22.0,
+        };
+        let d = upper.demand(21.0, 20.0, Some(lead));
+        assert_eq!(d.mode, SpacingMode::Speed);
+        assert!((d.a_des - 0.4).abs() < 1e-12 && (d.a_distance - 2.6).abs() < 1e-12);
+        assert!((d.clearance_des - 33.0).abs() < 1e-12);
+        // A slower lead, closer: 0.2·(20 − 33) + 0.6·(15 − 20) = −5.6 → limited to −3.
+        let lead = Lead {
+            clearance: 20.0,
+            speed: 15.0,
+        };
+        let d = upper.demand(30.0, 20.0, Some(lead));
+        assert_eq!((d.mode, d.a_des), (SpacingMode::Distance, -3.0));
+        assert_eq!(d.clearance, 20.0);
+    }
+
+    #[test]
+    fn pi_follows_the_seed_signs_and_winds_up_no_further_than_its_range() {
+        let (_, mut lower) = levels();
+        let h = 1e-3;
+        // Throttle: a_x below a_des by 0.1 → θ = 20·0.1 = 2 % at first, integral grows
+        // by 200·0.1·h per step.
+        let c = lower.step(0.5, 0.4, h);
+        assert!((c.throttle - 2.0).abs() < 1e-12 && c.brake_pressure == 0.0);
+        assert!((lower.throttle.integral - 200.0 * 0.1 * h).abs() < 1e-12);
+        // A long shortfall saturates the integral at 100 %, never beyond.
+        for _ in 0..100_000 {
+            lower.step(1.0, 0.0, h);
+        }
+        assert_eq!(lower.throttle.integral, 100.0);
+        // It unwinds at once when the error turns: no windup beyond the range.
+        let c = lower.step(0.1, 0.2, h);
+        assert!((c.throttle - (100.0 - 20.0 * 0.1)).abs() < 1e-9);
+        // And it never goes below 0 either.
+        for _ in 0..10_000 {
+            lower.step(0.0, 0.5, h);
+        }
+        assert_eq!(lower.throttle.integral, 0.0);
+        // Brake: a_x above a_des by 1 → P_b = 0.5 MPa + integral.
+        let c = lower.step(-1.0, 0.0, h);
+        assert_eq!(lower.actuator, Actuator::Brake);
+        assert_eq!(c.throttle, 0.0);
+        assert!((c.brake_pressure - 0.5e6).abs() < 1e-6);
+        assert!((lower.brake.integral - 3e6 * h).abs() < 1e-6);
+        for _ in 0..100_000 {
+            lower.step(-3.0, 5.0, h);
+        }
+        assert_eq!(lower.brake.integral, 20e6);
+        assert_eq!(lower.step(-3.0, 5.0, h).brake_pressure, 20e6);
+    }
+
+    #[test]
+    fn modes_switch_with_hysteresis_and_the_idle_integrator_is_reset() {
+        let (_, mut lower) = levels();
+        let h = 1e-3;
+        for _ in 0..100 {
+            lower.step(0.5, 0.0, h);
+        }
+        assert!(lower.throttle.integral > 0.0);
+        // Between −0.5 and 0 the throttle mode holds (coasting is about −0.3 m/s²).
+        let c = lower.step(-0.3, 0.0, h);
+        assert_eq!(lower.actuator, Actuator::Throttle);
+        assert_eq!(c.brake_pressure, 0.0);
+        let c = lower.step(-0.5, 0.0, h);
+        assert_eq!(lower.actuator, Actuator::Throttle);
+        assert_eq!(c.brake_pressure, 0.0);
+        // Below −0.5: brake mode, throttle 0 and its integrator reset.
+        let c = lower.step(-0.51, 0.0, h);
+        assert_eq!(lower.actuator, Actuator::Brake);
+        assert_eq!((c.throttle, lower.throttle.integral), (0.0, 0.0));
+        assert!(c.brake_pressure > 0.0 && lower.brake.integral > 0.0);
+        // Back up to −0.1: still brake mode; at 0: throttle mode, brake integrator reset.
+        lower.step(-0.1, -0.5, h);
+        assert_eq!(lower.actuator, Actuator::Brake);
+        let c = lower.step(0.0, -0.5, h);
+        assert_eq!(lower.actuator, Actuator::Throttle);
+        assert_eq!((c.brake_pressure, lower.brake.integral), (0.0, 0.0));
+        // The throttle PI starts from a zero integral: θ = 20·0.5 = 10 %.
+        assert!((c.throttle - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn component_checks_its_wiring() {
+        let mut out = vec![0.0; describe().outputs().count()];
+        let nan = f64::NAN;
+        let mut scc = SmartCruiseControl::default();
+        scc.set_parameters(&hw5(false)).unwrap();
+        scc.do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, nan, nan, nan], &mut out)
+            .unwrap();
+        assert_eq!(out[3], 0.0);
+        assert!(scc
+            .do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, 0.0, 40.0, 20.0], &mut out)
+            .is_err());
+        let mut scc = SmartCruiseControl::default();
+        scc.set_parameters(&hw5(true)).unwrap();
+        assert!(scc
+            .do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, 0.0, nan, nan], &mut out)
+            .is_err());
+        scc.do_step(0.0, 1e-3, &[25.0, 20.0, 0.0, 0.0, 10.0, 10.0], &mut out)
+            .unwrap();
+        assert_eq!(out[3], 1.0);
+        assert_eq!(out[5], 10.0);
+        let mut p = hw5(true);
+        p.set("brake_mode_on", Value::Real(0.1));
+        assert!(SmartCruiseControl::default().set_parameters(&p).is_err());
+        assert!(SmartCruiseControl::default()
+            .do_step(0.0, 1e-3, &[0.0; 6], &mut out)
+            .is_err());
+    }
+}

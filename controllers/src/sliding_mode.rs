@@ -1,0 +1,495 @@
+//! HW4's vehicle stability control: a sliding-mode yaw moment controller.
+//!
+//! Desired yaw rate `γ_des = sat(v_x δ_f/(L + K_us v_x²), ±μ g/v_x)`, surface
+//! `s1 = γ − γ_des` or `s2 = (γ − γ_des) + ρβ` (ρ < 0), yaw moment
+//! `M_z = M_z,eq − I_z K sat(s/Φ)` limited to `±M_z,max`. The equivalent control cancels
+//! the tire yaw moment that a model predicts: the HW3 tire model at the measured state and
+//! μ (`nonlinear`), or the seed's linear single track (`linear`).
+
+use cosim::units::STANDARD_GRAVITY;
+use cosim::{
+    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Value,
+    Variable, VariableType,
+};
+use plant::nonlinear_bicycle::{model_variables, NonlinearSingleTrack};
+
+pub const KIND: Kind = Kind {
+    name: "sliding_mode_yaw",
+    describe,
+    instantiate: || Box::<SlidingModeYaw>::default(),
+};
+
+const SURFACES: &[&str] = &["s1", "s2"];
+const EQUIVALENT_CONTROLS: &[&str] = &["nonlinear", "linear"];
+
+/// Sliding gain `K` [rad/s²] (HW4 default).
+pub const DEFAULT_K: f64 = 2.0;
+/// Boundary layer `Φ` [rad/s] (HW4 default).
+pub const DEFAULT_PHI: f64 = 0.05;
+/// Body slip weight `ρ` of `s2` [1/s], negative (HW4 default).
+pub const DEFAULT_RHO: f64 = -2.0;
+/// Largest yaw moment the actuator gives [N·m] (HW4 default).
+pub const DEFAULT_M_Z_MAX: f64 = 10_000.0;
+
+/// `mode` output: the controller is disabled.
+pub const MODE_OFF: f64 = 0.0;
+/// `mode` output: reaching phase, `|s| > Φ`.
+pub const MODE_REACHING: f64 = 1.0;
+/// `mode` output: inside the boundary layer, `|s| ≤ Φ`.
+pub const MODE_BOUNDARY_LAYER: f64 = 2.0;
+
+fn describe() -> ModelDescription {
+    let mut variables = model_variables();
+    variables.extend([
+        Variable::parameter("v_x", "m/s", "vehicle speed (constant)"),
+        Variable::choice(
+            "surface",
+            SURFACES,
+            "s1",
+            "sliding surface: s1 = γ − γ_des, s2 = (γ − γ_des) + ρβ",
+        ),
+        Variable::choice(
+            "equivalent_control",
+            EQUIVALENT_CONTROLS,
+            "nonlinear",
+            "model whose tire yaw moment M_z_eq cancels: the HW3 tires or the linear single track",
+        ),
+        Variable::parameter("K", "rad/s^2", "sliding gain").default(DEFAULT_K),
+        Variable::parameter("Phi", "rad/s", "boundary layer width").default(DEFAULT_PHI),
+        Variable::parameter("rho", "1/s", "body slip weight of s2 (negative)").default(DEFAULT_RHO),
+        Variable::parameter("M_z_max", "N*m", "yaw moment limit").default(DEFAULT_M_Z_MAX),
+        Variable::parameter(
+            "enabled",
+            "1",
+            "false: M_z = 0 and mode 0 (s still reported)",
+        )
+        .with_type(VariableType::Boolean)
+        .with_start(Value::Boolean(true)),
+        Variable::calculated(
+            "K_us_lin",
+            "rad/(m/s^2)",
+            "understeer gradient of the reference model",
+        ),
+        Variable::input("beta", "rad", "measured body slip angle"),
+        Variable::input("gamma", "rad/s", "measured yaw rate"),
+        Variable::input("delta_f", "rad", "driver's front road-wheel angle"),
+        Variable::input("mu", "1", "tire-road friction estimate"),
+        Variable::output("M_z", "N*m", "yaw moment command"),
+        Variable::output(
+            "mode",
+            "1",
+            "0 off, 1 reaching (|s| > Phi), 2 boundary layer",
+        ),
+        Variable::output("s", "rad/s", "sliding variable"),
+        Variable::output("gamma_des", "rad/s", "desired yaw rate"),
+        Variable::output("M_z_eq", "N*m", "equivalent control"),
+    ]);
+    ModelDescription {
+        kind: "sliding_mode_yaw",
+        role: Role::Controller,
+        timing: StepTiming::Discrete,
+        summary: "sliding-mode yaw moment control on s1 = γ − γ_des or s2 = s1 + ρβ (HW4)",
+        variables,
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Surface {
+    /// `s1 = γ − γ_des`.
+    YawRate,
+    /// `s2 = (γ − γ_des) + ρβ`.
+    YawRateAndSlip,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EquivalentControl {
+    /// Cancels the HW3 tire model's yaw moment at the measured state and μ.
+    Nonlinear,
+    /// The seed's formulas from the linear single track.
+    Linear,
+}
+
+/// What the controller commands at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Yaw moment [N·m], limited.
+    pub m_z: f64,
+    /// Equivalent control [N·m].
+    pub m_z_eq: f64,
+    /// Sliding variable [rad/s].
+    pub s: f64,
+    /// Desired yaw rate [rad/s].
+    pub gamma_des: f64,
+    /// [`MODE_OFF`], [`MODE_REACHING`] or [`MODE_BOUNDARY_LAYER`].
+    pub mode: f64,
+}
+
+/// The control law with its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlidingModeLaw {
+    pub model: NonlinearSingleTrack,
+    pub v_x: f64,
+    pub surface: Surface,
+    pub equivalent: EquivalentControl,
+    pub k: f64,
+    pub phi: f64,
+    pub rho: f64,
+    pub m_z_max: f64,
+    pub enabled: bool,
+}
+
+fn sat(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0)
+}
+
+impl SlidingModeLaw {
+    pub fn from_parameters(p: &Parameters) -> Result<Self, ComponentError> {
+        let model = NonlinearSingleTrack::from_parameters(p)?;
+        let v_x = p.positive("v_x")?;
+        let surface = match p.text("surface")? {
+            "s1" => Surface::YawRate,
+            "s2" => Surface::YawRateAndSlip,
+            other => return Err(ComponentError::new(format!("unknown surface '{other}'"))),
+        };
+        let equivalent = match p.text("equivalent_control")? {
+            "nonlinear" => EquivalentControl::Nonlinear,
+            "linear" => EquivalentControl::Linear,
+            other => {
+                return Err(ComponentError::new(format!(
+                    "unknown equivalent_control '{other}'"
+                )))
+            }
+        };
+        let k = p.finite("K")?;
+        if k < 0.0 {
+            return Err(ComponentError::new(format!("K must be >= 0, got {k}")));
+        }
+        let rho = p.finite("rho")?;
+        if surface == Surface::YawRateAndSlip && rho >= 0.0 {
+            return Err(ComponentError::new(format!(
+                "surface s2 needs rho < 0, got {rho}"
+            )));
+        }
+        let law = SlidingModeLaw {
+            v_x,
+            surface,
+            equivalent,
+            k,
+            phi: p.positive("Phi")?,
+            rho,
+            m_z_max: p.positive("M_z_max")?,
+            enabled: p.boolean("enabled")?,
+            model,
+        };
+        let v = &law.model.vehicle;
+        if v.l + v.understeer_gradient() * v_x * v_x <= 0.0 {
+            return Err(ComponentError::new(format!(
+                "v_x = {v_x} m/s is above the critical speed: the reference model has no steady state"
+            )));
+        }
+        Ok(law)
+    }
+
+    /// `γ_des = sat(v_x δ_f/(L + K_us v_x²), ±μ g/v_x)` [rad/s].
+    pub fn desired_yaw_rate(&self, delta_f: f64, mu: f64) -> f64 {
+        let v = &self.model.vehicle;
+        let v_x = self.v_x;
+        let linear = v_x * delta_f / (v.l + v.understeer_gradient() * v_x * v_x);
+        // max/min rather than clamp: no panic for a negative or NaN friction.
+        let limit = (mu * STANDARD_GRAVITY / v_x).max(0.0);
+        linear.max(-limit).min(limit)
+    }
+
+    /// The equivalent control at the measured state: the moment that makes `ṡ = 0` by the
+    /// chosen model (with `γ̇_des = 0`).
+    pub fn equivalent_control(&self, beta: f64, gamma: f64, delta_f: f64, mu: f64) -> f64 {
+        let v_x = self.v_x;
+        let i_z = self.model.vehicle.i_z;
+        match self.equivalent {
+            EquivalentControl::Nonlinear => {
+                let tires = self.model.tires(v_x, beta, gamma, delta_f, mu);
+                let cancel = -self.model.tire_yaw_moment(&tires);
+                match self.surface {
+                    Surface::YawRate => cancel,
+                    // β̇ does not depend on the yaw moment, so it is the model's own.
+                    Surface::YawRateAndSlip => {
+                        cancel - i_z * self.rho * self.model.beta_dot(v_x, gamma, &tires)
+                    }
+                }
+            }
+            EquivalentControl::Linear => {
+                let (a, b, _) = self.model.vehicle.lateral_matrices(v_x);
+                match self.surface {
+                    Surface::YawRate => {
+                        -i_z * (a[(1, 0)] * beta + a[(1, 1)] * gamma + b[1] * delta_f)
+                    }
+                    Surface::YawRateAndSlip => {
+                        let rho = self.rho;
+                        -i_z * (rho * a[(0, 0)] + a[(1, 0)]) * beta
+                            - i_z * (rho * a[(0, 1)] + a[(1, 1)]) * gamma
+                            - i_z * (rho * b[0] + b[1]) * delta_f
+                    }
+                }
+            }
+        }
+    }
+
+    /// The command for measured `β`, `γ`, the driver's `δ_f` and the friction `μ`.
+    pub fn command(&self, beta: f64, gamma: f64, delta_f: f64, mu: f64) -> Command {
+        let gamma_des = self.desired_yaw_rate(delta_f, mu);
+        let s = match self.surface {
+            Surface::YawRate => gamma - gamma_des,
+            Surface::YawRateAndSlip => (gamma - gamma_des) + self.rho * beta,
+        };
+        let m_z_eq = self.equivalent_control(beta, gamma, delta_f, mu);
+        let (m_z, mode) = if self.enabled {
+            let wanted = m_z_eq - self.model.vehicle.i_z * self.k * sat(s / self.phi);
+            let mode = if s.abs() > self.phi {
+                MODE_REACHING
+            } else {
+                MODE_BOUNDARY_LAYER
+            };
+            (wanted.max(-self.m_z_max).min(self.m_z_max), mode)
+        } else {
+            (0.0, MODE_OFF)
+        };
+        Command {
+            m_z,
+            m_z_eq,
+            s,
+            gamma_des,
+            mode,
+        }
+    }
+}
+
+#[derive(Default)]
+pub struct SlidingModeYaw {
+    law: Option<SlidingModeLaw>,
+}
+
+impl Component for SlidingModeYaw {
+    fn set_parameters(&mut self, p: &Parameters) -> Result<(), ComponentError> {
+        self.law = Some(SlidingModeLaw::from_parameters(p)?);
+        Ok(())
+    }
+
+    fn calculated_parameters(&self) -> Vec<(&'static str, f64)> {
+        self.law.as_ref().map_or_else(Vec::new, |law| {
+            vec![("K_us_lin", law.model.vehicle.understeer_gradient())]
+        })
+    }
+
+    fn initialize(
+        &mut self,
+        _t0: f64,
+        _inputs: &[f64],
+        _outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        _t: f64,
+        _h: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        let law = self
+            .law
+            .as_ref()
+            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let &[beta, gamma, delta_f, mu] = inputs else {
+            return Err(ComponentError::new(
+                "expected 4 inputs (beta, gamma, delta_f, mu)",
+            ));
+        };
+        if !(beta.is_finite() && gamma.is_finite() && delta_f.is_finite()) {
+            return Err(ComponentError::new(format!(
+                "inputs must be finite: beta = {beta}, gamma = {gamma}, delta_f = {delta_f}"
+            )));
+        }
+        if !(mu.is_finite() && mu >= 0.0) {
+            return Err(ComponentError::new(format!(
+                "input mu must be finite and >= 0, got {mu}"
+            )));
+        }
+        let c = law.command(beta, gamma, delta_f, mu);
+        let [m_z, mode, s, gamma_des, m_z_eq] = outputs else {
+            return Err(ComponentError::new(
+                "expected 5 outputs (M_z, mode, s, gamma_des, M_z_eq)",
+            ));
+        };
+        (*m_z, *mode, *s, *gamma_des, *m_z_eq) = (c.m_z, c.mode, c.s, c.gamma_des, c.m_z_eq);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plant::nonlinear_bicycle::{LateralInputs, Vector2};
+
+    const V_X: f64 = 100.0 / 3.6;
+    const G: f64 = 9.80665;
+
+    fn hw3_parameters(surface: &str, equivalent: &str) -> Parameters {
+        let mut p = Parameters::new();
+        for v in describe().variables {
+            if let Some(start) = v.start {
+                p.set(v.name, start);
+            }
+        }
+        for (name, x) in [
+            ("m", 2450.0),
+            ("I_z", 4331.6),
+            ("L", 2.85),
+            ("l_f", 1.070),
+            ("C_f", 73305.0),
+            ("C_r", 58850.0),
+            ("v_x", V_X),
+        ] {
+            p.set(name, Value::Real(x));
+        }
+        let table =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/sat_table.csv");
+        p.set("sat_table", Value::Text(table.display().to_string()));
+        p.set("surface", Value::Text(surface.into()));
+        p.set("equivalent_control", Value::Text(equivalent.into()));
+        p
+    }
+
+    fn law(surface: &str, equivalent: &str) -> SlidingModeLaw {
+        SlidingModeLaw::from_parameters(&hw3_parameters(surface, equivalent)).unwrap()
+    }
+
+    /// K_us,lin = m/L·(l_r/(2C_f) − l_f/(2C_r)) for the hw3 set.
+    fn k_us() -> f64 {
+        2450.0 / 2.85 * ((2.85 - 1.070) / (2.0 * 73305.0) - 1.070 / (2.0 * 58850.0))
+    }
+
+    #[test]
+    fn desired_yaw_rate_is_the_linear_steady_state_limited_by_friction() {
+        let l = law("s1", "nonlinear");
+        let small = 0.5f64.to_radians();
+        let expected = V_X * small / (2.85 + k_us() * V_X * V_X);
+        assert!((l.desired_yaw_rate(small, 0.85) - expected).abs() < 1e-15);
+        // 6 deg at 100 km/h asks for ~0.6 rad/s: friction caps it at μg/v_x.
+        let six = 6f64.to_radians();
+        assert!(V_X * six / (2.85 + k_us() * V_X * V_X) > 0.59);
+        assert_eq!(l.desired_yaw_rate(six, 0.85), 0.85 * G / V_X);
+        assert_eq!(l.desired_yaw_rate(-six, 0.5), -(0.5 * G / V_X));
+        assert_eq!(l.desired_yaw_rate(six, 0.0), 0.0);
+    }
+
+    #[test]
+    fn nonlinear_equivalent_control_makes_s_stationary() {
+        // With M_z = M_z,eq the model gives ṡ1 = γ̇ = 0 and ṡ2 = γ̇ + ρβ̇ = 0.
+        let (beta, gamma, delta_f, mu) = (0.1, 0.25, 6f64.to_radians(), 0.85);
+        for surface in ["s1", "s2"] {
+            let l = law(surface, "nonlinear");
+            let m_z = l.equivalent_control(beta, gamma, delta_f, mu);
+            let u = LateralInputs { delta_f, mu, m_z };
+            let rate = l.model.derivative(V_X, &Vector2::new(beta, gamma), &u);
+            let s_dot = match surface {
+                "s1" => rate[1],
+                _ => rate[1] + l.rho * rate[0],
+            };
+            assert!(s_dot.abs() < 1e-12, "{surface}: {s_dot}");
+        }
+    }
+
+    #[test]
+    fn linear_equivalent_control_follows_the_seed() {
+        let (m, i_z, l_f, c_f, c_r) = (2450.0, 4331.6, 1.070, 73305.0, 58850.0);
+        let l_r = 2.85 - l_f;
+        let (beta, gamma, delta_f, rho) = (0.3, 0.3, 6f64.to_radians(), -2.0);
+        let s1 = i_z
+            * (2.0 * (l_f * c_f - l_r * c_r) / i_z * beta
+                + 2.0 * (l_f * l_f * c_f + l_r * l_r * c_r) / (i_z * V_X) * gamma
+                - 2.0 * l_f * c_f / i_z * delta_f);
+        let got = law("s1", "linear").equivalent_control(beta, gamma, delta_f, 0.85);
+        assert!((got - s1).abs() < 1e-9 * s1.abs(), "{got} {s1}");
+        let a11 = -2.0 * (c_f + c_r) / (m * V_X);
+        let a12 = -1.0 - 2.0 * (l_f * c_f - l_r * c_r) / (m * V_X * V_X);
+        let a21 = -2.0 * (l_f * c_f - l_r * c_r) / i_z;
+        let a22 = -2.0 * (l_f * l_f * c_f + l_r * l_r * c_r) / (i_z * V_X);
+        let s2 = -i_z * (rho * a11 + a21) * beta
+            - i_z * (rho * a12 + a22) * gamma
+            - i_z * (rho * 2.0 * c_f / (m * V_X) + 2.0 * l_f * c_f / i_z) * delta_f;
+        let got = law("s2", "linear").equivalent_control(beta, gamma, delta_f, 0.85);
+        assert!((got - s2).abs() < 1e-9 * s2.abs(), "{got} {s2}");
+        // The spec's warning: from the HW4 start state the linear model predicts a tire
+        // moment about 20 times the HW3 tires' one.
+        let nonlinear = law("s1", "nonlinear").equivalent_control(beta, gamma, delta_f, 0.85);
+        let ratio = s1 / nonlinear;
+        assert!(
+            ratio > 10.0 && ratio < 40.0,
+            "ratio {ratio}: {s1} vs {nonlinear}"
+        );
+    }
+
+    #[test]
+    fn mode_saturation_and_limit() {
+        let l = law("s1", "nonlinear");
+        let (delta_f, mu) = (6f64.to_radians(), 0.85);
+        let gamma_des = l.desired_yaw_rate(delta_f, mu);
+        // Far above the surface: reaching, full switching term.
+        let c = l.command(0.0, gamma_des + 0.2, delta_f, mu);
+        assert_eq!(c.mode, MODE_REACHING);
+        assert!((c.s - 0.2).abs() < 1e-15);
+        let expected = (c.m_z_eq - 4331.6 * 2.0).clamp(-1e4, 1e4);
+        assert_eq!(c.m_z, expected);
+        // Inside the boundary layer: proportional switching term.
+        let c = l.command(0.0, gamma_des + 0.02, delta_f, mu);
+        assert_eq!(c.mode, MODE_BOUNDARY_LAYER);
+        let expected = c.m_z_eq - 4331.6 * 2.0 * (c.s / 0.05);
+        assert!((c.m_z - expected).abs() < 1e-9);
+        // The actuator limit.
+        let big = law("s1", "linear").command(0.3, 0.3, delta_f, mu);
+        assert_eq!(big.m_z, -DEFAULT_M_Z_MAX);
+        // s2 weights β with ρ.
+        let c = law("s2", "nonlinear").command(0.1, gamma_des, delta_f, mu);
+        assert!((c.s - (-2.0 * 0.1)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn disabled_commands_nothing_but_reports() {
+        let mut p = hw3_parameters("s2", "nonlinear");
+        p.set("enabled", Value::Boolean(false));
+        let mut c = SlidingModeYaw::default();
+        c.set_parameters(&p).unwrap();
+        let mut out = [9.0; 5];
+        c.do_step(0.0, 1e-3, &[0.3, 0.3, 0.1, 0.85], &mut out)
+            .unwrap();
+        assert_eq!(out[0], 0.0);
+        assert_eq!(out[1], MODE_OFF);
+        assert!(out[2] != 0.0 && out[3] > 0.0);
+    }
+
+    #[test]
+    fn bad_parameters_and_inputs_are_errors() {
+        let mut p = hw3_parameters("s2", "nonlinear");
+        p.set("rho", Value::Real(1.0));
+        assert!(SlidingModeLaw::from_parameters(&p).is_err());
+        let mut p = hw3_parameters("s1", "nonlinear");
+        p.set("Phi", Value::Real(0.0));
+        assert!(SlidingModeLaw::from_parameters(&p).is_err());
+        let mut p = hw3_parameters("s1", "nonlinear");
+        p.set("sat_table", Value::Text("/nonexistent.csv".into()));
+        assert!(SlidingModeLaw::from_parameters(&p).is_err());
+        let mut c = SlidingModeYaw::default();
+        let mut out = [0.0; 5];
+        assert!(c.do_step(0.0, 1e-3, &[0.0; 4], &mut out).is_err());
+        c.set_parameters(&hw3_parameters("s1", "nonlinear"))
+            .unwrap();
+        assert!(c
+            .do_step(0.0, 1e-3, &[0.0, 0.0, 0.0, -1.0], &mut out)
+            .is_err());
+        assert!(c
+            .do_step(0.0, 1e-3, &[f64::NAN, 0.0, 0.0, 0.5], &mut out)
+            .is_err());
+        assert!(c.do_step(0.0, 1e-3, &[0.0, 0.0, 0.0], &mut out).is_err());
+    }
+}
