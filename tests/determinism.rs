@@ -77,11 +77,26 @@ fn wait_strategies_and_pinning_give_identical_logs() {
     let name = config("hw1_lf_os1");
     let reference = run(&name, &[]);
     reference.assert_ok();
-    for extra in [&["--wait", "yield"][..], &["--cpus", "0"], &["--cpus", "0", "--wait", "yield"], &["--cpus", "0,1"]] {
+    for extra in [
+        &["--wait", "yield"][..],
+        &["--cpus", "0"],
+        &["--cpus", "0", "--wait", "yield"],
+        &["--cpus", "0,1"],
+    ] {
         let other = run(&name, extra);
         other.assert_ok();
-        assert_eq!(other.summary()["wait"], if extra.contains(&"yield") { "yield" } else { "blocking" });
-        assert!(reference.log_bytes() == other.log_bytes(), "{extra:?} differs");
+        assert_eq!(
+            other.summary()["wait"],
+            if extra.contains(&"yield") {
+                "yield"
+            } else {
+                "blocking"
+            }
+        );
+        assert!(
+            reference.log_bytes() == other.log_bytes(),
+            "{extra:?} differs"
+        );
     }
 }
 
@@ -130,7 +145,11 @@ fn four_concurrent_runs_of_one_config_do_not_meet() {
         .collect();
     for (child, dir) in runs {
         let output = child.wait_with_output().unwrap();
-        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
         let log = std::fs::read(dir.join("log.csv")).unwrap();
         assert!(log == reference.log_bytes(), "a concurrent run differs");
     }
@@ -147,7 +166,10 @@ fn realtime_pacing_keeps_to_the_wall_clock_and_the_log() {
     assert!(paced.log_bytes() == unpaced.log_bytes());
     let s = paced.summary();
     let wall = s["wall_time_s"].as_f64().unwrap();
-    assert!(wall >= 0.099, "1 s at 10x real time takes at least 0.1 s, took {wall}");
+    assert!(
+        wall >= 0.099,
+        "1 s at 10x real time takes at least 0.1 s, took {wall}"
+    );
     let realtime = &s["realtime"];
     assert_eq!(realtime["factor"], 10.0);
     assert!(realtime["deadline_misses"].as_u64().is_some());

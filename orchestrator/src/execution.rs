@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 
 use cosim::transport::{self, RunPrefix};
 
+use crate::config::Overrun;
 use crate::config::{Hosting, Scenario};
 use crate::hosting::in_process::InProcess;
 use crate::hosting::processes::{Launch, Processes};
 use crate::hosting::{Backend, Fault};
 use crate::master::{self, Outcome, StepObserver, Stop};
 use crate::observers::csv_log::CsvLog;
-use crate::config::Overrun;
 use crate::observers::latency::{Histogram, Percentiles};
 use crate::observers::summary::{ComponentSummary, RealtimeSummary, Summary};
 use crate::{params_file, signals};
@@ -46,7 +46,8 @@ pub struct RunReport {
 pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<RunReport> {
     let run_dir = crate::run_dir::create(options.out_dir.as_deref(), &scenario.name)?;
     // Before any thread starts, so that the log writer is pinned too.
-    crate::hosting::processes::pin_current_thread(&scenario.run.cpus).map_err(std::io::Error::from)?;
+    crate::hosting::processes::pin_current_thread(&scenario.run.cpus)
+        .map_err(std::io::Error::from)?;
     let mut log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
     let (outcome, pids, late_faults) = match options.hosting {
         Hosting::InProcess => {
@@ -176,23 +177,31 @@ fn summarize(
         wait: scenario.run.wait.as_str(),
         cpus: scenario.run.cpus.clone(),
         non_finite: outcome.non_finite.clone(),
-        realtime: outcome.pacing.as_ref().zip(scenario.run.pacing).map(|(record, pacing)| RealtimeSummary {
-            factor: pacing.factor,
-            overrun: match pacing.overrun {
-                Overrun::Warn => "warn",
-                Overrun::Abort => "abort",
-            },
-            deadline_misses: record.misses.len(),
-            worst_miss_us: record.misses.iter().map(|(_, d)| d.as_secs_f64() * 1e6).fold(0.0, f64::max),
-            first_misses: record
-                .misses
-                .iter()
-                .take(20)
-                .map(|(k, d)| (*k, d.as_secs_f64() * 1e6))
-                .collect(),
-            start_jitter: Percentiles::of(&record.start_lateness),
-            start_jitter_histogram: Histogram::of(&record.start_lateness),
-        }),
+        realtime: outcome
+            .pacing
+            .as_ref()
+            .zip(scenario.run.pacing)
+            .map(|(record, pacing)| RealtimeSummary {
+                factor: pacing.factor,
+                overrun: match pacing.overrun {
+                    Overrun::Warn => "warn",
+                    Overrun::Abort => "abort",
+                },
+                deadline_misses: record.misses.len(),
+                worst_miss_us: record
+                    .misses
+                    .iter()
+                    .map(|(_, d)| d.as_secs_f64() * 1e6)
+                    .fold(0.0, f64::max),
+                first_misses: record
+                    .misses
+                    .iter()
+                    .take(20)
+                    .map(|(k, d)| (*k, d.as_secs_f64() * 1e6))
+                    .collect(),
+                start_jitter: Percentiles::of(&record.start_lateness),
+                start_jitter_histogram: Histogram::of(&record.start_lateness),
+            }),
         components: scenario
             .components
             .iter()
@@ -202,8 +211,16 @@ fn summarize(
                 kind: c.kind.name,
                 role: c.description.role.as_str(),
                 pid: pids.get(i).copied().flatten(),
-                step_latency: outcome.component_latencies.get(i).map(|l| Percentiles::of(l)).unwrap_or_default(),
-                step_latency_histogram: outcome.component_latencies.get(i).map(|l| Histogram::of(l)).unwrap_or_default(),
+                step_latency: outcome
+                    .component_latencies
+                    .get(i)
+                    .map(|l| Percentiles::of(l))
+                    .unwrap_or_default(),
+                step_latency_histogram: outcome
+                    .component_latencies
+                    .get(i)
+                    .map(|l| Histogram::of(l))
+                    .unwrap_or_default(),
                 calculated_parameters: c
                     .calculated
                     .iter()

@@ -453,7 +453,8 @@ mod steady_state_tests {
         // det A = 4C_fC_rL²/(m I_z v²) + 2(l_r C_r − l_f C_f)/I_z,
         // tr A = −2(C_f + C_r)/(m v) − 2(l_f²C_f + l_r²C_r)/(I_z v).
         for car in [HW1, lecture()] {
-            let (m, i, l, lf, lr, cf, cr) = (car.m, car.i_z, car.l, car.l_f, car.l_r(), car.c_f, car.c_r);
+            let (m, i, l, lf, lr, cf, cr) =
+                (car.m, car.i_z, car.l, car.l_f, car.l_r(), car.c_f, car.c_r);
             for v in [10.0, 20.0, 40.0] {
                 let modes = car.lateral_modes(v);
                 let det = 4.0 * cf * cr * l * l / (m * i * v * v) + 2.0 * (lr * cr - lf * cf) / i;

@@ -27,7 +27,12 @@ pub struct ComponentLink {
 
 impl ComponentLink {
     /// Opens the services the master created for component `index`, named `instance`.
-    pub fn open(run: &RunPrefix, instance: &str, index: usize, strategy: WaitStrategy) -> Result<Self, TransportError> {
+    pub fn open(
+        run: &RunPrefix,
+        instance: &str,
+        index: usize,
+        strategy: WaitStrategy,
+    ) -> Result<Self, TransportError> {
         let node = run.node(instance)?;
         let command = node
             .service_builder(&service_name(instance, "command")?)
@@ -132,9 +137,9 @@ impl ComponentLink {
         }
         match self.strategy {
             WaitStrategy::Blocking => {
-                self.listener
-                    .timed_wait(|_| {}, timeout)
-                    .map_err(|e| failed(format!("waiting for commands of '{}'", self.instance), e))?;
+                self.listener.timed_wait(|_| {}, timeout).map_err(|e| {
+                    failed(format!("waiting for commands of '{}'", self.instance), e)
+                })?;
                 self.try_take()
             }
             WaitStrategy::Yield => {

@@ -41,7 +41,11 @@ pub struct MasterLink {
 impl MasterLink {
     /// Creates every service of the run before any component exists, so that no sample
     /// can be sent into the void.
-    pub fn create(run: &RunPrefix, instances: &[&str], strategy: WaitStrategy) -> Result<Self, TransportError> {
+    pub fn create(
+        run: &RunPrefix,
+        instances: &[&str],
+        strategy: WaitStrategy,
+    ) -> Result<Self, TransportError> {
         let node = run.node("orchestrator")?;
         let wake_service = node
             .service_builder(&service_name(MASTER_WAKE, "wake")?)

@@ -38,7 +38,11 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(table) = cx.table(entry, "components") else {
         return Vec::new();
     };
-    let mut components: Vec<Resolved> = table.entries.iter().filter_map(|e| read_component(cx, e)).collect();
+    let mut components: Vec<Resolved> = table
+        .entries
+        .iter()
+        .filter_map(|e| read_component(cx, e))
+        .collect();
     share_parameters(cx, &mut components);
     for c in &mut components {
         finish(cx, c);
@@ -51,15 +55,26 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
 /// model-based controller shares its plant's vehicle parameters this way.
 fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
     for i in 0..components.len() {
-        let Some((source, origin)) = components[i].parameters_from.clone() else { continue };
-        let key = join(&join("components", &components[i].spec.name), PARAMETERS_FROM);
+        let Some((source, origin)) = components[i].parameters_from.clone() else {
+            continue;
+        };
+        let key = join(
+            &join("components", &components[i].spec.name),
+            PARAMETERS_FROM,
+        );
         let Some(j) = components.iter().position(|c| c.spec.name == source) else {
-            cx.error(origin, &key, format!("no component '{source}' to take parameters from"));
+            cx.error(
+                origin,
+                &key,
+                format!("no component '{source}' to take parameters from"),
+            );
             components[i].faulty = true;
             continue;
         };
         if j == i || components[j].parameters_from.is_some() {
-            let message = format!("'{source}' must be another component that does not itself use parameters_from");
+            let message = format!(
+                "'{source}' must be another component that does not itself use parameters_from"
+            );
             cx.error(origin, &key, message);
             components[i].faulty = true;
             continue;
@@ -71,7 +86,9 @@ fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
             .filter(|v| !components[i].given.contains(&v.name))
             .filter_map(|v| {
                 let theirs = components[j].spec.description.variable(v.name)?;
-                let same = theirs.causality == Causality::Parameter && theirs.unit == v.unit && theirs.ty == v.ty;
+                let same = theirs.causality == Causality::Parameter
+                    && theirs.unit == v.unit
+                    && theirs.ty == v.ty;
                 let value = components[j].spec.parameters.get(v.name)?;
                 (same && components[j].given.contains(&v.name)).then(|| (v.name, value.clone()))
             })
@@ -90,7 +107,10 @@ fn finish(cx: &mut Context, c: &mut Resolved) {
     let errors_before = cx.errors.len();
     for v in c.spec.description.with_causality(Causality::Parameter) {
         if v.start.is_none() && !c.given.contains(&v.name) {
-            let message = format!("parameter '{}' [{}] ({}) is not set", v.name, v.unit, v.description);
+            let message = format!(
+                "parameter '{}' [{}] ({}) is not set",
+                v.name, v.unit, v.description
+            );
             cx.error(c.origin, &path, message);
         }
     }

@@ -392,7 +392,9 @@ mod tests {
         };
         assert_eq!(t.get("a").unwrap().item.node, Node::Int(1));
         assert_eq!(t.get("b").unwrap().item.node, Node::Int(3));
-        let Node::Array(wires) = &doc.root.get("connections").unwrap().item.node else { panic!() };
+        let Node::Array(wires) = &doc.root.get("connections").unwrap().item.node else {
+            panic!()
+        };
         assert_eq!(wires.len(), 2, "connections add up");
         std::fs::write(dir.join("loop.toml"), "extends = 'loop.toml'\n").unwrap();
         let err = Document::load(&dir.join("loop.toml")).unwrap_err();

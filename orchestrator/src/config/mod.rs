@@ -337,7 +337,8 @@ impl<'a> Context<'a> {
             None => Some(WaitStrategy::Blocking),
             Some(e) => match self.string(&e.item, "run.wait") {
                 Some(text) => WaitStrategy::parse(text).or_else(|| {
-                    let message = format!("unknown wait strategy '{text}'; expected 'blocking' or 'yield'");
+                    let message =
+                        format!("unknown wait strategy '{text}'; expected 'blocking' or 'yield'");
                     self.error(e.item.origin, "run.wait", message);
                     None
                 }),
@@ -348,7 +349,12 @@ impl<'a> Context<'a> {
             None => Some(Vec::new()),
             Some(e) => self.cpu_list(&e.item),
         };
-        let on_non_finite = match self.word(table, "run.on_non_finite", "on_non_finite", &["stop", "continue"]) {
+        let on_non_finite = match self.word(
+            table,
+            "run.on_non_finite",
+            "on_non_finite",
+            &["stop", "continue"],
+        ) {
             Some(Some("continue")) => Some(NonFinitePolicy::Continue),
             Some(_) => Some(NonFinitePolicy::Stop),
             None => None,
@@ -361,9 +367,15 @@ impl<'a> Context<'a> {
         let pacing = match table.get("realtime_factor") {
             None => Some(None),
             Some(e) => match self.number(&e.item, "run.realtime_factor") {
-                Some(f) if f.is_finite() && f > 0.0 => overrun.map(|overrun| Some(Pacing { factor: f, overrun })),
+                Some(f) if f.is_finite() && f > 0.0 => {
+                    overrun.map(|overrun| Some(Pacing { factor: f, overrun }))
+                }
                 Some(f) => {
-                    self.error(e.item.origin, "run.realtime_factor", format!("must be > 0, got {f}"));
+                    self.error(
+                        e.item.origin,
+                        "run.realtime_factor",
+                        format!("must be > 0, got {f}"),
+                    );
                     None
                 }
                 None => None,
@@ -429,8 +441,16 @@ impl<'a> Context<'a> {
     }
 
     /// An optional word among `choices`: `Some(None)` when absent, `None` when wrong.
-    fn word<'t>(&mut self, table: &'t Table, key: &str, name: &str, choices: &[&str]) -> Option<Option<&'t str>> {
-        let Some(e) = table.get(name) else { return Some(None) };
+    fn word<'t>(
+        &mut self,
+        table: &'t Table,
+        key: &str,
+        name: &str,
+        choices: &[&str],
+    ) -> Option<Option<&'t str>> {
+        let Some(e) = table.get(name) else {
+            return Some(None);
+        };
         let text = self.string(&e.item, key)?;
         if choices.contains(&text) {
             Some(Some(text))

@@ -129,7 +129,8 @@ impl Processes {
                 command.pre_exec(move || {
                     let _ = nix::unistd::setpgid(Pid::from_raw(0), Pid::from_raw(0));
                     if let Some(set) = &cpus {
-                        nix::sched::sched_setaffinity(Pid::from_raw(0), set).map_err(std::io::Error::from)?;
+                        nix::sched::sched_setaffinity(Pid::from_raw(0), set)
+                            .map_err(std::io::Error::from)?;
                     }
                     nix::sys::prctl::set_pdeathsig(Signal::SIGKILL)
                         .map_err(std::io::Error::from)?;
@@ -400,7 +401,10 @@ impl Backend for Processes {
     }
 
     fn take_latencies(&mut self) -> Vec<Vec<Duration>> {
-        self.processes.iter_mut().map(|p| std::mem::take(&mut p.latencies)).collect()
+        self.processes
+            .iter_mut()
+            .map(|p| std::mem::take(&mut p.latencies))
+            .collect()
     }
 
     fn pids(&self) -> Vec<Option<u32>> {

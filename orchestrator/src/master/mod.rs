@@ -130,7 +130,9 @@ pub fn run(
         if let (Some(pacing), Some(record)) = (&scenario.run.pacing, &mut outcome.pacing) {
             let due = wall_time_of(k, pacing);
             wait_until(due);
-            record.start_lateness.push(Instant::now().saturating_duration_since(due));
+            record
+                .start_lateness
+                .push(Instant::now().saturating_duration_since(due));
         }
         let fail = |faults| {
             Some(Stop::Failed {
@@ -252,7 +254,12 @@ impl<'a> Master<'a> {
 
     /// Checks the outputs a group just produced: a NaN or infinity stops the run naming
     /// the signal, or is recorded and let through, as the config says.
-    fn check_finite(&mut self, group: &[usize], step: Option<u64>, time: f64) -> Result<(), Vec<Fault>> {
+    fn check_finite(
+        &mut self,
+        group: &[usize],
+        step: Option<u64>,
+        time: f64,
+    ) -> Result<(), Vec<Fault>> {
         let mut faults = Vec::new();
         for &c in group {
             for (i, &x) in self.outputs[c].iter().enumerate() {

@@ -50,14 +50,22 @@ impl Histogram {
         let mut counts: Vec<u64> = Vec::new();
         for d in samples {
             let us = d.as_secs_f64() * 1e6;
-            let bucket = if us < 1.0 { 0 } else { us.log2().floor() as usize + 1 };
+            let bucket = if us < 1.0 {
+                0
+            } else {
+                us.log2().floor() as usize + 1
+            };
             if counts.len() <= bucket {
                 counts.resize(bucket + 1, 0);
             }
             counts[bucket] += 1;
         }
         Histogram {
-            buckets: counts.into_iter().enumerate().map(|(i, n)| (2f64.powi(i as i32), n)).collect(),
+            buckets: counts
+                .into_iter()
+                .enumerate()
+                .map(|(i, n)| (2f64.powi(i as i32), n))
+                .collect(),
         }
     }
 }
