@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -137,9 +137,14 @@ impl ComponentLink {
         }
         match self.strategy {
             WaitStrategy::Blocking => {
-                self.listener.timed_wait(|_| {}, timeout).map_err(|e| {
-                    failed(format!("waiting for commands of '{}'", self.instance), e)
-                })?;
+                match self.listener.timed_wait(|_| {}, timeout) {
+                    // A signal woke the wait; the loop around looks again.
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                    Err(e) => {
+                        let what = format!("waiting for commands of '{}'", self.instance);
+                        return Err(failed(what, e));
+                    }
+                }
                 self.try_take()
             }
             WaitStrategy::Yield => {

@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -165,11 +165,11 @@ impl MasterLink {
     /// or, when polling, yields the CPU once.
     pub fn wait(&self, timeout: Duration) -> Result<(), TransportError> {
         match self.strategy {
-            WaitStrategy::Blocking => self
-                .listener
-                .timed_wait(|_| {}, timeout)
-                .map(|_| ())
-                .map_err(|e| failed("waiting for reports", e)),
+            WaitStrategy::Blocking => match self.listener.timed_wait(|_| {}, timeout) {
+                // A signal (Ctrl-C) woke the wait: the caller looks and decides.
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+                Err(e) => Err(failed("waiting for reports", e)),
+            },
             WaitStrategy::Yield => {
                 std::thread::yield_now();
                 Ok(())

@@ -296,6 +296,11 @@ impl<'a> Context<'a> {
                 "step_timeout",
                 "startup_timeout",
                 "hosting",
+                "wait",
+                "cpus",
+                "on_non_finite",
+                "realtime_factor",
+                "overrun",
             ],
         );
         let seconds = |cx: &mut Self, key: &str, default: Option<f64>| -> Option<(f64, Origin)> {
