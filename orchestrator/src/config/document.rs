@@ -143,6 +143,8 @@ pub struct Document {
 }
 
 const EXTENDS: &str = "extends";
+/// The largest config file read.
+const MAX_CONFIG_BYTES: u64 = 4 << 20;
 
 impl Document {
     /// Reads `path` and, first, every file its `extends` names (relative to it, in order).
@@ -210,13 +212,22 @@ fn load_file(
     sources: &mut Sources,
     chain: &mut Vec<PathBuf>,
 ) -> Result<Table, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let cannot = |why: String| {
         ConfigError::new(
             None,
             "",
-            format!("cannot read config file '{}': {e}", path.display()),
+            format!("cannot read config file '{}': {why}", path.display()),
         )
-    })?;
+    };
+    // A config is a small regular file: not a device, a FIFO or a folder that would block
+    // or never end.
+    let metadata = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
+    if !metadata.is_file() || metadata.len() > MAX_CONFIG_BYTES {
+        return Err(cannot(format!(
+            "not a regular file of at most {MAX_CONFIG_BYTES} bytes"
+        )));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
     parse_file(path, text, sources, chain)
 }
 

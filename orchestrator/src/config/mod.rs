@@ -7,6 +7,8 @@
 mod components;
 pub mod document;
 pub mod error;
+#[cfg(test)]
+mod fuzz;
 pub mod phase_plane;
 mod wiring;
 
