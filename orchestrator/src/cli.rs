@@ -70,7 +70,8 @@ enum Command {
     Check { config: PathBuf },
     /// List the component kinds, or show one kind's model description.
     Describe { kind: Option<String> },
-    /// Measure per-step overhead: process hosting next to in-process hosting.
+    /// Measure per-step latency: the transport floor, a Unix socket, the bench's lockstep
+    /// for 1/2/4 components and in-process hosting side by side; and a scenario both ways.
     Bench(bench::BenchArgs),
     /// Phase-plane analysis over the config's [phase_plane] grid (in-process, all cores).
     PhasePlane {
@@ -82,12 +83,16 @@ enum Command {
     /// Host one component (started by the orchestrator itself).
     #[command(hide = true)]
     Component(ComponentArgs),
+    /// A worker of the bench's transport baselines (started by the bench itself).
+    #[command(hide = true)]
+    BenchWorker(bench::worker::WorkerArgs),
 }
 
 pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Component(args)) => component_process::run(&args),
+        Some(Command::BenchWorker(args)) => bench::worker::run(&args),
         Some(Command::Run(args)) => run(&args),
         Some(Command::Check { config }) => check(&config),
         Some(Command::Describe { kind }) => describe(kind.as_deref()),
@@ -139,7 +144,10 @@ fn run(args: &RunArgs) -> i32 {
             eprintln!("error: --realtime {factor}: the factor must be > 0");
             return EXIT_CONFIG;
         }
-        let overrun = scenario.run.pacing.map_or(crate::config::Overrun::Warn, |p| p.overrun);
+        let overrun = scenario
+            .run
+            .pacing
+            .map_or(crate::config::Overrun::Warn, |p| p.overrun);
         scenario.run.pacing = Some(crate::config::Pacing { factor, overrun });
     }
     if let Some(policy) = &args.overrun {

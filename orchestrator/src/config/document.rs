@@ -159,7 +159,6 @@ impl Document {
     }
 
     /// Reads a document from text; `extends` is resolved against the folder of `name`.
-    #[cfg(test)]
     pub fn parse(name: &Path, text: &str) -> Result<Document, ConfigError> {
         let mut sources = Sources::default();
         let root = parse_file(name, text.to_string(), &mut sources, &mut Vec::new())?;
