@@ -63,7 +63,7 @@ struct Recorder {
 
 impl StepObserver for Recorder {
     fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) {
-        if step % self.every == 0 || step == self.last {
+        if step.is_multiple_of(self.every) || step == self.last {
             let o = &outputs[self.plant];
             let c = self.columns;
             self.points.push([time, o[c[0]], o[c[1]], o[c[2]], o[c[3]]]);

@@ -158,7 +158,7 @@ pub(crate) fn read(
     let newton_grid = integer(cx, "newton_grid", DEFAULT_NEWTON_GRID)? as usize;
     let h = step_size?;
     let steps = (horizon / h).round();
-    if !(horizon > 0.0) || ((horizon / h) - steps).abs() > 1e-6 * steps.max(1.0) {
+    if horizon.is_nan() || horizon <= 0.0 || ((horizon / h) - steps).abs() > 1e-6 * steps.max(1.0) {
         let message =
             format!("the horizon ({horizon} s) must be a positive whole number of steps of {h} s");
         cx.error(entry.key_origin, &key("horizon"), message);
