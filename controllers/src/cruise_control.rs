@@ -368,15 +368,6 @@ impl Component for SmartCruiseControl {
         Ok(())
     }
 
-    fn initialize(
-        &mut self,
-        _t0: f64,
-        _inputs: &[f64],
-        _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         _t: f64,
@@ -385,10 +376,7 @@ impl Component for SmartCruiseControl {
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
         let with_lead = self.with_lead;
-        let (upper, lower) = self
-            .levels
-            .as_mut()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let (upper, lower) = cosim::component::configured_mut(&mut self.levels)?;
         let v_set = finite_input("v_set", inputs[IN_V_SET])?;
         let v = finite_input("v", inputs[IN_V])?;
         let a_x = finite_input("a_x", inputs[IN_A_X])?;

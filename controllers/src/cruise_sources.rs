@@ -55,10 +55,6 @@ fn describe_preceding() -> ModelDescription {
     }
 }
 
-fn not_set() -> ComponentError {
-    ComponentError::new("parameters were not set")
-}
-
 /// A speed must not be negative anywhere the signal can reach.
 fn check_speeds(signal: &Signal) -> Result<(), ComponentError> {
     match signal.corner_values().iter().find(|v| **v < 0.0) {
@@ -82,15 +78,6 @@ impl Component for SetSpeed {
         Ok(())
     }
 
-    fn initialize(
-        &mut self,
-        _t0: f64,
-        _inputs: &[f64],
-        _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         t: f64,
@@ -98,7 +85,7 @@ impl Component for SetSpeed {
         _inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
-        outputs[0] = self.signal.as_ref().ok_or_else(not_set)?.eval(t);
+        outputs[0] = cosim::component::configured(&self.signal)?.eval(t);
         Ok(())
     }
 }
@@ -136,7 +123,7 @@ impl Component for PrecedingVehicle {
         _inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
-        let signal = self.signal.as_ref().ok_or_else(not_set)?;
+        let signal = cosim::component::configured(&self.signal)?;
         // From t_0 every time, not accumulated: the position carries no rounding drift.
         outputs[0] = signal.eval(t);
         outputs[1] = self.s_0 + signal.integral(self.t_0, t);

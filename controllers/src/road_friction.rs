@@ -69,15 +69,6 @@ impl Component for RoadFriction {
         Ok(())
     }
 
-    fn initialize(
-        &mut self,
-        _t0: f64,
-        _inputs: &[f64],
-        _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         t: f64,
@@ -85,10 +76,7 @@ impl Component for RoadFriction {
         _inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
-        let profile = self
-            .profile
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let profile = cosim::component::configured(&self.profile)?;
         let [mu] = outputs else {
             return Err(ComponentError::new("expected 1 output (mu)"));
         };

@@ -280,15 +280,6 @@ impl Component for SlidingModeYaw {
         })
     }
 
-    fn initialize(
-        &mut self,
-        _t0: f64,
-        _inputs: &[f64],
-        _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         _t: f64,
@@ -296,10 +287,7 @@ impl Component for SlidingModeYaw {
         inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
-        let law = self
-            .law
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let law = cosim::component::configured(&self.law)?;
         let &[beta, gamma, delta_f, mu] = inputs else {
             return Err(ComponentError::new(
                 "expected 4 inputs (beta, gamma, delta_f, mu)",

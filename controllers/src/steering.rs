@@ -47,15 +47,6 @@ impl Component for SteeringManeuver {
         Ok(())
     }
 
-    fn initialize(
-        &mut self,
-        _t0: f64,
-        _inputs: &[f64],
-        _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         t: f64,
@@ -63,10 +54,7 @@ impl Component for SteeringManeuver {
         _inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
-        let profile = self
-            .profile
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let profile = cosim::component::configured(&self.profile)?;
         let delta_sw = profile.eval(t);
         outputs[0] = delta_sw;
         outputs[1] = delta_sw / self.ratio;

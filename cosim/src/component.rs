@@ -39,14 +39,16 @@ pub trait Component: Send {
     }
 
     /// Enters the run at `t0` with the inputs' start values. A continuous component leaves
-    /// its outputs at `t0`; a discrete one may leave them untouched (its first `do_step`
-    /// produces them).
+    /// its outputs at `t0`; a discrete one may leave them untouched, as this default does
+    /// (its first `do_step` produces them).
     fn initialize(
         &mut self,
-        t0: f64,
-        inputs: &[f64],
-        outputs: &mut [f64],
-    ) -> Result<(), ComponentError>;
+        _t0: f64,
+        _inputs: &[f64],
+        _outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        Ok(())
+    }
 
     /// Advances over `[t, t + h)` with the inputs held; see
     /// [`crate::description::StepTiming`] for where the outputs sit in time.
@@ -61,6 +63,21 @@ pub trait Component: Send {
     fn terminate(&mut self) -> Result<(), ComponentError> {
         Ok(())
     }
+}
+
+/// The configuration a component keeps from `set_parameters`, or the error of a lifecycle
+/// called out of order.
+pub fn configured<T>(value: &Option<T>) -> Result<&T, ComponentError> {
+    value
+        .as_ref()
+        .ok_or_else(|| ComponentError::new("parameters were not set"))
+}
+
+/// [`configured`], mutably.
+pub fn configured_mut<T>(value: &mut Option<T>) -> Result<&mut T, ComponentError> {
+    value
+        .as_mut()
+        .ok_or_else(|| ComponentError::new("parameters were not set"))
 }
 
 /// A component kind: its description and how to make one.

@@ -77,9 +77,7 @@ pub struct LinearBicycle {
 
 impl LinearBicycle {
     fn vehicle(&self) -> Result<&BicycleParams, ComponentError> {
-        self.vehicle
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))
+        cosim::component::configured(&self.vehicle)
     }
 
     fn derivative(vehicle: &BicycleParams, v_x: f64, x: &State, delta_f: f64, m_z: f64) -> State {

@@ -209,9 +209,7 @@ pub struct LongitudinalVehicle {
 
 impl LongitudinalVehicle {
     fn vehicle(&self) -> Result<&Vehicle, ComponentError> {
-        self.vehicle
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))
+        cosim::component::configured(&self.vehicle)
     }
 
     /// The held inputs, clamped; `count` says whether to count the clamping (steps only).
@@ -295,10 +293,7 @@ impl Component for LongitudinalVehicle {
         outputs: &mut [f64],
     ) -> Result<(), ComponentError> {
         let u = self.actuation(inputs, true)?;
-        let vehicle = self
-            .vehicle
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))?;
+        let vehicle = cosim::component::configured(&self.vehicle)?;
         let pt = &vehicle.powertrain;
         let engine_speed = pt.engine_speed(self.state[V] / vehicle.body.wheel_radius, self.gear);
         let gear = vehicle.shifts.next_gear(

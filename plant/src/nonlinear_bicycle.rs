@@ -259,9 +259,7 @@ fn full_derivative(
 
 impl NonlinearBicycle {
     fn model(&self) -> Result<&NonlinearSingleTrack, ComponentError> {
-        self.model
-            .as_ref()
-            .ok_or_else(|| ComponentError::new("parameters were not set"))
+        cosim::component::configured(&self.model)
     }
 
     fn write_outputs(&self, u: &LateralInputs, outputs: &mut [f64]) -> Result<(), ComponentError> {
