@@ -2,3 +2,4 @@
 
 pub mod equilibria;
 pub mod phase_plane;
+pub mod steady_state;

@@ -1,0 +1,813 @@
+//! A figure as data — panels of named series — and its drawing with `plotters` into PNG
+//! and SVG, plus a JSON sidecar that records what was drawn (series names, sources,
+//! point counts, first/last/min/max values), so tests can check the data behind a figure
+//! without looking at pixels.
+//!
+//! Text is drawn with the bundled DejaVu Sans (`assets/`), registered once; no system
+//! fonts are needed.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde_json::{json, Value as Json};
+
+use super::PlotError;
+
+/// The family name the bundled font is registered under.
+const FONT: &str = "sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// A figure's default size [px]: readable on a laptop screen.
+pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
+
+const FIGURE_TITLE_PX: u32 = 26;
+const PANEL_TITLE_PX: u32 = 20;
+const AXIS_LABEL_PX: u32 = 18;
+const TICK_LABEL_PX: u32 = 15;
+const LEGEND_PX: u32 = 15;
+const MARGIN_PX: u32 = 12;
+const MARGIN_RIGHT_PX: u32 = 28;
+const X_LABEL_AREA_PX: u32 = 50;
+const Y_LABEL_AREA_PX: u32 = 80;
+/// Longest path drawn as one polygon in a bitmap.
+const MAX_PATH_POINTS: usize = 256;
+/// Shortest segment of a drawn line [px].
+const THIN_PX: f64 = 1.5;
+/// Share of the data's span added on each side of a panel's view.
+const PADDING: f64 = 0.04;
+
+/// Ten colours that stay apart on white (Tableau 10).
+pub const PALETTE: [[u8; 3]; 10] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+    [188, 189, 34],
+    [23, 190, 207],
+];
+
+pub fn color(i: usize) -> [u8; 3] {
+    PALETTE[i % PALETTE.len()]
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Marker {
+    Circle,
+    Cross,
+    Triangle,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Style {
+    Line { width: u32, dashed: bool },
+    Markers { shape: Marker, size: u32 },
+}
+
+impl Style {
+    pub const LINE: Style = Style::Line {
+        width: 2,
+        dashed: false,
+    };
+    pub const THIN: Style = Style::Line {
+        width: 1,
+        dashed: false,
+    };
+    pub const DASHED: Style = Style::Line {
+        width: 2,
+        dashed: true,
+    };
+}
+
+/// One curve (or set of markers) of a panel.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// The legend's text.
+    pub name: String,
+    /// Where the points come from: file, column(s), conversion.
+    pub source: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: [u8; 3],
+    pub style: Style,
+    /// Whether the series has a legend entry (of many alike, one does).
+    pub legend: bool,
+    /// Extra facts for the sidecar (the start of a phase-plane trajectory, …).
+    pub info: Option<Json>,
+}
+
+impl Series {
+    pub fn line(
+        name: impl Into<String>,
+        source: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        color: [u8; 3],
+    ) -> Self {
+        Series {
+            name: name.into(),
+            source: source.into(),
+            points,
+            color,
+            style: Style::LINE,
+            legend: true,
+            info: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LegendAt {
+    /// The corner where the series leave the most room.
+    Auto,
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+}
+
+/// One axes.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    pub title: String,
+    /// With the unit: `time [s]`, `β [deg]`.
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// One metre (or unit) is as long on both axes (trajectories).
+    pub equal_axes: bool,
+    /// The x range is the data's, without padding (time axes).
+    pub tight_x: bool,
+    /// Fixed view ranges (else the data's).
+    pub x_range: Option<(f64, f64)>,
+    pub y_range: Option<(f64, f64)>,
+    pub legend: LegendAt,
+    /// A remark shown after the panel's title (a signal that some runs lack, …).
+    pub note: Option<String>,
+}
+
+impl Panel {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Panel {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            equal_axes: false,
+            tight_x: false,
+            x_range: None,
+            y_range: None,
+            legend: LegendAt::Auto,
+            note: None,
+        }
+    }
+
+    pub fn time(title: impl Into<String>, y_label: impl Into<String>) -> Self {
+        let mut p = Panel::new(title, "time [s]", y_label);
+        p.tight_x = true;
+        p
+    }
+}
+
+/// A figure: a title over a grid of panels.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem of the figure's files.
+    pub name: String,
+    pub title: String,
+    pub panels: Vec<Panel>,
+    /// Panels per row.
+    pub columns: usize,
+    pub size: (u32, u32),
+}
+
+impl Figure {
+    pub fn new(name: impl Into<String>, title: impl Into<String>) -> Self {
+        Figure {
+            name: name.into(),
+            title: title.into(),
+            panels: Vec::new(),
+            columns: 1,
+            size: DEFAULT_SIZE,
+        }
+    }
+}
+
+/// Which files a figure is written as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Format, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "png" => Ok(Format::Png),
+            "svg" => Ok(Format::Svg),
+            other => Err(format!("unknown format '{other}'; expected png or svg")),
+        }
+    }
+}
+
+fn register_font() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::output(
+            "the bundled font assets/DejaVuSans.ttf cannot be read".to_string(),
+        ))
+    }
+}
+
+/// Draws the figure into `dir` in each format and writes its sidecar `<name>.json`;
+/// returns the files written.
+pub fn write(figure: &Figure, dir: &Path, formats: &[Format]) -> Result<Vec<PathBuf>, PlotError> {
+    register_font()?;
+    let mut written = Vec::new();
+    for format in formats {
+        let path = dir.join(format!("{}.{}", figure.name, format.extension()));
+        let drawn = match format {
+            Format::Png => draw(
+                figure,
+                BitMapBackend::new(&path, figure.size).into_drawing_area(),
+                true,
+            ),
+            Format::Svg => draw(
+                figure,
+                SVGBackend::new(&path, figure.size).into_drawing_area(),
+                false,
+            ),
+        };
+        drawn.map_err(|e| PlotError::output(format!("{}: cannot draw: {e}", path.display())))?;
+        written.push(path);
+    }
+    let sidecar = dir.join(format!("{}.json", figure.name));
+    let files: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    let text = serde_json::to_string_pretty(&sidecar_json(figure, &files))
+        .map_err(|e| PlotError::output(e.to_string()))?;
+    std::fs::write(&sidecar, text + "\n")
+        .map_err(|e| PlotError::output(format!("{}: cannot write: {e}", sidecar.display())))?;
+    written.push(sidecar);
+    Ok(written)
+}
+
+fn finite_number(x: f64) -> Json {
+    serde_json::Number::from_f64(x).map_or(Json::Null, Json::Number)
+}
+
+fn series_json(s: &Series) -> Json {
+    let finite: Vec<&(f64, f64)> = s
+        .points
+        .iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let min = finite.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let max = finite.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let mut j = json!({
+        "name": s.name,
+        "source": s.source,
+        "points": s.points.len(),
+        "finite_points": finite.len(),
+        "x_first": s.points.first().map_or(Json::Null, |p| finite_number(p.0)),
+        "x_last": s.points.last().map_or(Json::Null, |p| finite_number(p.0)),
+        "y_first": s.points.first().map_or(Json::Null, |p| finite_number(p.1)),
+        "y_last": s.points.last().map_or(Json::Null, |p| finite_number(p.1)),
+        "y_min": finite_number(min),
+        "y_max": finite_number(max),
+        "style": match s.style {
+            Style::Line { dashed: true, .. } => "dashed line",
+            Style::Line { .. } => "line",
+            Style::Markers { .. } => "markers",
+        },
+        "legend": s.legend,
+    });
+    if let (Some(info), Some(map)) = (&s.info, j.as_object_mut()) {
+        map.insert("info".into(), info.clone());
+    }
+    j
+}
+
+fn sidecar_json(figure: &Figure, files: &[String]) -> Json {
+    let panels: Vec<Json> = figure
+        .panels
+        .iter()
+        .map(|p| {
+            let (x, y) = data_ranges(p);
+            json!({
+                "title": p.title,
+                "x_label": p.x_label,
+                "y_label": p.y_label,
+                "equal_axes": p.equal_axes,
+                "x_data_range": [finite_number(x.0), finite_number(x.1)],
+                "y_data_range": [finite_number(y.0), finite_number(y.1)],
+                "note": p.note,
+                "series": p.series.iter().map(series_json).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({
+        "figure": figure.name,
+        "title": figure.title,
+        "size_px": [figure.size.0, figure.size.1],
+        "files": files,
+        "panels": panels,
+    })
+}
+
+/// The data's extent over every finite point of a panel's series, `((x0, x1), (y0, y1))`.
+fn data_ranges(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &panel.series {
+        for &(px, py) in &s.points {
+            if px.is_finite() && py.is_finite() {
+                x = (x.0.min(px), x.1.max(px));
+                y = (y.0.min(py), y.1.max(py));
+            }
+        }
+    }
+    (x, y)
+}
+
+/// A range with some room: padded by `pad` of its span, widened where it is a point.
+fn padded(r: (f64, f64), pad: f64) -> (f64, f64) {
+    if !(r.0.is_finite() && r.1.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = r.1 - r.0;
+    if span <= f64::EPSILON * r.0.abs().max(r.1.abs()).max(1e-300) {
+        let half = if r.0 == 0.0 { 1.0 } else { 0.1 * r.0.abs() };
+        return (r.0 - half, r.1 + half);
+    }
+    (r.0 - pad * span, r.1 + pad * span)
+}
+
+/// The panel's view: fixed ranges, or the data's with padding; for equal axes, widened
+/// so that one unit has the same length in pixels on both axes.
+fn view(panel: &Panel, plot_px: (u32, u32)) -> ((f64, f64), (f64, f64)) {
+    let (dx, dy) = data_ranges(panel);
+    let mut x = panel
+        .x_range
+        .unwrap_or_else(|| padded(dx, if panel.tight_x { 0.0 } else { PADDING }));
+    let mut y = panel.y_range.unwrap_or_else(|| padded(dy, PADDING));
+    if panel.equal_axes && plot_px.0 > 0 && plot_px.1 > 0 {
+        let per_px = ((x.1 - x.0) / plot_px.0 as f64).max((y.1 - y.0) / plot_px.1 as f64);
+        let (cx, cy) = ((x.0 + x.1) / 2.0, (y.0 + y.1) / 2.0);
+        let (hx, hy) = (
+            per_px * plot_px.0 as f64 / 2.0,
+            per_px * plot_px.1 as f64 / 2.0,
+        );
+        x = (cx - hx, cx + hx);
+        y = (cy - hy, cy + hy);
+    }
+    (x, y)
+}
+
+/// The pieces of a polyline inside a rectangle: broken at non-finite points and where
+/// the line leaves the view (plotters does not clip lines to the plotting area).
+pub fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let inside = |p: (f64, f64)| p.0 >= x.0 && p.0 <= x.1 && p.1 >= y.0 && p.1 <= y.1;
+    let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let mut flush = |current: &mut Vec<(f64, f64)>| {
+        if !current.is_empty() {
+            pieces.push(std::mem::take(current));
+        }
+    };
+    if points.len() == 1 && finite(points[0]) && inside(points[0]) {
+        return vec![points.to_vec()];
+    }
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !(finite(a) && finite(b)) {
+            flush(&mut current);
+            continue;
+        }
+        match clip_segment(a, b, x, y) {
+            Some((p, q)) => {
+                if current.last() != Some(&p) {
+                    flush(&mut current);
+                    current.push(p);
+                }
+                current.push(q);
+                if q != b {
+                    flush(&mut current);
+                }
+            }
+            None => flush(&mut current),
+        }
+    }
+    flush(&mut current);
+    pieces
+}
+
+/// Drops the points of a polyline that lie within [`THIN_PX`] of the last point kept
+/// (the first and last are always kept): they do not show, make an SVG huge, and
+/// sub-pixel segments of a wide line are drawn faint.
+pub fn thin(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    plot_px: (u32, u32),
+) -> Vec<(f64, f64)> {
+    let sx = f64::from(plot_px.0.max(1)) / (x.1 - x.0);
+    let sy = f64::from(plot_px.1.max(1)) / (y.1 - y.0);
+    let mut kept: Vec<(f64, f64)> =
+        Vec::with_capacity(points.len().min(4 * plot_px.0 as usize + 2));
+    for (i, p) in points.iter().enumerate() {
+        let keep = match kept.last() {
+            None => true,
+            Some(q) => {
+                i + 1 == points.len() || ((p.0 - q.0) * sx).hypot((p.1 - q.1) * sy) >= THIN_PX
+            }
+        };
+        if keep {
+            kept.push(*p);
+        }
+    }
+    kept
+}
+
+/// Pieces of a polyline (sharing their end points) with no turn sharper than 90°
+/// inside, and at most [`MAX_PATH_POINTS`] points each.
+pub fn split_at_turns(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    plot_px: (u32, u32),
+) -> Vec<Vec<(f64, f64)>> {
+    let sx = f64::from(plot_px.0.max(1)) / (x.1 - x.0);
+    let sy = f64::from(plot_px.1.max(1)) / (y.1 - y.0);
+    let mut parts = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for &p in points {
+        if current.len() >= 2 {
+            let (a, b) = (current[current.len() - 2], current[current.len() - 1]);
+            let u = ((b.0 - a.0) * sx, (b.1 - a.1) * sy);
+            let v = ((p.0 - b.0) * sx, (p.1 - b.1) * sy);
+            if u.0 * v.0 + u.1 * v.1 < 0.0 || current.len() >= MAX_PATH_POINTS {
+                parts.push(std::mem::replace(&mut current, vec![b]));
+            }
+        }
+        current.push(p);
+    }
+    if !current.is_empty() {
+        parts.push(current);
+    }
+    parts
+}
+
+/// Liang–Barsky: the part of segment `a`–`b` inside the rectangle.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x.0),
+        (dx, x.1 - a.0),
+        (-dy, a.1 - y.0),
+        (dy, y.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    let at = |t: f64| {
+        if t == 0.0 {
+            a
+        } else if t == 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
+    Some((at(t0), at(t1)))
+}
+
+/// Tick labels with as many decimals as the tick spacing needs, and no `-0.0`.
+fn tick_formatter(span: f64) -> impl Fn(&f64) -> String {
+    let step = span / 8.0;
+    let decimals = if step.is_finite() && step > 0.0 {
+        (-step.log10().floor()).clamp(0.0, 12.0) as usize
+    } else {
+        0
+    };
+    move |v: &f64| {
+        let v = if v.abs() < span.abs() * 1e-9 { 0.0 } else { *v };
+        format!("{v:.decimals$}")
+    }
+}
+
+/// The panel's legend corner: as asked, or the one with the fewest points under it
+/// (a box of 40 % of the width and 30 % of the height).
+fn legend_corner(panel: &Panel, x: (f64, f64), y: (f64, f64)) -> LegendAt {
+    if panel.legend != LegendAt::Auto {
+        return panel.legend;
+    }
+    let (w, h) = (0.4 * (x.1 - x.0), 0.3 * (y.1 - y.0));
+    let corners = [
+        (LegendAt::UpperRight, (x.1 - w, x.1), (y.1 - h, y.1)),
+        (LegendAt::UpperLeft, (x.0, x.0 + w), (y.1 - h, y.1)),
+        (LegendAt::LowerRight, (x.1 - w, x.1), (y.0, y.0 + h)),
+        (LegendAt::LowerLeft, (x.0, x.0 + w), (y.0, y.0 + h)),
+    ];
+    let mut counts = [0usize; 4];
+    for s in &panel.series {
+        let every = (s.points.len() / 2000).max(1);
+        for p in s.points.iter().step_by(every) {
+            for (k, (_, cx, cy)) in corners.iter().enumerate() {
+                if p.0 >= cx.0 && p.0 <= cx.1 && p.1 >= cy.0 && p.1 <= cy.1 {
+                    counts[k] += 1;
+                }
+            }
+        }
+    }
+    let best = (0..4).min_by_key(|&k| counts[k]).unwrap_or(0);
+    corners[best].0
+}
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+fn draw<DB: DrawingBackend>(
+    figure: &Figure,
+    root: DrawingArea<DB, Shift>,
+    raster: bool,
+) -> Result<(), String> {
+    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(text)?;
+    let body = root
+        .titled(&figure.title, (FONT, FIGURE_TITLE_PX).into_font())
+        .map_err(text)?;
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().div_ceil(columns).max(1);
+    let areas = body.split_evenly((rows, columns));
+    for (panel, area) in figure.panels.iter().zip(areas.iter()) {
+        draw_panel(panel, area, raster)?;
+    }
+    root.present().map_err(text)?;
+    Ok(())
+}
+
+fn shape(color: RGBColor, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: color.to_rgba(),
+        filled: false,
+        stroke_width: width,
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    raster: bool,
+) -> Result<(), String> {
+    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let title = match &panel.note {
+        Some(note) => format!("{} ({note})", panel.title),
+        None => panel.title.clone(),
+    };
+    let area = area
+        .titled(&title, (FONT, PANEL_TITLE_PX).into_font())
+        .map_err(text)?;
+    let (w, h) = area.dim_in_pixel();
+    let plot_px = (
+        w.saturating_sub(MARGIN_PX + MARGIN_RIGHT_PX + Y_LABEL_AREA_PX),
+        h.saturating_sub(2 * MARGIN_PX + X_LABEL_AREA_PX),
+    );
+    let (xr, yr) = view(panel, plot_px);
+    let mut chart = ChartBuilder::on(&area)
+        .margin(MARGIN_PX)
+        .margin_right(MARGIN_RIGHT_PX)
+        .x_label_area_size(X_LABEL_AREA_PX)
+        .y_label_area_size(Y_LABEL_AREA_PX)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(text)?;
+    let x_ticks = tick_formatter(xr.1 - xr.0);
+    let y_ticks = tick_formatter(yr.1 - yr.0);
+    chart
+        .configure_mesh()
+        .x_label_formatter(&x_ticks)
+        .y_label_formatter(&y_ticks)
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .label_style((FONT, TICK_LABEL_PX))
+        .axis_desc_style((FONT, AXIS_LABEL_PX))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_labels(10)
+        .y_labels(8)
+        .draw()
+        .map_err(text)?;
+    let mut any_legend = false;
+    for s in &panel.series {
+        let c = rgb(s.color);
+        let mut labelled = false;
+        match s.style {
+            Style::Line { width, dashed } => {
+                // A bitmap draws a wide path as one mitred polygon, which spikes and
+                // leaves holes where the line turns back on itself: there the path is
+                // drawn in pieces that do not turn sharply.
+                let sharp = raster && width > 1;
+                for piece in clip(&s.points, xr, yr) {
+                    let piece = thin(&piece, xr, yr, plot_px);
+                    let parts = if sharp {
+                        split_at_turns(&piece, xr, yr, plot_px)
+                    } else {
+                        vec![piece]
+                    };
+                    for part in parts {
+                        let style = shape(c, width);
+                        let anno = if dashed {
+                            chart
+                                .draw_series(DashedLineSeries::new(part, 8, 5, style))
+                                .map_err(text)?
+                        } else {
+                            chart
+                                .draw_series(LineSeries::new(part, style))
+                                .map_err(text)?
+                        };
+                        if s.legend && !labelled {
+                            anno.label(s.name.as_str()).legend(
+                                move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+                                    let style = shape(c, width.max(2));
+                                    let ends = vec![(x, y), (x + 22, y)];
+                                    if dashed {
+                                        plotters::element::DashedPathElement::new(ends, 6, 4, style)
+                                            .into_dyn()
+                                    } else {
+                                        PathElement::new(ends, style).into_dyn()
+                                    }
+                                },
+                            );
+                            labelled = true;
+                        }
+                    }
+                }
+            }
+            Style::Markers { shape: m, size } => {
+                let visible: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1)
+                    .collect();
+                let filled = c.filled();
+                let outline = shape(c, 2);
+                let anno = match m {
+                    Marker::Circle => chart
+                        .draw_series(visible.iter().map(|p| Circle::new(*p, size, filled)))
+                        .map_err(text)?,
+                    Marker::Cross => chart
+                        .draw_series(visible.iter().map(|p| Cross::new(*p, size, outline)))
+                        .map_err(text)?,
+                    Marker::Triangle => chart
+                        .draw_series(
+                            visible
+                                .iter()
+                                .map(|p| TriangleMarker::new(*p, size, filled)),
+                        )
+                        .map_err(text)?,
+                };
+                if s.legend {
+                    anno.label(s.name.as_str()).legend(
+                        move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+                            match m {
+                                Marker::Circle => Circle::new((x + 11, y), size, filled).into_dyn(),
+                                Marker::Cross => Cross::new((x + 11, y), size, outline).into_dyn(),
+                                Marker::Triangle => {
+                                    TriangleMarker::new((x + 11, y), size, filled).into_dyn()
+                                }
+                            }
+                        },
+                    );
+                    labelled = true;
+                }
+            }
+        }
+        if s.legend && !labelled {
+            // Nothing of the series is in view; it still gets its legend entry.
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(text)?
+                .label(s.name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], shape(c, 2)));
+        }
+        any_legend |= s.legend;
+    }
+    if any_legend {
+        chart
+            .configure_series_labels()
+            .position(match legend_corner(panel, xr, yr) {
+                LegendAt::Auto | LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
+                LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
+                LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
+                LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
+            })
+            .background_style(WHITE.mix(0.88))
+            .border_style(RGBColor(150, 150, 150))
+            .label_font((FONT, LEGEND_PX))
+            .draw()
+            .map_err(text)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_are_clipped_to_the_view_and_broken_at_gaps() {
+        let pts = [
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 2.0),
+            (0.5, 0.5),
+            (f64::NAN, 1.0),
+            (0.2, 0.2),
+            (0.4, 0.4),
+        ];
+        let pieces = clip(&pts, (-1.0, 1.0), (-1.0, 1.0));
+        assert_eq!(pieces[0], vec![(0.0, 0.0), (1.0, 0.0)]);
+        assert_eq!(pieces[1], vec![(1.0, 1.0), (0.5, 0.5)]);
+        assert_eq!(pieces[2], vec![(0.2, 0.2), (0.4, 0.4)]);
+        assert_eq!(pieces.len(), 3);
+    }
+
+    #[test]
+    fn paths_split_where_they_turn_back() {
+        let pts = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.1), (1.0, 0.2), (0.0, 0.3)];
+        let parts = split_at_turns(&pts, (0.0, 2.0), (0.0, 2.0), (100, 100));
+        assert_eq!(parts, vec![pts[..3].to_vec(), pts[2..].to_vec()]);
+    }
+
+    #[test]
+    fn thinning_keeps_what_shows() {
+        // 10 001 points along a line with one spike: the spike and the ends stay.
+        let mut pts: Vec<(f64, f64)> = (0..=10_000).map(|i| (i as f64 / 10_000.0, 0.0)).collect();
+        pts[5000].1 = 1.0;
+        let kept = thin(&pts, (0.0, 1.0), (0.0, 1.0), (500, 500));
+        assert!(kept.len() < 1100, "{}", kept.len());
+        assert!(kept.contains(&(0.5, 1.0)));
+        assert_eq!(kept.first(), pts.first());
+        assert_eq!(kept.last(), pts.last());
+    }
+
+    #[test]
+    fn equal_axes_give_one_scale() {
+        let mut p = Panel::new("t", "X [m]", "Y [m]");
+        p.equal_axes = true;
+        p.series.push(Series::line(
+            "a",
+            "",
+            vec![(0.0, 0.0), (100.0, 10.0)],
+            color(0),
+        ));
+        let (x, y) = view(&p, (1000, 500));
+        let sx = (x.1 - x.0) / 1000.0;
+        let sy = (y.1 - y.0) / 500.0;
+        assert!((sx - sy).abs() < 1e-12 * sx);
+        assert!(x.0 <= 0.0 && x.1 >= 100.0 && y.0 <= 0.0 && y.1 >= 10.0);
+    }
+}

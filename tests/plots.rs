@@ -1,0 +1,496 @@
+//! `orchestrator plot` through the real binary: the files are valid PNG and SVG, and
+//! their sidecars record the series drawn, checked against the logs they came from.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::{config, orchestrator, relative_error, run, scratch, write, Log};
+use serde_json::Value;
+
+fn plot(args: &[&str], inputs: &[&Path]) -> Output {
+    orchestrator()
+        .arg("plot")
+        .args(inputs)
+        .args(args)
+        .output()
+        .expect("orchestrator runs")
+}
+
+fn plot_ok(args: &[&str], inputs: &[&Path]) -> String {
+    let out = plot(args, inputs);
+    assert!(
+        out.status.success(),
+        "plot failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn plot_fails(args: &[&str], inputs: &[&Path]) -> String {
+    let out = plot(args, inputs);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "plot should fail with exit code 2"
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A PNG's signature and IHDR size.
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(bytes.len() > 33, "{} is too short", path.display());
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    assert_eq!(
+        &bytes[12..16],
+        b"IHDR",
+        "{}: first chunk is not IHDR",
+        path.display()
+    );
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}
+
+/// An SVG's text, checked to be one `<svg …>…</svg>` document.
+fn svg_text(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let body = text.trim_start();
+    let body = if body.starts_with("<?xml") {
+        body.split_once("?>")
+            .map_or(body, |(_, rest)| rest.trim_start())
+    } else {
+        body
+    };
+    assert!(
+        body.starts_with("<svg"),
+        "{} does not start with <svg",
+        path.display()
+    );
+    assert!(
+        text.trim_end().ends_with("</svg>"),
+        "{} does not end with </svg>",
+        path.display()
+    );
+    assert_eq!(text.matches("<svg").count(), 1);
+    text
+}
+
+fn sidecar(dir: &Path, name: &str) -> Value {
+    let path = dir.join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("sidecar is JSON")
+}
+
+/// The figure's three files exist and are what they claim; returns the sidecar.
+fn figure(dir: &Path, name: &str, size: (u32, u32)) -> Value {
+    assert_eq!(
+        png_size(&dir.join(format!("{name}.png"))),
+        size,
+        "{name}.png size"
+    );
+    let svg = svg_text(&dir.join(format!("{name}.svg")));
+    let s = sidecar(dir, name);
+    assert_eq!(
+        s["files"],
+        serde_json::json!([format!("{name}.png"), format!("{name}.svg")])
+    );
+    // The SVG holds the titles and legend texts the sidecar names (as text elements).
+    assert!(
+        svg.contains(&escape(s["title"].as_str().unwrap_or("?"))),
+        "{name}.svg title"
+    );
+    s
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn close(actual: &Value, expected: f64, what: &str) {
+    let a = num(actual);
+    let e = if expected == 0.0 {
+        a.abs()
+    } else {
+        relative_error(a, expected)
+    };
+    assert!(e < 1e-12, "{what}: {a} vs {expected}");
+}
+
+/// A series' recorded facts against the log column it came from, after `scale`.
+fn check_series(series: &Value, log: &Log, x: &str, y: &str, scale: f64) {
+    let (xs, ys) = (log.column(x), log.column(y));
+    assert_eq!(series["points"], xs.len(), "{y}: point count");
+    close(&series["x_first"], xs[0], "x_first");
+    close(&series["x_last"], *xs.last().expect("rows"), "x_last");
+    close(&series["y_first"], ys[0] * scale, "y_first");
+    close(
+        &series["y_last"],
+        ys.last().expect("rows") * scale,
+        "y_last",
+    );
+    let min = ys.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+    let max = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+    let (min, max) = if scale < 0.0 { (max, min) } else { (min, max) };
+    close(&series["y_min"], min, "y_min");
+    close(&series["y_max"], max, "y_max");
+    assert!(
+        series["source"].as_str().is_some_and(|s| s.contains(y)),
+        "source names {y}"
+    );
+}
+
+fn runs(names: &[&str]) -> Vec<PathBuf> {
+    names
+        .iter()
+        .map(|n| {
+            let r = run(&config(n), &["--in-process", "--quiet"]);
+            r.assert_ok();
+            r.dir
+        })
+        .collect()
+}
+
+#[test]
+fn signals_of_several_runs_overlay_as_variants() {
+    let dirs = runs(&["hw1_step_30kph", "hw1_step_70kph"]);
+    let out = scratch("plots-signals");
+    let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    let printed = plot_ok(
+        &[
+            "--signals",
+            "plant.beta,plant.gamma",
+            "--out",
+            out.to_str().unwrap_or(""),
+        ],
+        &inputs,
+    );
+    assert!(
+        printed.contains("signals.png") && printed.contains(&format!("plots: {}", out.display()))
+    );
+    let s = figure(&out, "signals", (1200, 800));
+    let panels = s["panels"].as_array().expect("panels");
+    assert_eq!(panels.len(), 2, "one panel per signal");
+    let to_deg = 180.0 / std::f64::consts::PI;
+    for (panel, (signal, unit)) in panels
+        .iter()
+        .zip([("plant.beta", "deg"), ("plant.gamma", "deg/s")])
+    {
+        assert_eq!(panel["x_label"], "time [s]");
+        assert_eq!(panel["y_label"], format!("{signal} [{unit}]"));
+        let series = panel["series"].as_array().expect("series");
+        let names: Vec<&str> = series.iter().filter_map(|x| x["name"].as_str()).collect();
+        assert_eq!(
+            names,
+            ["hw1_step_30kph", "hw1_step_70kph"],
+            "legend = scenario names"
+        );
+        for (x, dir) in series.iter().zip(&dirs) {
+            check_series(x, &Log::read(&dir.join("log.csv")), "time", signal, to_deg);
+        }
+    }
+    // The SVG carries the legend's names and the axis labels.
+    let svg = svg_text(&out.join("signals.svg"));
+    for text in [
+        "hw1_step_30kph",
+        "hw1_step_70kph",
+        "time [s]",
+        "plant.beta [deg]",
+    ] {
+        assert!(svg.contains(text), "no '{text}' in the SVG");
+    }
+
+    // --si keeps radians; --overlay puts both signals of one run in one axes; a single
+    // run's figures go to its plots/ folder by default.
+    plot_ok(
+        &[
+            "--signals",
+            "beta,gamma",
+            "--overlay",
+            "--si",
+            "--name",
+            "states",
+        ],
+        &inputs[..1],
+    );
+    let default_dir = dirs[0].join("plots");
+    let s = figure(&default_dir, "states", (1200, 800));
+    let series = s["panels"][0]["series"].as_array().expect("series");
+    assert_eq!(series.len(), 2);
+    let log = Log::read(&dirs[0].join("log.csv"));
+    check_series(&series[0], &log, "time", "plant.beta", 1.0);
+    check_series(&series[1], &log, "time", "plant.gamma", 1.0);
+    assert_eq!(
+        s["panels"][0]["y_label"],
+        "plant.beta [rad], plant.gamma [rad/s]"
+    );
+
+    // A trajectory with equal scales, PNG only, another size.
+    let trajectory = scratch("plots-trajectory");
+    plot_ok(
+        &[
+            "--signals",
+            "plant.Y",
+            "--x",
+            "plant.X",
+            "--equal-axes",
+            "--format",
+            "png",
+            "--size",
+            "800x800",
+            "--out",
+            trajectory.to_str().unwrap_or(""),
+        ],
+        &inputs,
+    );
+    assert_eq!(png_size(&trajectory.join("signals.png")), (800, 800));
+    assert!(!trajectory.join("signals.svg").exists());
+    let s = sidecar(&trajectory, "signals");
+    assert_eq!(s["panels"][0]["equal_axes"], true);
+    check_series(
+        &s["panels"][0]["series"][1],
+        &Log::read(&dirs[1].join("log.csv")),
+        "plant.X",
+        "plant.Y",
+        1.0,
+    );
+}
+
+#[test]
+fn hw1_figure_set() {
+    let dirs = runs(&[
+        "hw1_step_30kph",
+        "hw1_step_50kph",
+        "hw1_lf_us2",
+        "hw1_lf_os1",
+    ]);
+    let out = scratch("plots-hw1");
+    let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    plot_ok(
+        &["--homework", "hw1", "--out", out.to_str().unwrap_or("")],
+        &inputs,
+    );
+    let to_deg = 180.0 / std::f64::consts::PI;
+    // Item 1 (step steer by speed) and item 2 (l_f designs) each get β/γ and a trajectory.
+    for (group, members, labels) in [
+        ("hw1_step", &dirs[..2], ["hw1_step_30kph", "hw1_step_50kph"]),
+        (
+            "hw1_lf",
+            &dirs[2..],
+            [
+                "hw1_lf_us2 (K_us = +2.00 deg/g)",
+                "hw1_lf_os1 (K_us = -1.00 deg/g)",
+            ],
+        ),
+    ] {
+        let s = figure(&out, &format!("{group}_beta_gamma"), (1200, 800));
+        let panels = s["panels"].as_array().expect("panels");
+        assert_eq!(panels.len(), 2);
+        assert_eq!(panels[0]["y_label"], "β [deg]");
+        assert_eq!(panels[1]["y_label"], "γ [deg/s]");
+        for (panel, signal) in panels.iter().zip(["plant.beta", "plant.gamma"]) {
+            let series = panel["series"].as_array().expect("series");
+            let names: Vec<&str> = series.iter().filter_map(|x| x["name"].as_str()).collect();
+            assert_eq!(names, labels);
+            for (x, dir) in series.iter().zip(members) {
+                check_series(x, &Log::read(&dir.join("log.csv")), "time", signal, to_deg);
+            }
+        }
+        let t = figure(&out, &format!("{group}_trajectory"), (1200, 800));
+        assert_eq!(t["panels"][0]["equal_axes"], true);
+        assert_eq!(t["panels"][0]["x_label"], "X [m]");
+        for (x, dir) in t["panels"][0]["series"]
+            .as_array()
+            .expect("series")
+            .iter()
+            .zip(members)
+        {
+            check_series(
+                x,
+                &Log::read(&dir.join("log.csv")),
+                "plant.X",
+                "plant.Y",
+                1.0,
+            );
+        }
+    }
+    // The sine-steer paths are flat at equal scales: a stretched version is added.
+    assert!(out.join("hw1_lf_trajectory_stretched.png").exists());
+    assert_eq!(
+        sidecar(&out, "hw1_lf_trajectory_stretched")["panels"][0]["equal_axes"],
+        false
+    );
+}
+
+#[test]
+fn hw3_phase_portraits_mark_equilibria_and_converging_starts() {
+    let dir = scratch("plots-hw3");
+    let pp = dir.join("pp");
+    let out = orchestrator()
+        .args(["phase-plane", "configs/hw3_100kph_0deg.toml", "--out"])
+        .arg(&pp)
+        .output()
+        .expect("orchestrator runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let figures = dir.join("figures");
+    plot_ok(
+        &["--homework", "hw3", "--out", figures.to_str().unwrap_or("")],
+        &[&pp],
+    );
+    let s = figure(&figures, "hw3_100kph_0deg_phase_plane", (1600, 800));
+
+    // What the analysis wrote: points per start, convergence, equilibria.
+    let csv = Log::read(&pp.join("phase_plane.csv"));
+    let starts = csv.column("start");
+    let total = starts.iter().fold(0usize, |n, s| n.max(*s as usize + 1));
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(pp.join("phase_plane.json")).expect("json"))
+            .expect("json");
+    let converged = num(&summary["converged"]) as usize;
+    let equilibria = summary["equilibria"].as_array().expect("equilibria");
+    assert!(title_has(
+        &s,
+        &format!("{converged} of {total} starts converge")
+    ));
+
+    let panels = s["panels"].as_array().expect("panels");
+    assert_eq!(panels.len(), 2);
+    assert_eq!(panels[0]["x_label"], "β [rad]");
+    assert_eq!(panels[0]["y_label"], "dβ/dt [rad/s]");
+    assert_eq!(panels[1]["y_label"], "γ [rad/s]");
+    for (panel, y_column) in panels.iter().zip(["beta_dot", "gamma"]) {
+        let series = panel["series"].as_array().expect("series");
+        let lines: Vec<&Value> = series.iter().filter(|x| x["style"] == "line").collect();
+        assert_eq!(lines.len(), total, "one line per start");
+        let ys = csv.column(y_column);
+        let betas = csv.column("beta");
+        for line in &lines {
+            let start = num(&line["info"]["start"]) as usize;
+            let rows: Vec<usize> = (0..starts.len())
+                .filter(|&r| starts[r] as usize == start)
+                .collect();
+            assert_eq!(line["points"], rows.len(), "points of start {start}");
+            close(&line["x_first"], betas[rows[0]], "β at the start");
+            close(
+                &line["y_last"],
+                ys[*rows.last().expect("rows")],
+                "last point",
+            );
+            let converges = !summary["starts"][start]["converged_to"].is_null();
+            assert_eq!(line["info"]["converges"], converges, "start {start}");
+            let name = line["name"].as_str().unwrap_or("");
+            assert_eq!(name.starts_with("converges"), converges, "{name}");
+        }
+        // One legend entry per class, drawn under the converging ones.
+        assert_eq!(
+            lines.iter().filter(|l| l["legend"] == true).count(),
+            if converged == 0 || converged == total {
+                1
+            } else {
+                2
+            }
+        );
+        let n_converging = lines
+            .iter()
+            .filter(|l| l["info"]["converges"] == true)
+            .count();
+        assert_eq!(n_converging, converged);
+        assert!(lines[..total - converged]
+            .iter()
+            .all(|l| l["info"]["converges"] == false));
+        // The equilibria, one marker each, at (β*, 0) and (β*, γ*).
+        let markers: Vec<&Value> = series
+            .iter()
+            .filter(|x| x["style"] == "markers" && x["name"] != "starts")
+            .collect();
+        assert_eq!(markers.len(), equilibria.len());
+        for (m, e) in markers.iter().zip(equilibria) {
+            close(&m["x_first"], num(&e["state"][0]), "β*");
+            let y = if y_column == "gamma" {
+                num(&e["state"][1])
+            } else {
+                0.0
+            };
+            close(&m["y_first"], y, "equilibrium y");
+            assert!(
+                m["name"]
+                    .as_str()
+                    .is_some_and(|n| n.starts_with("stable focus")),
+                "{}",
+                m["name"]
+            );
+        }
+    }
+}
+
+fn title_has(sidecar: &Value, text: &str) -> bool {
+    sidecar["title"].as_str().is_some_and(|t| t.contains(text))
+}
+
+#[test]
+fn bad_inputs_are_errors_naming_the_file_and_column() {
+    let dirs = runs(&["hw1_step_30kph"]);
+    let log = dirs[0].join("log.csv");
+    let e = plot_fails(&["--signals", "plant.nope"], &[&dirs[0]]);
+    assert!(
+        e.contains(&log.display().to_string()) && e.contains("no column 'plant.nope'"),
+        "{e}"
+    );
+    let e = plot_fails(
+        &["--signals", "plant.beta", "--x", "plant.time_warp"],
+        &[&dirs[0]],
+    );
+    assert!(e.contains("no column 'plant.time_warp'"), "{e}");
+
+    let scratch_dir = scratch("plots-bad");
+    let garbled = write(
+        &scratch_dir,
+        "log.csv",
+        "time [s],plant.beta [rad]\n0,0\n0.001,zero\n",
+    );
+    let e = plot_fails(&["--signals", "plant.beta"], &[&garbled]);
+    assert!(
+        e.contains(&format!(
+            "{}:3: column 'plant.beta': 'zero'",
+            garbled.display()
+        )),
+        "{e}"
+    );
+    let short = write(&scratch_dir, "short.csv", "time [s],plant.beta [rad]\n0\n");
+    let e = plot_fails(&["--signals", "plant.beta"], &[&short]);
+    assert!(e.contains("short.csv:2: 1 cells"), "{e}");
+    let e = plot_fails(
+        &["--signals", "plant.beta"],
+        &[&scratch_dir.join("missing")],
+    );
+    assert!(e.contains("missing") && e.contains("no such file"), "{e}");
+    let e = plot_fails(&["--homework", "hw9"], &[&dirs[0]]);
+    assert!(
+        e.contains("unknown homework 'hw9'") && e.contains("hw1"),
+        "{e}"
+    );
+    let e = plot_fails(&["--homework", "hw3"], &[&dirs[0]]);
+    assert!(e.contains("phase-plane"), "{e}");
+    let e = plot_fails(&["--signals", "plant.beta", "--format", "gif"], &[&dirs[0]]);
+    assert!(e.contains("unknown format 'gif'"), "{e}");
+    let ambiguous = write(&scratch_dir, "two.csv", "time [s],a.x [m],b.x [m]\n0,1,2\n");
+    let e = plot_fails(&["--signals", "x"], &[&ambiguous]);
+    assert!(e.contains("ambiguous") && e.contains("a.x, b.x"), "{e}");
+}
