@@ -73,6 +73,10 @@ enum Command {
     /// Measure per-step latency: the transport floor, a Unix socket, the bench's lockstep
     /// for 1/2/4 components and in-process hosting side by side; and a scenario both ways.
     Bench(bench::BenchArgs),
+    /// Run every variant of the config's [sweep] in parallel, then overlay their figures.
+    Sweep(crate::sweep::SweepArgs),
+    /// One page per homework (report.md, report.html): figures, key numbers, parameters.
+    Report(crate::report::ReportArgs),
     /// Phase-plane analysis over the config's [phase_plane] grid (in-process, all cores).
     PhasePlane {
         config: PathBuf,
@@ -80,6 +84,10 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Steady-state numbers of a scenario's single-track vehicle (K_us, EG, gains, designs).
+    Analyze(crate::analysis::steady_state::AnalyzeArgs),
+    /// Figures (PNG, SVG) of finished runs: chosen signals, or a homework's figure set.
+    Plot(crate::plots::PlotArgs),
     /// Host one component (started by the orchestrator itself).
     #[command(hide = true)]
     Component(ComponentArgs),
@@ -97,7 +105,11 @@ pub fn main() -> i32 {
         Some(Command::Check { config }) => check(&config),
         Some(Command::Describe { kind }) => describe(kind.as_deref()),
         Some(Command::Bench(args)) => bench::run(&args),
+        Some(Command::Sweep(args)) => crate::sweep::run(&args),
+        Some(Command::Report(args)) => crate::report::run(&args),
         Some(Command::PhasePlane { config, out }) => phase_plane(&config, out.as_deref()),
+        Some(Command::Analyze(args)) => crate::analysis::steady_state::run(&args),
+        Some(Command::Plot(args)) => crate::plots::run(&args),
         None => run(&cli.run),
     }
 }

@@ -9,9 +9,12 @@ mod hosting;
 mod master;
 mod observers;
 mod params_file;
+mod plots;
 mod registry;
+mod report;
 mod run_dir;
 mod signals;
+mod sweep;
 
 fn main() {
     std::process::exit(cli::main());

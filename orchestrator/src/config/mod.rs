@@ -10,6 +10,7 @@ pub mod error;
 #[cfg(test)]
 mod fuzz;
 pub mod phase_plane;
+pub mod sweep;
 mod wiring;
 
 use std::path::{Path, PathBuf};
@@ -146,6 +147,8 @@ pub struct Scenario {
     pub logged: Vec<Signal>,
     /// The grid of a phase-plane analysis, if the config has one.
     pub phase_plane: Option<phase_plane::PhasePlaneSpec>,
+    /// The variants of `[sweep]`, if any.
+    pub sweep: Vec<sweep::Variant>,
 }
 
 impl Scenario {
@@ -162,7 +165,14 @@ impl Scenario {
 
     pub fn from_document(document: &Document) -> Result<Scenario, ConfigErrors> {
         let mut cx = Context::new(&document.sources);
-        let top_keys = ["run", "components", "connections", "log", "phase_plane"];
+        let top_keys = [
+            "run",
+            "components",
+            "connections",
+            "log",
+            "phase_plane",
+            "sweep",
+        ];
         cx.check_keys(&document.root, "", &top_keys);
         let run = cx.run_settings(document.root.get("run"));
         let mut components = components::read(&mut cx, document.root.get("components"));
@@ -176,6 +186,7 @@ impl Scenario {
             &components,
             step_size,
         );
+        let sweep = sweep::read(&mut cx, document.root.get("sweep"));
         if !cx.errors.is_empty() {
             return Err(ConfigErrors(cx.errors));
         }
@@ -195,6 +206,7 @@ impl Scenario {
             plan,
             logged,
             phase_plane,
+            sweep,
         })
     }
 }

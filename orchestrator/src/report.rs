@@ -1,0 +1,505 @@
+//! `orchestrator report CONFIG`: one self-contained page per homework — the figures, the
+//! key numbers and the parameters used — as `report.md` (images beside it) and
+//! `report.html` (images inlined).
+//!
+//! A report config names its sections; each section is a scenario config, run as what it
+//! is (a sweep, a phase plane, or one run), by this binary's own commands:
+//!
+//! ```toml
+//! [report]
+//! title = "HW2 — lane keeping with preview"
+//! homework = "hw2"                       # the figure set
+//! analyze = "hw1_step_50kph.toml"        # optional: the steady-state analysis
+//! [[report.sections]]
+//! title = "Preview distances 5, 10, 15, 30 m"
+//! config = "hw2_sweep.toml"
+//! numbers = ["tracking.y_r", "controller.delta_f"]  # final, min, max per variant
+//! ```
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::config::{Document, Node, Table};
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct ReportArgs {
+    /// A report config (see configs/report_*.toml).
+    pub config: PathBuf,
+    /// Folder for the page, its figures and its runs (default: runs/<report>/<date-time>-<pid>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+struct Section {
+    title: String,
+    config: PathBuf,
+    numbers: Vec<String>,
+}
+
+struct ReportSpec {
+    title: String,
+    homework: String,
+    analyze: Option<PathBuf>,
+    sections: Vec<Section>,
+}
+
+/// The page as blocks, written out as Markdown and as HTML.
+enum Block {
+    Heading(usize, String),
+    Text(String),
+    Pre(String),
+    Table(Vec<String>, Vec<Vec<String>>),
+    Image(PathBuf, String),
+}
+
+pub fn run(args: &ReportArgs) -> i32 {
+    let spec = match read_spec(&args.config) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return crate::cli::EXIT_CONFIG;
+        }
+    };
+    let stem = args
+        .config
+        .file_stem()
+        .map_or("report".into(), |s| s.to_string_lossy().into_owned());
+    let out = match crate::run_dir::create(args.out.as_deref(), &stem) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: cannot write the report: {e}");
+            return crate::cli::EXIT_IO;
+        }
+    };
+    let mut blocks = vec![Block::Heading(1, spec.title.clone())];
+    blocks.push(Block::Text(format!(
+        "Made by `orchestrator report {}`; every figure and number below comes from the runs in this folder.",
+        args.config.display()
+    )));
+    if let Some(config) = &spec.analyze {
+        blocks.push(Block::Heading(2, "Steady-state analysis".into()));
+        match capture(&["analyze".into(), config.display().to_string()]) {
+            Ok(text) => blocks.push(Block::Pre(text)),
+            Err(e) => return fail(&e),
+        }
+    }
+    for (i, section) in spec.sections.iter().enumerate() {
+        let dir = out.join(format!("section-{}", i + 1));
+        match render_section(section, &spec.homework, &dir, &out) {
+            Ok(more) => blocks.extend(more),
+            Err(e) => return fail(&e),
+        }
+    }
+    if let Err(e) = write_page(&blocks, &out) {
+        eprintln!("error: cannot write the report: {e}");
+        return crate::cli::EXIT_IO;
+    }
+    println!("report: {}", out.join("report.html").display());
+    println!("results: {}", out.display());
+    0
+}
+
+fn fail(message: &str) -> i32 {
+    eprintln!("error: {message}");
+    crate::cli::EXIT_FAILED
+}
+
+fn read_spec(path: &Path) -> Result<ReportSpec, String> {
+    let document = Document::load(path).map_err(|e| e.to_string())?;
+    let here = |origin| {
+        document
+            .sources
+            .location(origin)
+            .map_or(String::new(), |l| {
+                format!("{}:{}: ", l.file.display(), l.line)
+            })
+    };
+    let table = match document
+        .root
+        .get("report")
+        .map(|e| (&e.item.node, e.key_origin))
+    {
+        Some((Node::Table(t), _)) => t,
+        _ => {
+            return Err(format!(
+                "{}: a report config has a [report] table",
+                path.display()
+            ))
+        }
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let text = |t: &Table, key: &str| -> Result<Option<String>, String> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(e) => match &e.item.node {
+                Node::Str(s) => Ok(Some(s.clone())),
+                _ => Err(format!(
+                    "{}key '{key}' must be a string",
+                    here(e.item.origin)
+                )),
+            },
+        }
+    };
+    let file = |t: &Table, key: &str| -> Result<Option<PathBuf>, String> {
+        let Some(name) = text(t, key)? else {
+            return Ok(None);
+        };
+        let p = dir.join(&name);
+        match p.is_file() {
+            true => Ok(Some(p)),
+            false => Err(format!(
+                "{}key '{key}': file '{}' does not exist",
+                here(t.get(key).unwrap().item.origin),
+                p.display()
+            )),
+        }
+    };
+    let mut sections = Vec::new();
+    if let Some(e) = table.get("sections") {
+        let Node::Array(items) = &e.item.node else {
+            return Err(format!(
+                "{}'sections' must be an array of tables",
+                here(e.item.origin)
+            ));
+        };
+        for item in items {
+            let Node::Table(t) = &item.node else {
+                return Err(format!(
+                    "{}a section is a table with title and config",
+                    here(item.origin)
+                ));
+            };
+            let numbers = match t.get("numbers").map(|e| &e.item.node) {
+                None => Vec::new(),
+                Some(Node::Array(a)) => a
+                    .iter()
+                    .filter_map(|i| match &i.node {
+                        Node::Str(s) => Some(s.clone()),
+                        _ => None,
+                    })
+                    .collect(),
+                Some(_) => {
+                    return Err(format!(
+                        "{}'numbers' must be signal names",
+                        here(item.origin)
+                    ))
+                }
+            };
+            sections.push(Section {
+                title: text(t, "title")?.unwrap_or_default(),
+                config: file(t, "config")?
+                    .ok_or_else(|| format!("{}a section needs a config", here(item.origin)))?,
+                numbers,
+            });
+        }
+    }
+    Ok(ReportSpec {
+        title: text(table, "title")?.unwrap_or_else(|| "Report".into()),
+        homework: text(table, "homework")?
+            .ok_or_else(|| format!("{}: [report] needs homework = \"hw1\"…", path.display()))?,
+        analyze: file(table, "analyze")?,
+        sections,
+    })
+}
+
+/// Runs this binary with `args`; its stdout, or its stderr as the error.
+fn capture(args: &[String]) -> Result<String, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let output = Command::new(exe)
+        .args(args)
+        .output()
+        .map_err(|e| e.to_string())?;
+    if output.status.success() {
+        Ok(String::from_utf8_lossy(&output.stdout).into_owned())
+    } else {
+        Err(format!(
+            "orchestrator {}: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&output.stderr).trim()
+        ))
+    }
+}
+
+fn render_section(
+    section: &Section,
+    homework: &str,
+    dir: &Path,
+    page_dir: &Path,
+) -> Result<Vec<Block>, String> {
+    let scenario = crate::config::Scenario::load(&section.config).map_err(|e| e.to_string())?;
+    let config = section.config.display().to_string();
+    let dir_text = dir.display().to_string();
+    let mut blocks = vec![Block::Heading(2, section.title.clone())];
+    blocks.push(Block::Text(format!(
+        "Config `{}` ({}).",
+        config, scenario.name
+    )));
+    // The runs: each variant of a sweep, a phase plane, or the one run.
+    let runs: Vec<(String, PathBuf)>;
+    let plot_inputs: Vec<PathBuf>;
+    if !scenario.sweep.is_empty() {
+        capture(&[
+            "sweep".into(),
+            config.clone(),
+            "--out".into(),
+            dir_text.clone(),
+        ])?;
+        runs = scenario
+            .sweep
+            .iter()
+            .map(|v| (v.name.clone(), dir.join(&v.name)))
+            .collect();
+        plot_inputs = runs.iter().map(|(_, d)| d.clone()).collect();
+    } else if scenario.phase_plane.is_some() {
+        let text = capture(&[
+            "phase-plane".into(),
+            config.clone(),
+            "--out".into(),
+            dir_text.clone(),
+        ])?;
+        blocks.push(Block::Pre(
+            text.lines()
+                .filter(|l| !l.starts_with("results:"))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        ));
+        runs = Vec::new();
+        plot_inputs = vec![dir.to_path_buf()];
+    } else {
+        capture(&[
+            "run".into(),
+            config.clone(),
+            "--out".into(),
+            dir_text.clone(),
+            "-q".into(),
+        ])?;
+        runs = vec![(scenario.name.clone(), dir.to_path_buf())];
+        plot_inputs = runs.iter().map(|(_, d)| d.clone()).collect();
+    }
+    // The figures.
+    let plots = dir.join("plots");
+    if !scenario.sweep.is_empty() && plots.is_dir() {
+        // The sweep made them.
+    } else {
+        let mut args = vec![
+            "plot".to_string(),
+            "--homework".into(),
+            homework.into(),
+            "--out".into(),
+        ];
+        args.push(plots.display().to_string());
+        args.extend(plot_inputs.iter().map(|p| p.display().to_string()));
+        capture(&args)?;
+    }
+    let mut images: Vec<PathBuf> = std::fs::read_dir(&plots)
+        .map_err(|e| format!("{}: {e}", plots.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    images.sort();
+    for image in images {
+        let relative = image.strip_prefix(page_dir).unwrap_or(&image).to_path_buf();
+        let name = image
+            .file_stem()
+            .map_or(String::new(), |s| s.to_string_lossy().into_owned());
+        blocks.push(Block::Image(relative, name));
+    }
+    // The key numbers, per run.
+    if !runs.is_empty() && !section.numbers.is_empty() {
+        let mut header = vec!["run".to_string()];
+        for n in &section.numbers {
+            header.extend([format!("{n} final"), format!("{n} min"), format!("{n} max")]);
+        }
+        let mut rows = Vec::new();
+        for (name, run_dir) in &runs {
+            let log = crate::plots::data::RunLog::load(run_dir).map_err(|e| e.to_string())?;
+            let mut row = vec![name.clone()];
+            for n in &section.numbers {
+                let column = log.find(n).map_err(|e| e.to_string())?;
+                let values = &log.data[column];
+                let (min, max) = values
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                        (a.min(*x), b.max(*x))
+                    });
+                let last = values.last().copied().unwrap_or(f64::NAN);
+                let unit = &log.columns[column].unit;
+                row.extend([last, min, max].map(|x| {
+                    format!("{} {unit}", crate::analysis::steady_state::format_number(x))
+                }));
+            }
+            rows.push(row);
+        }
+        blocks.push(Block::Heading(3, "Key numbers".into()));
+        blocks.push(Block::Table(header, rows));
+    }
+    // The parameters used, and what each variant changed.
+    if let Some((_, first)) = runs.first() {
+        blocks.push(Block::Heading(3, "Parameters (SI)".into()));
+        let mut rows = Vec::new();
+        for c in &scenario.components {
+            let path = first
+                .join("components")
+                .join(format!("{}.params.toml", c.name));
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let values: Vec<String> = text
+                .lines()
+                .filter(|l| !l.contains("nan") && !l.trim().is_empty())
+                .map(|l| l.trim().to_string())
+                .collect();
+            rows.push(vec![
+                format!("{} ({})", c.name, c.kind.name),
+                values.join("; "),
+            ]);
+        }
+        blocks.push(Block::Table(
+            vec!["component".into(), "parameters".into()],
+            rows,
+        ));
+        if !scenario.sweep.is_empty() {
+            let rows = scenario
+                .sweep
+                .iter()
+                .map(|v| vec![v.name.clone(), v.overrides.join(", ")])
+                .collect();
+            blocks.push(Block::Table(vec!["variant".into(), "changes".into()], rows));
+        }
+        {
+            let mut rows = Vec::new();
+            for (name, dir) in &runs {
+                let s: serde_json::Value = serde_json::from_str(
+                    &std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default(),
+                )
+                .unwrap_or_default();
+                for c in s["components"].as_array().into_iter().flatten() {
+                    for (k, v) in c["calculated_parameters"].as_object().into_iter().flatten() {
+                        rows.push(vec![
+                            name.clone(),
+                            format!("{}.{k}", c["name"].as_str().unwrap_or("?")),
+                            v.to_string(),
+                        ]);
+                    }
+                }
+            }
+            if !rows.is_empty() {
+                blocks.push(Block::Heading(3, "Calculated parameters".into()));
+                blocks.push(Block::Table(
+                    vec!["run".into(), "parameter".into(), "value (SI)".into()],
+                    rows,
+                ));
+            }
+        }
+    }
+    Ok(blocks)
+}
+
+fn write_page(blocks: &[Block], dir: &Path) -> std::io::Result<()> {
+    let mut md = String::new();
+    let mut html = String::from(
+        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>report</title><style>\
+         body{font-family:sans-serif;max-width:1250px;margin:2em auto;line-height:1.4}\
+         table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}\
+         img{max-width:100%;border:1px solid #ddd;margin:0.5em 0}pre{background:#f6f6f6;padding:1em;overflow-x:auto}\
+         </style></head><body>\n",
+    );
+    for block in blocks {
+        match block {
+            Block::Heading(level, text) => {
+                let _ = writeln!(md, "{} {text}\n", "#".repeat(*level));
+                let _ = writeln!(html, "<h{level}>{}</h{level}>", escape(text));
+            }
+            Block::Text(text) => {
+                let _ = writeln!(md, "{text}\n");
+                let _ = writeln!(html, "<p>{}</p>", escape(text));
+            }
+            Block::Pre(text) => {
+                let _ = writeln!(md, "```\n{}\n```\n", text.trim_end());
+                let _ = writeln!(html, "<pre>{}</pre>", escape(text));
+            }
+            Block::Table(header, rows) => {
+                let _ = writeln!(
+                    md,
+                    "| {} |\n|{}|",
+                    header.join(" | "),
+                    vec!["---"; header.len()].join("|")
+                );
+                for row in rows {
+                    let _ = writeln!(md, "| {} |", row.join(" | "));
+                }
+                md.push('\n');
+                let _ = write!(html, "<table><tr>");
+                for h in header {
+                    let _ = write!(html, "<th>{}</th>", escape(h));
+                }
+                let _ = writeln!(html, "</tr>");
+                for row in rows {
+                    let _ = write!(html, "<tr>");
+                    for cell in row {
+                        let _ = write!(html, "<td>{}</td>", escape(cell));
+                    }
+                    let _ = writeln!(html, "</tr>");
+                }
+                let _ = writeln!(html, "</table>");
+            }
+            Block::Image(path, alt) => {
+                let _ = writeln!(md, "![{alt}]({})\n", path.display());
+                let bytes = std::fs::read(dir.join(path))?;
+                let _ = writeln!(
+                    html,
+                    "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
+                    escape(alt),
+                    base64(&bytes)
+                );
+            }
+        }
+    }
+    html.push_str("</body></html>\n");
+    std::fs::write(dir.join("report.md"), md)?;
+    std::fs::write(dir.join("report.html"), html)
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Standard base64 with padding: the page carries its images.
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::base64;
+
+    #[test]
+    fn base64_known_values() {
+        assert_eq!(base64(b""), "");
+        assert_eq!(base64(b"f"), "Zg==");
+        assert_eq!(base64(b"fo"), "Zm8=");
+        assert_eq!(base64(b"foo"), "Zm9v");
+        assert_eq!(base64(b"foobar"), "Zm9vYmFy");
+    }
+}
