@@ -11,10 +11,6 @@ use cosim::{
 };
 use plant::longitudinal::{BRAKE_PRESSURE_MAX, THROTTLE_MAX};
 
-/// Distance-mode gain on the clearance error [1/s² = (m/s²)/m]. A constant because the
-/// bench's unit list has no 1/s² for a parameter to declare.
-pub const CLEARANCE_GAIN: f64 = 0.2;
-
 pub const KIND: Kind = Kind {
     name: "smart_cruise_control",
     describe,
@@ -54,9 +50,14 @@ fn describe() -> ModelDescription {
             "desired clearance c_des = c_0 + time_gap·v",
         ),
         Variable::parameter(
+            "clearance_gain",
+            "1/s^2",
+            "distance mode: a_des = clearance_gain·(c − c_des) + relative_speed_gain·(v_p − v)",
+        ),
+        Variable::parameter(
             "relative_speed_gain",
             "1/s",
-            "distance mode: a_des = 0.2 1/s²·(c − c_des) + relative_speed_gain·(v_p − v)",
+            "distance mode: gain on the speed difference v_p − v",
         ),
         Variable::parameter(
             "a_des_min",
@@ -192,7 +193,7 @@ impl UpperLevel {
             speed_gain: p.positive("speed_gain")?,
             standstill_distance: p.positive("standstill_distance")?,
             time_gap: p.positive("time_gap")?,
-            clearance_gain: CLEARANCE_GAIN,
+            clearance_gain: p.positive("clearance_gain")?,
             relative_speed_gain: p.positive("relative_speed_gain")?,
             a_min: p.finite("a_des_min")?,
             a_max: p.finite("a_des_max")?,
@@ -436,6 +437,7 @@ mod tests {
             ("speed_gain", 0.4),
             ("standstill_distance", 5.0),
             ("time_gap", 1.4),
+            ("clearance_gain", 0.2),
             ("relative_speed_gain", 0.6),
             ("a_des_min", -3.0),
             ("a_des_max", 1.5),
