@@ -182,3 +182,27 @@ fn full_brake_stops_the_car_and_holds_it() {
         .iter()
         .all(|a| *a == 0.0));
 }
+
+#[test]
+fn out_of_range_inputs_are_clamped_and_counted_in_the_summary() {
+    let dir = scratch("clamped");
+    let text = format!(
+        "extends = {:?}\n[run]\nstop_time = 1.0\n[components.plant.start]\nv_kph = 30\nthrottle = 150\n",
+        repo().join("configs/base/hw5_vehicle.toml").display().to_string()
+    );
+    let r = run(&write(&dir, "plant.toml", &text), &[]);
+    let log = r.assert_ok().log();
+    assert!(log
+        .column("plant.throttle_applied")
+        .iter()
+        .all(|t| *t == THROTTLE_MAX_PCT));
+    let summary = r.summary();
+    let plant = &summary["components"][0];
+    assert_eq!(plant["name"], "plant");
+    let counted = plant["final_outputs"]["throttle_clamped"].as_f64().unwrap();
+    assert!(
+        counted >= 1000.0,
+        "every step's throttle was clamped: {counted}"
+    );
+    assert_eq!(plant["final_outputs"]["brake_clamped"], 0.0);
+}

@@ -124,6 +124,7 @@ fn host_and_run<B: Backend>(
                 non_finite: Vec::new(),
                 pacing: None,
                 component_latencies: Vec::new(),
+                final_outputs: Vec::new(),
             };
             return (outcome, Vec::new(), Vec::new());
         }
@@ -211,6 +212,17 @@ fn summarize(
                 kind: c.kind.name,
                 role: c.description.role.as_str(),
                 pid: pids.get(i).copied().flatten(),
+                final_outputs: outcome
+                    .final_outputs
+                    .get(i)
+                    .map(|values| {
+                        c.description
+                            .outputs()
+                            .map(|v| v.name.to_string())
+                            .zip(values.iter().copied())
+                            .collect()
+                    })
+                    .unwrap_or_default(),
                 step_latency: outcome
                     .component_latencies
                     .get(i)

@@ -69,6 +69,8 @@ pub struct Outcome {
     pub pacing: Option<PacingRecord>,
     /// Per component, the time each step took from command to answer (set by the host).
     pub component_latencies: Vec<Vec<Duration>>,
+    /// Every output at the last logged instant.
+    pub final_outputs: Vec<Vec<f64>>,
 }
 
 /// The first time an output was not finite, and how often it was.
@@ -107,6 +109,7 @@ pub fn run(
         non_finite: Vec::new(),
         pacing: scenario.run.pacing.map(|_| PacingRecord::default()),
         component_latencies: Vec::new(),
+        final_outputs: Vec::new(),
     };
     let t0 = scenario.run.start_time;
     let all: Vec<usize> = (0..scenario.components.len()).collect();
@@ -154,6 +157,9 @@ pub fn run(
         let mut exchange = stage_start.elapsed();
         observer.observe(k, t, &master.outputs);
         outcome.rows += 1;
+        if k == scenario.run.steps {
+            outcome.final_outputs = master.outputs.clone();
+        }
         if k == scenario.run.steps {
             break;
         }

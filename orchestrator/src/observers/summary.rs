@@ -20,6 +20,8 @@ pub struct ComponentSummary {
     pub step_latency_histogram: Histogram,
     /// Design results and other calculated parameters, SI.
     pub calculated_parameters: BTreeMap<String, f64>,
+    /// Every output at the end of a completed run (counters such as clamped inputs too).
+    pub final_outputs: BTreeMap<String, f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
