@@ -72,3 +72,48 @@ fn named_variants_and_a_bad_variant() {
     );
     assert!(!dir.join("out").join("ok").exists(), "nothing ran");
 }
+
+#[test]
+fn a_report_page_holds_figures_numbers_and_parameters() {
+    let dir = scratch("report");
+    let output = orchestrator()
+        .arg("report")
+        .arg(repo().join("configs/reports/hw2.toml"))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    // Figures: Markdown links files that exist; the HTML carries them inline.
+    let images: Vec<&str> = md.lines().filter_map(|l| l.strip_prefix("![")).collect();
+    assert!(images.len() >= 4, "{md}");
+    for line in md.lines().filter(|l| l.starts_with("![")) {
+        let path = line.split("](").nth(1).unwrap().trim_end_matches(')');
+        assert!(dir.join(path).is_file(), "{path}");
+    }
+    assert_eq!(html.matches("<img").count(), images.len());
+    assert!(html.contains("data:image/png;base64,iVBOR"), "PNG inline");
+    // Key numbers per variant, from the logs: y_r of L_p = 5 m overshoots to about −1.78 m.
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| L_p=5 |"))
+        .expect("a row per variant");
+    assert!(row.contains("-1.78"), "{row}");
+    for lp in [5, 10, 15, 30] {
+        assert!(
+            md.contains(&format!("| L_p={lp} |")),
+            "no row for L_p = {lp}"
+        );
+    }
+    // The parameters used, and what each variant changed.
+    assert!(
+        md.contains("K_LK = 0.04") && md.contains("components.tracking.L_p=30"),
+        "{md}"
+    );
+}

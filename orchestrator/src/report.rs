@@ -2,7 +2,7 @@
 //! key numbers and the parameters used — as `report.md` (images beside it) and
 //! `report.html` (images inlined).
 //!
-//! A report config names its sections; each section is a scenario config, run as what it
+//! A report config (`configs/reports/`) names its sections; each section is a scenario config, run as what it
 //! is (a sweep, a phase plane, or one run), by this binary's own commands:
 //!
 //! ```toml
@@ -24,7 +24,7 @@ use crate::config::{Document, Node, Table};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReportArgs {
-    /// A report config (see configs/report_*.toml).
+    /// A report config (see configs/reports/).
     pub config: PathBuf,
     /// Folder for the page, its figures and its runs (default: runs/<report>/<date-time>-<pid>/).
     #[arg(long)]
