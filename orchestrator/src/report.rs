@@ -146,14 +146,14 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
             return Ok(None);
         };
         let p = dir.join(&name);
-        match p.is_file() {
-            true => Ok(Some(p)),
-            false => Err(format!(
-                "{}key '{key}': file '{}' does not exist",
-                here(t.get(key).unwrap().item.origin),
-                p.display()
-            )),
+        if p.is_file() {
+            return Ok(Some(p));
         }
+        let at = t.get(key).map_or(String::new(), |e| here(e.item.origin));
+        Err(format!(
+            "{at}key '{key}': file '{}' does not exist",
+            p.display()
+        ))
     };
     let mut sections = Vec::new();
     if let Some(e) = table.get("sections") {

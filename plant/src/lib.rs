@@ -8,6 +8,7 @@ pub mod linear_bicycle;
 pub mod longitudinal;
 pub mod lookup;
 pub mod nonlinear_bicycle;
+pub mod planar;
 pub mod powertrain;
 pub mod tire;
 

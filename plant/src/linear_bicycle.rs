@@ -7,17 +7,11 @@
 use cosim::{
     Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Variable,
 };
-use nalgebra::SVector;
 
 use crate::bicycle::{parameter_variables, BicycleParams};
 use crate::integrate::rk4;
 
-type State = SVector<f64, 5>;
-const BETA: usize = 0;
-const GAMMA: usize = 1;
-const X: usize = 2;
-const Y: usize = 3;
-const PSI: usize = 4;
+use crate::planar::{self, PlanarState as State, BETA, GAMMA, PSI, X, Y};
 
 const DESIGNS: &[&str] = &["none", "l_f", "stiffness_split"];
 
@@ -39,9 +33,7 @@ fn describe() -> ModelDescription {
         ),
         Variable::parameter("K_us_target", "rad/(m/s^2)", "understeer gradient the design aims at").default(f64::NAN),
         Variable::parameter("stiffness_sum", "N/rad", "C_f + C_r kept by the stiffness_split design").default(f64::NAN),
-        Variable::parameter("substeps", "1", "RK4 steps per communication step")
-            .with_type(cosim::VariableType::Integer)
-            .with_start(cosim::Value::Integer(1)),
+        planar::substeps_variable(),
         Variable::calculated("l_f_used", "m", "CoG to front axle after design"),
         Variable::calculated("l_r_used", "m", "CoG to rear axle after design"),
         Variable::calculated("C_f_used", "N/rad", "front tire stiffness after design"),
@@ -49,11 +41,9 @@ fn describe() -> ModelDescription {
         Variable::calculated("K_us", "rad/(m/s^2)", "understeer gradient of the parameters used"),
         Variable::input("delta_f", "rad", "front road-wheel angle"),
         Variable::input("M_z", "N*m", "external yaw moment").default(0.0),
-        Variable::output("beta", "rad", "body slip angle").state(0.0),
-        Variable::output("gamma", "rad/s", "yaw rate").state(0.0),
-        Variable::output("X", "m", "global position, x").state(0.0),
-        Variable::output("Y", "m", "global position, y").state(0.0),
-        Variable::output("psi", "rad", "yaw angle").state(0.0),
+    ]);
+    variables.extend(planar::state_outputs());
+    variables.extend([
         Variable::output("a_y", "m/s^2", "lateral acceleration v_x·(β̇ + γ)"),
         Variable::output("beta_dot", "rad/s", "body slip rate"),
         Variable::output("gamma_dot", "rad/s^2", "yaw acceleration"),
@@ -83,15 +73,7 @@ impl LinearBicycle {
     fn derivative(vehicle: &BicycleParams, v_x: f64, x: &State, delta_f: f64, m_z: f64) -> State {
         let (a, b_delta, b_moment) = vehicle.lateral_matrices(v_x);
         let lateral = a * x.fixed_rows::<2>(0) + b_delta * delta_f + b_moment * m_z;
-        let (sin_psi, cos_psi) = x[PSI].sin_cos();
-        let v_y = v_x * x[BETA];
-        State::from([
-            lateral[0],
-            lateral[1],
-            v_x * cos_psi - v_y * sin_psi,
-            v_x * sin_psi + v_y * cos_psi,
-            x[GAMMA],
-        ])
+        planar::rates(v_x, x, &lateral)
     }
 
     fn write_outputs(&self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), ComponentError> {
@@ -130,17 +112,8 @@ impl Component for LinearBicycle {
             _ => {}
         }
         self.v_x = p.positive("v_x")?;
-        self.substeps = usize::try_from(p.integer("substeps")?)
-            .ok()
-            .filter(|n| *n >= 1)
-            .ok_or_else(|| ComponentError::new("substeps must be at least 1"))?;
-        self.state = State::from([
-            p.finite("beta")?,
-            p.finite("gamma")?,
-            p.finite("X")?,
-            p.finite("Y")?,
-            p.finite("psi")?,
-        ]);
+        self.substeps = planar::substeps(p)?;
+        self.state = planar::start_state(p)?;
         self.vehicle = Some(vehicle);
         Ok(())
     }

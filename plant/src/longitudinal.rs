@@ -8,8 +8,7 @@
 //! the step.
 
 use cosim::{
-    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Value,
-    Variable, VariableType,
+    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Variable,
 };
 use nalgebra::SVector;
 
@@ -55,9 +54,7 @@ fn describe() -> ModelDescription {
             .default(THROTTLE_MAX),
         Variable::parameter("brake_pressure_max", "Pa", "brake pressure range is [0, brake_pressure_max]; inputs beyond are clamped and counted")
             .default(BRAKE_PRESSURE_MAX),
-        Variable::parameter("substeps", "1", "RK4 steps per communication step")
-            .with_type(VariableType::Integer)
-            .with_start(Value::Integer(1)),
+        crate::planar::substeps_variable(),
         Variable::input("throttle", "%", "throttle angle θ").default(0.0),
         Variable::input("P_b", "Pa", "brake pressure").default(0.0),
         Variable::output("a_x", "m/s^2", "longitudinal acceleration v̇ (inputs of the last step)"),
@@ -254,10 +251,7 @@ impl Component for LongitudinalVehicle {
         let vehicle = Vehicle::from_parameters(p)?;
         self.throttle_max = p.positive("throttle_max")?;
         self.brake_max = p.positive("brake_pressure_max")?;
-        self.substeps = usize::try_from(p.integer("substeps")?)
-            .ok()
-            .filter(|n| *n >= 1)
-            .ok_or_else(|| ComponentError::new("substeps must be at least 1"))?;
+        self.substeps = crate::planar::substeps(p)?;
         let v = p.finite("v")?;
         if v < 0.0 {
             return Err(ComponentError::new(format!(
@@ -320,6 +314,7 @@ impl Component for LongitudinalVehicle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cosim::Value;
 
     const RPM: f64 = std::f64::consts::PI / 30.0;
     const KPH: f64 = 1.0 / 3.6;

@@ -11,10 +11,8 @@ use std::path::Path;
 
 use cosim::units::STANDARD_GRAVITY;
 use cosim::{
-    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Value,
-    Variable, VariableType,
+    Component, ComponentError, Kind, ModelDescription, Parameters, Role, StepTiming, Variable,
 };
-use nalgebra::SVector;
 /// The vector types of the right-hand side, re-exported so that its users need not depend
 /// on nalgebra themselves.
 pub use nalgebra::{Matrix2, Vector2};
@@ -161,20 +159,13 @@ pub const KIND: Kind = Kind {
     instantiate: || Box::<NonlinearBicycle>::default(),
 };
 
-type State = SVector<f64, 5>;
-const BETA: usize = 0;
-const GAMMA: usize = 1;
-const X: usize = 2;
-const Y: usize = 3;
-const PSI: usize = 4;
+use crate::planar::{self, PlanarState as State, BETA, GAMMA, PSI, X, Y};
 
 fn describe() -> ModelDescription {
     let mut variables = model_variables();
     variables.extend([
         Variable::parameter("v_x", "m/s", "constant longitudinal speed"),
-        Variable::parameter("substeps", "1", "RK4 steps per communication step")
-            .with_type(VariableType::Integer)
-            .with_start(Value::Integer(1)),
+        planar::substeps_variable(),
         Variable::calculated("F_zf", "N", "static load of one front tire, m g l_r/(2L)"),
         Variable::calculated("F_zr", "N", "static load of one rear tire, m g l_f/(2L)"),
         Variable::calculated(
@@ -186,11 +177,9 @@ fn describe() -> ModelDescription {
         // No default: the friction is the scenario's, so a config must connect or set it.
         Variable::input("mu", "1", "tire-road friction coefficient"),
         Variable::input("M_z", "N*m", "external yaw moment").default(0.0),
-        Variable::output("beta", "rad", "body slip angle").state(0.0),
-        Variable::output("gamma", "rad/s", "yaw rate").state(0.0),
-        Variable::output("X", "m", "global position, x").state(0.0),
-        Variable::output("Y", "m", "global position, y").state(0.0),
-        Variable::output("psi", "rad", "yaw angle").state(0.0),
+    ]);
+    variables.extend(planar::state_outputs());
+    variables.extend([
         Variable::output("a_y", "m/s^2", "lateral acceleration v_x·(β̇ + γ)"),
         Variable::output("beta_dot", "rad/s", "body slip rate"),
         Variable::output("gamma_dot", "rad/s^2", "yaw acceleration"),
@@ -245,16 +234,7 @@ fn full_derivative(
     u: &LateralInputs,
 ) -> (State, TireForces) {
     let (lateral, tires) = model.derivative_with_tires(v_x, &Vector2::new(x[BETA], x[GAMMA]), u);
-    let (sin_psi, cos_psi) = x[PSI].sin_cos();
-    let v_y = v_x * x[BETA];
-    let rate = State::from([
-        lateral[0],
-        lateral[1],
-        v_x * cos_psi - v_y * sin_psi,
-        v_x * sin_psi + v_y * cos_psi,
-        x[GAMMA],
-    ]);
-    (rate, tires)
+    (planar::rates(v_x, x, &lateral), tires)
 }
 
 impl NonlinearBicycle {
@@ -296,17 +276,8 @@ impl Component for NonlinearBicycle {
     fn set_parameters(&mut self, p: &Parameters) -> Result<(), ComponentError> {
         let model = NonlinearSingleTrack::from_parameters(p)?;
         self.v_x = p.positive("v_x")?;
-        self.substeps = usize::try_from(p.integer("substeps")?)
-            .ok()
-            .filter(|n| *n >= 1)
-            .ok_or_else(|| ComponentError::new("substeps must be at least 1"))?;
-        self.state = State::from([
-            p.finite("beta")?,
-            p.finite("gamma")?,
-            p.finite("X")?,
-            p.finite("Y")?,
-            p.finite("psi")?,
-        ]);
+        self.substeps = planar::substeps(p)?;
+        self.state = planar::start_state(p)?;
         self.model = Some(model);
         Ok(())
     }
@@ -354,6 +325,7 @@ impl Component for NonlinearBicycle {
 mod tests {
     use super::*;
     use crate::lookup::Map2;
+    use cosim::Value;
 
     /// The `hw3` parameter set.
     const HW3: BicycleParams = BicycleParams {

@@ -1,0 +1,77 @@
+//! What every single-track plant shares: the planar state `[β, γ, X, Y, ψ]`, its
+//! trajectory kinematics, and the number of RK4 sub-steps.
+
+use cosim::{ComponentError, Parameters, Value, Variable, VariableType};
+use nalgebra::{SVector, Vector2};
+
+/// `[β, γ, X, Y, ψ]`.
+pub type PlanarState = SVector<f64, 5>;
+pub const BETA: usize = 0;
+pub const GAMMA: usize = 1;
+pub const X: usize = 2;
+pub const Y: usize = 3;
+pub const PSI: usize = 4;
+
+/// The outputs of the planar state, each with a settable start value (0 by default).
+pub fn state_outputs() -> [Variable; 5] {
+    [
+        Variable::output("beta", "rad", "body slip angle").state(0.0),
+        Variable::output("gamma", "rad/s", "yaw rate").state(0.0),
+        Variable::output("X", "m", "global position, x").state(0.0),
+        Variable::output("Y", "m", "global position, y").state(0.0),
+        Variable::output("psi", "rad", "yaw angle").state(0.0),
+    ]
+}
+
+/// The start state a config gave (or the defaults).
+pub fn start_state(p: &Parameters) -> Result<PlanarState, ComponentError> {
+    Ok(PlanarState::from([
+        p.finite("beta")?,
+        p.finite("gamma")?,
+        p.finite("X")?,
+        p.finite("Y")?,
+        p.finite("psi")?,
+    ]))
+}
+
+/// `ẋ` of the planar state from the lateral rates `[β̇, γ̇]`: `Ẋ = v_x cosψ − v_y sinψ`,
+/// `Ẏ = v_x sinψ + v_y cosψ`, `ψ̇ = γ`, with `v_y = v_x·β` (the Conventions).
+pub fn rates(v_x: f64, x: &PlanarState, lateral: &Vector2<f64>) -> PlanarState {
+    let (sin_psi, cos_psi) = x[PSI].sin_cos();
+    let v_y = v_x * x[BETA];
+    PlanarState::from([
+        lateral[0],
+        lateral[1],
+        v_x * cos_psi - v_y * sin_psi,
+        v_x * sin_psi + v_y * cos_psi,
+        x[GAMMA],
+    ])
+}
+
+/// The `substeps` parameter every plant declares.
+pub fn substeps_variable() -> Variable {
+    Variable::parameter("substeps", "1", "RK4 steps per communication step")
+        .with_type(VariableType::Integer)
+        .with_start(Value::Integer(1))
+}
+
+pub fn substeps(p: &Parameters) -> Result<usize, ComponentError> {
+    usize::try_from(p.integer("substeps")?)
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| ComponentError::new("substeps must be at least 1"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heading_turns_the_velocity() {
+        let x = PlanarState::from([0.1, 0.2, 0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        let r = rates(10.0, &x, &Vector2::new(0.0, 0.0));
+        // Facing +Y: forward speed goes to Y, the lateral v_y = 1 m/s to −X.
+        assert!((r[X] + 1.0).abs() < 1e-12 && (r[Y] - 10.0).abs() < 1e-12);
+        assert_eq!(r[PSI], 0.2);
+    }
+}
