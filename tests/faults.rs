@@ -103,14 +103,14 @@ fn assert_clean_failure(ended: &Ended, out: &std::path::Path, orchestrator_pid: 
     );
 }
 
-#[test]
-fn killing_the_plant_stops_the_run_naming_it() {
-    let dir = scratch("kill-plant");
+/// Kills one component of a running HW1 scenario with SIGKILL and checks the outcome.
+fn kill_and_check(instance: &str) {
+    let dir = scratch(&format!("kill-{instance}"));
     let out = dir.join("run");
     let child = start(&long_run(&dir), &out);
-    let plant = running_component(&child, &out, "plant");
+    let victim = running_component(&child, &out, instance);
     let killed = Instant::now();
-    signal(plant, "KILL");
+    signal(victim, "KILL");
     let pid = child.id();
     let ended = wait_for_end(child, killed);
     assert!(
@@ -119,27 +119,18 @@ fn killing_the_plant_stops_the_run_naming_it() {
         ended.after
     );
     assert!(ended.stderr.contains("SIGKILL"), "{}", ended.stderr);
-    assert_clean_failure(&ended, &out, pid, "plant");
+    assert_clean_failure(&ended, &out, pid, instance);
     run(&config("hw1_step_30kph"), &[]).assert_ok();
 }
 
 #[test]
+fn killing_the_plant_stops_the_run_naming_it() {
+    kill_and_check("plant");
+}
+
+#[test]
 fn killing_the_driver_stops_the_run_naming_it() {
-    let dir = scratch("kill-driver");
-    let out = dir.join("run");
-    let child = start(&long_run(&dir), &out);
-    let driver = running_component(&child, &out, "driver");
-    let killed = Instant::now();
-    signal(driver, "KILL");
-    let pid = child.id();
-    let ended = wait_for_end(child, killed);
-    assert!(
-        ended.after < Duration::from_secs(3),
-        "took {:?}",
-        ended.after
-    );
-    assert_clean_failure(&ended, &out, pid, "driver");
-    run(&config("hw1_step_30kph"), &[]).assert_ok();
+    kill_and_check("driver");
 }
 
 #[test]
