@@ -340,3 +340,77 @@ fn a_wrong_override_names_itself() {
         "{stderr}"
     );
 }
+
+#[test]
+fn run_options_are_checked() {
+    let text = broken("stop_time = 1.0", "stop_time = 1.0\nwait = \"spin\"");
+    assert_refused(
+        "wait",
+        &text,
+        "spin",
+        "run.wait",
+        "unknown wait strategy 'spin'",
+    );
+    let text = broken("stop_time = 1.0", "stop_time = 1.0\ncpus = [0, 99999]");
+    assert_refused(
+        "cpus",
+        &text,
+        "99999",
+        "run.cpus",
+        "must be a list of CPU numbers",
+    );
+    let text = broken("stop_time = 1.0", "stop_time = 1.0\nrealtime_factor = -2");
+    assert_refused(
+        "realtime",
+        &text,
+        "realtime_factor",
+        "run.realtime_factor",
+        "must be > 0",
+    );
+    let text = broken(
+        "stop_time = 1.0",
+        "stop_time = 1.0\non_non_finite = \"ignore\"",
+    );
+    assert_refused(
+        "non-finite",
+        &text,
+        "ignore",
+        "run.on_non_finite",
+        "'ignore' is not one of: stop, continue",
+    );
+}
+
+#[test]
+fn shared_parameters_name_an_existing_component() {
+    let text = broken(
+        "form = \"constant\"",
+        "form = \"constant\"\nparameters_from = \"car\"",
+    );
+    assert_refused(
+        "parameters-from",
+        &text,
+        "\"car\"",
+        "components.driver.parameters_from",
+        "no component 'car'",
+    );
+}
+
+#[test]
+fn sweeps_and_phase_planes_are_checked() {
+    let text = format!("{VALID}\n[sweep]\nkey = \"components.plant.v_x_kph\"\n");
+    assert_refused(
+        "sweep",
+        &text,
+        "key = \"components",
+        "sweep",
+        "'key' and 'values' go together",
+    );
+    let text = format!("{VALID}\n[phase_plane]\nplant = \"driver\"\n");
+    assert_refused(
+        "phase-plane",
+        &text,
+        "[phase_plane]",
+        "phase_plane",
+        "needs a settable state 'beta'",
+    );
+}
