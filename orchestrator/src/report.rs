@@ -206,10 +206,10 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
 /// Runs this binary with `args`; its stdout, or its stderr as the error.
 fn capture(args: &[String]) -> Result<String, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let output = Command::new(exe)
-        .args(args)
-        .output()
-        .map_err(|e| e.to_string())?;
+    let mut command = Command::new(exe);
+    command.args(args);
+    crate::hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
+    let output = command.output().map_err(|e| e.to_string())?;
     if output.status.success() {
         Ok(String::from_utf8_lossy(&output.stdout).into_owned())
     } else {

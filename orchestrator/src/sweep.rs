@@ -188,6 +188,8 @@ fn run_one(config: &Path, variant: &Variant, dir: &Path, in_process: bool) -> Ou
         .arg("--out")
         .arg(dir)
         .arg("-q");
+    // SIGTERM: a variant's orchestrator then stops its own components in order.
+    crate::hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
     for o in &variant.overrides {
         command.arg("--set").arg(o);
     }
