@@ -149,6 +149,11 @@ fn run(args: &RunArgs) -> i32 {
         scenario.run.wait = wait;
     }
     if let Some(cpus) = &args.cpus {
+        let allowed = crate::config::usable_cpus();
+        if let Some(bad) = cpus.iter().find(|c| !allowed.contains(c)) {
+            eprintln!("error: --cpus: CPU {bad} is not one this process may use ({allowed:?})");
+            return EXIT_CONFIG;
+        }
         scenario.run.cpus = cpus.clone();
     }
     if let Some(factor) = args.realtime {

@@ -482,9 +482,10 @@ impl<'a> Context<'a> {
 
     /// `cpus = [0, 1]`: indices of CPUs this machine has.
     fn cpu_list(&mut self, item: &Item) -> Option<Vec<usize>> {
-        let available = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let allowed = usable_cpus();
         let wrong = |cx: &mut Self, origin| {
-            let message = format!("must be a list of CPU numbers from 0 to {}", available - 1);
+            let message =
+                format!("must be a list of CPU numbers this process may use: {allowed:?}");
             cx.error(origin, "run.cpus", message);
             None
         };
@@ -494,7 +495,7 @@ impl<'a> Context<'a> {
         let mut cpus = Vec::new();
         for i in items {
             match i.node {
-                Node::Int(n) if n >= 0 && (n as usize) < available.max(64) => cpus.push(n as usize),
+                Node::Int(n) if n >= 0 && allowed.contains(&(n as usize)) => cpus.push(n as usize),
                 _ => return wrong(self, i.origin),
             }
         }
@@ -523,6 +524,16 @@ impl<'a> Context<'a> {
                 None
             }
         }
+    }
+}
+
+/// The CPUs this process may run on (its affinity mask).
+pub fn usable_cpus() -> Vec<usize> {
+    match nix::sched::sched_getaffinity(nix::unistd::Pid::from_raw(0)) {
+        Ok(set) => (0..nix::sched::CpuSet::count())
+            .filter(|&c| set.is_set(c).unwrap_or(false))
+            .collect(),
+        Err(_) => (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect(),
     }
 }
 

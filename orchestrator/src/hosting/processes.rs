@@ -86,8 +86,14 @@ impl Processes {
                 detail: format!("cannot pin to CPUs {:?}: {e}", scenario.run.cpus),
             }]
         })?;
+        // A component waits for its next command at most: the others' startup, every stage
+        // of a step timing out, and, when paced slower than real time, the step's wall time.
+        let paced_step = scenario.run.pacing.map_or(Duration::ZERO, |p| {
+            Duration::from_secs_f64((scenario.run.step_size / p.factor).min(86_400.0))
+        });
         let idle_timeout = scenario.run.startup_timeout
             + scenario.run.step_timeout * (scenario.plan.discrete_levels.len() as u32 + 2)
+            + paced_step
             + Duration::from_secs(5);
         for (index, spec) in scenario.components.iter().enumerate() {
             let fault = |detail: String| {

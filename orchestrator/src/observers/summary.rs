@@ -111,6 +111,16 @@ impl Summary {
             ));
         }
         for c in &self.components {
+            if c.step_latency.count > 0 {
+                out.push_str(&format!(
+                    "{:<10} step p50 {:.1} us, p99 {:.1} us, max {:.1} us{}\n",
+                    c.name,
+                    c.step_latency.p50_us,
+                    c.step_latency.p99_us,
+                    c.step_latency.max_us,
+                    c.pid.map_or(String::new(), |p| format!(" (pid {p})"))
+                ));
+            }
             if !c.calculated_parameters.is_empty() {
                 let values: Vec<String> = c
                     .calculated_parameters
