@@ -112,20 +112,11 @@ fn host_and_run<B: Backend>(
     let mut backend = match backend {
         Ok(b) => b,
         Err(faults) => {
-            let outcome = Outcome {
-                rows: 0,
-                step_latencies: Vec::new(),
-                wall_time: std::time::Duration::ZERO,
-                stop: Some(Stop::Failed {
-                    step: None,
-                    time: scenario.run.start_time,
-                    faults,
-                }),
-                non_finite: Vec::new(),
-                pacing: None,
-                component_latencies: Vec::new(),
-                final_outputs: Vec::new(),
-            };
+            let outcome = Outcome::new(Some(Stop::Failed {
+                step: None,
+                time: scenario.run.start_time,
+                faults,
+            }));
             return (outcome, Vec::new(), Vec::new());
         }
     };

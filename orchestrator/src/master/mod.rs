@@ -73,6 +73,22 @@ pub struct Outcome {
     pub final_outputs: Vec<Vec<f64>>,
 }
 
+impl Outcome {
+    /// Nothing run yet; `stop` says why, if the run ends here.
+    pub fn new(stop: Option<Stop>) -> Outcome {
+        Outcome {
+            rows: 0,
+            step_latencies: Vec::new(),
+            wall_time: Duration::ZERO,
+            stop,
+            non_finite: Vec::new(),
+            pacing: None,
+            component_latencies: Vec::new(),
+            final_outputs: Vec::new(),
+        }
+    }
+}
+
 /// The first time an output was not finite, and how often it was.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NonFinite {
@@ -102,14 +118,9 @@ pub fn run(
     let started = Instant::now();
     let mut master = Master::new(scenario);
     let mut outcome = Outcome {
-        rows: 0,
         step_latencies: Vec::with_capacity(scenario.run.steps as usize),
-        wall_time: Duration::ZERO,
-        stop: None,
-        non_finite: Vec::new(),
         pacing: scenario.run.pacing.map(|_| PacingRecord::default()),
-        component_latencies: Vec::new(),
-        final_outputs: Vec::new(),
+        ..Outcome::new(None)
     };
     let t0 = scenario.run.start_time;
     let all: Vec<usize> = (0..scenario.components.len()).collect();
