@@ -341,23 +341,33 @@ fn hw1(inputs: &[Input]) -> Result<Vec<Figure>, PlotError> {
     for (key, members) in groups(&runs) {
         let labels = design_labels(&members);
         let title = hw1_title(&key);
-        let mut states = Figure::new(
-            format!("{key}_beta_gamma"),
-            format!("{title}: body slip angle and yaw rate"),
-        );
-        states.panels.push(variants_panel(
-            "body slip angle",
-            &members,
-            &labels,
-            BETA_DEG,
-        )?);
-        states
-            .panels
-            .push(variants_panel("yaw rate", &members, &labels, GAMMA_DEG)?);
-        figures.push(states);
+        figures.push(beta_gamma_figure(&key, &title, &members, &labels)?);
         figures.extend(trajectory_figures(&key, &title, &members, &labels));
     }
     Ok(figures)
+}
+
+/// β and γ of every run, one panel each: the figure HW1 and HW2 both ask for.
+fn beta_gamma_figure(
+    key: &str,
+    title: &str,
+    members: &[&RunLog],
+    labels: &[String],
+) -> Result<Figure, PlotError> {
+    let mut states = Figure::new(
+        format!("{key}_beta_gamma"),
+        format!("{title}: body slip angle and yaw rate"),
+    );
+    states.panels.push(variants_panel(
+        "body slip angle",
+        members,
+        labels,
+        BETA_DEG,
+    )?);
+    states
+        .panels
+        .push(variants_panel("yaw rate", members, labels, GAMMA_DEG)?);
+    Ok(states)
 }
 
 fn hw2(inputs: &[Input]) -> Result<Vec<Figure>, PlotError> {
@@ -399,20 +409,7 @@ fn hw2(inputs: &[Input]) -> Result<Vec<Figure>, PlotError> {
             sig("delta_f", CTRL, "deg", "δ_f"),
         )?);
         figures.push(steering);
-        let mut states = Figure::new(
-            format!("{key}_beta_gamma"),
-            format!("{title}: body slip angle and yaw rate"),
-        );
-        states.panels.push(variants_panel(
-            "body slip angle",
-            &members,
-            &labels,
-            BETA_DEG,
-        )?);
-        states
-            .panels
-            .push(variants_panel("yaw rate", &members, &labels, GAMMA_DEG)?);
-        figures.push(states);
+        figures.push(beta_gamma_figure(&key, &title, &members, &labels)?);
         figures.extend(trajectory_figures(&key, &title, &members, &labels));
     }
     Ok(figures)
