@@ -35,14 +35,6 @@ fn start(config: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> Chi
         .expect("orchestrator starts")
 }
 
-fn kill(pid: u32, signal: &str) {
-    let ok = std::process::Command::new("kill")
-        .arg(format!("-{signal}"))
-        .arg(pid.to_string())
-        .status();
-    assert!(ok.is_ok_and(|s| s.success()), "kill -{signal} {pid}");
-}
-
 fn log_rows(out: &std::path::Path) -> usize {
     std::fs::read(out.join("log.csv")).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
 }
@@ -70,7 +62,7 @@ fn kill_minus_nine_at_random_steps() {
         assert!(reached, "trial {trial}: the run did not get going");
         let target = component_pid(pid, victim).expect("component process");
         let killed = Instant::now();
-        kill(target, "KILL");
+        send_signal(target, "KILL");
         let output = child.wait_with_output().unwrap();
         let took = killed.elapsed();
         let stderr = String::from_utf8_lossy(&output.stderr);
@@ -158,7 +150,7 @@ fn ctrl_c_stops_the_run_cleanly() {
     let child = start(&config, &out, &[]);
     let pid = child.id();
     assert!(wait_until(Duration::from_secs(20), || log_rows(&out) > 500));
-    kill(pid, "INT");
+    send_signal(pid, "INT");
     let output = child.wait_with_output().unwrap();
     assert_eq!(
         output.status.code(),

@@ -41,14 +41,6 @@ fn running_component(orchestrator: &Child, out: &std::path::Path, instance: &str
     component.expect("component process")
 }
 
-fn signal(pid: u32, signal: &str) {
-    let status = std::process::Command::new("kill")
-        .arg(format!("-{signal}"))
-        .arg(pid.to_string())
-        .status();
-    assert!(status.is_ok_and(|s| s.success()), "kill -{signal} {pid}");
-}
-
 struct Ended {
     code: Option<i32>,
     stderr: String,
@@ -110,7 +102,7 @@ fn kill_and_check(instance: &str) {
     let child = start(&long_run(&dir), &out);
     let victim = running_component(&child, &out, instance);
     let killed = Instant::now();
-    signal(victim, "KILL");
+    send_signal(victim, "KILL");
     let pid = child.id();
     let ended = wait_for_end(child, killed);
     assert!(
@@ -140,7 +132,7 @@ fn a_hung_component_is_caught_by_the_step_timeout() {
     let child = start(&long_run(&dir), &out);
     let plant = running_component(&child, &out, "plant");
     let stopped = Instant::now();
-    signal(plant, "STOP");
+    send_signal(plant, "STOP");
     let pid = child.id();
     let ended = wait_for_end(child, stopped);
     // The step timeout is 0.5 s; a hung process is then killed.
@@ -171,7 +163,7 @@ fn components_die_with_a_killed_orchestrator_and_the_next_run_sweeps_up() {
     let pid = child.id();
     let components: Vec<u32> = children(pid).iter().map(|(p, _)| *p).collect();
     assert_eq!(components.len(), 2, "plant and driver run as processes");
-    signal(pid, "KILL");
+    send_signal(pid, "KILL");
     let _ = child.wait();
     let gone = wait_until(Duration::from_secs(3), || {
         components.iter().all(|p| !alive(*p))
@@ -197,7 +189,7 @@ fn sigterm_stops_the_run_cleanly() {
     running_component(&child, &out, "plant");
     let pid = child.id();
     let sent = Instant::now();
-    signal(pid, "TERM");
+    send_signal(pid, "TERM");
     let ended = wait_for_end(child, sent);
     assert_eq!(ended.code, Some(128 + 15), "{}", ended.stderr);
     assert!(ended.after < Duration::from_secs(3));

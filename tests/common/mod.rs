@@ -241,3 +241,13 @@ pub fn variant(dir: &Path, base: &str, extra: &str) -> PathBuf {
     );
     write(dir, &format!("{base}_variant.toml"), &text)
 }
+
+/// Sends a signal by name (`KILL`, `STOP`, `TERM`, `INT`) to a process.
+pub fn send_signal(pid: u32, name: &str) {
+    use nix::sys::signal::Signal;
+    let signal: Signal = format!("SIG{name}")
+        .parse()
+        .unwrap_or_else(|_| panic!("no signal {name}"));
+    nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid as i32), signal)
+        .unwrap_or_else(|e| panic!("kill -{name} {pid}: {e}"));
+}
