@@ -166,3 +166,38 @@ fn phase_planes_are_reproducible() {
         );
     }
 }
+
+#[test]
+fn a_swept_phase_plane_equals_the_single_ones() {
+    let dir = scratch("pp-sweep");
+    let output = orchestrator()
+        .arg("phase-plane")
+        .arg(config("hw3_100kph_sweep"))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for deg in [0, 3, 6] {
+        let single = scratch("pp-single");
+        let status = orchestrator()
+            .arg("phase-plane")
+            .arg(config(&format!("hw3_100kph_{deg}deg")))
+            .arg("--out")
+            .arg(&single)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let swept = dir.join(format!(
+            "hw3_100kph_sweep/delta_f_deg={deg}/phase_plane.csv"
+        ));
+        assert!(
+            std::fs::read(swept).unwrap() == std::fs::read(single.join("phase_plane.csv")).unwrap(),
+            "{deg} deg"
+        );
+    }
+}

@@ -79,8 +79,12 @@ enum Command {
     Report(crate::report::ReportArgs),
     /// Phase-plane analysis over the config's [phase_plane] grid (in-process, all cores).
     PhasePlane {
-        config: PathBuf,
-        /// Folder for the results (default: runs/<scenario>/<date-time>-<pid>/).
+        /// Configs with a [phase_plane] table; a config with a [sweep] gives one phase
+        /// plane per variant (a steering angle, a speed …).
+        #[arg(required = true)]
+        configs: Vec<PathBuf>,
+        /// Folder for the results (default: runs/<scenario>/<date-time>-<pid>/); with
+        /// several phase planes, one subfolder each.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -107,7 +111,7 @@ pub fn main() -> i32 {
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Sweep(args)) => crate::sweep::run(&args),
         Some(Command::Report(args)) => crate::report::run(&args),
-        Some(Command::PhasePlane { config, out }) => phase_plane(&config, out.as_deref()),
+        Some(Command::PhasePlane { configs, out }) => phase_planes(&configs, out.as_deref()),
         Some(Command::Analyze(args)) => crate::analysis::steady_state::run(&args),
         Some(Command::Plot(args)) => crate::plots::run(&args),
         None => run(&cli.run),
@@ -215,28 +219,63 @@ fn run(args: &RunArgs) -> i32 {
     }
 }
 
-fn phase_plane(path: &std::path::Path, out: Option<&std::path::Path>) -> i32 {
-    let Some(scenario) = load(path) else {
-        return EXIT_CONFIG;
-    };
-    let Some(spec) = &scenario.phase_plane else {
-        eprintln!("error: {}: no [phase_plane] table", path.display());
-        return EXIT_CONFIG;
-    };
-    let result = crate::run_dir::create(out, &scenario.name).and_then(|dir| {
-        crate::analysis::phase_plane::analyse(&scenario, spec, &dir).map(|r| (dir, r))
-    });
-    match result {
-        Ok((dir, report)) => {
-            print!("{}", report.text());
-            println!("results: {}", dir.display());
-            0
+/// Every phase plane asked for: each config, or each variant of a config's [sweep].
+fn phase_planes(paths: &[PathBuf], out: Option<&std::path::Path>) -> i32 {
+    let mut planes: Vec<(String, Scenario)> = Vec::new();
+    for path in paths {
+        let Some(scenario) = load(path) else {
+            return EXIT_CONFIG;
+        };
+        if scenario.phase_plane.is_none() {
+            eprintln!("error: {}: no [phase_plane] table", path.display());
+            return EXIT_CONFIG;
         }
-        Err(e) => {
-            eprintln!("error: cannot write the results: {e}");
-            EXIT_IO
+        if scenario.sweep.is_empty() {
+            planes.push((scenario.name.clone(), scenario));
+            continue;
+        }
+        for variant in &scenario.sweep {
+            let Some(mut s) = load_with(path, &variant.overrides) else {
+                eprintln!("error: in variant '{}'", variant.name);
+                return EXIT_CONFIG;
+            };
+            s.name = format!("{} ({})", scenario.name, variant.name);
+            planes.push((format!("{}/{}", scenario.name, variant.name), s));
         }
     }
+    let several = planes.len() > 1;
+    let base = match out {
+        Some(dir) => dir.to_path_buf(),
+        None if several => match crate::run_dir::create(None, "phase_planes") {
+            Ok(dir) => dir,
+            Err(e) => return io_failure(&e),
+        },
+        None => match crate::run_dir::create(None, &planes[0].1.name) {
+            Ok(dir) => dir,
+            Err(e) => return io_failure(&e),
+        },
+    };
+    for (name, scenario) in &planes {
+        let dir = if several {
+            base.join(name)
+        } else {
+            base.clone()
+        };
+        let spec = scenario.phase_plane.as_ref().expect("checked above");
+        let result = std::fs::create_dir_all(&dir)
+            .and_then(|()| crate::analysis::phase_plane::analyse(scenario, spec, &dir));
+        match result {
+            Ok(report) => print!("{}", report.text()),
+            Err(e) => return io_failure(&e),
+        }
+    }
+    println!("results: {}", base.display());
+    0
+}
+
+fn io_failure(e: &std::io::Error) -> i32 {
+    eprintln!("error: cannot write the results: {e}");
+    EXIT_IO
 }
 
 fn check(path: &std::path::Path) -> i32 {
