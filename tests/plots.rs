@@ -80,6 +80,17 @@ fn svg_text(path: &Path) -> String {
         path.display()
     );
     assert_eq!(text.matches("<svg").count(), 1);
+    // The bundled font travels with the SVG, and its text asks for it.
+    assert!(
+        text.contains("@font-face") && text.contains("data:font/ttf;base64,"),
+        "{}: no embedded font",
+        path.display()
+    );
+    assert!(
+        !text.contains("font-family=\"sans-serif\""),
+        "{}: text in a system font",
+        path.display()
+    );
     text
 }
 

@@ -4,6 +4,7 @@ mod analysis;
 mod bench;
 mod cli;
 mod config;
+mod encoding;
 mod execution;
 mod hosting;
 mod master;

@@ -238,6 +238,36 @@ fn register_font() -> Result<(), PlotError> {
     }
 }
 
+/// The family name the bundled font has inside an SVG.
+const SVG_FONT_FAMILY: &str = "SimbenchDejaVuSans";
+
+/// An SVG viewer draws text with its own fonts; with the bundled font embedded
+/// (`@font-face`, base64) the SVG's text looks like the PNG's on any machine.
+fn embed_font(path: &Path) -> Result<(), PlotError> {
+    static FACE: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    let face = FACE.get_or_init(|| {
+        format!(
+            "<defs><style>@font-face{{font-family:\"{SVG_FONT_FAMILY}\";src:url(data:font/ttf;base64,{})}}</style></defs>",
+            crate::encoding::base64(FONT_BYTES)
+        )
+    });
+    let fail = |e: &dyn std::fmt::Display| {
+        PlotError::output(format!("{}: cannot embed the font: {e}", path.display()))
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| fail(&e))?;
+    let start = text.find("<svg").ok_or_else(|| fail(&"no <svg> element"))?;
+    let end = start
+        + text[start..]
+            .find('>')
+            .ok_or_else(|| fail(&"an unterminated <svg> tag"))?
+        + 1;
+    let body = text[end..].replace(
+        &format!("font-family=\"{FONT}\""),
+        &format!("font-family=\"{SVG_FONT_FAMILY}, {FONT}\""),
+    );
+    std::fs::write(path, format!("{}{face}{body}", &text[..end])).map_err(|e| fail(&e))
+}
+
 /// Draws the figure into `dir` in each format and writes its sidecar `<name>.json`;
 /// returns the files written.
 pub fn write(figure: &Figure, dir: &Path, formats: &[Format]) -> Result<Vec<PathBuf>, PlotError> {
@@ -258,6 +288,9 @@ pub fn write(figure: &Figure, dir: &Path, formats: &[Format]) -> Result<Vec<Path
             ),
         };
         drawn.map_err(|e| PlotError::output(format!("{}: cannot draw: {e}", path.display())))?;
+        if *format == Format::Svg {
+            embed_font(&path)?;
+        }
         written.push(path);
     }
     let sidecar = dir.join(format!("{}.json", figure.name));
