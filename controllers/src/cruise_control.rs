@@ -427,12 +427,7 @@ mod tests {
 
     /// The HW5 numbers (SCENARIOS.md), in SI.
     fn hw5(preceding: bool) -> Parameters {
-        let mut p = Parameters::new();
-        for v in describe().variables {
-            if let Some(start) = v.start {
-                p.set(v.name, start);
-            }
-        }
+        let mut p = describe().default_parameters();
         for (name, x) in [
             ("speed_gain", 0.4),
             ("standstill_distance", 5.0),

@@ -97,12 +97,7 @@ mod tests {
     use cosim::Value;
 
     fn params(entries: &[(&str, Value)]) -> Parameters {
-        let mut p = Parameters::new();
-        for v in describe().variables {
-            if let Some(start) = v.start {
-                p.set(v.name, start);
-            }
-        }
+        let mut p = describe().default_parameters();
         for (name, value) in entries {
             p.set(*name, value.clone());
         }

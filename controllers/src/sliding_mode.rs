@@ -323,12 +323,7 @@ mod tests {
     const G: f64 = 9.80665;
 
     fn hw3_parameters(surface: &str, equivalent: &str) -> Parameters {
-        let mut p = Parameters::new();
-        for v in describe().variables {
-            if let Some(start) = v.start {
-                p.set(v.name, start);
-            }
-        }
+        let mut p = describe().default_parameters();
         for (name, x) in [
             ("m", 2450.0),
             ("I_z", 4331.6),

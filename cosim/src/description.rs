@@ -1,7 +1,7 @@
 //! Model description: what a component exposes, in the spirit of an FMU's
 //! `modelDescription.xml` — named variables with causality, type, unit and start value.
 
-use crate::values::Value;
+use crate::values::{Parameters, Value};
 
 /// What a variable is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -262,6 +262,19 @@ impl ModelDescription {
 
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs().position(|v| v.name == name)
+    }
+
+    /// Every parameter and settable state that has a default, at that default: what a
+    /// component is given before a config sets anything.
+    pub fn default_parameters(&self) -> Parameters {
+        let mut parameters = Parameters::new();
+        for v in &self.variables {
+            let settable = v.causality == Causality::Parameter || v.start_settable;
+            if let (true, Some(start)) = (settable, &v.start) {
+                parameters.set(v.name, start.clone());
+            }
+        }
+        parameters
     }
 
     /// A stable digest of the description, exchanged in the handshake so that a

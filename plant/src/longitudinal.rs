@@ -325,12 +325,7 @@ mod tests {
 
     /// The HW5 vehicle (SCENARIOS.md) in SI, as configs/base/hw5_vehicle.toml gives it.
     fn hw5(v0: f64) -> Parameters {
-        let mut p = Parameters::new();
-        for v in describe().variables {
-            if let Some(start) = v.start {
-                p.set(v.name, start);
-            }
-        }
+        let mut p = describe().default_parameters();
         let map: Vec<Vec<f64>> = [
             (800.0, 150.0),
             (1500.0, 200.0),

@@ -423,12 +423,7 @@ mod tests {
     }
 
     fn hw3_parameters() -> Parameters {
-        let mut p = Parameters::new();
-        for v in describe().variables {
-            if let Some(start) = v.start {
-                p.set(v.name, start);
-            }
-        }
+        let mut p = describe().default_parameters();
         for (name, x) in [
             ("m", 2450.0),
             ("I_z", 4331.6),

@@ -1,7 +1,7 @@
 //! The `[components.<name>]` tables: kind, parameters (with units) and start values.
 
 use cosim::units::{self, KEY_SUFFIXES};
-use cosim::{Causality, Parameters, Value, Variable, VariableType};
+use cosim::{Causality, Value, Variable, VariableType};
 
 use super::{join, ComponentSpec, Context, Entry, InputSource, Item, Node, Origin};
 use crate::registry;
@@ -167,13 +167,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         return None;
     };
     let description = (kind.describe)();
-    let mut parameters = Parameters::new();
-    for v in &description.variables {
-        let settable = v.causality == Causality::Parameter || v.start_settable;
-        if let (true, Some(start)) = (settable, &v.start) {
-            parameters.set(v.name, start.clone());
-        }
-    }
+    let mut parameters = description.default_parameters();
     let inputs: Vec<&Variable> = description.inputs().collect();
     let mut input_starts: Vec<f64> = inputs
         .iter()
