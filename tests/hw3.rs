@@ -82,17 +82,12 @@ fn the_aligning_moment_table_is_exact_at_breakpoints_and_clamped_outside() {
 
 fn phase_plane(name: &str) -> serde_json::Value {
     let dir = scratch(name);
-    let output = orchestrator()
-        .args(["phase-plane"])
-        .arg(config(name))
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    succeed(
+        orchestrator()
+            .args(["phase-plane"])
+            .arg(config(name))
+            .arg("--out")
+            .arg(&dir),
     );
     let text = std::fs::read_to_string(dir.join("phase_plane.json")).unwrap();
     serde_json::from_str(&text).unwrap()
@@ -149,15 +144,13 @@ fn phase_planes_are_reproducible() {
     let a = scratch("pp-a");
     let b = scratch("pp-b");
     for dir in [&a, &b] {
-        let status = orchestrator()
-            .arg("phase-plane")
-            .arg(config("hw3_100kph_3deg"))
-            .arg("--out")
-            .arg(dir)
-            .output()
-            .unwrap()
-            .status;
-        assert!(status.success());
+        succeed(
+            orchestrator()
+                .arg("phase-plane")
+                .arg(config("hw3_100kph_3deg"))
+                .arg("--out")
+                .arg(dir),
+        );
     }
     for file in ["phase_plane.csv", "phase_plane.json"] {
         assert!(
@@ -170,28 +163,22 @@ fn phase_planes_are_reproducible() {
 #[test]
 fn a_swept_phase_plane_equals_the_single_ones() {
     let dir = scratch("pp-sweep");
-    let output = orchestrator()
-        .arg("phase-plane")
-        .arg(config("hw3_100kph_sweep"))
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    succeed(
+        orchestrator()
+            .arg("phase-plane")
+            .arg(config("hw3_100kph_sweep"))
+            .arg("--out")
+            .arg(&dir),
     );
     for deg in [0, 3, 6] {
         let single = scratch("pp-single");
-        let status = orchestrator()
-            .arg("phase-plane")
-            .arg(config(&format!("hw3_100kph_{deg}deg")))
-            .arg("--out")
-            .arg(&single)
-            .status()
-            .unwrap();
-        assert!(status.success());
+        succeed(
+            orchestrator()
+                .arg("phase-plane")
+                .arg(config(&format!("hw3_100kph_{deg}deg")))
+                .arg("--out")
+                .arg(&single),
+        );
         let swept = dir.join(format!(
             "hw3_100kph_sweep/delta_f_deg={deg}/phase_plane.csv"
         ));

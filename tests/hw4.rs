@@ -121,17 +121,12 @@ fn closed_loop_phase_planes() {
         "hw4_phase_plane_s2",
     ] {
         let out = dir.join(name);
-        let output = orchestrator()
-            .arg("phase-plane")
-            .arg(config(name))
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
+        succeed(
+            orchestrator()
+                .arg("phase-plane")
+                .arg(config(name))
+                .arg("--out")
+                .arg(&out),
         );
         let report: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("phase_plane.json")).unwrap())

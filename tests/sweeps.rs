@@ -8,17 +8,12 @@ use common::*;
 #[test]
 fn a_sweeps_variant_logs_equal_each_variant_run_alone() {
     let dir = scratch("sweep");
-    let output = orchestrator()
-        .arg("sweep")
-        .arg(config("hw1_step_sweep"))
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    succeed(
+        orchestrator()
+            .arg("sweep")
+            .arg(config("hw1_step_sweep"))
+            .arg("--out")
+            .arg(&dir),
     );
     for kph in [30, 50, 70] {
         let variant = std::fs::read(dir.join(format!("v_x_kph={kph}")).join("log.csv")).unwrap();
@@ -76,17 +71,12 @@ fn named_variants_and_a_bad_variant() {
 #[test]
 fn a_report_page_holds_figures_numbers_and_parameters() {
     let dir = scratch("report");
-    let output = orchestrator()
-        .arg("report")
-        .arg(repo().join("configs/reports/hw2.toml"))
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    succeed(
+        orchestrator()
+            .arg("report")
+            .arg(repo().join("configs/reports/hw2.toml"))
+            .arg("--out")
+            .arg(&dir),
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();

@@ -79,6 +79,18 @@ impl Run {
     }
 }
 
+/// Runs a command to its end, failing the test with its stderr unless it succeeds.
+pub fn succeed(command: &mut Command) -> Output {
+    let output = command.output().expect("the command starts");
+    assert!(
+        output.status.success(),
+        "{:?} failed:\n{}",
+        command,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 /// Runs a scenario to completion with its results in a scratch folder.
 pub fn run(config: &Path, extra: &[&str]) -> Run {
     let dir = scratch(config.file_stem().and_then(|s| s.to_str()).unwrap_or("run"));
