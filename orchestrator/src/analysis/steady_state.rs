@@ -271,6 +271,12 @@ pub struct Column {
     pub label: &'static str,
 }
 
+impl Column {
+    const fn new(key: &'static str, label: &'static str) -> Self {
+        Column { key, label }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Table {
     pub key: &'static str,
@@ -869,26 +875,11 @@ fn speed_cells(v: f64) -> Cell {
 
 fn gain_table(car: &BicycleParams, ratio: Option<f64>, speeds: &[f64]) -> Table {
     let columns = vec![
-        Column {
-            key: "v",
-            label: "v",
-        },
-        Column {
-            key: "yaw_rate_gain",
-            label: "gamma/delta_f",
-        },
-        Column {
-            key: "yaw_rate_gain_steering_wheel",
-            label: "gamma/delta_sw",
-        },
-        Column {
-            key: "slip_gain",
-            label: "beta/delta_f",
-        },
-        Column {
-            key: "lateral_acceleration_gain",
-            label: "a_y/delta_f",
-        },
+        Column::new("v", "v"),
+        Column::new("yaw_rate_gain", "gamma/delta_f"),
+        Column::new("yaw_rate_gain_steering_wheel", "gamma/delta_sw"),
+        Column::new("slip_gain", "beta/delta_f"),
+        Column::new("lateral_acceleration_gain", "a_y/delta_f"),
     ];
     let rows = speeds
         .iter()
@@ -916,26 +907,11 @@ fn gain_table(car: &BicycleParams, ratio: Option<f64>, speeds: &[f64]) -> Table 
 
 fn mode_table(car: &BicycleParams, speeds: &[f64]) -> Table {
     let columns = vec![
-        Column {
-            key: "v",
-            label: "v",
-        },
-        Column {
-            key: "natural_frequency",
-            label: "omega_n",
-        },
-        Column {
-            key: "damping_ratio",
-            label: "zeta",
-        },
-        Column {
-            key: "eigenvalues",
-            label: "eigenvalues [1/s]",
-        },
-        Column {
-            key: "stable",
-            label: "stable",
-        },
+        Column::new("v", "v"),
+        Column::new("natural_frequency", "omega_n"),
+        Column::new("damping_ratio", "zeta"),
+        Column::new("eigenvalues", "eigenvalues [1/s]"),
+        Column::new("stable", "stable"),
     ];
     let rows = speeds
         .iter()
@@ -972,26 +948,11 @@ fn mode_table(car: &BicycleParams, speeds: &[f64]) -> Table {
 
 fn design_table(car: &BicycleParams, targets: &[f64], sum: f64, notes: &mut Vec<String>) -> Table {
     let columns = vec![
-        Column {
-            key: "target",
-            label: "target K_us",
-        },
-        Column {
-            key: "l_f",
-            label: "l_f (L, C kept)",
-        },
-        Column {
-            key: "l_r",
-            label: "l_r",
-        },
-        Column {
-            key: "C_f",
-            label: "C_f (split, l_f kept)",
-        },
-        Column {
-            key: "C_r",
-            label: "C_r",
-        },
+        Column::new("target", "target K_us"),
+        Column::new("l_f", "l_f (L, C kept)"),
+        Column::new("l_r", "l_r"),
+        Column::new("C_f", "C_f (split, l_f kept)"),
+        Column::new("C_r", "C_r"),
     ];
     let rows = targets
         .iter()
@@ -1177,30 +1138,12 @@ fn halving_table(car: &BicycleParams, notes: &mut Vec<String>) -> Option<Table> 
             format_number(half / DEG)
         ),
         columns: vec![
-            Column {
-                key: "measure",
-                label: "measure",
-            },
-            Column {
-                key: "quantity",
-                label: "quantity",
-            },
-            Column {
-                key: "now",
-                label: "now",
-            },
-            Column {
-                key: "needed",
-                label: "needed",
-            },
-            Column {
-                key: "change",
-                label: "change",
-            },
-            Column {
-                key: "EG_after",
-                label: "EG after",
-            },
+            Column::new("measure", "measure"),
+            Column::new("quantity", "quantity"),
+            Column::new("now", "now"),
+            Column::new("needed", "needed"),
+            Column::new("change", "change"),
+            Column::new("EG_after", "EG after"),
         ],
         rows,
     })

@@ -6,16 +6,18 @@ use super::components::Resolved;
 use super::{join, Context, Entry, InputSource, Item, Node, Signal};
 
 pub(crate) fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
-    let items: &[Item] = match entry.map(|e| &e.item.node) {
+    let items: &[Item] = match entry.map(|e| &e.item) {
         None => &[],
-        Some(Node::Array(items)) => items,
+        Some(Item {
+            node: Node::Array(items),
+            ..
+        }) => items,
         Some(other) => {
-            let e = entry.expect("present");
             let message = format!(
                 "must be an array of \"a.out -> b.in\" strings, not {}",
-                other.kind()
+                other.node.kind()
             );
-            cx.error(e.item.origin, "connections", message);
+            cx.error(other.origin, "connections", message);
             &[]
         }
     };
