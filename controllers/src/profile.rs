@@ -326,15 +326,20 @@ mod tests {
     use super::*;
     use cosim::Value;
 
-    fn params(entries: &[(&str, Value)]) -> Parameters {
+    /// The variables' defaults (NaN where there is none), then `entries`.
+    fn parameters_of(variables: Vec<cosim::Variable>, entries: &[(&str, Value)]) -> Parameters {
         let mut p = Parameters::new();
-        for v in variables("rad", &["s", "rad"]) {
+        for v in variables {
             p.set(v.name, v.start.clone().unwrap_or(Value::Real(f64::NAN)));
         }
         for (name, value) in entries {
             p.set(*name, value.clone());
         }
         p
+    }
+
+    fn params(entries: &[(&str, Value)]) -> Parameters {
+        parameters_of(variables("rad", &["s", "rad"]), entries)
     }
 
     #[test]
@@ -371,14 +376,7 @@ mod tests {
     }
 
     fn signal_params(entries: &[(&str, Value)]) -> Parameters {
-        let mut p = Parameters::new();
-        for v in signal_variables("m/s", &["s", "m/s"]) {
-            p.set(v.name, v.start.clone().unwrap_or(Value::Real(f64::NAN)));
-        }
-        for (name, value) in entries {
-            p.set(*name, value.clone());
-        }
-        p
+        parameters_of(signal_variables("m/s", &["s", "m/s"]), entries)
     }
 
     #[test]
