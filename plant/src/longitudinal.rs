@@ -316,58 +316,23 @@ mod tests {
     use super::*;
     use cosim::Value;
 
-    const RPM: f64 = std::f64::consts::PI / 30.0;
     const KPH: f64 = 1.0 / 3.6;
-
-    fn table(rows: &[&[f64]]) -> Value {
-        Value::Table(rows.iter().map(|r| r.to_vec()).collect())
-    }
 
     /// The HW5 vehicle (SCENARIOS.md) in SI, as configs/base/hw5_vehicle.toml gives it.
     fn hw5(v0: f64) -> Parameters {
         let mut p = describe().default_parameters();
-        let map: Vec<Vec<f64>> = [
-            (800.0, 150.0),
-            (1500.0, 200.0),
-            (2500.0, 230.0),
-            (3500.0, 240.0),
-            (4500.0, 235.0),
-            (5500.0, 220.0),
-            (6500.0, 190.0),
-        ]
-        .iter()
-        .map(|&(n, t)| vec![n * RPM, t])
-        .collect();
-        for (name, value) in [
-            ("m", Value::Real(1640.0)),
-            ("wheel_radius", Value::Real(0.32)),
-            ("K_brake", Value::Real(9.6e-4)),
-            ("c_aero", Value::Real(0.4224)),
-            ("f_r", Value::Real(0.012)),
-            ("full_load_torque", Value::Table(map)),
-            (
-                "drag_torque",
-                table(&[&[0.0, 15.0], &[10000.0 * RPM, 35.0]]),
-            ),
-            ("idle_speed", Value::Real(750.0 * RPM)),
-            (
-                "gear_ratios",
-                table(&[&[4.65], &[2.83], &[1.84], &[1.39], &[1.00], &[0.77]]),
-            ),
-            ("final_drive", Value::Real(3.36)),
-            ("efficiency", Value::Real(0.9)),
-            (
-                "upshift_speed",
-                table(&[&[0.0, 2000.0 * RPM], &[100.0, 4500.0 * RPM]]),
-            ),
-            (
-                "downshift_speed",
-                table(&[&[0.0, 1200.0 * RPM], &[100.0, 2200.0 * RPM]]),
-            ),
-            ("shift_dwell", Value::Real(1.0)),
-            ("v", Value::Real(v0)),
+        for (name, value) in crate::powertrain::fixtures::hw5().iter() {
+            p.set(name.clone(), value.clone());
+        }
+        for (name, x) in [
+            ("m", 1640.0),
+            ("wheel_radius", 0.32),
+            ("K_brake", 9.6e-4),
+            ("c_aero", 0.4224),
+            ("f_r", 0.012),
+            ("v", v0),
         ] {
-            p.set(name, value);
+            p.set(name, Value::Real(x));
         }
         p
     }

@@ -190,19 +190,19 @@ impl ShiftSchedule {
     }
 }
 
+/// The HW5 powertrain in SI, for the tests of this crate.
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use cosim::Value;
+pub(crate) mod fixtures {
+    use cosim::{Parameters, Value};
 
-    const RPM: f64 = std::f64::consts::PI / 30.0;
+    pub(crate) const RPM: f64 = std::f64::consts::PI / 30.0;
 
-    fn table(rows: &[&[f64]]) -> Value {
+    pub(crate) fn table(rows: &[&[f64]]) -> Value {
         Value::Table(rows.iter().map(|r| r.to_vec()).collect())
     }
 
     /// The HW5 numbers (SCENARIOS.md), in SI.
-    fn hw5() -> Parameters {
+    pub(crate) fn hw5() -> Parameters {
         let mut p = Parameters::new();
         let map: Vec<Vec<f64>> = [
             (800.0, 150.0),
@@ -239,6 +239,13 @@ mod tests {
         p.set("shift_dwell", Value::Real(1.0));
         p
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::{hw5, table, RPM};
+    use super::*;
+    use cosim::Value;
 
     fn setup() -> (Powertrain, ShiftSchedule) {
         let p = hw5();
