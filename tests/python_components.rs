@@ -363,11 +363,14 @@ fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() 
 fn a_program_that_describes_itself_wrongly_is_refused_at_load() {
     let dir = scratch("bad-describe");
     let cases = [
-        ("print('not json')", "printed no valid description"),
-        ("import sys; print('broken', file=sys.stderr); sys.exit(4)", "exited with code 4; its stderr ends: broken"),
+        ("print('not json')", "printed no valid description".to_string()),
+        ("import sys; print('broken', file=sys.stderr); sys.exit(4)", "exited with code 4; its stderr ends: broken".to_string()),
         (
             "import json; print(json.dumps({'protocol': 1, 'kind': 'x', 'role': 'controller', 'timing': 'discrete', 'variables': []}))",
-            "it speaks protocol 1, this orchestrator 2",
+            format!(
+                "it speaks protocol 1, this orchestrator {}",
+                transport::samples::PROTOCOL_VERSION
+            ),
         ),
     ];
     for (i, (program, expected)) in cases.iter().enumerate() {
@@ -387,7 +390,7 @@ fn a_program_that_describes_itself_wrongly_is_refused_at_load() {
         assert!(
             stderr.contains(&format!("bad{i}.toml:4:"))
                 && stderr.contains("components.controller.command")
-                && stderr.contains(expected),
+                && stderr.contains(expected.as_str()),
             "{program}: {stderr}"
         );
     }

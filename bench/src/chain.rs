@@ -161,7 +161,7 @@ fn measure_as<S: Service>(
     steps: u64,
     candidate: &Candidate,
 ) -> Result<Vec<Duration>, Error> {
-    let prefix = RunPrefix::new(std::process::id(), worker::nonce());
+    let prefix = RunPrefix::create(std::process::id()).map_err(|e| e.to_string())?;
     // The master's link first: the services exist before any worker opens them.
     let master = link::<S>(&prefix, 0, n)?;
     let mut children = Vec::new();
@@ -169,6 +169,8 @@ fn measure_as<S: Service>(
         let args = vec![
             "--prefix".to_string(),
             prefix.as_str().to_string(),
+            "--root".to_string(),
+            prefix.root().display().to_string(),
             "--index".to_string(),
             i.to_string(),
             "--count".to_string(),

@@ -10,7 +10,8 @@ use transport::{EventFlavor, RunPrefix, WaitStrategy};
 use crate::candidates::{Candidate, Cpus};
 
 /// Runs a worker from the command line after `orchestrator bench-worker` (written by
-/// [`spawn`] and its callers: `--prefix`, `--index`, `--count`, `--events`, `--wait`).
+/// [`spawn`] and its callers: `--prefix`, `--root`, `--index`, `--count`, `--events`,
+/// `--wait`).
 pub fn main(args: &[OsString]) -> i32 {
     transport::quiet_iceoryx_logging();
     let value = |key: &str| -> String {
@@ -36,7 +37,8 @@ pub fn main(args: &[OsString]) -> i32 {
             return 2;
         }
     };
-    let result = RunPrefix::parse(&value("--prefix"))
+    let root = std::path::PathBuf::from(value("--root"));
+    let result = RunPrefix::join(&value("--prefix"), &root)
         .map_err(|e| e.to_string())
         .and_then(|prefix| crate::chain::serve(&prefix, index, count, &candidate));
     match result {
@@ -92,7 +94,7 @@ pub fn reap(children: Vec<Child>) {
     }
 }
 
-/// Distinguishes the runs of one bench process.
+/// Distinguishes the scratch folders of one bench process.
 pub fn nonce() -> u64 {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0x_b000);

@@ -188,7 +188,7 @@ impl Session {
             ComponentKind::External(_) => EventFlavor::Datagram,
             _ => EventFlavor::default(),
         };
-        let prefix = RunPrefix::new(std::process::id(), nonce());
+        let prefix = RunPrefix::create(std::process::id()).map_err(|e| e.to_string())?;
         let probe = create_probe(&prefix, &wiring, FEED, flavor).map_err(|e| e.to_string())?;
         let dir = &options.work_dir;
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
@@ -201,6 +201,7 @@ impl Session {
         let launch = Launch {
             protocol: transport::samples::PROTOCOL_VERSION,
             prefix: prefix.as_str().to_string(),
+            root: prefix.root().to_path_buf(),
             events: flavor.as_str().to_string(),
             wait: "blocking".into(),
             index: DUT,
@@ -747,16 +748,6 @@ fn idle_timeout(spec: &ComponentSpec, options: &CheckOptions) -> Outcome {
             ),
         ),
     }
-}
-
-/// Distinguishes the check's runs.
-fn nonce() -> u64 {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
-    (nanos & 0xffff_ffff_ffff) ^ (COUNTER.fetch_add(1, Ordering::Relaxed) << 48)
 }
 
 /// Where the check writes its files by default: a fresh folder under the temp folder.

@@ -152,30 +152,44 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         Hosting::Processes => {
             transport::sweep_dead_runs(process_exists, &signals::interrupted);
             crate::fmu::sweep_dead_unpacks(process_exists);
-            let prefix = RunPrefix::new(std::process::id(), nonce());
             let executable = std::env::current_exe().map_err(|e| {
                 std::io::Error::new(
                     e.kind(),
                     format!("cannot find the orchestrator executable: {e}"),
                 )
             })?;
-            let launch = Launch {
-                run_dir: &run_dir,
-                prefix: &prefix,
-                executable: &executable,
-                cpus: &cpus,
-                cpus_chosen_by: chosen_by,
-                realtime: component_realtime,
-            };
-            let result = host_and_run(
-                scenario,
-                &mut observers,
-                Processes::launch(scenario, &launch),
-                privileges.clone(),
-            );
-            // Every process of the run has been reaped and the master's node dropped.
-            transport::remove_run_files(&prefix);
-            result
+            match RunPrefix::create(std::process::id()) {
+                Ok(prefix) => {
+                    let launch = Launch {
+                        run_dir: &run_dir,
+                        prefix: &prefix,
+                        executable: &executable,
+                        cpus: &cpus,
+                        cpus_chosen_by: chosen_by,
+                        realtime: component_realtime,
+                    };
+                    let result = host_and_run(
+                        scenario,
+                        &mut observers,
+                        Processes::launch(scenario, &launch),
+                        privileges.clone(),
+                    );
+                    // Every process of the run has been reaped and the master's node
+                    // dropped.
+                    transport::remove_run_files(&prefix);
+                    result
+                }
+                Err(e) => host_and_run::<Processes>(
+                    scenario,
+                    &mut observers,
+                    Err(vec![Fault {
+                        component: "orchestrator".into(),
+                        kind: crate::hosting::FaultKind::Transport,
+                        detail: e.to_string(),
+                    }]),
+                    privileges.clone(),
+                ),
+            }
         }
     };
     drop(entered);
@@ -477,14 +491,4 @@ impl StepObserver for Observers<'_> {
 
 fn process_exists(pid: u32) -> bool {
     Path::new(&format!("/proc/{pid}")).exists()
-}
-
-/// Distinguishes runs of one orchestrator process (and pid reuse across time).
-fn nonce() -> u64 {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
-    (nanos & 0xffff_ffff_ffff) ^ COUNTER.fetch_add(1, Ordering::Relaxed)
 }

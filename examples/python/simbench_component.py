@@ -1,4 +1,4 @@
-"""A simbench component in Python: the wire protocol of docs/PROTOCOL.md (version 2)
+"""A simbench component in Python: the wire protocol of docs/PROTOCOL.md (version 3)
 over iceoryx2's Python binding (the PyPI package `iceoryx2`, 0.10.x, the version of the
 bench's Rust crate).
 
@@ -18,6 +18,7 @@ import collections
 import ctypes
 import json
 import os
+import stat
 import struct
 import sys
 import time
@@ -25,7 +26,7 @@ import tomllib
 
 import iceoryx2 as iox
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 MAX_MESSAGE_BYTES = 240
 
 # Exit codes of a component process.
@@ -59,7 +60,7 @@ class OutputHeader(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "simbench.OutputHeader.v2"
+        return "simbench.OutputHeader.v3"
 
 
 class Clock(ctypes.Structure):
@@ -78,7 +79,7 @@ class Clock(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "simbench.Clock.v2"
+        return "simbench.Clock.v3"
 
 
 class StatusReport(ctypes.Structure):
@@ -97,7 +98,7 @@ class StatusReport(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "simbench.Status.v2"
+        return "simbench.Status.v3"
 
 
 assert ctypes.sizeof(OutputHeader) == 48 and ctypes.alignment(OutputHeader) == 8
@@ -257,6 +258,8 @@ class Ports:
         self.name = wiring["name"]
         config = iox.config.default()
         config.global_cfg.prefix = iox.FileName.new(launch["prefix"])
+        # The run's private root folder (iceoryx2 wants it to end with a separator).
+        config.global_cfg.root_path = iox.Path.new(launch["root"].rstrip("/") + "/")
         self.node = (
             iox.NodeBuilder.new()
             .name(iox.NodeName.new(self.name))
@@ -611,6 +614,20 @@ class Session:
             self.ports.wake(self.wiring["wakes_at_last_instant"])
 
 
+def private_folder(path):
+    """A folder (not a link) of this user's that no one else may enter: a run's root."""
+    try:
+        info = os.lstat(path) if os.path.isabs(path) else None
+    except OSError:
+        return False
+    return (
+        info is not None
+        and stat.S_ISDIR(info.st_mode)
+        and info.st_uid == os.getuid()
+        and info.st_mode & 0o077 == 0
+    )
+
+
 def read_launch(path):
     with open(path, "rb") as f:
         launch = tomllib.load(f)
@@ -618,6 +635,11 @@ def read_launch(path):
         raise ProtocolError(
             f"launch file {path}: protocol {launch.get('protocol')} where this component "
             f"speaks {PROTOCOL_VERSION}"
+        )
+    root = launch.get("root", "")
+    if not private_folder(root):
+        raise ProtocolError(
+            f"launch file {path}: the run's root '{root}' is not a private folder of this user's"
         )
     if launch.get("events") != "datagram":
         raise ProtocolError(

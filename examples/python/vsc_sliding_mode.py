@@ -37,7 +37,7 @@ def _real(name, unit, description, start=None, optional=False):
 
 
 DESCRIPTION = {
-    "protocol": 2,
+    "protocol": 3,
     "kind": "vsc_sliding_mode",
     "role": "controller",
     "timing": "discrete",

@@ -302,28 +302,21 @@ pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> boo
     condition()
 }
 
-/// Files iceoryx2 keeps for the runs of orchestrator `pid` (in `/dev/shm` and its root).
+/// What iceoryx2 keeps for the runs of orchestrator `pid`: its shared memory in
+/// `/dev/shm` (named after the run's prefix) and the runs' root folders.
 pub fn shared_memory_of(pid: u32) -> Vec<PathBuf> {
-    let prefix = format!("simbench_{pid}_");
-    let mut found = Vec::new();
-    for dir in transport::resource_dirs() {
-        collect(&dir, &prefix, &mut found);
-    }
-    found
-}
-
-fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let path = entry.path();
-        if entry.file_type().is_ok_and(|t| t.is_dir()) {
-            collect(&path, prefix, found);
-        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
-        }
-    }
+    let file = format!("{}{pid}_", transport::PREFIX_START);
+    let root = format!("{}{pid}-", transport::ROOT_START);
+    std::fs::read_dir(transport::SHM_DIR)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with(&file) || name.starts_with(&root)
+        })
+        .map(|e| e.path())
+        .collect()
 }
 
 /// A config that extends a shipped one and changes a few keys.

@@ -103,7 +103,8 @@ fn a_foreign_process_cannot_join_or_disturb_a_run() {
     reference.assert_ok();
     let mut run = start(&config, &dir.join("run"), &["--realtime=10"]);
     assert!(run.logged_more_than(100, Duration::from_secs(20)));
-    let run_prefix = transport::RunPrefix::parse(&run_prefix(&run.out)).unwrap();
+    let run_prefix =
+        transport::RunPrefix::join(&run_prefix(&run.out), &run_root(&run.out)).unwrap();
     let node = NodeBuilder::new()
         .config(&run_prefix.config().unwrap())
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -159,11 +160,17 @@ fn run_files_are_private() {
     let mut run = start(&config, &dir.join("run"), &["--realtime=10"]);
     assert!(run.logged_more_than(100, Duration::from_secs(20)));
     let prefix = run_prefix(&run.out);
+    let root = run_root(&run.out);
     let mut shared = Vec::new();
-    for root in transport::resource_dirs() {
-        collect_prefixed(&root, &prefix, &mut shared);
-    }
+    collect_prefixed(Path::new(transport::SHM_DIR), &prefix, &mut shared);
     assert!(!shared.is_empty());
+    // The run's root folder is the user's alone: what iceoryx2 makes in it cannot be
+    // reached by anyone else, whatever its own mode.
+    assert_eq!(mode(&root) & 0o077, 0, "root {:o}", mode(&root));
+    assert!(
+        !walk(&root).is_empty(),
+        "iceoryx2 keeps the run's files in its root"
+    );
     for path in &shared {
         assert_eq!(
             mode(path) & 0o077,
@@ -189,14 +196,11 @@ fn run_files_are_private() {
     }
 }
 
+/// The files directly in `dir` whose names start with `prefix`.
 fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        let path = entry.path();
-        let file_type = entry.file_type().unwrap();
-        if file_type.is_dir() {
-            collect_prefixed(&path, prefix, found);
-        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
+        if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(entry.path());
         }
     }
 }

@@ -177,12 +177,22 @@ pub fn assert_nothing_left(orchestrator_pid: u32) {
 
 /// The iceoryx2 prefix of a run (what its files in `/dev/shm` start with).
 pub fn run_prefix(out: &Path) -> String {
+    launch_value(out, "prefix")
+}
+
+/// The run's private iceoryx2 root folder.
+pub fn run_root(out: &Path) -> PathBuf {
+    PathBuf::from(launch_value(out, "root"))
+}
+
+/// A string value of the plant's launch file.
+fn launch_value(out: &Path, key: &str) -> String {
     let launch = std::fs::read_to_string(out.join("components/plant.launch.toml"))
         .expect("the plant's launch file");
     launch
         .lines()
-        .find_map(|l| l.strip_prefix("prefix = "))
-        .expect("a prefix")
+        .find_map(|l| l.strip_prefix(&format!("{key} = ")))
+        .unwrap_or_else(|| panic!("no {key} in the launch file"))
         .trim_matches('"')
         .to_string()
 }

@@ -24,6 +24,8 @@ pub struct Launch {
     pub protocol: u32,
     /// The run's iceoryx2 file prefix: every service name lives under it.
     pub prefix: String,
+    /// The run's private iceoryx2 root folder (iceoryx2's `global.root_path`).
+    pub root: PathBuf,
     /// How events are delivered in this run: `semaphore` or `datagram`.
     pub events: String,
     /// How to wait: `blocking`, `yield` or `spin`.
@@ -83,7 +85,7 @@ impl Launch {
     }
 
     pub fn run_prefix(&self) -> Result<RunPrefix, TransportError> {
-        RunPrefix::parse(&self.prefix)
+        RunPrefix::join(&self.prefix, &self.root)
     }
 
     pub fn event_flavor(&self) -> Result<EventFlavor, TransportError> {
@@ -107,6 +109,7 @@ mod tests {
         let launch = Launch {
             protocol: crate::samples::PROTOCOL_VERSION,
             prefix: "simbench_1_2_".into(),
+            root: "/dev/shm/simbench-1-0".into(),
             events: "semaphore".into(),
             wait: "blocking".into(),
             index: 3,

@@ -12,7 +12,8 @@
 //! * [`samples`]: the layouts; [`integrity`]: their end-to-end check (CRC, alive counter);
 //! * [`wiring`]: the dataflow; [`launch`]: what a component process is told;
 //! * [`master`] and [`component`]: the two ends; [`wait`]: how they wait;
-//! * [`prefix`]: per-run isolation and the sweep of what killed runs left;
+//! * [`prefix`]: per-run isolation (a prefix and a private root folder) and the sweep of
+//!   what killed runs left;
 //! * [`probe`]: the far side of one component, for the conformance check;
 //! * [`semaphore_ipc`]: the service type with semaphore events.
 
@@ -35,8 +36,8 @@ pub use launch::{Launch, ProducerInfo, LAUNCH_ENV};
 pub use master::{create_master, MasterExchange, MasterWaker};
 pub use ports::{OutputSample, Status, Woken};
 pub use prefix::{
-    files_of_run, leftover_prefixes, make_run_files_private, remove_run_files, resource_dirs,
-    sweep_dead_runs, RunPrefix, PREFIX_START,
+    files_of_run, leftover_prefixes, make_run_files_private, remove_run_files, sweep_dead_runs,
+    RunPrefix, PREFIX_START, ROOT_START, SHM_DIR,
 };
 pub use wait::{EventFlavor, Spell, WaitStrategy, SPIN_BUDGET};
 

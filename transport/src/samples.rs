@@ -19,7 +19,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The version of the protocol (launch file, services, layouts, sequence).
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Longest failure message a component can report, in bytes of UTF-8.
 pub const MAX_MESSAGE_BYTES: usize = 240;
@@ -48,7 +48,7 @@ impl Stage {
 /// The user header of an output sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("simbench.OutputHeader.v2")]
+#[type_name("simbench.OutputHeader.v3")]
 pub struct OutputHeader {
     /// The step counter `j` of the values' instant `t_j`.
     pub instant: u64,
@@ -90,7 +90,7 @@ impl Op {
 /// The master's tick on `master/clock`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("simbench.Clock.v2")]
+#[type_name("simbench.Clock.v3")]
 pub struct Clock {
     /// E2E alive counter of the master's ticks.
     pub alive: u64,
@@ -136,7 +136,7 @@ impl StatusKind {
 /// A component's report on `<name>/status`.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]
-#[type_name("simbench.Status.v2")]
+#[type_name("simbench.Status.v3")]
 pub struct StatusReport {
     /// E2E alive counter of this component's reports.
     pub alive: u64,

@@ -279,7 +279,7 @@ mod tests {
     use super::*;
 
     const GOOD: &str = r#"{
-      "protocol": 2, "kind": "p_controller", "role": "controller", "timing": "discrete",
+      "protocol": 3, "kind": "p_controller", "role": "controller", "timing": "discrete",
       "summary": "M_z = K (gamma_ref - gamma)",
       "variables": [
         {"name": "K", "causality": "parameter", "unit": "N*m/(rad/s)", "start": 1000.0, "range": [0, 1e7], "description": "gain"},
@@ -313,7 +313,7 @@ mod tests {
     #[test]
     fn mistakes_are_named() {
         let cases = [
-            (r#""protocol": 2"#, r#""protocol": 1"#, "protocol 1"),
+            (r#""protocol": 3"#, r#""protocol": 1"#, "protocol 1"),
             (
                 r#""role": "controller""#,
                 r#""role": "brain""#,

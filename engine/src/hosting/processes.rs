@@ -187,6 +187,7 @@ impl Processes {
             let file = LaunchFile {
                 protocol: transport::samples::PROTOCOL_VERSION,
                 prefix: launch.prefix.as_str().to_string(),
+                root: launch.prefix.root().to_path_buf(),
                 events: flavor.as_str().to_string(),
                 wait: strategy.as_str().to_string(),
                 index,
