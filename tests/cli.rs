@@ -27,6 +27,51 @@ fn summary_prints_calculated_parameters_with_units() {
     assert!(summary["components"][0].get("units").is_none());
 }
 
+/// `summary.json` gives the wall time of each phase of a run, so that a slow start-up
+/// shows where it waited; they add up to no more than the process's own lifetime.
+#[test]
+fn the_summary_times_each_phase_of_a_run() {
+    for hosting in [&[][..], &["--in-process"][..]] {
+        let started = std::time::Instant::now();
+        let mut args = vec!["--set", "run.stop_time=0.2"];
+        args.extend_from_slice(hosting);
+        let r = run(&config("hw1_step_50kph"), &args);
+        let lifetime = started.elapsed().as_secs_f64();
+        r.assert_ok();
+        let phases = r.summary()["phases"].clone();
+        let names = [
+            "validation_s",
+            "unpack_s",
+            "sweep_s",
+            "services_s",
+            "spawn_s",
+            "handshake_s",
+            "stepping_s",
+            "shutdown_s",
+            "results_s",
+        ];
+        let mut total = 0.0;
+        for name in names {
+            let t = phases[name]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{hosting:?}: no phase {name}: {phases}"));
+            assert!(t >= 0.0, "{hosting:?}: {name} = {t}");
+            total += t;
+        }
+        assert!(
+            total <= lifetime,
+            "{hosting:?}: {total} s of phases in {lifetime} s"
+        );
+        assert!(phases["stepping_s"].as_f64().unwrap() > 0.0, "{phases}");
+        assert!(phases["validation_s"].as_f64().unwrap() > 0.0, "{phases}");
+        let processes = hosting.is_empty();
+        for name in ["services_s", "handshake_s"] {
+            let t = phases[name].as_f64().unwrap();
+            assert_eq!(t > 0.0, processes, "{hosting:?}: {name} = {t}");
+        }
+    }
+}
+
 #[test]
 fn version_is_printed() {
     let out = succeed(orchestrator().arg("--version"));

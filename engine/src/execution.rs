@@ -15,6 +15,7 @@ use crate::observers::csv_log::CsvLog;
 use crate::observers::latency::LatencyRecorder;
 use crate::observers::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
 use crate::observers::timing::{SlackPercentiles, WorstStep, TIMING_FILE};
+use crate::phases::{self, Phases};
 use crate::realtime;
 use crate::verdicts::{RunEnd, VerdictObserver};
 use crate::{inputs_file, params_file, signals};
@@ -99,6 +100,16 @@ pub struct RunReport {
 /// Runs a validated scenario. Fails only when the run folder cannot be written; every
 /// failure of the run itself is in the report.
 pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<RunReport> {
+    let unpack: std::time::Duration = scenario
+        .components
+        .iter()
+        .map(|c| c.kind.unpack_time())
+        .sum();
+    let mut phases = Phases {
+        validation_s: phases::seconds(scenario.load_time.saturating_sub(unpack)),
+        unpack_s: phases::seconds(unpack),
+        ..Phases::default()
+    };
     let run_dir =
         crate::run_dir::create_with(options.out_dir.as_deref(), &scenario.name, options.existing)?;
     let (cpus, chosen_by) = resolve_cpus(scenario);
@@ -142,16 +153,22 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     let (outcome, hosted, late_faults) = match scenario.run.hosting {
         Hosting::InProcess => {
             write_parameter_records(scenario, &run_dir)?;
+            let backend = phases::timed(&mut phases.spawn_s, || {
+                InProcess::new(scenario).map_err(|f| vec![f])
+            });
             host_and_run(
                 scenario,
                 &mut observers,
-                InProcess::new(scenario).map_err(|f| vec![f]),
+                backend,
                 privileges.clone(),
+                &mut phases,
             )
         }
         Hosting::Processes => {
-            transport::sweep_dead_runs(process_exists, &signals::interrupted);
-            crate::fmu::sweep_dead_unpacks(process_exists);
+            phases::timed(&mut phases.sweep_s, || {
+                transport::sweep_dead_runs(process_exists, &signals::interrupted);
+                crate::fmu::sweep_dead_unpacks(process_exists);
+            });
             let executable = std::env::current_exe().map_err(|e| {
                 std::io::Error::new(
                     e.kind(),
@@ -168,15 +185,19 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
                         cpus_chosen_by: chosen_by,
                         realtime: component_realtime,
                     };
+                    let backend = Processes::launch(scenario, &launch, &mut phases);
                     let result = host_and_run(
                         scenario,
                         &mut observers,
-                        Processes::launch(scenario, &launch),
+                        backend,
                         privileges.clone(),
+                        &mut phases,
                     );
                     // Every process of the run has been reaped and the master's node
                     // dropped.
-                    transport::remove_run_files(&prefix);
+                    phases::timed(&mut phases.shutdown_s, || {
+                        transport::remove_run_files(&prefix)
+                    });
                     result
                 }
                 Err(e) => host_and_run::<Processes>(
@@ -188,11 +209,13 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
                         detail: e.to_string(),
                     }]),
                     privileges.clone(),
+                    &mut phases,
                 ),
             }
         }
     };
     drop(entered);
+    let results_started = std::time::Instant::now();
     let (rows, mut log_error) = log.close();
     if scenario.log_mf4 && log_error.is_none() {
         // The MDF 4 copy, streamed from the CSV (which it does not change).
@@ -204,6 +227,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     if let Some(record) = &outcome.pacing {
         record.write_series(&run_dir.join(TIMING_FILE))?;
     }
+    phases.results_s = phases::seconds(results_started.elapsed());
     let mut stop = outcome.stop.clone();
     if let (Some(error), None | Some(Stop::Observer { .. })) = (&log_error, &stop) {
         let step = rows.saturating_sub(1);
@@ -227,6 +251,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         Some(Stop::Failed { .. }) => Ending::Failed,
     };
     let mut summary = summarize(scenario, &outcome, rows, stop.as_ref(), &hosted);
+    summary.phases = phases;
     summary.verdicts = verdicts.finish(RunEnd {
         completed: stop.is_none(),
         planned_end: scenario.run.time(scenario.run.steps),
@@ -287,6 +312,7 @@ fn host_and_run<B: Backend>(
     log: &mut dyn StepObserver,
     backend: Result<B, Vec<Fault>>,
     privileges: Option<realtime::Privileges>,
+    phases: &mut Phases,
 ) -> (Outcome, Hosted, Vec<Fault>) {
     let mut backend = match backend {
         Ok(b) => b,
@@ -305,7 +331,10 @@ fn host_and_run<B: Backend>(
             return (outcome, hosted, Vec::new());
         }
     };
-    let outcome = master::run(scenario, &mut backend, log, &signals::interrupted);
+    let outcome = phases::timed(&mut phases.stepping_s, || {
+        master::run(scenario, &mut backend, log, &signals::interrupted)
+    });
+    let shutdown_started = std::time::Instant::now();
     let faults = backend.shutdown();
     let hosted = Hosted {
         pids: backend.pids(),
@@ -313,6 +342,9 @@ fn host_and_run<B: Backend>(
         placement: backend.placement(),
         privileges,
     };
+    // Its ports and node go with it.
+    drop(backend);
+    phases.shutdown_s += phases::seconds(shutdown_started.elapsed());
     (outcome, hosted, faults)
 }
 
@@ -468,6 +500,7 @@ fn summarize(
             .collect(),
         log_file: LOG_FILE.to_string(),
         verdicts: Vec::new(),
+        phases: Phases::default(),
     }
 }
 

@@ -23,6 +23,7 @@ pub mod inputs_file;
 pub mod master;
 pub mod observers;
 pub mod params_file;
+pub mod phases;
 pub mod realtime;
 pub mod registry;
 pub mod replay;

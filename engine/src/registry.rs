@@ -44,6 +44,16 @@ impl ComponentKind {
         }
     }
 
+    /// How long loading the kind took beyond reading its config (an FMU's unpacking).
+    pub fn unpack_time(&self) -> std::time::Duration {
+        match self {
+            ComponentKind::Fmu(f) => f.unpacked_in,
+            ComponentKind::Builtin(_) | ComponentKind::External(_) | ComponentKind::Replay(_) => {
+                std::time::Duration::ZERO
+            }
+        }
+    }
+
     pub fn describe(&self) -> ModelDescription {
         match self {
             ComponentKind::Builtin(k) => (k.describe)(),

@@ -225,6 +225,9 @@ pub struct Scenario {
     /// `[log] format = ["csv", "mf4"]`: an MDF 4 copy of the log, `log.mf4`, beside
     /// `log.csv` (which is always written).
     pub log_mf4: bool,
+    /// How long reading and validating it took, FMUs unpacked included (zero for a
+    /// scenario made in code).
+    pub load_time: std::time::Duration,
 }
 
 /// The run settings a command line may give (`--wait`, `--cpus`, `--realtime`,
@@ -312,10 +315,15 @@ impl Scenario {
         overrides: &[String],
         flags: &RunFlags,
     ) -> Result<Scenario, ConfigErrors> {
+        let started = std::time::Instant::now();
         let mut document = Document::load(path)?;
         document.apply_overrides(overrides)?;
         flags.apply(&mut document)?;
-        Scenario::from_document(&document)
+        let scenario = Scenario::from_document(&document)?;
+        Ok(Scenario {
+            load_time: started.elapsed(),
+            ..scenario
+        })
     }
 
     pub fn from_document(document: &Document) -> Result<Scenario, ConfigErrors> {
@@ -372,6 +380,7 @@ impl Scenario {
             sweep,
             verdicts,
             log_mf4,
+            load_time: std::time::Duration::ZERO,
         })
     }
 }

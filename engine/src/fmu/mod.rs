@@ -46,6 +46,8 @@ pub struct FmuKind {
     /// The `.fmu` file.
     pub source: PathBuf,
     pub map: Arc<FmuDescription>,
+    /// How long unpacking it took (zero for a folder another process unpacked).
+    pub unpacked_in: std::time::Duration,
 }
 
 impl FmuKind {
@@ -58,8 +60,12 @@ impl FmuKind {
             parent_directory: Some(parent),
             ..Default::default()
         };
+        let started = std::time::Instant::now();
         let fmu = fmi::Fmu::unpack_with(path, &options).map_err(|e| e.to_string())?;
-        Ok(Self::from_fmu(fmu, path))
+        Ok(FmuKind {
+            unpacked_in: started.elapsed(),
+            ..Self::from_fmu(fmu, path)
+        })
     }
 
     /// Opens the folder another process unpacked `source` into (a component process).
@@ -78,6 +84,7 @@ impl FmuKind {
             fmu,
             source: source.to_path_buf(),
             map,
+            unpacked_in: std::time::Duration::ZERO,
         }
     }
 

@@ -39,6 +39,7 @@ use super::{Backend, Fault, FaultKind, Placement, StepRequest};
 use crate::config::{InputSource, Scenario};
 use crate::observers::latency::LatencyRecorder;
 use crate::params_file;
+use crate::phases::{timed, Phases};
 
 /// How long components get to terminate cleanly before they are killed.
 const TERMINATE_GRACE: Duration = Duration::from_secs(2);
@@ -132,7 +133,13 @@ pub fn wiring_of(scenario: &Scenario) -> Wiring {
 impl Processes {
     /// Creates the run's services, spawns one process per component, and waits until
     /// every one has connected and announced itself.
-    pub fn launch(scenario: &Scenario, launch: &Launch) -> Result<Self, Vec<Fault>> {
+    /// `phases` gets the time it took to create the services, spawn the processes and
+    /// hear from each (also when the handshake fails).
+    pub fn launch(
+        scenario: &Scenario,
+        launch: &Launch,
+        phases: &mut Phases,
+    ) -> Result<Self, Vec<Fault>> {
         let master_fault = |detail: String| {
             vec![Fault {
                 component: "orchestrator".into(),
@@ -143,8 +150,11 @@ impl Processes {
         let wiring = wiring_of(scenario);
         let (flavor, events_chosen_by) = event_flavor(scenario);
         let strategy = scenario.run.wait;
-        let exchange = transport::create_master(launch.prefix, &wiring, flavor, strategy)
-            .map_err(|e| master_fault(e.to_string()))?;
+        let exchange = timed(&mut phases.services_s, || {
+            transport::create_master(launch.prefix, &wiring, flavor, strategy)
+        })
+        .map_err(|e| master_fault(e.to_string()))?;
+        let spawn_started = Instant::now();
         let cpus = cpu_set(launch.cpus)
             .map_err(|e| master_fault(format!("cannot pin to CPUs {:?}: {e}", launch.cpus)))?;
         // A component waits for its next tick at most: the others' start-up, the step
@@ -266,7 +276,10 @@ impl Processes {
             real_time: launch.realtime.priority.is_some(),
             _prefix: launch.prefix.clone(),
         };
-        backend.await_ready(scenario.run.startup_timeout)?;
+        phases.spawn_s += crate::phases::seconds(spawn_started.elapsed());
+        timed(&mut phases.handshake_s, || {
+            backend.await_ready(scenario.run.startup_timeout)
+        })?;
         // Every file of the run exists now: none of them is anyone else's business.
         transport::make_run_files_private(launch.prefix);
         Ok(backend)

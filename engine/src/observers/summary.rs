@@ -105,6 +105,8 @@ pub struct Summary {
     pub log_file: String,
     /// The scenario's verdicts, evaluated after the run (empty without any).
     pub verdicts: Vec<crate::verdicts::Outcome>,
+    /// The wall time of each phase of the run.
+    pub phases: crate::phases::Phases,
 }
 
 /// `summary.json`, reserved when the run starts so that a disk that fills during the run

@@ -279,6 +279,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         sweep: Vec::new(),
         verdicts: Vec::new(),
         log_mf4: false,
+        load_time: std::time::Duration::ZERO,
     };
     Ok(Rerun {
         scenario,
