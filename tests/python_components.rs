@@ -23,7 +23,6 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
 
 use common::{config, orchestrator, repo, scratch, write, Log, EXIT_VERDICT};
 
@@ -289,6 +288,12 @@ fn misbehaving_config(fault: &str, at_step: u64, stop_time: f64) -> String {
     )
 }
 
+/// The seconds of `… no answer to its Step within 0.502 s …`.
+fn waited_seconds(stderr: &str) -> Option<f64> {
+    let rest = stderr.split("no answer to its Step within ").nth(1)?;
+    rest.split(' ').next()?.parse().ok()
+}
+
 #[test]
 fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() {
     const AT: usize = 500;
@@ -310,7 +315,12 @@ fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() 
             "died",
             "exited with code 9; its stderr ends: misbehaving: dying on purpose at step 500",
         ),
-        ("hang", "timed out", "no answer to its Step within"),
+        (
+            "hang",
+            "timed out",
+            "waiting for something that did not come",
+        ),
+        ("spin", "timed out", "busy, not waiting"),
         (
             "bad_crc",
             "lost its connection",
@@ -330,9 +340,11 @@ fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() 
             &misbehaving_config(fault, AT as u64, 2.0),
         );
         let out = dir.join(format!("out-{fault}"));
-        let started = Instant::now();
+        // A busy loop is named at its timeout even while the machine is loaded: two CPU
+        // hogs, one per core, while it spins.
+        let hogs = (fault == "spin").then(|| common::CpuHogs::start(2));
         let output = run_in(&mut with_python(), &path, &out, &[]);
-        let took = started.elapsed();
+        drop(hogs);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(1), "{fault}: {stderr}");
         assert!(
@@ -341,8 +353,16 @@ fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() 
             )) && stderr.contains(detail),
             "{fault}: {stderr}"
         );
-        // Within the step timeout (0.5 s) and the start-up, with room for a loaded machine.
-        assert!(took < Duration::from_secs(10), "{fault}: took {took:?}");
+        if what == "timed out" {
+            // Named within the step timeout (0.5 s) + 1 s, by the orchestrator's clock
+            // (its message says how long it waited), however loaded the machine is.
+            let waited = waited_seconds(&stderr)
+                .unwrap_or_else(|| panic!("{fault}: no waited time in {stderr}"));
+            assert!(
+                (0.5..1.5).contains(&waited),
+                "{fault}: named after {waited} s"
+            );
+        }
         let log = std::fs::read_to_string(out.join("log.csv")).expect("log");
         assert!(
             log == prefix,

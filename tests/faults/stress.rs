@@ -1,28 +1,11 @@
 //! Under load: runs and sweeps side by side with CPU hogs, for a minute; and a scenario
 //! of forty component processes.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::common::*;
 
 const STRESS: Duration = Duration::from_secs(60);
-
-/// Busy loops on every core the test may use, until `stop`.
-fn cpu_hogs(count: usize, stop: &Arc<AtomicBool>) -> Vec<std::thread::JoinHandle<()>> {
-    (0..count)
-        .map(|_| {
-            let stop = stop.clone();
-            std::thread::spawn(move || {
-                let mut x = 0u64;
-                while !stop.load(Ordering::Relaxed) {
-                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
-                }
-            })
-        })
-        .collect()
-}
 
 /// A minute of process-hosted runs and sweeps, two at a time, beside two CPU hogs: not
 /// one fails, and every log is byte for byte the one a quiet machine gives.
@@ -33,8 +16,7 @@ fn runs_and_sweeps_under_load_all_complete_with_the_same_logs() {
     let hw4 = run(&config("hw4_s1"), &["--in-process"]);
     let hw1 = run(&config("hw1_step_50kph"), &["--in-process"]);
     let (hw4, hw1) = (hw4.assert_ok().log_bytes(), hw1.assert_ok().log_bytes());
-    let stop = Arc::new(AtomicBool::new(false));
-    let hogs = cpu_hogs(2, &stop);
+    let hogs = CpuHogs::start(2);
     let started = Instant::now();
     let workers: Vec<_> = (0..2)
         .map(|worker| {
@@ -77,10 +59,7 @@ fn runs_and_sweeps_under_load_all_complete_with_the_same_logs() {
         })
         .collect();
     let done: Vec<usize> = workers.into_iter().map(|w| w.join().unwrap()).collect();
-    stop.store(true, Ordering::Relaxed);
-    for hog in hogs {
-        hog.join().unwrap();
-    }
+    drop(hogs);
     eprintln!("under load: {} runs, {} sweeps", done[0], done[1]);
     assert!(done[0] >= 3 && done[1] >= 3, "{done:?}");
     // Every run folder has been compared with the quiet run's: not kept once checked.

@@ -4,7 +4,8 @@ on purpose at step `at_step`, for tests/python_components.rs: the orchestrator m
 within the timeout and keep every whole step in the log.
 
 fault = "die"           exits with code 9 in the middle of the step
-fault = "hang"          never answers the step
+fault = "hang"          never answers the step (sleeps)
+fault = "spin"          never answers the step (a busy loop)
 fault = "bad_crc"       publishes the step with a CRC that does not match
 fault = "wrong_length"  publishes one value fewer than it declares (with a right CRC)
 fault = "error"         reports a failure of its own (status Failed, then a Failed sample)
@@ -22,7 +23,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "..", "examples", "python"))
 import simbench_component as sc  # noqa: E402
 from vsc_sliding_mode import DESCRIPTION, SlidingModeYaw  # noqa: E402
 
-FAULTS = ["none", "die", "hang", "bad_crc", "wrong_length", "error"]
+FAULTS = ["none", "die", "hang", "spin", "bad_crc", "wrong_length", "error"]
 
 # Set when the next published sample is to be broken.
 BREAK = {"how": None}
@@ -78,6 +79,9 @@ class Misbehaving(SlidingModeYaw):
                 os._exit(9)
             if self.fault == "hang":
                 time.sleep(3600)
+            if self.fault == "spin":
+                while True:
+                    pass
             if self.fault == "error":
                 raise sc.ComponentError(f"failing on purpose at step {k}")
             if self.fault in ("bad_crc", "wrong_length"):

@@ -179,6 +179,14 @@ impl Wiring {
         self.components.iter().position(|c| c.name == name)
     }
 
+    /// Where component `c` comes in a step (after every component that steps).
+    pub fn sequence_position(&self, c: usize) -> usize {
+        self.sequence
+            .iter()
+            .position(|&x| x == c)
+            .unwrap_or(self.sequence.len() + c)
+    }
+
     /// The component the master's release of a step wakes: the first of the sequence (of
     /// its discrete part at the last instant); none when nothing steps.
     pub fn first(&self, continuous_stage: bool) -> Option<usize> {

@@ -3,6 +3,7 @@
 
 pub mod component_process;
 pub mod in_process;
+mod late;
 pub mod processes;
 pub mod spawn;
 mod watchdog;

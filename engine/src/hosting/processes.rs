@@ -14,10 +14,9 @@
 //!   is quoted when it dies.
 //!
 //! Every wait is bounded: the watchdog wakes the master within a tick of a process ending,
-//! a signal, or a step running late; a step is given up after the step timeout — unless
-//! the machine is so loaded that the late component spent that time waiting for a CPU, in
-//! which case it is given more (a slow component is not a dead one) and the error, when it
-//! comes, says what the step took and how loaded the machine was.
+//! a signal, or a step running late; a step is given up at the step timeout, whatever the
+//! late component was doing, and the error says what that was (busy, waiting, stopped, or
+//! not given a CPU by a loaded machine) and how loaded the machine was.
 
 use std::fs::File;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -33,6 +32,7 @@ use transport::{
     Launch as LaunchFile, MasterExchange, ProducerInfo, RunPrefix, Spell, WaitStrategy,
 };
 
+use super::late::{seconds, timeout_detail, ProcessLoad, ProcessState};
 use super::spawn;
 use super::watchdog::{Watchdog, TICK};
 use super::{Backend, Fault, FaultKind, Placement, StepRequest};
@@ -45,9 +45,6 @@ use crate::phases::{timed, Phases};
 const TERMINATE_GRACE: Duration = Duration::from_secs(2);
 /// After a first failure in a step, how long the master still collects the others'.
 const FAILURE_GRACE: Duration = Duration::from_millis(20);
-/// A late component that spent most of its wait queued for a CPU gets more time, up to
-/// this many step timeouts in all.
-const MAX_STARVED_TIMEOUTS: u32 = 10;
 
 struct ComponentProcess {
     name: String,
@@ -158,13 +155,13 @@ impl Processes {
         let cpus = cpu_set(launch.cpus)
             .map_err(|e| master_fault(format!("cannot pin to CPUs {:?}: {e}", launch.cpus)))?;
         // A component waits for its next tick at most: the others' start-up, the step
-        // timeout with every starvation extension, and, when paced slower than real time,
-        // the step's wall time.
+        // timeout (twice: its producers' and its own), and, when paced slower than real
+        // time, the step's wall time.
         let paced_step = scenario.run.pacing.map_or(Duration::ZERO, |p| {
             Duration::from_secs_f64((scenario.run.step_size / p.factor).min(86_400.0))
         });
         let idle_timeout = scenario.run.startup_timeout
-            + scenario.run.step_timeout * (MAX_STARVED_TIMEOUTS + 2)
+            + scenario.run.step_timeout * 2
             + paced_step
             + Duration::from_secs(5);
         let dir = launch.run_dir.join("components");
@@ -333,7 +330,7 @@ impl Processes {
                         "did not connect within the start-up timeout of {} s (pid {} is {})",
                         seconds(timeout),
                         self.processes[c].child.id(),
-                        process_state(self.processes[c].child.id()).describe()
+                        ProcessState::of(self.processes[c].child.id()).describe()
                     );
                     faults.push(self.fault(c, FaultKind::TimedOut, detail));
                 }
@@ -345,7 +342,7 @@ impl Processes {
             }
         }
         self.watchdog.done();
-        sorted(faults)
+        ordered(&self.wiring, faults)
     }
 
     fn fault(&self, c: usize, kind: FaultKind, detail: String) -> Fault {
@@ -413,12 +410,14 @@ impl Processes {
         wait_first: bool,
     ) -> Result<(), Vec<Fault>> {
         let started = Instant::now();
-        let mut deadline = started + self.step_timeout;
+        // A late component is named at its timeout, whatever it was doing: a hung one
+        // never gets more, and one the machine did not schedule is named as such.
+        let deadline = started + self.step_timeout;
         let mut waiting: Vec<usize> = (0..expected.len()).collect();
         let mut faults: Vec<Fault> = Vec::new();
         let mut first_fault: Option<Instant> = None;
-        let mut starved_extensions = 0;
-        let mut load_at_start: Option<Vec<ProcessLoad>> = None;
+        // Per late component, its use of the machine when it was first late.
+        let mut when_late: Vec<Option<(ProcessLoad, Instant)>> = vec![None; self.processes.len()];
         let mut last_nudge = started;
         let mut spell = Spell::new(self.strategy);
         self.watchdog.waiting();
@@ -489,51 +488,20 @@ impl Processes {
             }
             let now = Instant::now();
             if now >= deadline {
-                let loads = waiting_components
-                    .iter()
-                    .map(|&c| ProcessLoad::of(self.processes[c].child.id()))
-                    .collect::<Vec<_>>();
-                let starved = load_at_start.as_ref().is_some_and(|at_start| {
-                    let waited = now - started;
-                    at_start
-                        .iter()
-                        .zip(&loads)
-                        .any(|(a, b)| b.queued_since(a) * 2 > waited)
-                });
-                if starved && starved_extensions + 1 < MAX_STARVED_TIMEOUTS {
-                    starved_extensions += 1;
-                    deadline = now + self.step_timeout;
-                } else {
-                    for (k, &c) in waiting_components.iter().enumerate() {
-                        let p = &mut self.processes[c];
-                        p.hung = true;
-                        let cpu = load_at_start
-                            .as_ref()
-                            .and_then(|a| a.get(k))
-                            .map(|a| loads[k].cpu_since(a));
-                        let detail = timeout_detail(what, now - started, p.child.id(), cpu);
-                        faults.push(Fault {
-                            component: p.name.clone(),
-                            kind: FaultKind::TimedOut,
-                            detail,
-                        });
-                    }
-                    break;
-                }
+                faults.extend(self.timed_out(&waiting_components, what, now - started, &when_late));
+                break;
             }
             // Late: remember how the late ones use the machine, and nudge them in case a
             // wake-up went astray.
             if now - last_nudge >= TICK {
                 last_nudge = now;
-                if load_at_start.is_none() {
-                    load_at_start = Some(
-                        waiting_components
-                            .iter()
-                            .map(|&c| ProcessLoad::of(self.processes[c].child.id()))
-                            .collect(),
-                    );
-                }
                 for &c in &waiting_components {
+                    when_late[c].get_or_insert_with(|| {
+                        (
+                            ProcessLoad::of(self.processes[c].child.id()),
+                            Instant::now(),
+                        )
+                    });
                     let _ = self.exchange.wake(c);
                 }
             }
@@ -543,7 +511,38 @@ impl Processes {
             }
         }
         self.watchdog.done();
-        sorted(faults)
+        ordered(&self.wiring, faults)
+    }
+
+    /// The faults of the components still `late` at the step's timeout, `waited` after it
+    /// began: each marked hung (shutdown kills it), with what its process did meanwhile;
+    /// one that waits for another late one says so (and [`ordered`] names it after).
+    fn timed_out(
+        &mut self,
+        late: &[usize],
+        what: &str,
+        waited: Duration,
+        when_late: &[Option<(ProcessLoad, Instant)>],
+    ) -> Vec<Fault> {
+        let mut faults = Vec::new();
+        for &c in late {
+            let pid = self.processes[c].child.id();
+            self.processes[c].hung = true;
+            let during = when_late[c]
+                .map(|(load, since)| (ProcessLoad::of(pid).since(&load), since.elapsed()));
+            let mut detail = timeout_detail(what, waited, pid, during);
+            let holders: Vec<String> = holders_up(&self.wiring, c, late)
+                .map(|b| format!("'{}'", self.wiring.components[b].name))
+                .collect();
+            if !holders.is_empty() {
+                detail.push_str(&format!(
+                    "; it waits for {}, late too",
+                    holders.join(" and ")
+                ));
+            }
+            faults.push(self.fault(c, FaultKind::TimedOut, detail));
+        }
+        faults
     }
 
     /// The fault of a component that published a failed step: its status report says why.
@@ -652,7 +651,7 @@ impl Backend for Processes {
         // Components known to be hung are killed, not asked; so are stopped ones (a
         // stopped process cannot answer until someone continues it).
         for p in &mut self.processes {
-            let stopped = process_state(p.child.id()) == ProcessState::Stopped;
+            let stopped = ProcessState::of(p.child.id()) == ProcessState::Stopped;
             if (p.hung || stopped) && p.exit.is_none() {
                 let _ = p.child.kill();
                 p.exit = p.child.wait().ok();
@@ -759,119 +758,45 @@ fn interrupted_fault() -> Fault {
     }
 }
 
-fn sorted(mut faults: Vec<Fault>) -> Result<(), Vec<Fault>> {
-    faults.sort_by(|a, b| a.component.cmp(&b.component));
+/// The components among `late` that hold `c` up within a step: those it reads or follows
+/// that come before it in the step's sequence (a producer that comes after it delivered
+/// what `c` reads before the step began).
+fn holders_up<'a>(
+    wiring: &'a Wiring,
+    c: usize,
+    late: &'a [usize],
+) -> impl Iterator<Item = usize> + 'a {
+    let position = wiring.sequence_position(c);
+    wiring.components[c]
+        .upstream()
+        .into_iter()
+        .filter_map(|name| wiring.index(name))
+        .filter(move |b| late.contains(b) && wiring.sequence_position(*b) < position)
+}
+
+/// The faults of a wait in the order a reader wants them: the orchestrator's first, then
+/// the components in the order of a step, except that a timed-out component that only
+/// waited for another timed-out one comes after the one that held it up.
+fn ordered(wiring: &Wiring, mut faults: Vec<Fault>) -> Result<(), Vec<Fault>> {
+    let timed_out: Vec<usize> = faults
+        .iter()
+        .filter(|f| f.kind == FaultKind::TimedOut)
+        .filter_map(|f| wiring.index(&f.component))
+        .collect();
+    let key = |f: &Fault| match wiring.index(&f.component) {
+        None => (false, 0),
+        Some(c) => {
+            let held_up =
+                f.kind == FaultKind::TimedOut && holders_up(wiring, c, &timed_out).next().is_some();
+            (held_up, 1 + wiring.sequence_position(c))
+        }
+    };
+    faults.sort_by_key(key);
     faults.dedup();
     if faults.is_empty() {
         Ok(())
     } else {
         Err(faults)
-    }
-}
-
-/// Seconds as a person reads them: milliseconds and below are not rounded away.
-fn seconds(d: Duration) -> String {
-    let s = d.as_secs_f64();
-    if s >= 1.0 {
-        format!("{s:.3}")
-    } else {
-        format!("{}", (s * 1e9).round() / 1e9)
-    }
-}
-
-/// A timed-out component's error: what the step took, what the process did meanwhile, and
-/// how loaded the machine was.
-fn timeout_detail(what: &str, waited: Duration, pid: u32, cpu: Option<Duration>) -> String {
-    let state = process_state(pid).describe();
-    let cpu = cpu.map_or(String::new(), |c| {
-        format!(", used {} s of CPU while late", seconds(c))
-    });
-    format!(
-        "no answer to its {what} within {} s (pid {pid} is {state}{cpu}; {})",
-        seconds(waited),
-        machine_load()
-    )
-}
-
-/// `load average 5.20 on 2 CPUs`, from `/proc/loadavg`.
-fn machine_load() -> String {
-    let load = std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "?".into());
-    // The machine's CPUs, not this process's: the orchestrator may be pinned to one.
-    let cpus = std::fs::read_to_string("/proc/cpuinfo")
-        .map(|t| t.lines().filter(|l| l.starts_with("processor")).count())
-        .unwrap_or(0)
-        .max(1);
-    format!("load average {load} on {cpus} CPUs")
-}
-
-/// What the kernel says a process is doing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum ProcessState {
-    Running,
-    Sleeping,
-    Stopped,
-    Gone,
-    Other(char),
-}
-
-impl ProcessState {
-    fn describe(self) -> String {
-        match self {
-            ProcessState::Running => "running".into(),
-            ProcessState::Sleeping => "sleeping".into(),
-            ProcessState::Stopped => "stopped".into(),
-            ProcessState::Gone => "gone".into(),
-            ProcessState::Other(c) => format!("in state {c}"),
-        }
-    }
-}
-
-/// Field 3 of `/proc/<pid>/stat`.
-fn process_state(pid: u32) -> ProcessState {
-    let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
-        return ProcessState::Gone;
-    };
-    match stat
-        .rsplit_once(')')
-        .and_then(|(_, rest)| rest.trim_start().chars().next())
-    {
-        Some('R') => ProcessState::Running,
-        Some('S') | Some('D') => ProcessState::Sleeping,
-        Some('T') | Some('t') => ProcessState::Stopped,
-        Some('Z') | Some('X') | None => ProcessState::Gone,
-        Some(c) => ProcessState::Other(c),
-    }
-}
-
-/// A process's use of the machine so far (`/proc/<pid>/schedstat`): time on a CPU and
-/// time queued for one.
-#[derive(Debug, Clone, Copy, Default)]
-struct ProcessLoad {
-    on_cpu_ns: u64,
-    queued_ns: u64,
-}
-
-impl ProcessLoad {
-    fn of(pid: u32) -> ProcessLoad {
-        let text = std::fs::read_to_string(format!("/proc/{pid}/schedstat")).unwrap_or_default();
-        let mut fields = text
-            .split_whitespace()
-            .map(|f| f.parse::<u64>().unwrap_or(0));
-        ProcessLoad {
-            on_cpu_ns: fields.next().unwrap_or(0),
-            queued_ns: fields.next().unwrap_or(0),
-        }
-    }
-
-    fn queued_since(&self, earlier: &ProcessLoad) -> Duration {
-        Duration::from_nanos(self.queued_ns.saturating_sub(earlier.queued_ns))
-    }
-
-    fn cpu_since(&self, earlier: &ProcessLoad) -> Duration {
-        Duration::from_nanos(self.on_cpu_ns.saturating_sub(earlier.on_cpu_ns))
     }
 }
 
