@@ -204,7 +204,16 @@ fn real_time_privileges_are_taken_where_permitted() {
         return;
     }
     let name = config("hw1_step_50kph");
-    let paced = run(&name, &["--realtime=2", "--set", "run.stop_time=0.5"]);
+    let paced = run(
+        &name,
+        &[
+            "--realtime=2",
+            "--realtime-priority",
+            "auto",
+            "--set",
+            "run.stop_time=0.5",
+        ],
+    );
     paced.assert_ok();
     let p = &realtime(&paced)["privileges"];
     assert_eq!(p["scheduler"], "SCHED_FIFO 40", "{p}");
@@ -216,8 +225,13 @@ fn real_time_privileges_are_taken_where_permitted() {
         "{}",
         paced.stderr()
     );
-    // Off means off; and a polling wait never runs under SCHED_FIFO.
-    for args in [["--realtime-priority", "off"], ["--wait", "yield"]] {
+    // Only when asked for: not for pacing alone, nor for being root; off means off; and a
+    // polling wait never runs under SCHED_FIFO.
+    for args in [
+        &[][..],
+        &["--realtime-priority", "off"][..],
+        &["--realtime-priority", "auto", "--wait", "yield"][..],
+    ] {
         let mut all = vec!["--realtime=2", "--set", "run.stop_time=0.2", "-q"];
         all.extend(args);
         let normal = run(&name, &all);
@@ -248,7 +262,8 @@ fn without_the_privilege_the_run_goes_on_and_says_once_what_to_do() {
         .arg(&name)
         .arg("--out")
         .arg(&dir)
-        .args(["--realtime=2", "--set", "run.stop_time=0.5"])
+        .args(["--realtime=2", "--realtime-priority", "auto"])
+        .args(["--set", "run.stop_time=0.5"])
         .current_dir(common::repo())
         .output()
         .expect("prlimit runs");
@@ -408,7 +423,13 @@ impl Drop for KillOnDrop {
 }
 
 /// A component that describes itself, then spins for ever instead of connecting.
-const SPINNER: &str = "import sys, json\nif '--describe' in sys.argv:\n    print(json.dumps({'protocol': 2, 'kind': 'spinner', 'role': 'source', 'timing': 'discrete', 'variables': [{'name': 'x', 'causality': 'output'}]}))\nelse:\n    while True:\n        pass\n";
+/// A program that describes itself and then, for the run, spins without ever connecting.
+fn spinner() -> String {
+    format!(
+        "import sys, json\nif '--describe' in sys.argv:\n    print(json.dumps({{'protocol': {}, 'kind': 'spinner', 'role': 'source', 'timing': 'discrete', 'variables': [{{'name': 'x', 'causality': 'output'}}]}}))\nelse:\n    while True:\n        pass\n",
+        transport::samples::PROTOCOL_VERSION
+    )
+}
 
 #[test]
 fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
@@ -419,7 +440,7 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
     // The whole run on CPU 0: the master at FIFO 40, the components at 39, one of which
     // never blocks. The master outranks it, times it out and kills it.
     let dir = scratch("fifo-spinner");
-    let program = toml::Value::String(SPINNER.to_string()).to_string();
+    let program = toml::Value::String(spinner()).to_string();
     let config = write(
         &dir,
         "spinner.toml",
@@ -433,7 +454,14 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
         .arg(&config)
         .arg("--out")
         .arg(&out)
-        .args(["--realtime", "--cpus", "0", "-q"])
+        .args([
+            "--realtime",
+            "--realtime-priority",
+            "auto",
+            "--cpus",
+            "0",
+            "-q",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -15,6 +15,8 @@
 //! last resort beneath that, not part of the design.
 
 use nix::libc;
+use nix::sys::mman::{mlockall, munlockall, MlockAllFlags};
+use nix::sys::resource::{getrlimit, Resource};
 use serde::Serialize;
 
 /// Set in a component process's environment when it should lock its memory (the
@@ -61,28 +63,17 @@ impl Facts {
                     .and_then(|v| u64::from_str_radix(v.trim(), 16).ok())
             })
             .unwrap_or(0);
-        let limit = |resource| {
-            let mut r = libc::rlimit {
-                rlim_cur: 0,
-                rlim_max: 0,
-            };
-            // SAFETY: a valid pointer to an rlimit.
-            if unsafe { libc::getrlimit(resource, &mut r) } != 0 {
-                return 0;
-            }
-            if r.rlim_cur == libc::RLIM_INFINITY {
-                u64::MAX
-            } else {
-                r.rlim_cur
-            }
+        let limit = |resource| match getrlimit(resource) {
+            Ok((current, _)) if current == libc::RLIM_INFINITY => u64::MAX,
+            Ok((current, _)) => current,
+            Err(_) => 0,
         };
         Facts {
-            // SAFETY: geteuid cannot fail.
-            root: unsafe { libc::geteuid() } == 0,
+            root: nix::unistd::geteuid().is_root(),
             cap_sys_nice: caps & (1 << CAP_SYS_NICE) != 0,
             cap_ipc_lock: caps & (1 << CAP_IPC_LOCK) != 0,
-            rtprio_limit: limit(libc::RLIMIT_RTPRIO),
-            memlock_limit: limit(libc::RLIMIT_MEMLOCK),
+            rtprio_limit: limit(Resource::RLIMIT_RTPRIO),
+            memlock_limit: limit(Resource::RLIMIT_MEMLOCK),
         }
     }
 
@@ -149,9 +140,41 @@ pub fn set_fifo(priority: u8) -> Result<(), i32> {
     }
 }
 
-/// Back to normal scheduling for the calling thread.
-fn set_normal() {
+/// Back to normal scheduling for the calling thread: what the master does before it
+/// waits for anything that is not bounded by its own timeouts (a component to end, a
+/// full log queue), so that no wait at `SCHED_FIFO` can hold a CPU.
+pub fn set_normal() {
     set_normal_of(0);
+}
+
+/// The calling thread's `SCHED_FIFO` priority, if it runs under `SCHED_FIFO`.
+pub fn fifo_priority() -> Option<u8> {
+    // SAFETY: sched_getscheduler and sched_getparam of the calling thread (pid 0) with a
+    // valid sched_param; read-only.
+    let policy = unsafe { libc::sched_getscheduler(0) };
+    if policy != libc::SCHED_FIFO {
+        return None;
+    }
+    let mut param = libc::sched_param { sched_priority: 0 };
+    if unsafe { libc::sched_getparam(0, &mut param) } != 0 {
+        return None;
+    }
+    u8::try_from(param.sched_priority).ok()
+}
+
+/// Runs `wait` at normal scheduling when the calling thread is under `SCHED_FIFO`, and
+/// puts the thread back at its priority afterwards: for a wait whose end does not depend
+/// on the run's own timeouts.
+pub fn waiting_at_normal_priority<T>(wait: impl FnOnce() -> T) -> T {
+    let priority = fifo_priority();
+    if priority.is_some() {
+        set_normal();
+    }
+    let value = wait();
+    if let Some(p) = priority {
+        let _ = set_fifo(p);
+    }
+    value
 }
 
 /// Back to normal scheduling for process (thread) `pid`, 0 for the calling thread. At the
@@ -170,8 +193,7 @@ pub fn set_normal_of(pid: u32) {
 /// other program.
 pub fn leave() {
     set_normal();
-    // SAFETY: munlockall takes no arguments.
-    unsafe { libc::munlockall() };
+    let _ = munlockall();
 }
 
 /// Locks the process's memory: all of it, now and later, where that is permitted without
@@ -179,17 +201,19 @@ pub fn leave() {
 /// fail). Returns what was locked, or why nothing was.
 pub fn lock_memory(facts: &Facts) -> (&'static str, Option<String>) {
     let (flags, what) = if facts.may_lock_everything() {
-        (libc::MCL_CURRENT | libc::MCL_FUTURE, "current and future")
+        (
+            MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE,
+            "current and future",
+        )
     } else {
-        (libc::MCL_CURRENT, "current")
+        (MlockAllFlags::MCL_CURRENT, "current")
     };
-    // SAFETY: mlockall takes flags only.
-    if unsafe { libc::mlockall(flags) } == 0 {
-        prefault_stack();
-        (what, None)
-    } else {
-        let errno = std::io::Error::last_os_error().raw_os_error().unwrap_or(0);
-        ("no", Some(locking_refused(errno, facts)))
+    match mlockall(flags) {
+        Ok(()) => {
+            prefault_stack();
+            (what, None)
+        }
+        Err(errno) => ("no", Some(locking_refused(errno as i32, facts))),
     }
 }
 

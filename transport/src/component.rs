@@ -313,6 +313,10 @@ fn run_loop<S: Service>(
     let mut ticks: VecDeque<(Op, Clock)> = VecDeque::with_capacity(BUFFER);
     ports.status.report(StatusKind::Ready, 0, "")?;
     let mut spell = Spell::new(strategy);
+    // How long a sample already on its way is polled for before the loop blocks (the
+    // master nudges a late component): a poll that never ends would hold the CPU, and
+    // under SCHED_FIFO hold it from everything of lower priority.
+    let mut in_flight = Spell::new(WaitStrategy::Spin);
     // The last step this component has taken (or skipped, at the last instant).
     let mut last_step: Option<u64> = None;
     // Whether the component woke from a blocking wait unable to act: then it reads every
@@ -337,6 +341,7 @@ fn run_loop<S: Service>(
         look_at_all = false;
         if arrived {
             spell.reset();
+            in_flight.reset();
         }
         // Terminate wins over anything still queued: a step that cannot complete (a
         // producer died) must not keep the component from ending.
@@ -356,7 +361,7 @@ fn run_loop<S: Service>(
                     && p.stepped
                         .is_some_and(|s| last_step.is_none_or(|done| s > done))
             });
-            look_at_all = wait(&ports, &mut spell, tick_in_flight)?;
+            look_at_all = wait(&ports, &mut spell, tick_in_flight.then_some(&mut in_flight))?;
             continue;
         };
         match op {
@@ -429,14 +434,14 @@ fn run_loop<S: Service>(
                             // terminate — comes with a wake-up: sleep now rather than look
                             // through every service again first. A wake-up taken here
                             // may be the terminate's: then read every tick queued.
-                            look_at_all = wait(&ports, &mut spell, false)?;
+                            look_at_all = wait(&ports, &mut spell, None)?;
                         }
                     }
                     Readiness::InFlight => {
-                        wait(&ports, &mut spell, true)?;
+                        look_at_all = wait(&ports, &mut spell, Some(&mut in_flight))?;
                     }
                     Readiness::Waiting | Readiness::UpstreamFailed => {
-                        look_at_all = wait(&ports, &mut spell, false)?;
+                        look_at_all = wait(&ports, &mut spell, None)?;
                     }
                 }
             }
@@ -574,13 +579,14 @@ fn gather<S: Service>(
     Ok(Readiness::Ready)
 }
 
-/// Polls once (a yield) or blocks until woken; returns whether it blocked.
+/// Polls once (a yield) or blocks until woken; returns whether it blocked. `in_flight`:
+/// what is awaited was sent already, so it is polled for, within that spell's budget.
 fn wait<S: Service>(
     ports: &ComponentPorts<S>,
     spell: &mut Spell,
-    in_flight: bool,
+    in_flight: Option<&mut Spell>,
 ) -> Result<bool, TransportError> {
-    if in_flight || spell.polls() {
+    if in_flight.is_some_and(|s| s.polls()) || spell.polls() {
         std::thread::yield_now();
         return Ok(false);
     }

@@ -138,12 +138,13 @@ impl Overrun {
 
 /// `[run] realtime_priority`: the `SCHED_FIFO` priority of a paced run's orchestrator
 /// (its components get one less, so that a component stuck in a loop cannot starve the
-/// master's timeouts), with its memory locked.
+/// master's timeouts), with its memory locked. Only ever when asked for: never implied by
+/// pacing, nor by being root.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RealtimePriority {
-    /// [`DEFAULT_REALTIME_PRIORITY`] where permitted, under `wait = "blocking"` (default).
+    /// [`DEFAULT_REALTIME_PRIORITY`] where permitted, under `wait = "blocking"`.
     Auto,
-    /// Normal scheduling, memory not locked.
+    /// Normal scheduling, memory not locked (default).
     Off,
     /// This priority (2 to 98), where permitted.
     Fifo(u8),
@@ -794,7 +795,7 @@ impl<'a> Context<'a> {
     ) -> Option<RealtimePriority> {
         const KEY: &str = "run.realtime_priority";
         let Some(e) = table.get("realtime_priority") else {
-            return Some(RealtimePriority::Auto);
+            return Some(RealtimePriority::Off);
         };
         let priority = match &e.item.node {
             Node::Str(s) if s == "auto" => RealtimePriority::Auto,

@@ -97,6 +97,9 @@ impl Lateness {
             ProcessState::Stopped => Lateness::Stopped,
             ProcessState::Gone => Lateness::Gone,
             _ if u128::from(during.on_cpu_ns) * 10 >= waited => Lateness::Busy,
+            // Ready to run now but hardly run: the kernel counts the time a task waits
+            // for a CPU only once it gets one, so one still waiting shows little of it.
+            ProcessState::Running => Lateness::NotScheduled,
             _ if u128::from(during.queued_ns) * 2 > waited => Lateness::NotScheduled,
             _ => Lateness::Waiting,
         }
@@ -111,7 +114,7 @@ pub fn timeout_detail(
     pid: u32,
     during: Option<(ProcessLoad, Duration)>,
 ) -> String {
-    let state = ProcessState::of(pid);
+    let state = settled_state(pid);
     let mut text = format!(
         "no answer to its {what} within {} s (pid {pid} is {}",
         seconds(waited),
@@ -127,7 +130,8 @@ pub fn timeout_detail(
                 seconds(queued)
             ),
             Lateness::NotScheduled => format!(
-                "; it was ready to run but waited {} s for a CPU while late: the machine did not schedule it",
+                "; it was ready to run but got {} s of CPU while late (and waited {} s for one): the machine did not schedule it",
+                seconds(cpu),
                 seconds(queued)
             ),
             Lateness::Waiting => format!(
@@ -140,6 +144,21 @@ pub fn timeout_detail(
     }
     text.push_str(&format!("; {})", machine_load()));
     text
+}
+
+/// The state of `pid`, read three times a millisecond apart: a waiting process the
+/// master just nudged is running for a moment, one the machine does not schedule stays
+/// ready to run.
+fn settled_state(pid: u32) -> ProcessState {
+    let mut state = ProcessState::of(pid);
+    for _ in 0..2 {
+        if state != ProcessState::Running {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+        state = ProcessState::of(pid);
+    }
+    state
 }
 
 /// `load average 5.20 on 2 CPUs`, from `/proc/loadavg`.
@@ -188,7 +207,12 @@ mod tests {
             Lateness::Busy
         );
         assert_eq!(
-            judge(ProcessState::Running, load(30, 1800)),
+            judge(ProcessState::Sleeping, load(30, 1800)),
+            Lateness::NotScheduled
+        );
+        // Still waiting for its first CPU: nothing counted yet.
+        assert_eq!(
+            judge(ProcessState::Running, load(0, 0)),
             Lateness::NotScheduled
         );
         assert_eq!(judge(ProcessState::Sleeping, load(1, 2)), Lateness::Waiting);

@@ -239,6 +239,8 @@ impl Processes {
                     crate::realtime::set_normal_of(p.child.id());
                     let _ = p.child.kill();
                 }
+                // No wait for a process at SCHED_FIFO (see kill_and_reap).
+                crate::realtime::set_normal();
                 for p in &mut processes {
                     let _ = p.child.wait();
                 }
@@ -570,7 +572,11 @@ impl Processes {
 
     /// Kills every component not yet reaped, then reaps them: all killed first, each
     /// back at normal scheduling (see [`crate::realtime::set_normal_of`]), so that no
-    /// killed one waits for the CPU behind another.
+    /// killed one waits for the CPU behind another. Then the master goes back to normal
+    /// scheduling before it reaps: a wait for a process to end is none of the run's
+    /// timeouts, and at `SCHED_FIFO` it could hold the CPU that process needs to end.
+    /// (In that order: a master at normal priority could be kept by a component still
+    /// at `SCHED_FIFO` from ever putting it back.)
     fn kill_and_reap(&mut self) {
         for process in &mut self.processes {
             if process.exit.is_none() {
@@ -578,6 +584,7 @@ impl Processes {
                 let _ = process.child.kill();
             }
         }
+        crate::realtime::set_normal();
         for process in &mut self.processes {
             if process.exit.is_none() {
                 process.exit = process.child.wait().ok();
@@ -647,7 +654,10 @@ impl Backend for Processes {
 
     fn shutdown(&mut self) -> Vec<Fault> {
         let mut faults = Vec::new();
+        // Every component, then the master, back at normal scheduling before anything is
+        // waited for or reaped: the run's real time is over.
         self.end_real_time();
+        crate::realtime::set_normal();
         // Components known to be hung are killed, not asked; so are stopped ones (a
         // stopped process cannot answer until someone continues it).
         for p in &mut self.processes {

@@ -42,6 +42,9 @@ impl Watchdog {
         let epoch = Instant::now();
         let (s, run) = (shared.clone(), prefix.clone());
         let (ready, started) = std::sync::mpsc::sync_channel(1);
+        // The thread inherits the master's scheduling: under SCHED_FIFO it outranks the
+        // components as the master does, so that no component in a loop can keep the
+        // master's waits from ending.
         let thread = std::thread::Builder::new()
             .name("watchdog".into())
             .spawn(move || {

@@ -12,7 +12,8 @@
 
 use std::time::Duration;
 
-use nix::libc;
+use nix::sys::time::TimeSpec;
+use nix::time::{clock_nanosleep, ClockId, ClockNanosleepFlags};
 
 use crate::config::{Overrun, Pacing, RunSettings};
 use crate::observers::timing::StepTiming;
@@ -62,23 +63,20 @@ const NAP_NS: u64 = 10_000_000;
 /// The timer slack asked for while pacing [ns]: Linux lets a normal thread's timers fire
 /// up to 50 µs late by default so that wake-ups can be merged; a paced run wants 1 ns.
 /// (Threads under a real-time policy get no slack anyway.)
-const PACING_TIMER_SLACK_NS: libc::c_ulong = 1;
+const PACING_TIMER_SLACK_NS: u64 = 1;
 
 /// Nanoseconds on `CLOCK_MONOTONIC` (the clock `Instant` reads, too).
 pub fn now_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: a valid pointer to a timespec; CLOCK_MONOTONIC always exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    // CLOCK_MONOTONIC always exists on Linux.
+    let ts = ClockId::CLOCK_MONOTONIC
+        .now()
+        .unwrap_or_else(|_| TimeSpec::new(0, 0));
+    ts.tv_sec() as u64 * 1_000_000_000 + ts.tv_nsec() as u64
 }
 
 /// Asks the kernel to fire this thread's timers on time (see [`PACING_TIMER_SLACK_NS`]).
 pub fn tighten_timer_slack() {
-    // SAFETY: PR_SET_TIMERSLACK takes a value and changes only this thread's slack.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, PACING_TIMER_SLACK_NS, 0, 0, 0) };
+    let _ = nix::sys::prctl::set_timerslack(PACING_TIMER_SLACK_NS);
 }
 
 /// Sleeps until `CLOCK_MONOTONIC` reads `due_ns` (or a little later), in naps of at most
@@ -93,20 +91,16 @@ fn nanosleep_until(due_ns: u64, interrupted: &dyn Fn() -> bool) -> bool {
             return true;
         }
         let target = due_ns.min(now + NAP_NS);
-        let ts = libc::timespec {
-            tv_sec: (target / 1_000_000_000) as libc::time_t,
-            tv_nsec: (target % 1_000_000_000) as libc::c_long,
-        };
-        // SAFETY: a valid timespec; no remainder is asked for with TIMER_ABSTIME. An
-        // interruption (EINTR) goes round the loop, which checks `interrupted` first.
-        unsafe {
-            libc::clock_nanosleep(
-                libc::CLOCK_MONOTONIC,
-                libc::TIMER_ABSTIME,
-                &ts,
-                std::ptr::null_mut(),
-            )
-        };
+        let ts = TimeSpec::new(
+            (target / 1_000_000_000) as i64,
+            (target % 1_000_000_000) as i64,
+        );
+        // An interruption (EINTR) goes round the loop, which checks `interrupted` first.
+        let _ = clock_nanosleep(
+            ClockId::CLOCK_MONOTONIC,
+            ClockNanosleepFlags::TIMER_ABSTIME,
+            &ts,
+        );
     }
 }
 

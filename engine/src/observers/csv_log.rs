@@ -115,8 +115,13 @@ impl CsvLog {
         let full = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * width));
         self.batch_rows = 0;
         if let Some(batches) = &self.batches {
-            // The writer only stops on an I/O error, which `failure` holds.
-            let _ = batches.send(full);
+            // The writer only stops on an I/O error, which `failure` holds. A full queue
+            // waits for the writer thread, which runs at normal priority: a master under
+            // SCHED_FIFO waits for it at normal priority too, or it could keep the writer
+            // from the very CPU it waits for.
+            if let Err(std::sync::mpsc::TrySendError::Full(full)) = batches.try_send(full) {
+                let _ = crate::realtime::waiting_at_normal_priority(|| batches.send(full));
+            }
         }
     }
 

@@ -43,8 +43,8 @@ pub struct RunArgs {
     /// skip (count it and re-base the schedule at now).
     #[arg(long, value_name = "POLICY")]
     overrun: Option<String>,
-    /// With --realtime: SCHED_FIFO priority of the orchestrator (components one less):
-    /// auto (default: 40 where permitted), off, or 2 to 98.
+    /// With --realtime: SCHED_FIFO priority of the orchestrator (components one less),
+    /// only when asked for: off (default), auto (40 where permitted), or 2 to 98.
     #[arg(long, value_name = "PRIORITY")]
     realtime_priority: Option<String>,
     /// Override a config value, in TOML syntax: --set components.plant.v_x_kph=30
