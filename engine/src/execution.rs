@@ -108,7 +108,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     if explicit {
         pin(&cpus)?;
     }
-    let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE))?;
+    let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
     let mut log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
     inputs_file::write_all(scenario, &run_dir.join("components"))?;
     let mut verdicts = VerdictObserver::new(&scenario.verdicts);

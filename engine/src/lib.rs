@@ -7,8 +7,9 @@
 //!   iceoryx2 transport), behind one [`hosting::Backend`];
 //! * [`observers`] see every step (the CSV log) and sum a run up (latency, summary);
 //! * [`verdicts`] judge a run by the criteria its scenario declares;
-//! * [`execution`] ties them into one run with its folder of results, and [`realtime`]
-//!   gives a paced run the real-time privileges Linux permits;
+//! * [`execution`] ties them into one run with its folder of results ([`run_dir`]; the
+//!   process writing one is named by [`owner`]), and [`realtime`] gives a paced run the
+//!   real-time privileges Linux permits;
 //! * [`external`] hosts programs in other languages as components, and [`conformance`]
 //!   checks any component process against the wire protocol;
 //! * [`replay`] plays a recorded log back as a component and re-runs one against it.
@@ -22,6 +23,7 @@ pub mod hosting;
 pub mod inputs_file;
 pub mod master;
 pub mod observers;
+pub mod owner;
 pub mod params_file;
 pub mod realtime;
 pub mod registry;

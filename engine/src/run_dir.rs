@@ -2,10 +2,53 @@
 //! names a folder. A named folder that holds something already is refused — the files of
 //! two runs must never mix — unless the user asks for it to be cleared first. Run folders
 //! are private (0700): their files say what a component was given.
+//!
+//! A study — a sweep, a phase plane, a report, a test campaign, a real-time soak — is one
+//! results folder holding runs of its own. Its command marks the folder at once with
+//! [`STUDY_FILE`], naming the study and the process writing it, so that the folder is
+//! known as one unit (never its runs one by one) even while it is going or after it was
+//! killed: its other files (`sweep.json`, `report.md`, …) are only written at its end.
 
 use std::os::unix::fs::DirBuilderExt;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
+
+use serde::{Deserialize, Serialize};
+
+use crate::owner::Owner;
+
+/// The marker of a study's folder (see the module's description).
+pub const STUDY_FILE: &str = "study.json";
+
+/// What [`STUDY_FILE`] holds.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Study {
+    /// `sweep`, `phase-plane`, `report`, `test` or `bench-realtime`.
+    pub study: String,
+    /// The scenario (or report, or campaign) the folder is of.
+    pub scenario: String,
+    /// The orchestrator that writes it (`None` where `/proc` could not be read).
+    pub owner: Option<Owner>,
+}
+
+/// Marks `dir` as the folder of a `study` of `scenario`, written by this process.
+pub fn mark_study(dir: &Path, study: &str, scenario: &str) -> std::io::Result<()> {
+    let marker = Study {
+        study: study.to_string(),
+        scenario: scenario.to_string(),
+        owner: Owner::this_process(),
+    };
+    let path = dir.join(STUDY_FILE);
+    let text = serde_json::to_string_pretty(&marker).map_err(std::io::Error::other)? + "\n";
+    std::fs::write(&path, text)
+        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+}
+
+/// The study `dir` is the folder of, if it holds a readable [`STUDY_FILE`].
+pub fn read_study(dir: &Path) -> Option<Study> {
+    let text = std::fs::read_to_string(dir.join(STUDY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
 
 /// What to do with a named results folder that is not empty.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -109,7 +152,21 @@ fn utc_stamp(unix_seconds: u64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::utc_stamp;
+    use super::*;
+
+    #[test]
+    fn a_study_marker_names_this_process() {
+        let dir = std::env::temp_dir().join(format!("study-marker-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        mark_study(&dir, "sweep", "hw1_step_sweep").unwrap();
+        let study = read_study(&dir).unwrap();
+        assert_eq!(
+            (study.study.as_str(), study.scenario.as_str()),
+            ("sweep", "hw1_step_sweep")
+        );
+        assert_eq!(study.owner, Owner::this_process());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn known_dates() {

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::latency::{Histogram, Percentiles};
 use super::timing::{SlackPercentiles, WorstStep};
 use crate::master::NonFinite;
+use crate::owner::Owner;
 use crate::realtime::Privileges;
 
 #[derive(Debug, Clone, Serialize)]
@@ -109,22 +110,85 @@ pub struct Summary {
 
 /// `summary.json`, reserved when the run starts so that a disk that fills during the run
 /// still has room for it: the summary is written over the reservation at the end. Until
-/// then the file reads `{"status": "running"}` (and stays so if the orchestrator is
-/// killed).
+/// then the file reads `{"status": "running", "scenario": …, "owner": {…}}` (and stays so
+/// if the orchestrator is killed): the owner names the orchestrator by pid, start time
+/// and boot ([`crate::owner::Owner`]), so that `clean` can tell a run still going from one
+/// that was killed, even once its pid is reused. The first bytes are always
+/// `{"status": "running"` (what older readers look for).
 pub struct SummaryFile {
     file: File,
     path: PathBuf,
+}
+
+/// What a reservation records (see [`SummaryFile`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Reservation {
+    pub scenario: Option<String>,
+    /// `None` in a reservation of an older bench, or where `/proc` could not be read.
+    pub owner: Option<Owner>,
+}
+
+/// How every reservation begins.
+pub const RESERVATION_PREFIX: &str = "{\"status\": \"running\"";
+
+impl Reservation {
+    /// The reservation `text` holds; `None` if it is not one (a finished summary).
+    pub fn parse(text: &str) -> Option<Reservation> {
+        if !text.starts_with(RESERVATION_PREFIX) {
+            return None;
+        }
+        let value: serde_json::Value = serde_json::from_str(text.trim_end()).ok()?;
+        if value.get("status")?.as_str()? != "running" {
+            return None;
+        }
+        Some(Reservation {
+            scenario: value
+                .get("scenario")
+                .and_then(|s| s.as_str())
+                .map(str::to_string),
+            owner: value
+                .get("owner")
+                .and_then(|o| serde_json::from_value(o.clone()).ok()),
+        })
+    }
+
+    /// The reservation's text: valid JSON, `RESERVATION_PREFIX` first.
+    fn text(&self) -> String {
+        let mut text = String::from(RESERVATION_PREFIX);
+        if let Some(scenario) = &self.scenario {
+            text.push_str(", \"scenario\": ");
+            text.push_str(&serde_json::Value::from(scenario.as_str()).to_string());
+        }
+        if let Some(owner) = &self.owner {
+            text.push_str(", \"owner\": ");
+            text.push_str(&serde_json::to_string(owner).expect("an owner serializes"));
+        }
+        text.push('}');
+        text
+    }
 }
 
 impl SummaryFile {
     /// Bytes set aside: a summary takes a few KiB (more with many components).
     const RESERVED_BYTES: usize = 16 << 10;
 
-    pub fn reserve(path: &Path) -> std::io::Result<SummaryFile> {
+    pub fn reserve(path: &Path, scenario: &str) -> std::io::Result<SummaryFile> {
         let named =
             |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-        let mut text = String::from("{\"status\": \"running\"}");
-        text.push_str(&" ".repeat(Self::RESERVED_BYTES - text.len() - 1));
+        let reservation = Reservation {
+            scenario: Some(scenario.to_string()),
+            owner: Owner::this_process(),
+        };
+        let mut text = reservation.text();
+        // A scenario name long enough to fill the room is cut from the reservation only.
+        if text.len() + 1 > Self::RESERVED_BYTES {
+            text = Reservation {
+                scenario: None,
+                ..reservation
+            }
+            .text();
+        }
+        text.push_str(&" ".repeat(Self::RESERVED_BYTES.saturating_sub(text.len() + 1)));
         text.push('\n');
         let mut file = File::create(path).map_err(named)?;
         file.write_all(text.as_bytes()).map_err(named)?;
@@ -263,5 +327,46 @@ impl Summary {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reservation_is_json_naming_this_process_and_reads_back() {
+        let dir = std::env::temp_dir().join(format!("summary-reserve-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("summary.json");
+        let reserved = SummaryFile::reserve(&path, "hw1 \"quoted\"").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.len(), SummaryFile::RESERVED_BYTES);
+        assert!(text.starts_with("{\"status\": \"running\", "), "{text}");
+        let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(value["status"], "running");
+        assert_eq!(value["owner"]["pid"], std::process::id());
+        let read = Reservation::parse(&text).unwrap();
+        assert_eq!(read.scenario.as_deref(), Some("hw1 \"quoted\""));
+        assert_eq!(read.owner, Owner::this_process());
+        drop(reserved);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn older_reservations_and_finished_summaries() {
+        let old = format!("{{\"status\": \"running\"}}{}\n", " ".repeat(100));
+        assert_eq!(
+            Reservation::parse(&old),
+            Some(Reservation {
+                scenario: None,
+                owner: None
+            })
+        );
+        assert_eq!(
+            Reservation::parse("{\n  \"scenario\": \"x\",\n  \"status\": \"completed\"\n}\n"),
+            None
+        );
+        assert_eq!(Reservation::parse("{\"status\": \"running\", broken"), None);
     }
 }
