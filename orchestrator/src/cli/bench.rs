@@ -70,6 +70,9 @@ fn run_realtime(args: &BenchArgs) -> i32 {
         Ok(dir) => dir,
         Err(code) => return code,
     };
+    if let Err(code) = super::mark_study(&out, "bench-realtime", "bench-realtime") {
+        return code;
+    }
     let options = ::bench::realtime::RealtimeOptions {
         config,
         duration_s: args.duration,

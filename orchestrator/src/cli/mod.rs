@@ -282,6 +282,15 @@ fn results_folder(out: Option<&Path>, scenario: &str, force: bool) -> Result<Pat
     })
 }
 
+/// Marks a study's folder as one results folder with its runs (`study.json`), before
+/// any of them starts: `clean` then never takes them one by one.
+fn mark_study(dir: &Path, study: &str, scenario: &str) -> Result<(), i32> {
+    engine::run_dir::mark_study(dir, study, scenario).map_err(|e| {
+        eprintln!("error: cannot write the study's marker {e}");
+        EXIT_IO
+    })
+}
+
 /// The running `orchestrator`, which studies re-execute for their child runs.
 fn this_executable() -> Result<PathBuf, i32> {
     std::env::current_exe().map_err(|e| {

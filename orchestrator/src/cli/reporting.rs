@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use reporting::plots::{self, Format, PlotRequest, Selection, SignalOptions};
 use reporting::report::{self, ReportError, ReportOptions};
 
-use super::{results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
+use super::{mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {
@@ -138,6 +138,9 @@ pub fn report(args: &ReportArgs) -> i32 {
         Ok(dir) => dir,
         Err(code) => return code,
     };
+    if let Err(code) = mark_study(&out, "report", &stem) {
+        return code;
+    }
     let executable = match this_executable() {
         Ok(exe) => exe,
         Err(code) => return code,

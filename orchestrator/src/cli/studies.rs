@@ -9,7 +9,8 @@ use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 
 use super::{
-    load, results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT,
+    load, mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO,
+    EXIT_VERDICT,
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -120,6 +121,9 @@ pub fn sweep(args: &SweepArgs) -> i32 {
             }
         },
     };
+    if let Err(code) = mark_study(&out, "sweep", &scenario.name) {
+        return code;
+    }
     let executable = match this_executable() {
         Ok(exe) => exe,
         Err(code) => return code,
@@ -233,6 +237,9 @@ pub fn phase_plane(args: &PhasePlaneArgs) -> i32 {
         Ok(dir) => dir,
         Err(code) => return code,
     };
+    if let Err(code) = mark_study(&base, "phase-plane", &name) {
+        return code;
+    }
     match studies::phase_plane::analyse_planes(&planes, &base) {
         Ok(reports) => reports.iter().for_each(|r| print!("{}", r.text())),
         Err(e) => {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use studies::campaign::{self, CampaignError, CampaignOptions, CampaignResults, Shard};
 
-use super::{results_folder, this_executable, EXIT_CONFIG, EXIT_IO};
+use super::{mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -83,6 +83,9 @@ fn run(args: &TestArgs) -> i32 {
         Ok(dir) => dir,
         Err(code) => return code,
     };
+    if let Err(code) = mark_study(&out, "test", "test") {
+        return code;
+    }
     let options = CampaignOptions {
         executable,
         jobs: args.jobs.unwrap_or_else(studies::parallel::default_jobs),
