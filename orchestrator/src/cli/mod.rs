@@ -94,8 +94,9 @@ enum Command {
     Plot(reporting::PlotArgs),
     /// Package a component kind as an FMI 2.0 / 3.0 Co-Simulation FMU.
     ExportFmu(fmu::ExportArgs),
-    /// Remove old results folders under runs/ (only those the bench made), keeping the
-    /// newest N of each scenario.
+    /// Remove old results folders in runs/ and its scenario folders (whole, only those
+    /// the bench made, never a run still going), keeping the newest N of each scenario;
+    /// asks before removing more than a few (--yes).
     Clean(clean::CleanArgs),
     /// Print a shell completion script: `orchestrator completions bash >
     /// ~/.local/share/bash-completion/completions/orchestrator`.
