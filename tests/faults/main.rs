@@ -1,7 +1,8 @@
 //! The fault suite of a HIL rig, with real processes, real iceoryx2 services and real
 //! files: what happens when a component dies, hangs or lies, when the orchestrator is
 //! killed or interrupted, when the disk fills, when another local process meddles, and
-//! under load. Each case checks the guarantee the README states for it.
+//! under load, and what `clean` may remove of it all. Each case checks the guarantee the
+//! README states for it.
 //!
 //! The cases that need a private mount namespace (a full disk, a hostile `/dev/shm`) run
 //! the orchestrator under `unshare -r -m`, so that they never touch the machine's own
@@ -12,6 +13,7 @@ mod common;
 
 mod support;
 
+mod clean;
 mod hangs;
 mod integrity;
 mod kills;
