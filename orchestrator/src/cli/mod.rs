@@ -94,8 +94,9 @@ enum Command {
     Plot(reporting::PlotArgs),
     /// Package a component kind as an FMI 2.0 / 3.0 Co-Simulation FMU.
     ExportFmu(fmu::ExportArgs),
-    /// Remove old results folders under runs/ (only those the bench made), keeping the
-    /// newest N of each scenario.
+    /// Remove old results folders in runs/ and its scenario folders (whole, only those
+    /// the bench made, never a run still going), keeping the newest N of each scenario;
+    /// asks before removing more than a few (--yes).
     Clean(clean::CleanArgs),
     /// Print a shell completion script: `orchestrator completions bash >
     /// ~/.local/share/bash-completion/completions/orchestrator`.
@@ -278,6 +279,15 @@ fn results_folder(out: Option<&Path>, scenario: &str, force: bool) -> Result<Pat
         }
         let shown = out.map_or_else(|| format!("runs/{scenario}"), |p| p.display().to_string());
         eprintln!("error: cannot create the results folder {shown}: {e}");
+        EXIT_IO
+    })
+}
+
+/// Marks a study's folder as one results folder with its runs (`study.json`), before
+/// any of them starts: `clean` then never takes them one by one.
+fn mark_study(dir: &Path, study: &str, scenario: &str) -> Result<(), i32> {
+    engine::run_dir::mark_study(dir, study, scenario).map_err(|e| {
+        eprintln!("error: cannot write the study's marker {e}");
         EXIT_IO
     })
 }
