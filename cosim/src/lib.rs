@@ -4,11 +4,13 @@
 //! * [`description`], [`values`], [`component`] and [`units`]: the FMU-style component API.
 //!   A component implementation depends on these only; it knows nothing about processes
 //!   or shared memory.
+//! * [`data_file`]: the checks and bounded reads of the data files a config names.
 //! * [`typed`]: built-in models with typed parameters and ports, adapted to
 //!   [`Component`].
 
 pub mod base_units;
 pub mod component;
+pub mod data_file;
 pub mod description;
 pub mod display;
 pub mod typed;
