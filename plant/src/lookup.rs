@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use cosim::data_file::{self, excerpt};
 use cosim::typed::{params, Param};
 use cosim::{ComponentError, Table};
 
@@ -205,21 +206,15 @@ impl Map2 {
 pub const MAX_DATA_FILE_BYTES: u64 = 16 << 20;
 
 /// Reads a grid CSV file (see [`parse_grid_csv`]); errors name the file and line. Only a
-/// regular file of at most [`MAX_DATA_FILE_BYTES`] is read.
+/// regular text file of at most [`MAX_DATA_FILE_BYTES`] is read (never a FIFO or a
+/// device).
 pub fn read_grid_csv(
     path: &Path,
     row_header: &str,
     column_prefix: &str,
 ) -> Result<Map2, ComponentError> {
-    let cannot =
-        |why: String| ComponentError::new(format!("cannot read '{}': {why}", path.display()));
-    let metadata = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
-    if !metadata.is_file() || metadata.len() > MAX_DATA_FILE_BYTES {
-        return Err(cannot(format!(
-            "a data file is a regular file of at most {MAX_DATA_FILE_BYTES} bytes"
-        )));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
+    let text = data_file::read_text(path, MAX_DATA_FILE_BYTES)
+        .map_err(|e| ComponentError::new(e.to_string()))?;
     parse_grid_csv(
         &path.display().to_string(),
         &text,
@@ -231,7 +226,9 @@ pub fn read_grid_csv(
 /// Parses a map written as CSV: lines starting with `#` and blank lines are skipped; the
 /// first other line is the header `<row_header>,<column_prefix><y1>,<column_prefix><y2>,…`
 /// giving the column breakpoints; every further line is `x,z(x,y1),z(x,y2),…`. Both sets
-/// of breakpoints must increase strictly. `source` names the text in errors.
+/// of breakpoints must increase strictly. `source` names the text in errors, which quote
+/// at most a few printable characters of a cell (a file that is not such a CSV file, a
+/// password file say, is not shown at all).
 pub fn parse_grid_csv(
     source: &str,
     text: &str,
@@ -252,6 +249,12 @@ pub fn parse_grid_csv(
             "no header line (the file has only comments or is empty)".into(),
         );
     };
+    if !data_file::is_header_of_names(header) {
+        return fail(
+            header_line,
+            format!("is not a CSV file: its first line is not a header of names ('{row_header},{column_prefix}<number>,…')"),
+        );
+    }
     let mut cells = header.split(',').map(str::trim);
     if cells.next() != Some(row_header) {
         return fail(
@@ -268,13 +271,19 @@ pub fn parse_grid_csv(
         let Some(y) = y else {
             return fail(
                 header_line,
-                format!("header cell '{cell}' is not '{column_prefix}<number>'"),
+                format!(
+                    "header cell {} is not '{column_prefix}<number>'",
+                    excerpt(cell)
+                ),
             );
         };
         if ys.last().is_some_and(|&last| y <= last) {
             return fail(
                 header_line,
-                format!("header cell '{cell}': the columns must increase strictly"),
+                format!(
+                    "header cell {}: the columns must increase strictly",
+                    excerpt(cell)
+                ),
             );
         }
         ys.push(y);
@@ -289,7 +298,7 @@ pub fn parse_grid_csv(
         for cell in text.split(',').map(str::trim) {
             match cell.parse::<f64>() {
                 Ok(v) if v.is_finite() => values.push(v),
-                _ => return fail(line, format!("'{cell}' is not a finite number")),
+                _ => return fail(line, format!("{} is not a finite number", excerpt(cell))),
             }
         }
         if values.len() != ys.len() + 1 {
@@ -457,6 +466,23 @@ mod tests {
             let message = refusal(text);
             assert!(message.starts_with(expected), "{text:?}: {message}");
         }
+    }
+
+    #[test]
+    fn contents_that_are_not_a_grid_are_not_echoed() {
+        let shadow = "root:$6$Zy8xSALT$c2VjcmV0aGFzaA:19000:0:99999:7:::\n";
+        let message = refusal(shadow);
+        assert!(
+            message.starts_with("m.csv:1: is not a CSV file") && !message.contains("root"),
+            "{message}"
+        );
+        let message = refusal("x,y_10\n0,c2VjcmV0aGFzaGMyVmpjbVYw\n");
+        assert_eq!(message, "m.csv:2: <24 characters> is not a finite number");
+        let message = refusal("x,y_c2VjcmV0aGFzaGMyVmpjbVYw\n0,1\n");
+        assert_eq!(
+            message,
+            "m.csv:1: header cell <26 characters> is not 'y_<number>'"
+        );
     }
 
     #[test]

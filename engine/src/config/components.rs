@@ -748,16 +748,16 @@ fn convert(
                     .and_then(|p| p.parent())
                     .unwrap_or(std::path::Path::new("."));
                 let path = dir.join(s);
-                if path.is_file() {
-                    let path = path.canonicalize().unwrap_or(path);
-                    Some(Value::Text(path.to_string_lossy().into_owned()))
-                } else {
-                    cx.error(
-                        item.origin,
-                        key,
-                        format!("file '{}' does not exist", path.display()),
-                    );
-                    None
+                // What it is, told without opening it (a FIFO would block).
+                match cosim::data_file::check(&path) {
+                    Ok(_) => {
+                        let path = path.canonicalize().unwrap_or(path);
+                        Some(Value::Text(path.to_string_lossy().into_owned()))
+                    }
+                    Err(e) => {
+                        cx.error(item.origin, key, e.to_string());
+                        None
+                    }
                 }
             }
             _ => wrong(cx, "a file name"),

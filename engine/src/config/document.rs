@@ -252,21 +252,23 @@ fn load_file(
             format!("cannot read config file '{}': {why}", path.display()),
         )
     };
-    // A config is a small regular file: not a device, a FIFO or a folder that would block
-    // or never end.
-    let metadata = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
-    if !metadata.is_file() || metadata.len() > MAX_CONFIG_BYTES {
-        return Err(cannot(format!(
-            "not a regular file of at most {MAX_CONFIG_BYTES} bytes"
-        )));
-    }
-    if sources.total_bytes + metadata.len() > MAX_TOTAL_BYTES || sources.files.len() >= MAX_FILES {
-        return Err(cannot(format!(
+    // A config is a small regular text file: not a device, a FIFO or a folder that would
+    // block or never end (told without opening it), and read bounded.
+    let too_many = || {
+        cannot(format!(
             "a config and its bases may hold at most {MAX_FILES} files and {MAX_TOTAL_BYTES} bytes in all"
-        )));
+        ))
+    };
+    let length = cosim::data_file::check(path).map_err(|e| cannot(e.reason()))?;
+    if sources.total_bytes + length > MAX_TOTAL_BYTES || sources.files.len() >= MAX_FILES {
+        return Err(too_many());
     }
-    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
+    let text =
+        cosim::data_file::read_text(path, MAX_CONFIG_BYTES).map_err(|e| cannot(e.reason()))?;
     sources.total_bytes += text.len() as u64;
+    if sources.total_bytes > MAX_TOTAL_BYTES {
+        return Err(too_many());
+    }
     parse_file(path, text, sources, chain)
 }
 
@@ -305,11 +307,11 @@ fn parse_file(
         let dir = path.parent().unwrap_or(Path::new("."));
         for (base, origin) in extends_list(&extends, sources)? {
             let base_path = dir.join(&base);
-            if !base_path.is_file() {
+            if let Err(e) = cosim::data_file::check(&base_path) {
                 return Err(sources.error(
                     origin,
                     EXTENDS,
-                    format!("base config '{}' does not exist", base_path.display()),
+                    format!("base config '{}' {}", base_path.display(), e.reason()),
                 ));
             }
             // A base reached twice (two bases extending a common one) is merged once:

@@ -515,8 +515,8 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// The existing file that key `name` of the component table `table` (at `path`, its
-    /// entry `entry`) names, relative to the config file that names it; `missing` says
+    /// The existing regular file that key `name` of the component table `table` (at
+    /// `path`, its entry `entry`) names, relative to the config file that names it; `missing` says
     /// how to give it when the key is absent. Also the key's origin, for later errors.
     pub fn required_file(
         &mut self,
@@ -538,9 +538,9 @@ impl<'a> Context<'a> {
             .and_then(|p| p.parent())
             .unwrap_or(std::path::Path::new("."));
         let file_path = dir.join(text);
-        if !file_path.is_file() {
-            let message = format!("file '{}' does not exist", file_path.display());
-            self.error(file.item.origin, &key, message);
+        // What it is, told without opening it (a FIFO would block).
+        if let Err(e) = cosim::data_file::check(&file_path) {
+            self.error(file.item.origin, &key, e.to_string());
             return None;
         }
         Some((file_path, file.item.origin))

@@ -288,11 +288,11 @@ fn read_scale(cx: &mut Context, entry: &Entry, components: &[Resolved]) -> Optio
         .and_then(|p| p.parent())
         .unwrap_or(std::path::Path::new("."));
     let path = dir.join(config);
-    if !path.is_file() {
+    if let Err(e) = cosim::data_file::check(&path) {
         cx.error(
             origin,
             "sweep.scale.of.config",
-            format!("config '{}' does not exist", path.display()),
+            format!("config '{}' {}", path.display(), e.reason()),
         );
         return None;
     }

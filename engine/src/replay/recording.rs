@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use cosim::data_file::{self, excerpt};
 use cosim::units;
 use sha2::{Digest, Sha256};
 
@@ -46,22 +47,16 @@ pub fn split_header(cell: &str) -> (String, Option<String>) {
     }
 }
 
-/// Reads `path`, keeping `time_column` and `columns` (by name, without the unit).
+/// Reads `path`, keeping `time_column` and `columns` (by name, without the unit). Only a
+/// regular text file of at most [`MAX_RECORDING_BYTES`] is read (never a FIFO or a
+/// device), and errors quote none of a file that is not a CSV file.
 pub fn read(path: &Path, time_column: &str, columns: &[&str]) -> Result<Recording, Vec<String>> {
     let shown = path.display().to_string();
-    let one = |message: String| vec![format!("{shown}: {message}")];
-    let metadata = std::fs::metadata(path).map_err(|e| one(format!("cannot read: {e}")))?;
-    if !metadata.is_file() || metadata.len() > MAX_RECORDING_BYTES {
-        return Err(one(format!(
-            "not a regular file of at most {MAX_RECORDING_BYTES} bytes"
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(|e| one(format!("cannot read: {e}")))?;
-    let digest = Sha256::digest(&bytes)
+    let text = data_file::read_text(path, MAX_RECORDING_BYTES).map_err(|e| vec![e.to_string()])?;
+    let digest = Sha256::digest(text.as_bytes())
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect();
-    let text = String::from_utf8(bytes).map_err(|_| one("is not UTF-8 text".into()))?;
     let mut recording = parse(&shown, &text, time_column, columns)?;
     recording.digest = digest;
     Ok(recording)
@@ -79,6 +74,13 @@ pub fn parse(
     let Some((header_line, header)) = lines.next() else {
         return Err(vec![format!("{source}:1: the file is empty (no header)")]);
     };
+    let header = header.strip_prefix('\u{feff}').unwrap_or(header);
+    // Not a CSV file (a password file, the environment): nothing of it is shown.
+    if !data_file::is_header_of_names(header) {
+        return Err(vec![format!(
+            "{source}:{header_line}: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)"
+        )]);
+    }
     let cells: Vec<(String, Option<String>)> = header.split(',').map(split_header).collect();
     // Where each wanted column is, and the factor to SI.
     let mut wanted: Vec<(usize, String, f64)> = Vec::new();
@@ -92,10 +94,13 @@ pub fn parse(
         let index = match found.as_slice() {
             [i] => *i,
             [] => {
-                let names: Vec<&str> = cells.iter().map(|(n, _)| n.as_str()).collect();
+                // The header is not listed (it is the file's contents); a name close to
+                // the one asked for is, being nearly what the config says already.
+                let hint = closest(name, cells.iter().map(|(n, _)| n.as_str()))
+                    .map_or_else(String::new, |n| format!("; did you mean '{n}'?"));
                 errors.push(format!(
-                    "{source}:{header_line}: no column '{name}' (the header has: {})",
-                    names.join(", ")
+                    "{source}:{header_line}: no column '{name}' among the header's {}{hint}",
+                    cells.len()
                 ));
                 continue;
             }
@@ -115,7 +120,8 @@ pub fn parse(
         };
         let Some(known) = units::find(unit) else {
             errors.push(format!(
-                "{source}:{header_line}: column '{name}': unknown unit '{unit}'"
+                "{source}:{header_line}: column '{name}': unknown unit {}",
+                excerpt(unit)
             ));
             continue;
         };
@@ -165,9 +171,9 @@ pub fn parse(
                     report(
                         &mut errors,
                         format!(
-                            "{source}:{line}: column '{}': '{}' is not a number",
+                            "{source}:{line}: column '{}': {} is not a number",
                             cells[*index].0,
-                            row[*index].trim()
+                            excerpt(row[*index].trim())
                         ),
                     );
                     ok = false;
@@ -227,6 +233,40 @@ pub fn parse(
     })
 }
 
+/// The name among `names` nearest to `wanted` within two edits (a typo), if any.
+fn closest<'n>(wanted: &str, names: impl Iterator<Item = &'n str>) -> Option<&'n str> {
+    const MAX_EDITS: usize = 2;
+    const LONGEST: usize = 64;
+    let wanted: Vec<char> = wanted.chars().collect();
+    if wanted.len() > LONGEST {
+        return None;
+    }
+    names
+        .filter(|n| n.len() <= LONGEST && n.len().abs_diff(wanted.len()) <= MAX_EDITS)
+        .map(|n| (edits(&wanted, n), n))
+        .filter(|(d, _)| *d <= MAX_EDITS)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, n)| n)
+}
+
+/// Levenshtein distance.
+fn edits(a: &[char], b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,5 +304,44 @@ mod tests {
         assert!(parse("e.csv", "", "time", &[]).is_err());
         let units = parse("u.csv", "time [min],a [furlong]\n0,1\n", "time", &["a"]).unwrap_err();
         assert_eq!(units.len(), 2, "{units:?}");
+        let typo = parse("t.csv", LOG, "time", &["plant.bta", "nothing"]).unwrap_err();
+        assert_eq!(
+            typo,
+            vec![
+                "t.csv:1: no column 'plant.bta' among the header's 4; did you mean 'plant.beta'?",
+                "t.csv:1: no column 'nothing' among the header's 4",
+            ]
+        );
+    }
+
+    /// A file that is not a CSV file is refused saying so, and a cell that is not a number
+    /// is quoted only when it is a few printable characters.
+    #[test]
+    fn contents_are_not_echoed() {
+        let shadow = "root:$6$Zy8xSALT$c2VjcmV0aGFzaA:19000:0:99999:7:::\nuser:*:19000::::::\n";
+        let errors = parse("s", shadow, "time", &["a"]).unwrap_err();
+        assert_eq!(
+            errors,
+            vec!["s:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)"]
+        );
+        let long = "time [s],a [m]\n0,c2VjcmV0aGFzaGMyVmpjbVYw\n1,x\x1b]0;\n";
+        let errors = parse("l", long, "time", &["a"]).unwrap_err();
+        assert_eq!(
+            errors,
+            vec![
+                "l:2: column 'a': <24 characters> is not a number",
+                "l:3: column 'a': <5 characters, not all printable> is not a number",
+            ]
+        );
+        let unit = parse(
+            "u",
+            "time [s],a [c2VjcmV0aGFzaGMyVmpjbVYw]\n0,1\n",
+            "time",
+            &["a"],
+        );
+        assert_eq!(
+            unit.unwrap_err(),
+            vec!["u:1: column 'a': unknown unit <24 characters>"]
+        );
     }
 }
