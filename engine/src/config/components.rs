@@ -67,37 +67,51 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
         .iter()
         .filter_map(|e| read_component(cx, e))
         .collect();
+    cx.index_components(components.iter().map(|c| c.spec.name.as_str()));
     share_parameters(cx, &mut components);
-    // A component is set up after the components whose parameters it takes.
-    let mut done = vec![false; components.len()];
-    loop {
-        let ready: Vec<usize> = (0..components.len())
-            .filter(|&i| !done[i])
-            .filter(|&i| {
-                components[i].references.iter().all(|r| {
-                    components
-                        .iter()
-                        .position(|c| c.spec.name == r.component)
-                        .is_none_or(|j| j == i || done[j])
-                })
-            })
+    // A component is set up after the components whose parameters it takes: level by
+    // level, each in the order written (Kahn's algorithm, linear in the references).
+    let n = components.len();
+    let mut waiting_on = vec![0usize; n];
+    let mut waited_by: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, c) in components.iter().enumerate() {
+        let mut sources: Vec<usize> = c
+            .references
+            .iter()
+            .filter_map(|r| cx.component(&r.component))
+            .filter(|&j| j != i)
             .collect();
-        if ready.is_empty() {
-            break;
+        sources.sort_unstable();
+        sources.dedup();
+        waiting_on[i] = sources.len();
+        for j in sources {
+            waited_by[j].push(i);
         }
-        for i in ready {
+    }
+    let mut done = vec![false; n];
+    let mut ready: Vec<usize> = (0..n).filter(|&i| waiting_on[i] == 0).collect();
+    while !ready.is_empty() {
+        let mut next = Vec::new();
+        for &i in &ready {
             resolve_references(cx, &mut components, i);
             finish(cx, &mut components[i]);
             done[i] = true;
+            for &d in &waited_by[i] {
+                waiting_on[d] -= 1;
+                if waiting_on[d] == 0 {
+                    next.push(d);
+                }
+            }
         }
+        next.sort_unstable();
+        ready = next;
     }
-    let mut reported: Vec<Origin> = Vec::new();
+    let mut reported: std::collections::HashSet<Origin> = std::collections::HashSet::new();
     for (i, c) in components.iter().enumerate().filter(|(i, _)| !done[*i]) {
         for r in &c.references {
-            if reported.contains(&r.origin) {
+            if !reported.insert(r.origin) {
                 continue;
             }
-            reported.push(r.origin);
             let message = format!(
                 "'{}' cannot take {}.{}: '{}' waits for a parameter that depends on '{}' in turn (a cycle)",
                 components[i].spec.name, r.component, r.variable, r.component, components[i].spec.name
@@ -153,15 +167,14 @@ fn reference_value(
         .variable(&r.parameter)?
         .unit
         .clone();
-    let Some(j) = components.iter().position(|c| c.spec.name == r.component) else {
-        let names: Vec<&str> = components.iter().map(|c| c.spec.name.as_str()).collect();
+    let Some(j) = cx.component(&r.component) else {
+        let names = super::listed(components.iter().map(|c| c.spec.name.as_str()));
         cx.error(
             r.origin,
             &r.key,
             format!(
-                "no component '{}' (the components are: {})",
-                r.component,
-                names.join(", ")
+                "no component '{}' (the components are: {names})",
+                r.component
             ),
         );
         return None;
@@ -262,7 +275,7 @@ fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
             &join("components", &components[i].spec.name),
             PARAMETERS_FROM,
         );
-        let Some(j) = components.iter().position(|c| c.spec.name == source) else {
+        let Some(j) = cx.component(&source) else {
             cx.error(
                 origin,
                 &key,

@@ -19,6 +19,67 @@ pub struct Sources {
     laid: Vec<usize>,
     /// Bytes read over every file, bounded by [`MAX_TOTAL_BYTES`].
     total_bytes: u64,
+    /// Per file, where its lines start: an error's line and column are found in
+    /// logarithmic time, not by rescanning the file (100 000 errors in a 4 MB file took a
+    /// minute that way).
+    lines: Vec<LineIndex>,
+}
+
+/// The byte offsets of a text's lines, and how many characters precede every
+/// [`CHECKPOINT_BYTES`]-th byte (columns count characters, and a line may be megabytes).
+#[derive(Debug, Default, Clone)]
+struct LineIndex {
+    starts: Vec<usize>,
+    checkpoints: Vec<usize>,
+}
+
+const CHECKPOINT_BYTES: usize = 256;
+
+/// Whether a byte starts a character (is not a UTF-8 continuation byte).
+fn starts_char(b: &u8) -> bool {
+    b & 0xC0 != 0x80
+}
+
+impl LineIndex {
+    fn new(text: &str) -> Self {
+        let bytes = text.as_bytes();
+        let newlines = bytes.iter().enumerate().filter(|(_, b)| **b == b'\n');
+        let starts = std::iter::once(0)
+            .chain(newlines.map(|(i, _)| i + 1))
+            .collect();
+        let mut checkpoints = Vec::with_capacity(bytes.len() / CHECKPOINT_BYTES + 1);
+        let mut chars = 0;
+        for chunk in bytes.chunks(CHECKPOINT_BYTES) {
+            checkpoints.push(chars);
+            chars += chunk.iter().filter(|b| starts_char(b)).count();
+        }
+        // The end of the text, for an offset there.
+        checkpoints.push(chars);
+        LineIndex {
+            starts,
+            checkpoints,
+        }
+    }
+
+    /// Characters before byte `offset`.
+    fn chars_before(&self, bytes: &[u8], offset: usize) -> usize {
+        let checkpoint = offset / CHECKPOINT_BYTES;
+        let from = checkpoint * CHECKPOINT_BYTES;
+        self.checkpoints[checkpoint]
+            + bytes[from..offset]
+                .iter()
+                .filter(|b| starts_char(b))
+                .count()
+    }
+
+    /// 1-based line and column (in characters) of byte `offset`.
+    fn locate(&self, text: &str, offset: usize) -> (usize, usize) {
+        let line = self.starts.partition_point(|&s| s <= offset).max(1);
+        let start = self.starts[line - 1];
+        let bytes = text.as_bytes();
+        let column = self.chars_before(bytes, offset) - self.chars_before(bytes, start) + 1;
+        (line, column)
+    }
 }
 
 impl Sources {
@@ -34,9 +95,7 @@ impl Sources {
     pub fn location(&self, origin: Origin) -> Option<Location> {
         let (path, text) = self.files.get(origin.file)?;
         let offset = origin.offset.min(text.len());
-        let before = &text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let (line, column) = self.lines.get(origin.file)?.locate(text, offset);
         Some(Location {
             file: path.clone(),
             line,
@@ -59,7 +118,7 @@ impl Sources {
 }
 
 /// Where a value was written: file index and byte offset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Origin {
     pub file: usize,
     pub offset: usize,
@@ -291,6 +350,7 @@ fn parse_file(
         ));
     }
     let file = sources.files.len();
+    sources.lines.push(LineIndex::new(&text));
     sources.files.push((path.to_path_buf(), text));
     let text = &sources.files[file].1;
     let parsed = DeTable::parse(text).map_err(|e| {
@@ -437,6 +497,27 @@ mod tests {
         let b = t.get("b").unwrap();
         let at = doc.sources.location(b.key_origin).unwrap();
         assert_eq!((at.line, at.column), (3, 1));
+    }
+
+    #[test]
+    fn locations_are_those_of_a_count_from_the_start() {
+        let text = "a = 1\n\nb = \"é€😀\" # x\n".repeat(40) + &"x".repeat(700) + "é\nz\n";
+        let index = LineIndex::new(&text);
+        for offset in (0..=text.len()).filter(|&o| text.is_char_boundary(o)) {
+            let before = &text[..offset];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            assert_eq!(
+                index.locate(&text, offset),
+                (line, column),
+                "offset {offset}"
+            );
+        }
+        let exact = "y".repeat(2 * CHECKPOINT_BYTES);
+        assert_eq!(
+            LineIndex::new(&exact).locate(&exact, exact.len()),
+            (1, exact.len() + 1)
+        );
     }
 
     #[test]

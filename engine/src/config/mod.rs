@@ -455,6 +455,10 @@ fn config_hash(sources: &Sources) -> String {
 pub(crate) struct Context<'a> {
     pub sources: &'a Sources,
     pub errors: Vec<ConfigError>,
+    /// Each component's index by name, once they are read: every connection, verdict and
+    /// reference looks a name up here, in constant time (a scan per lookup made a config
+    /// of many components and connections quadratic).
+    components: std::collections::HashMap<String, usize>,
 }
 
 impl<'a> Context<'a> {
@@ -462,7 +466,21 @@ impl<'a> Context<'a> {
         Context {
             sources,
             errors: Vec::new(),
+            components: std::collections::HashMap::new(),
         }
+    }
+
+    /// Indexes the components read, by name.
+    pub fn index_components<'n>(&mut self, names: impl Iterator<Item = &'n str>) {
+        self.components = names
+            .enumerate()
+            .map(|(i, name)| (name.to_string(), i))
+            .collect();
+    }
+
+    /// The index of component `name`.
+    pub fn component(&self, name: &str) -> Option<usize> {
+        self.components.get(name).copied()
     }
 
     pub fn error(&mut self, origin: Origin, key: &str, message: impl Into<String>) {
@@ -923,6 +941,20 @@ pub const DEFAULT_STEP_SIZE: f64 = 1e-3;
 pub const DEFAULT_STEP_TIMEOUT: f64 = 2.0;
 /// Default longest wait for the component processes to start [s].
 pub const DEFAULT_STARTUP_TIMEOUT: f64 = 10.0;
+
+/// The most names a message lists; the rest are counted.
+const LISTED_NAMES: usize = 20;
+
+/// `a, b, c` — or the first [`LISTED_NAMES`] and how many more, so that a message about
+/// one of thousands of names stays a line.
+pub(crate) fn listed<'n>(names: impl ExactSizeIterator<Item = &'n str>) -> String {
+    let count = names.len();
+    let mut text = names.take(LISTED_NAMES).collect::<Vec<_>>().join(", ");
+    if count > LISTED_NAMES {
+        text.push_str(&format!(", … ({count} in all)"));
+    }
+    text
+}
 
 pub(crate) fn join(path: &str, key: &str) -> String {
     if path.is_empty() {

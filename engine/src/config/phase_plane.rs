@@ -77,7 +77,7 @@ pub(crate) fn read(
         Some(e) => cx.string(&e.item, &key("plant"))?.to_string(),
         None => "plant".to_string(),
     };
-    let Some(plant) = components.iter().position(|c| c.spec.name == plant_name) else {
+    let Some(plant) = cx.component(&plant_name) else {
         cx.error(
             entry.key_origin,
             &key("plant"),

@@ -398,15 +398,12 @@ fn source(
         );
         return None;
     };
-    let Some(c) = components.iter().position(|c| c.spec.name == component) else {
-        let names: Vec<&str> = components.iter().map(|c| c.spec.name.as_str()).collect();
+    let Some(c) = cx.component(component) else {
+        let names = super::listed(components.iter().map(|c| c.spec.name.as_str()));
         cx.error(
             origin,
             key,
-            format!(
-                "no component '{component}' (the scenario has: {})",
-                names.join(", ")
-            ),
+            format!("no component '{component}' (the scenario has: {names})"),
         );
         return None;
     };

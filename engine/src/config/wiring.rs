@@ -1,9 +1,11 @@
 //! `connections = ["driver.delta_f -> plant.delta_f", …]` and the `[log]` selection.
 
+use std::collections::HashSet;
+
 use cosim::Causality;
 
 use super::components::Resolved;
-use super::{join, Context, Entry, InputSource, Item, Node, Signal};
+use super::{join, listed, Context, Entry, InputSource, Item, Node, Signal};
 
 pub(crate) fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
     let items: &[Item] = match entry.map(|e| &e.item) {
@@ -112,11 +114,10 @@ fn endpoint(
         );
         return None;
     };
-    let Some(c) = components.iter().position(|c| c.spec.name == component) else {
-        let names: Vec<_> = components.iter().map(|c| c.spec.name.as_str()).collect();
+    let Some(c) = cx.component(component) else {
         let message = format!(
             "unknown component '{component}' (components: {})",
-            names.join(", ")
+            listed(components.iter().map(|c| c.spec.name.as_str()))
         );
         cx.error(item.origin, key, message);
         return None;
@@ -236,17 +237,29 @@ pub(crate) fn logged_signals(
         }
     }
     let mut selected: Vec<Signal> = Vec::new();
+    // Linear in the patterns: each output is taken once (a set, not a scan of those taken),
+    // a pattern seen before adds nothing, and a component named without `*` is looked up.
+    let mut taken: HashSet<(usize, usize)> = HashSet::new();
+    let mut seen: HashSet<&str> = HashSet::new();
     for (i, (pattern, item)) in patterns.iter().enumerate() {
+        if !seen.insert(pattern.as_str()) {
+            continue;
+        }
         let (cp, vp) = pattern.split_once('.').unwrap_or((pattern.as_str(), "*"));
+        let candidates: Vec<usize> = if cp.contains('*') {
+            (0..components.len())
+                .filter(|&ci| glob(cp, &components[ci].spec.name))
+                .collect()
+        } else {
+            cx.component(cp).into_iter().collect()
+        };
         let mut matched = false;
-        for (ci, c) in components.iter().enumerate() {
-            if !glob(cp, &c.spec.name) {
-                continue;
-            }
+        for ci in candidates {
+            let c = &components[ci];
             for (oi, v) in c.spec.description.outputs().enumerate() {
                 if glob(vp, &v.name) {
                     matched = true;
-                    if !selected.iter().any(|s| s.component == ci && s.output == oi) {
+                    if taken.insert((ci, oi)) {
                         selected.push(Signal {
                             component: ci,
                             output: oi,
@@ -268,17 +281,36 @@ pub(crate) fn logged_signals(
     selected
 }
 
-/// `*` matches any run of characters; everything else matches itself.
+/// `*` matches any run of characters; everything else matches itself. In time linear in
+/// the product of the lengths (backtracking to the last `*` only), never exponential in
+/// the number of stars.
 fn glob(pattern: &str, text: &str) -> bool {
-    match pattern.split_once('*') {
-        None => pattern == text,
-        Some((head, tail)) => {
-            let Some(rest) = text.strip_prefix(head) else {
-                return false;
-            };
-            (0..=rest.len()).any(|i| rest.is_char_boundary(i) && glob(tail, &rest[i..]))
+    // Bytes: '*' is ASCII, and a UTF-8 character never matches inside another.
+    let (p, t) = (pattern.as_bytes(), text.as_bytes());
+    let (mut pi, mut ti) = (0, 0);
+    // The last star seen and the text position it is tried from.
+    let mut star: Option<(usize, usize)> = None;
+    while ti < t.len() {
+        match p.get(pi) {
+            Some(b'*') => {
+                star = Some((pi, ti));
+                pi += 1;
+            }
+            Some(&c) if c == t[ti] => {
+                pi += 1;
+                ti += 1;
+            }
+            _ => match star {
+                Some((sp, st)) => {
+                    star = Some((sp, st + 1));
+                    pi = sp + 1;
+                    ti = st + 1;
+                }
+                None => return false,
+            },
         }
     }
+    p[pi..].iter().all(|&c| c == b'*')
 }
 
 #[cfg(test)]
@@ -293,5 +325,22 @@ mod tests {
         assert!(glob("*_dot", "beta_dot"));
         assert!(!glob("delta_*", "beta"));
         assert!(glob("a*b*c", "aXbYc"));
+        assert!(glob("**", ""));
+        assert!(glob("a*", "a"));
+        assert!(!glob("a*b", "a"));
+        assert!(glob("*ab", "aab"));
+        assert!(glob("*é*", "aébc"));
+        assert!(!glob("x", "xy"));
+    }
+
+    /// Many stars against a long name: backtracking to every star was exponential.
+    #[test]
+    fn globbing_is_not_exponential() {
+        let text = "a".repeat(4096);
+        let pattern = "*a".repeat(100) + "b";
+        let started = std::time::Instant::now();
+        assert!(!glob(&pattern, &text));
+        assert!(glob(&("*a".repeat(100) + "*"), &text));
+        assert!(started.elapsed() < std::time::Duration::from_secs(2));
     }
 }
