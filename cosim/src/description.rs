@@ -206,21 +206,37 @@ impl Variable {
     pub fn out_of_range(&self, x: f64) -> Option<String> {
         let (low, high) = self.range?;
         let inside = x >= low && x <= high;
-        (!inside).then(|| {
-            let shown = crate::display::exact;
-            // A pure number ("1") reads better with no unit after it.
-            let unit = match self.unit.as_str() {
-                "" | "1" => String::new(),
-                unit => format!(" {unit}"),
-            };
-            format!(
-                "{} = {}{unit} is outside its plausible range {} to {}{unit}",
-                self.name,
-                shown(x),
-                shown(low),
-                shown(high),
-            )
-        })
+        (!inside).then(|| self.outside(&crate::display::exact(x), low, high))
+    }
+
+    /// Why a real or integer value is outside the plausible range, if it is (other values
+    /// have none). An integer is shown as written, not rounded to a double.
+    pub fn out_of_range_value(&self, value: &Value) -> Option<String> {
+        match value {
+            Value::Real(x) => self.out_of_range(*x),
+            Value::Integer(n) => {
+                let (low, high) = self.range?;
+                // The bounds are whole numbers far below 2^53, exact as doubles.
+                let inside = (low..=high).contains(&(*n as f64));
+                (!inside).then(|| self.outside(&n.to_string(), low, high))
+            }
+            _ => None,
+        }
+    }
+
+    fn outside(&self, shown_value: &str, low: f64, high: f64) -> String {
+        let shown = crate::display::exact;
+        // A pure number ("1") reads better with no unit after it.
+        let unit = match self.unit.as_str() {
+            "" | "1" => String::new(),
+            unit => format!(" {unit}"),
+        };
+        format!(
+            "{} = {shown_value}{unit} is outside its plausible range {} to {}{unit}",
+            self.name,
+            shown(low),
+            shown(high),
+        )
     }
 
     /// Marks an output or local as a state whose start value the config may set.

@@ -62,10 +62,18 @@ pub fn rates(v_x: f64, x: &PlanarState, lateral: &Vector2<f64>) -> PlanarState {
     ])
 }
 
+/// The most RK4 sub-steps of one communication step. At the default step of 1 ms that is
+/// an inner step of 0.1 µs, four orders below the fastest time constant of the plants,
+/// and a step that costs milliseconds of CPU (a sub-step takes tenths of a microsecond); a
+/// finer integration is a smaller `step_size`. Beyond it a step's cost is absurd: 1e8
+/// sub-steps kept one step busy for a minute.
+pub const MAX_SUBSTEPS: i64 = 10_000;
+
 /// The `substeps` parameter every plant declares: RK4 steps per communication step.
 pub fn substeps() -> Param<usize> {
     params::integer("substeps", "1", "RK4 steps per communication step")
         .default(1)
+        .range(1, MAX_SUBSTEPS)
         .then(|n| {
             usize::try_from(n)
                 .ok()
@@ -77,6 +85,26 @@ pub fn substeps() -> Param<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn substeps_are_bounded() {
+        let read = |n: i64| {
+            let mut p = cosim::Parameters::new();
+            p.set("substeps", cosim::Value::Integer(n));
+            substeps().read(&p)
+        };
+        assert_eq!(read(1), Ok(1));
+        assert_eq!(read(MAX_SUBSTEPS), Ok(10_000));
+        for n in [0, -1, MAX_SUBSTEPS + 1, i64::MAX] {
+            let e = read(n).unwrap_err();
+            assert!(
+                e.message.contains(&format!(
+                    "substeps = {n} is outside its plausible range 1 to 10000"
+                )),
+                "{e:?}"
+            );
+        }
+    }
 
     #[test]
     fn heading_turns_the_velocity() {

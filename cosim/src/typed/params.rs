@@ -220,6 +220,24 @@ impl Param<i64> {
     pub fn default(self, value: i64) -> Self {
         self.edit(|v| v.with_start(Value::Integer(value)))
     }
+
+    /// Plausible between `low` and `high` (both included): shown by `describe`, checked
+    /// by the config and by the model, as a real parameter's range.
+    pub fn range(self, low: i64, high: i64) -> Self {
+        let checked = self.edit(|v| v.range(low as f64, high as f64));
+        let variable = checked.variables.first().cloned();
+        let read = checked.read;
+        Param::new(checked.variables, move |p| {
+            let n = read(p)?;
+            match variable
+                .as_ref()
+                .and_then(|v| v.out_of_range_value(&Value::Integer(n)))
+            {
+                Some(why) => Err(ComponentError::new(format!("parameter {why}"))),
+                None => Ok(n),
+            }
+        })
+    }
 }
 
 impl Param<bool> {

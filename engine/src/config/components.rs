@@ -585,10 +585,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     continue;
                 }
                 if let Some(value) = convert(cx, var, &e.item, &key, unit, factor) {
-                    if let (Value::Real(x), Some(why)) =
-                        (&value, var.out_of_range(value_of(&value)))
-                    {
-                        let _ = x;
+                    if let Some(why) = var.out_of_range_value(&value) {
                         cx.error(e.item.origin, &key, why);
                         continue;
                     }
@@ -619,14 +616,6 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         faulty: cx.errors.len() != errors_before,
         references,
     })
-}
-
-/// The number a real value holds (NaN for the others, which have no range).
-fn value_of(value: &Value) -> f64 {
-    match value {
-        Value::Real(x) => *x,
-        _ => f64::NAN,
-    }
 }
 
 fn is_startable(v: &Variable) -> bool {

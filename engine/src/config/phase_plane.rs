@@ -22,10 +22,14 @@ pub struct Axis {
 impl Axis {
     /// The grid values, `from` to `to` inclusive, computed from an integer counter.
     pub fn values(&self) -> Vec<f64> {
-        let n = ((self.to - self.from) / self.spacing).round() as usize;
-        (0..=n)
+        (0..self.count())
             .map(|i| self.from + i as f64 * self.spacing)
             .collect()
+    }
+
+    /// How many grid values there are.
+    pub fn count(&self) -> usize {
+        ((self.to - self.from) / self.spacing).round() as usize + 1
     }
 }
 
@@ -49,6 +53,9 @@ const DEFAULT_HORIZON: f64 = 5.0;
 const DEFAULT_TOLERANCE: f64 = 0.02;
 const DEFAULT_RECORD_EVERY: i64 = 10;
 const DEFAULT_NEWTON_GRID: i64 = 7;
+/// The most steps a phase plane may run over all its trajectories: about an hour of one
+/// core at a few tenths of a microsecond a step (the HW3 grid is 169 × 5000 ≈ 8.5e5).
+const MAX_STEPS: f64 = 1e10;
 
 const KEYS: &[&str] = &[
     "plant",
@@ -161,6 +168,15 @@ pub(crate) fn read(
     if horizon.is_nan() || horizon <= 0.0 || ((horizon / h) - steps).abs() > 1e-6 * steps.max(1.0) {
         let message =
             format!("the horizon ({horizon} s) must be a positive whole number of steps of {h} s");
+        cx.error(entry.key_origin, &key("horizon"), message);
+        return None;
+    }
+    let trajectories = (beta.count() * gamma.count()) as f64;
+    if trajectories * steps > MAX_STEPS {
+        let message = format!(
+            "{trajectories} trajectories of {steps} steps ({horizon} s of {h} s) are {:e} steps; at most {MAX_STEPS:e}",
+            trajectories * steps
+        );
         cx.error(entry.key_origin, &key("horizon"), message);
         return None;
     }
