@@ -6,13 +6,16 @@ use cosim::{ComponentError, Kind, Role, StepTiming};
 pub const KIND: Kind = cosim::typed::kind::<LaneKeeping>();
 
 cosim::parameters! {
+    /// `K_LK` is positive: zero steers never, a negative gain steers away from the path.
+    /// Below a milliradian per metre (or a limit below a milliradian) the command is
+    /// under any steering's resolution.
     pub struct Params {
         k_lk: f64 =
             params::real("K_LK", "rad/m", "steering per metre of preview error")
-            .range(-10.0, 10.0).finite(),
+            .range(1e-3, 10.0).finite(),
         delta_max: f64 =
             params::real("delta_max", "rad", "largest road-wheel angle commanded")
-            .range(0.0, std::f64::consts::FRAC_PI_2).positive(),
+            .range(1e-3, std::f64::consts::FRAC_PI_2).positive(),
     }
 }
 
@@ -106,5 +109,12 @@ mod tests {
         p.set("K_LK", cosim::Value::Real(0.04));
         p.set("delta_max", cosim::Value::Real(-0.5));
         assert!(LaneKeeping::from_parameters(&p).is_err());
+        // A gain of zero, or one that steers away from the path, controls nothing.
+        p.set("delta_max", cosim::Value::Real(0.5));
+        assert!(LaneKeeping::from_parameters(&p).is_ok());
+        for k_lk in [0.0, -0.04, 1e-300] {
+            p.set("K_LK", cosim::Value::Real(k_lk));
+            assert!(LaneKeeping::from_parameters(&p).is_err(), "{k_lk}");
+        }
     }
 }

@@ -27,21 +27,27 @@ cosim::parameters! {
             "steering ratio δ_sw/δ_f (1: the amplitude is the road-wheel angle)",
         )
         .default(1.0)
+        .range(0.1, 100.0)
         .positive(),
         amplitude: f64 = params::real(
             "amplitude",
             "rad",
             "steering-wheel amplitude A (positive: left first)",
         )
+        .range(-50.0, 50.0)
         .finite(),
+        // A frequency near 0 puts the completion of steer beyond any run.
         frequency: f64 = params::real("frequency", "1/s", "sine frequency f")
             .default(0.7)
+            .range(0.01, 100.0)
             .positive(),
         dwell: f64 = params::real("dwell", "s", "hold at the second peak T_dwell")
             .default(0.5)
+            .range(0.0, 60.0)
             .non_negative(),
         start_time: f64 = params::real("start_time", "s", "beginning of steer t_0")
             .default(1.0)
+            .range(-1e9, 1e9)
             .finite(),
     }
 }

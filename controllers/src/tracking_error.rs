@@ -10,8 +10,9 @@ pub const KIND: Kind = cosim::typed::kind::<TrackingError>();
 
 cosim::parameters! {
     pub struct Params {
+        // A preview of 0 leaves the heading out of e_L: the loop has no damping.
         l_p: f64 = params::real("L_p", "m", "preview distance")
-            .range(0.0, 1000.0).non_negative(),
+            .range(0.1, 1000.0).positive(),
         psi_d: f64 =
             params::real("psi_d", "rad", "heading of the desired path")
             .range(-std::f64::consts::TAU, std::f64::consts::TAU).default(0.0).finite(),

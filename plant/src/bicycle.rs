@@ -32,6 +32,14 @@ impl From<DesignError> for ComponentError {
     }
 }
 
+/// The closest the CoG may be to either axle [m]: nearer, one axle carries next to
+/// nothing and the single track is no car (`l_f = 1e-300` is a typo). Centimetres are
+/// still far outside any vehicle, so every real one passes.
+pub const MIN_AXLE_DISTANCE: f64 = 0.01;
+/// Plausible cornering stiffness of one tire [N/rad]: from a toy car's to a truck's.
+pub const MIN_STIFFNESS: f64 = 100.0;
+pub const MAX_STIFFNESS: f64 = 1e7;
+
 cosim::parameters! {
     /// The single-track vehicle as a config gives it, which every bicycle model declares:
     /// the CoG as `l_f` or from the front axle load. [`BicycleParams::new`] resolves it.
@@ -45,13 +53,13 @@ cosim::parameters! {
             .range(0.3, 30.0).positive(),
         pub l_f: Option<f64> =
             params::real("l_f", "m", "CoG to front axle (l_r = L - l_f)")
-            .range(0.0, 30.0).optional(),
+            .range(MIN_AXLE_DISTANCE, 30.0).optional(),
         pub c_f: f64 = params::real("C_f", "N/rad", "cornering stiffness of one front tire")
-            .range(100.0, 1e7)
+            .range(MIN_STIFFNESS, MAX_STIFFNESS)
             .alias("C_f_axle", 0.5)
             .positive(),
         pub c_r: f64 = params::real("C_r", "N/rad", "cornering stiffness of one rear tire")
-            .range(100.0, 1e7)
+            .range(MIN_STIFFNESS, MAX_STIFFNESS)
             .alias("C_r_axle", 0.5)
             .positive(),
         pub m_front: Option<f64> = params::real(
@@ -90,9 +98,9 @@ impl BicycleParams {
             c_f: given.c_f,
             c_r: given.c_r,
         };
-        if !(params.l_f > 0.0 && params.l_f < params.l) {
+        if !inside_wheelbase(params.l_f, params.l) {
             return Err(ComponentError::new(format!(
-                "l_f = {} m must lie inside the wheelbase (0, {} m)",
+                "l_f = {} m must lie inside the wheelbase (0, {} m), at least {MIN_AXLE_DISTANCE} m from either axle",
                 params.l_f, params.l
             )));
         }
@@ -144,7 +152,7 @@ impl BicycleParams {
     pub fn l_f_for_understeer(&self, k_us: f64) -> Result<f64, DesignError> {
         let l_f =
             (self.l / self.c_f - 2.0 * self.l * k_us / self.m) / (1.0 / self.c_f + 1.0 / self.c_r);
-        if l_f > 0.0 && l_f < self.l {
+        if inside_wheelbase(l_f, self.l) {
             Ok(l_f)
         } else {
             Err(DesignError(format!(
@@ -172,14 +180,21 @@ impl BicycleParams {
         }
         let c_f = 2.0 * self.l_r() * sum / (b + discriminant.sqrt());
         let c_r = sum - c_f;
-        if c_f > 0.0 && c_r > 0.0 {
+        let plausible = |c: f64| (MIN_STIFFNESS..=MAX_STIFFNESS).contains(&c);
+        if plausible(c_f) && plausible(c_r) {
             Ok((c_f, c_r))
         } else {
             Err(DesignError(format!(
-                "the split of C_f + C_r = {sum} N/rad for K_us = {k_us} rad/(m/s^2) is not positive (C_f = {c_f})"
+                "the split of C_f + C_r = {sum} N/rad for K_us = {k_us} rad/(m/s^2) is not two plausible stiffnesses ({MIN_STIFFNESS} to {MAX_STIFFNESS} N/rad): C_f = {c_f}, C_r = {c_r}"
             )))
         }
     }
+}
+
+/// Whether a CoG `l_f` from the front axle lies inside wheelbase `l`, at least
+/// [`MIN_AXLE_DISTANCE`] from either axle (false for NaN).
+fn inside_wheelbase(l_f: f64, l: f64) -> bool {
+    l_f >= MIN_AXLE_DISTANCE && l - l_f >= MIN_AXLE_DISTANCE
 }
 
 /// CoG to front axle from the static axle loads: `l_f = L·m_rear/m`.
@@ -422,6 +437,35 @@ mod tests {
     fn impossible_designs_are_refused() {
         // Moving the CoG within the wheelbase cannot make this car understeer by 1 rad/(m/s²).
         assert!(HW1.l_f_for_understeer(1.0).is_err());
+        // A split that leaves one axle a stiffness no tire has is no design.
+        assert!(HW1.stiffness_split_for_understeer(0.0, 150.0).is_err());
+    }
+
+    /// A CoG on (or a hair from) an axle is refused, given or found from the axle loads.
+    #[test]
+    fn the_cog_lies_well_inside_the_wheelbase() {
+        let given = |l_f: Option<f64>, m_front: Option<f64>| {
+            BicycleParams::new(VehicleParams {
+                m: HW1.m,
+                i_z: HW1.i_z,
+                l: HW1.l,
+                l_f,
+                c_f: HW1.c_f,
+                c_r: HW1.c_r,
+                m_front,
+            })
+        };
+        assert!(given(Some(1.24), None).is_ok());
+        assert!(given(Some(0.01), None).is_ok());
+        for l_f in [1e-300, 0.009, 2.695, 2.7, f64::NAN] {
+            let e = given(Some(l_f), None).unwrap_err();
+            assert!(
+                e.message.contains("at least 0.01 m from either axle"),
+                "{e:?}"
+            );
+        }
+        // All but 1 g on the front axle puts the CoG 1.6 µm from it.
+        assert!(given(None, Some(HW1.m - 1e-3)).is_err());
     }
 
     #[test]

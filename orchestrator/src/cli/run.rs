@@ -345,7 +345,11 @@ fn description_json(
                 "type": v.ty.name(),
                 "unit": v.unit,
                 "default": default_text(v),
-                "range": v.range.map(|(low, high)| json!([low, high])),
+                // An integer's range in integers (substeps: 1 to 10000, not 1.0).
+                "range": v.range.map(|(low, high)| match v.ty {
+                    cosim::VariableType::Integer => json!([low as i64, high as i64]),
+                    _ => json!([low, high]),
+                }),
                 "choices": choices,
                 "column_units": columns,
                 "alias": v.alias.as_ref().map(|(a, f)| json!({"name": a, "factor": f})),
