@@ -62,6 +62,15 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(table) = cx.table(entry, "components") else {
         return Vec::new();
     };
+    // `components = {}` runs nothing, as a missing table would.
+    if table.entries.is_empty() {
+        cx.error(
+            entry.key_origin,
+            "components",
+            "has no component: a scenario needs at least one [components.<name>] table",
+        );
+        return Vec::new();
+    }
     let mut components: Vec<Resolved> = table
         .entries
         .iter()
