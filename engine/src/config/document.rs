@@ -173,6 +173,20 @@ impl Table {
         self.entries.iter().find(|e| e.key == key)
     }
 
+    /// The value at a dotted key (`run.hosting`), through nested tables.
+    pub fn lookup(&self, dotted: &str) -> Option<&Item> {
+        let (first, rest) = match dotted.split_once('.') {
+            Some((first, rest)) => (first, Some(rest)),
+            None => (dotted, None),
+        };
+        let item = &self.get(first)?.item;
+        match (rest, &item.node) {
+            (None, _) => Some(item),
+            (Some(rest), Node::Table(t)) => t.lookup(rest),
+            (Some(_), _) => None,
+        }
+    }
+
     fn remove(&mut self, key: &str) -> Option<Entry> {
         let i = self.entries.iter().position(|e| e.key == key)?;
         Some(self.entries.remove(i))
@@ -216,6 +230,20 @@ pub struct Document {
     pub sources: Sources,
     /// The file the user named.
     pub path: PathBuf,
+    /// The config's values that the command line replaced, in order: validation checks
+    /// them too (a config is not valid because a flag hides its mistake).
+    pub replaced: Vec<Replaced>,
+}
+
+/// A value of the config laid over by the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replaced {
+    /// The dotted key (`run.hosting`).
+    pub key: String,
+    /// The config's value, where it was written.
+    pub item: Item,
+    /// What replaced it (`--in-process`, `--set #1`).
+    pub by: String,
 }
 
 const EXTENDS: &str = "extends";
@@ -234,6 +262,7 @@ impl Document {
             root,
             sources,
             path: path.to_path_buf(),
+            replaced: Vec::new(),
         })
     }
 
@@ -245,6 +274,7 @@ impl Document {
             root,
             sources,
             path: name.to_path_buf(),
+            replaced: Vec::new(),
         })
     }
 }
@@ -262,8 +292,21 @@ impl Document {
     ) -> Result<(), ConfigError> {
         let toml = format!("{key} = {value}\n");
         let overlay = parse_file(Path::new(origin), toml, &mut self.sources, &mut Vec::new())?;
-        self.root.merge(overlay);
+        self.lay_over(key, overlay, origin);
         Ok(())
+    }
+
+    /// Merges a command line's `overlay` (which sets `key`), remembering the value it
+    /// replaces.
+    fn lay_over(&mut self, key: &str, overlay: Table, by: &str) {
+        if let Some(item) = self.root.lookup(key) {
+            self.replaced.push(Replaced {
+                key: key.to_string(),
+                item: item.clone(),
+                by: by.to_string(),
+            });
+        }
+        self.root.merge(overlay);
     }
 
     pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<(), ConfigError> {
@@ -293,7 +336,7 @@ impl Document {
             }
             let toml = format!("{key} = {}\n", value.trim());
             let overlay = parse_file(&name, toml, &mut self.sources, &mut Vec::new())?;
-            self.root.merge(overlay);
+            self.lay_over(key, overlay, &name.to_string_lossy());
         }
         Ok(())
     }

@@ -22,7 +22,7 @@ use cosim::{ModelDescription, Parameters};
 use sha2::{Digest, Sha256};
 use transport::{EventFlavor, WaitStrategy};
 
-pub use document::{Document, Entry, Item, Node, Origin, Sources, Table};
+pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table};
 pub use error::{ConfigError, ConfigErrors};
 
 use crate::master::plan::Plan;
@@ -331,6 +331,7 @@ impl Scenario {
         ];
         cx.check_keys(&document.root, "", &top_keys);
         let run = cx.run_settings(document.root.get("run"));
+        cx.check_replaced(&document.replaced);
         let mut components = components::read(&mut cx, document.root.get("components"));
         wiring::connect(&mut cx, document.root.get("connections"), &mut components);
         let logged = wiring::logged_signals(&mut cx, document.root.get("log"), &components);
@@ -616,32 +617,13 @@ impl<'a> Context<'a> {
         let startup_timeout = seconds(self, "startup_timeout", Some(DEFAULT_STARTUP_TIMEOUT));
         let hosting = match table.get("hosting") {
             None => Some(Hosting::Processes),
-            Some(e) => match self.string(&e.item, "run.hosting") {
-                Some("processes") => Some(Hosting::Processes),
-                Some("in-process") => Some(Hosting::InProcess),
-                Some(other) => {
-                    let message =
-                        format!("unknown hosting '{other}'; expected 'processes' or 'in-process'");
-                    self.error(e.item.origin, "run.hosting", message);
-                    None
-                }
-                None => None,
-            },
+            Some(e) => self.hosting(&e.item),
         };
         let wait = match table.get("wait") {
             None => Some(WaitStrategy::Blocking),
-            Some(e) => match self.string(&e.item, "run.wait") {
-                Some(text) => WaitStrategy::parse(text).or_else(|| {
-                    let message = format!(
-                        "unknown wait strategy '{text}'; expected 'blocking', 'yield' or 'spin'"
-                    );
-                    self.error(e.item.origin, "run.wait", message);
-                    None
-                }),
-                None => None,
-            },
+            Some(e) => self.wait_strategy(&e.item),
         };
-        let events = match self.word(table, "run.events", "events", &["semaphore", "datagram"]) {
+        let events = match self.word(table, "run.events", "events", EVENTS) {
             Some(word) => word.map_or(Some(EventFlavor::default()), EventFlavor::parse),
             None => None,
         };
@@ -649,17 +631,13 @@ impl<'a> Context<'a> {
             None => Some(CpuPlacement::Auto),
             Some(e) => self.cpu_placement(&e.item),
         };
-        let on_non_finite = match self.word(
-            table,
-            "run.on_non_finite",
-            "on_non_finite",
-            &["stop", "continue"],
-        ) {
-            Some(Some("continue")) => Some(NonFinitePolicy::Continue),
-            Some(_) => Some(NonFinitePolicy::Stop),
-            None => None,
-        };
-        let overrun = match self.word(table, "run.overrun", "overrun", &["warn", "abort", "skip"]) {
+        let on_non_finite =
+            match self.word(table, "run.on_non_finite", "on_non_finite", ON_NON_FINITE) {
+                Some(Some("continue")) => Some(NonFinitePolicy::Continue),
+                Some(_) => Some(NonFinitePolicy::Stop),
+                None => None,
+            };
+        let overrun = match self.word(table, "run.overrun", "overrun", OVERRUNS) {
             Some(Some("abort")) => Some(Overrun::Abort),
             Some(Some("skip")) => Some(Overrun::Skip),
             Some(_) => Some(Overrun::Warn),
@@ -676,27 +654,14 @@ impl<'a> Context<'a> {
                 }
                 Some(None)
             }
-            Some(e) => match self.number(&e.item, "run.realtime_factor") {
-                Some(f) if (MIN_REALTIME_FACTOR..=MAX_REALTIME_FACTOR).contains(&f) => {
-                    overrun.zip(priority).map(|(overrun, priority)| {
-                        Some(Pacing {
-                            factor: f,
-                            overrun,
-                            priority,
-                        })
+            Some(e) => match self.realtime_factor(&e.item) {
+                Some(factor) => overrun.zip(priority).map(|(overrun, priority)| {
+                    Some(Pacing {
+                        factor,
+                        overrun,
+                        priority,
                     })
-                }
-                Some(f) => {
-                    self.error(
-                        e.item.origin,
-                        "run.realtime_factor",
-                        format!(
-                            "must be between {MIN_REALTIME_FACTOR:e} and {MAX_REALTIME_FACTOR:e} (simulated seconds per wall-clock second), got {}",
-                            exact(f)
-                        ),
-                    );
-                    None
-                }
+                }),
                 None => None,
             },
         };
@@ -843,13 +808,102 @@ impl<'a> Context<'a> {
         let Some(e) = table.get(name) else {
             return Some(None);
         };
-        let text = self.string(&e.item, key)?;
+        self.choice(&e.item, key, choices).map(Some)
+    }
+
+    /// A word among `choices`.
+    fn choice<'t>(&mut self, item: &'t Item, key: &str, choices: &[&str]) -> Option<&'t str> {
+        let text = self.string(item, key)?;
         if choices.contains(&text) {
-            Some(Some(text))
+            Some(text)
         } else {
             let message = format!("'{text}' is not one of: {}", choices.join(", "));
-            self.error(e.item.origin, key, message);
+            self.error(item.origin, key, message);
             None
+        }
+    }
+
+    /// `run.hosting`.
+    fn hosting(&mut self, item: &Item) -> Option<Hosting> {
+        match self.string(item, "run.hosting")? {
+            "processes" => Some(Hosting::Processes),
+            "in-process" => Some(Hosting::InProcess),
+            other => {
+                let message =
+                    format!("unknown hosting '{other}'; expected 'processes' or 'in-process'");
+                self.error(item.origin, "run.hosting", message);
+                None
+            }
+        }
+    }
+
+    /// `run.wait`.
+    fn wait_strategy(&mut self, item: &Item) -> Option<WaitStrategy> {
+        let text = self.string(item, "run.wait")?;
+        WaitStrategy::parse(text).or_else(|| {
+            let message =
+                format!("unknown wait strategy '{text}'; expected 'blocking', 'yield' or 'spin'");
+            self.error(item.origin, "run.wait", message);
+            None
+        })
+    }
+
+    /// `run.realtime_factor`.
+    fn realtime_factor(&mut self, item: &Item) -> Option<f64> {
+        let f = self.number(item, "run.realtime_factor")?;
+        if (MIN_REALTIME_FACTOR..=MAX_REALTIME_FACTOR).contains(&f) {
+            return Some(f);
+        }
+        self.error(
+            item.origin,
+            "run.realtime_factor",
+            format!(
+                "must be between {MIN_REALTIME_FACTOR:e} and {MAX_REALTIME_FACTOR:e} (simulated seconds per wall-clock second), got {}",
+                exact(f)
+            ),
+        );
+        None
+    }
+
+    /// The config's values a command line replaced are checked as if they stood, by the
+    /// same code: a config whose `hosting` is wrong is wrong whatever flag runs it, so
+    /// that `check` and a run with `--in-process` agree. Only values valid or not by
+    /// themselves are: `cpus` is left out (a placement valid on one machine may not be
+    /// on another, and `--cpus` is how a run moves it), as is `realtime_priority` (which
+    /// depends on `wait`).
+    fn check_replaced(&mut self, replaced: &[Replaced]) {
+        for r in replaced {
+            let before = self.errors.len();
+            match r.key.as_str() {
+                "run.hosting" => {
+                    self.hosting(&r.item);
+                }
+                "run.wait" => {
+                    self.wait_strategy(&r.item);
+                }
+                "run.events" => {
+                    self.choice(&r.item, "run.events", EVENTS);
+                }
+                "run.on_non_finite" => {
+                    self.choice(&r.item, "run.on_non_finite", ON_NON_FINITE);
+                }
+                "run.overrun" => {
+                    self.choice(&r.item, "run.overrun", OVERRUNS);
+                }
+                "run.realtime_factor" => {
+                    self.realtime_factor(&r.item);
+                }
+                "log.format" => {
+                    wiring::format_list(self, &r.item);
+                }
+                _ => {}
+            }
+            for e in &mut self.errors[before..] {
+                e.message.push_str(&format!(
+                    " (the config's own value, which {} replaces)",
+                    r.by
+                ));
+            }
         }
     }
 
@@ -913,6 +967,10 @@ pub fn usable_cpus() -> Vec<usize> {
         Err(_) => (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect(),
     }
 }
+
+const EVENTS: &[&str] = &["semaphore", "datagram"];
+const ON_NON_FINITE: &[&str] = &["stop", "continue"];
+const OVERRUNS: &[&str] = &["warn", "abort", "skip"];
 
 /// The most steps a run may have: at a microsecond each, eleven days.
 const MAX_STEPS: f64 = 1e12;

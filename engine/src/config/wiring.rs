@@ -173,16 +173,21 @@ pub(crate) fn log_formats(cx: &mut Context, entry: Option<&Entry>) -> bool {
     let Some(Node::Table(table)) = entry.map(|e| &e.item.node) else {
         return false;
     };
-    let Some(format) = table.get("format") else {
-        return false;
-    };
-    let Node::Array(items) = &format.item.node else {
+    match table.get("format") {
+        Some(format) => format_list(cx, &format.item),
+        None => false,
+    }
+}
+
+/// The value of `[log] format`: whether it asks for MDF 4.
+pub(crate) fn format_list(cx: &mut Context, item: &Item) -> bool {
+    let Node::Array(items) = &item.node else {
         let message = format!(
             "must be an array of formats ({}), not {}",
             LOG_FORMATS.join(", "),
-            format.item.node.kind()
+            item.node.kind()
         );
-        cx.error(format.item.origin, "log.format", message);
+        cx.error(item.origin, "log.format", message);
         return false;
     };
     let mut mf4 = false;
