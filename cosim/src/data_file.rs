@@ -5,7 +5,7 @@
 //! it.
 
 use std::fmt;
-use std::fs::{self, OpenOptions};
+use std::fs::{self, File, OpenOptions};
 use std::io::{self, Read};
 use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
@@ -163,32 +163,44 @@ pub fn check(path: &Path) -> Result<u64, DataFileError> {
     }
 }
 
-/// Reads the regular file `path` as UTF-8 text of at most `limit` bytes. The file is
-/// opened non-blocking and checked again once open, so that a FIFO put in its place
-/// after [`check`] cannot block; at most `limit + 1` bytes are read, whatever the OS
-/// said its length was.
-pub fn read_text(path: &Path, limit: u64) -> Result<String, DataFileError> {
+/// Opens the regular file `path` for reading, with its length as the OS reports it. The
+/// file is opened non-blocking and checked again once open, so that a FIFO put in its
+/// place after [`check`] cannot block.
+pub fn open(path: &Path) -> Result<(File, u64), DataFileError> {
     let owned = || path.to_path_buf();
     let unreadable = |source| DataFileError::Unreadable {
         path: owned(),
         source,
     };
-    if check(path)? > limit {
-        return Err(DataFileError::TooLarge {
-            path: owned(),
-            limit,
-        });
-    }
+    check(path)?;
     let file = OpenOptions::new()
         .read(true)
         .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
         .open(path)
         .map_err(unreadable)?;
     let opened = file.metadata().map_err(unreadable)?;
-    if let Some(file_type) = FileType::of(opened.file_type()) {
-        return Err(DataFileError::NotRegular {
+    match FileType::of(opened.file_type()) {
+        None => Ok((file, opened.len())),
+        Some(file_type) => Err(DataFileError::NotRegular {
             path: owned(),
             file_type,
+        }),
+    }
+}
+
+/// Reads the regular file `path` (see [`open`]) as UTF-8 text of at most `limit` bytes:
+/// at most `limit + 1` bytes are read, whatever the OS said its length was.
+pub fn read_text(path: &Path, limit: u64) -> Result<String, DataFileError> {
+    let owned = || path.to_path_buf();
+    let unreadable = |source| DataFileError::Unreadable {
+        path: owned(),
+        source,
+    };
+    let (file, length) = open(path)?;
+    if length > limit {
+        return Err(DataFileError::TooLarge {
+            path: owned(),
+            limit,
         });
     }
     let mut bytes = Vec::new();

@@ -89,10 +89,9 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Reads a record written by [`write_all`].
-pub fn read(path: &Path) -> Result<Vec<(String, InputRecord)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| e.to_string())?;
+/// The records of a file written by [`write_all`], parsed as TOML (the reader bounds the
+/// file and words its errors: `orchestrator replay` reads it from any folder).
+pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, String> {
     let number = |v: Option<&toml::Value>, what: &str, name: &str| -> Result<f64, String> {
         match v {
             Some(toml::Value::Float(x)) => Ok(*x),
@@ -141,7 +140,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("c.inputs.toml");
         std::fs::write(&path, &text).unwrap();
-        let back = read(&path).unwrap();
+        let table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let back = from_table(&table).unwrap();
         assert_eq!(back.len(), 3);
         assert_eq!(back[0], records[0]);
         assert!(matches!(back[1].1, InputRecord::Fixed(x) if x.is_nan()));

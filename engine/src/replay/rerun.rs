@@ -12,10 +12,11 @@
 //! reads back to the same `f64`, so equal text is equal bits — the same build gives
 //! byte-identical columns, anything else the first step and signal that differ.
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use cosim::data_file;
 use cosim::Causality;
 use transport::{EventFlavor, WaitStrategy};
 
@@ -68,20 +69,52 @@ impl std::fmt::Display for Difference {
     }
 }
 
+/// The largest summary or TOML record of a run folder read [bytes]. The folder is the
+/// user's to name: each file is checked for what it is (never a FIFO or a device), read
+/// bounded, and none of it is quoted in an error.
+const MAX_RUN_FILE_BYTES: u64 = 16 << 20;
+/// The longest header line of a log read [bytes].
+const MAX_HEADER_BYTES: u64 = 1 << 20;
+
 fn read_json(path: &Path) -> Result<serde_json::Value, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+    // serde_json's messages say where, never what the text holds.
     serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", path.display()))
+}
+
+/// A TOML record of a run folder; an error gives the line and what is expected, not the
+/// line's text (which the parser's own message would quote).
+fn read_toml(path: &Path) -> Result<toml::Table, String> {
+    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+    toml::from_str(&text).map_err(|e| {
+        let start = e.span().map_or(0, |s| s.start.min(text.len()));
+        let line = text.as_bytes()[..start]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        format!(
+            "{}:{line}: not a record of the bench's (invalid TOML: {})",
+            path.display(),
+            e.message().lines().next().unwrap_or_default()
+        )
+    })
 }
 
 /// The column names of a log's header (without units).
 fn header(path: &Path) -> Result<Vec<String>, String> {
-    let file =
-        std::fs::File::open(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let (file, _) = data_file::open(path).map_err(|e| e.to_string())?;
     let mut line = String::new();
     BufReader::new(file)
+        .take(MAX_HEADER_BYTES)
         .read_line(&mut line)
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    if !data_file::is_header_of_names(line.trim_end_matches('\n')) {
+        return Err(format!(
+            "{}:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)",
+            path.display()
+        ));
+    }
     Ok(line
         .trim_end()
         .split(',')
@@ -116,17 +149,20 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
     let description = kind.describe();
     let dir = run_dir.join("components");
     let params_path = dir.join(format!("{component}.params.toml"));
-    let parameters = crate::params_file::read(&params_path)
+    let parameters = crate::params_file::from_table(&read_toml(&params_path)?)
         .map_err(|e| format!("{}: {e}", params_path.display()))?;
     let inputs_path = dir.join(format!("{component}.inputs.toml"));
-    if !inputs_path.is_file() {
+    if matches!(
+        data_file::check(&inputs_path),
+        Err(data_file::DataFileError::Missing { .. })
+    ) {
         return Err(format!(
             "{} is missing: the run did not record what fed '{component}' (runs record it since verdicts came in)",
             inputs_path.display()
         ));
     }
-    let records =
-        inputs_file::read(&inputs_path).map_err(|e| format!("{}: {e}", inputs_path.display()))?;
+    let records = inputs_file::from_table(&read_toml(&inputs_path)?)
+        .map_err(|e| format!("{}: {e}", inputs_path.display()))?;
     let recorded_log = run_dir.join(LOG_FILE);
     let columns = header(&recorded_log)?;
     // Every connected input's source must be a column of the log.
@@ -296,9 +332,9 @@ pub fn compare(
     signals: &[String],
 ) -> Result<Option<Difference>, String> {
     let open = |p: &Path| {
-        std::fs::File::open(p)
-            .map(BufReader::new)
-            .map_err(|e| format!("{}: cannot read: {e}", p.display()))
+        data_file::open(p)
+            .map(|(file, _)| BufReader::new(file))
+            .map_err(|e| e.to_string())
     };
     let (mut a, mut b) = (open(recorded)?.lines(), open(replayed)?.lines());
     let read =
