@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{orchestrator, scratch, write};
+use common::{config, orchestrator, scratch, write};
 
 /// A valid scenario; each case below breaks one thing in it.
 const VALID: &str = r#"
@@ -649,4 +649,194 @@ fn a_data_file_is_bounded_in_size() {
     assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("at most 16777216 bytes"), "{stderr}");
     assert!(started.elapsed() < std::time::Duration::from_secs(2));
+}
+
+/// Values that make a model meaningless, and counts that would make a step or a run
+/// endless, are refused naming the bound, at the key's line.
+#[test]
+fn meaningless_values_and_endless_loops_are_refused() {
+    let cases = [
+        (
+            "v_x_kph = 50",
+            "v_x_kph = 50\nsubsteps = 9223372036854775807",
+            "components.plant.substeps",
+            "substeps = 9223372036854775807 is outside its plausible range 1 to 10000",
+        ),
+        (
+            "v_x_kph = 50",
+            "v_x_kph = 50\nsubsteps = 0",
+            "components.plant.substeps",
+            "substeps = 0 is outside its plausible range 1 to 10000",
+        ),
+        (
+            "l_f = 1.24",
+            "l_f = 1e-300",
+            "components.plant.l_f",
+            "l_f = 1e-300 m is outside its plausible range 0.01 to 30 m",
+        ),
+        (
+            "C_f = 67248",
+            "C_f = 1e-300",
+            "components.plant.C_f",
+            "outside its plausible range 100 to 10000000 N/rad",
+        ),
+        (
+            "stop_time = 1.0",
+            "stop_time = 1e300",
+            "run.stop_time",
+            "has 1e303 steps of 0.001 s; at most 1e12",
+        ),
+        (
+            "stop_time = 1.0",
+            "stop_time = 1.0\nstep_size = 1e-300",
+            "run.stop_time",
+            "e299 steps of 1e-300 s; at most 1e12",
+        ),
+    ];
+    for (i, (from, to, key, message)) in cases.into_iter().enumerate() {
+        let needle = match key {
+            "run.stop_time" => "stop_time",
+            _ => to.lines().last().unwrap_or(to),
+        };
+        assert_refused(
+            &format!("meaningless-{i}"),
+            &broken(from, to),
+            needle,
+            key,
+            message,
+        );
+    }
+    // A CoG a hair from the rear axle passes its range but not the wheelbase.
+    assert_refused(
+        "cog-at-the-axle",
+        &broken("l_f = 1.24", "l_f = 2.695"),
+        "[components.plant]",
+        "components.plant",
+        "must lie inside the wheelbase (0, 2.7 m), at least 0.01 m from either axle",
+    );
+    // The largest substeps passes.
+    let c = check(
+        "substeps-max",
+        &broken("v_x_kph = 50", "v_x_kph = 50\nsubsteps = 10000"),
+    );
+    assert_eq!(c.code, Some(0), "{}", c.stderr);
+    // A phase plane whose horizon never ends.
+    let text = format!("{VALID}\n[phase_plane]\nhorizon = 1e300\n");
+    assert_refused(
+        "phase-plane-horizon",
+        &text,
+        "[phase_plane]",
+        "phase_plane.horizon",
+        "steps; at most 1e10",
+    );
+}
+
+/// HW2's lane keeping: a gain of zero (or one that steers away) and no preview are no
+/// controller; the shipped values pass.
+#[test]
+fn lane_keeping_gains_that_control_nothing_are_refused() {
+    let base = format!("extends = {:?}\n", config("hw2_lp10").display().to_string());
+    let cases = [
+        (
+            "controller",
+            "K_LK = 0",
+            "K_LK = 0 rad/m is outside its plausible range 0.001 to 10 rad/m",
+        ),
+        (
+            "controller",
+            "K_LK = -0.04",
+            "K_LK = -0.04 rad/m is outside",
+        ),
+        (
+            "controller",
+            "delta_max = 1e-300",
+            "delta_max = 1e-300 rad is outside",
+        ),
+        (
+            "tracking",
+            "L_p = 0",
+            "L_p = 0 m is outside its plausible range 0.1 to 1000 m",
+        ),
+    ];
+    for (i, (component, setting, message)) in cases.into_iter().enumerate() {
+        let text = format!("{base}\n[components.{component}]\n{setting}\n");
+        let name = setting.split(' ').next().unwrap_or(setting);
+        let key = format!("components.{component}.{name}");
+        assert_refused(&format!("lane-keeping-{i}"), &text, setting, &key, message);
+    }
+    let c = check("lane-keeping-ok", &base);
+    assert_eq!(c.code, Some(0), "{}", c.stderr);
+}
+
+#[test]
+fn a_scenario_without_components_is_refused() {
+    let text = "components = {}\n\n[run]\nstop_time = 1.0\n";
+    assert_refused(
+        "no-components",
+        text,
+        "components = {}",
+        "components",
+        "has no component: a scenario needs at least one [components.<name>] table",
+    );
+}
+
+/// A command line that replaces a wrong value does not make the config valid: `check
+/// --set` refuses what `check` refuses, at the config's line.
+#[test]
+fn a_value_the_command_line_replaces_is_still_checked() {
+    let text = broken(
+        "stop_time = 1.0",
+        "stop_time = 1.0\nhosting = \"in-proces\"",
+    );
+    let dir = scratch("replaced-hosting");
+    let path = write(&dir, "scenario.toml", &text);
+    let output = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .args(["--set", "run.hosting=\"processes\""])
+        .output()
+        .expect("orchestrator runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    let at = format!("{}:{}:", path.display(), line_of(&text, "in-proces"));
+    assert!(
+        stderr.contains(&at)
+            && stderr.contains("key 'run.hosting': unknown hosting 'in-proces'")
+            && stderr.contains("(the config's own value, which --set #1 replaces)"),
+        "{stderr}"
+    );
+}
+
+/// A data file that is not a file (a directory, a missing one, a broken link) is named as
+/// what it is, at the key's line.
+#[test]
+fn a_data_file_is_named_as_what_it_is() {
+    let dir = scratch("data-file-kinds");
+    std::fs::create_dir_all(dir.join("folder.csv")).unwrap();
+    std::os::unix::fs::symlink(dir.join("gone.csv"), dir.join("link.csv")).unwrap();
+    let cases = [
+        ("folder.csv", "is a directory, not a regular file"),
+        ("missing.csv", "does not exist"),
+        (
+            "link.csv",
+            "is a symbolic link to something that does not exist",
+        ),
+    ];
+    for (file, message) in cases {
+        let text = VALID.replace(
+            "[components.plant]\nkind = \"linear_bicycle\"",
+            &format!("[components.plant]\nkind = \"nonlinear_bicycle\"\nsat_table = \"{file}\""),
+        );
+        let path = write(&dir, "scenario.toml", &text);
+        let output = orchestrator().arg("check").arg(&path).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{file}: {stderr}");
+        let at = format!("{}:{}:", path.display(), line_of(&text, "sat_table"));
+        assert!(
+            stderr.lines().any(|l| l.contains(&at)
+                && l.contains("key 'components.plant.sat_table'")
+                && l.contains(message)),
+            "{file}: expected '{message}' at {at} in:\n{stderr}"
+        );
+    }
 }

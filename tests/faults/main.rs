@@ -12,6 +12,7 @@ mod common;
 
 mod support;
 
+mod bad_input;
 mod hangs;
 mod integrity;
 mod kills;

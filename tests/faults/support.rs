@@ -206,3 +206,40 @@ pub fn in_private_mounts(script: &str) -> Option<Command> {
         .current_dir(repo());
     Some(command)
 }
+
+/// How a command the test waited for ended.
+pub struct Finished {
+    pub code: Option<i32>,
+    pub stderr: String,
+    pub took: Duration,
+}
+
+/// Runs `command` (its stdin closed, its stderr captured through a file) and waits at
+/// most `bound` for it to end; past it, kills it and fails naming `what` was waited for.
+pub fn finish_within(mut command: Command, bound: Duration, what: &str) -> Finished {
+    let dir = scratch("finish-within");
+    let stderr_path = dir.join("stderr");
+    let started = Instant::now();
+    let mut child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&stderr_path).expect("stderr file"))
+        .spawn()
+        .expect("the command starts");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for the command") {
+            break status;
+        }
+        if started.elapsed() > bound {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not end within {bound:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    Finished {
+        code: status.code(),
+        stderr: std::fs::read_to_string(&stderr_path).unwrap_or_default(),
+        took: started.elapsed(),
+    }
+}
