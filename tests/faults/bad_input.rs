@@ -181,7 +181,8 @@ fn a_secret_named_as_a_data_file_is_never_echoed() {
 
 /// Validation is linear: 100 000 duplicate connections, and as many log patterns that
 /// match nothing, are refused in well under a second (they took 112 s and 94 s), with
-/// the first errors shown and the rest counted.
+/// the first errors shown and the rest counted; a base and a file of 60 000 keys each
+/// merge as fast.
 #[test]
 fn a_hundred_thousand_mistakes_are_refused_fast() {
     let _machine = crate::support::timed();
@@ -226,6 +227,32 @@ fn a_hundred_thousand_mistakes_are_refused_fast() {
             finished.took
         );
     }
+    // A base and a file extending it, 60 000 keys of one table each: merged linearly
+    // (it took 35 s), then refused for the keys it does not know.
+    let keys =
+        |prefix: &str| -> String { (0..60_000).map(|i| format!("{prefix}{i} = 1\n")).collect() };
+    write(
+        &dir,
+        "base.toml",
+        &format!("{base}\n[extra]\n{}", keys("a")),
+    );
+    let top = write(
+        &dir,
+        "top.toml",
+        &format!("extends = \"base.toml\"\n\n[extra]\n{}", keys("b")),
+    );
+    let finished = check(&top, "a merge of 60 000 keys");
+    assert_eq!(finished.code, Some(2), "{}", finished.stderr);
+    assert!(
+        finished.stderr.contains("key 'extra': unknown key"),
+        "{}",
+        finished.stderr
+    );
+    assert!(
+        finished.took < Duration::from_secs(5),
+        "the merge took {:?}",
+        finished.took
+    );
 }
 
 /// `components = {}` runs nothing: refused like a missing table, by `check` and a run.

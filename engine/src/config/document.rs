@@ -1,6 +1,7 @@
 //! A config document: TOML files merged along their `extends` chain into one tree whose
 //! every value remembers the file and place it came from.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use toml::de::{DeTable, DeValue};
@@ -199,9 +200,17 @@ impl Table {
     }
 
     fn merge_with(&mut self, overlay: Table, appended: &[&str]) {
+        // The keys' places, found once: a merge is linear in both tables (a scan per key
+        // made a base and a file of 60 000 keys each take half a minute).
+        let mut places: HashMap<String, usize> = self
+            .entries
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (e.key.clone(), i))
+            .collect();
         for entry in overlay.entries {
             let append = appended.contains(&entry.key.as_str());
-            match self.entries.iter_mut().find(|e| e.key == entry.key) {
+            match places.get(&entry.key).map(|&i| &mut self.entries[i]) {
                 Some(existing) => match (&mut existing.item.node, entry.item.node) {
                     (Node::Table(base), Node::Table(top)) => base.merge_with(top, &[]),
                     (Node::Array(base), Node::Array(top)) if append => base.extend(top),
@@ -213,7 +222,10 @@ impl Table {
                         existing.key_origin = entry.key_origin;
                     }
                 },
-                None => self.entries.push(entry),
+                None => {
+                    places.insert(entry.key.clone(), self.entries.len());
+                    self.entries.push(entry);
+                }
             }
         }
     }
