@@ -13,6 +13,7 @@ mod common;
 
 mod support;
 
+mod bad_input;
 mod clean;
 mod hangs;
 mod integrity;

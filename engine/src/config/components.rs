@@ -62,42 +62,65 @@ pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(table) = cx.table(entry, "components") else {
         return Vec::new();
     };
+    // `components = {}` runs nothing, as a missing table would.
+    if table.entries.is_empty() {
+        cx.error(
+            entry.key_origin,
+            "components",
+            "has no component: a scenario needs at least one [components.<name>] table",
+        );
+        return Vec::new();
+    }
     let mut components: Vec<Resolved> = table
         .entries
         .iter()
         .filter_map(|e| read_component(cx, e))
         .collect();
+    cx.index_components(components.iter().map(|c| c.spec.name.as_str()));
     share_parameters(cx, &mut components);
-    // A component is set up after the components whose parameters it takes.
-    let mut done = vec![false; components.len()];
-    loop {
-        let ready: Vec<usize> = (0..components.len())
-            .filter(|&i| !done[i])
-            .filter(|&i| {
-                components[i].references.iter().all(|r| {
-                    components
-                        .iter()
-                        .position(|c| c.spec.name == r.component)
-                        .is_none_or(|j| j == i || done[j])
-                })
-            })
+    // A component is set up after the components whose parameters it takes: level by
+    // level, each in the order written (Kahn's algorithm, linear in the references).
+    let n = components.len();
+    let mut waiting_on = vec![0usize; n];
+    let mut waited_by: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, c) in components.iter().enumerate() {
+        let mut sources: Vec<usize> = c
+            .references
+            .iter()
+            .filter_map(|r| cx.component(&r.component))
+            .filter(|&j| j != i)
             .collect();
-        if ready.is_empty() {
-            break;
+        sources.sort_unstable();
+        sources.dedup();
+        waiting_on[i] = sources.len();
+        for j in sources {
+            waited_by[j].push(i);
         }
-        for i in ready {
+    }
+    let mut done = vec![false; n];
+    let mut ready: Vec<usize> = (0..n).filter(|&i| waiting_on[i] == 0).collect();
+    while !ready.is_empty() {
+        let mut next = Vec::new();
+        for &i in &ready {
             resolve_references(cx, &mut components, i);
             finish(cx, &mut components[i]);
             done[i] = true;
+            for &d in &waited_by[i] {
+                waiting_on[d] -= 1;
+                if waiting_on[d] == 0 {
+                    next.push(d);
+                }
+            }
         }
+        next.sort_unstable();
+        ready = next;
     }
-    let mut reported: Vec<Origin> = Vec::new();
+    let mut reported: std::collections::HashSet<Origin> = std::collections::HashSet::new();
     for (i, c) in components.iter().enumerate().filter(|(i, _)| !done[*i]) {
         for r in &c.references {
-            if reported.contains(&r.origin) {
+            if !reported.insert(r.origin) {
                 continue;
             }
-            reported.push(r.origin);
             let message = format!(
                 "'{}' cannot take {}.{}: '{}' waits for a parameter that depends on '{}' in turn (a cycle)",
                 components[i].spec.name, r.component, r.variable, r.component, components[i].spec.name
@@ -153,15 +176,14 @@ fn reference_value(
         .variable(&r.parameter)?
         .unit
         .clone();
-    let Some(j) = components.iter().position(|c| c.spec.name == r.component) else {
-        let names: Vec<&str> = components.iter().map(|c| c.spec.name.as_str()).collect();
+    let Some(j) = cx.component(&r.component) else {
+        let names = super::listed(components.iter().map(|c| c.spec.name.as_str()));
         cx.error(
             r.origin,
             &r.key,
             format!(
-                "no component '{}' (the components are: {})",
-                r.component,
-                names.join(", ")
+                "no component '{}' (the components are: {names})",
+                r.component
             ),
         );
         return None;
@@ -262,7 +284,7 @@ fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
             &join("components", &components[i].spec.name),
             PARAMETERS_FROM,
         );
-        let Some(j) = components.iter().position(|c| c.spec.name == source) else {
+        let Some(j) = cx.component(&source) else {
             cx.error(
                 origin,
                 &key,
@@ -572,10 +594,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     continue;
                 }
                 if let Some(value) = convert(cx, var, &e.item, &key, unit, factor) {
-                    if let (Value::Real(x), Some(why)) =
-                        (&value, var.out_of_range(value_of(&value)))
-                    {
-                        let _ = x;
+                    if let Some(why) = var.out_of_range_value(&value) {
                         cx.error(e.item.origin, &key, why);
                         continue;
                     }
@@ -606,14 +625,6 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         faulty: cx.errors.len() != errors_before,
         references,
     })
-}
-
-/// The number a real value holds (NaN for the others, which have no range).
-fn value_of(value: &Value) -> f64 {
-    match value {
-        Value::Real(x) => *x,
-        _ => f64::NAN,
-    }
 }
 
 fn is_startable(v: &Variable) -> bool {
@@ -748,16 +759,16 @@ fn convert(
                     .and_then(|p| p.parent())
                     .unwrap_or(std::path::Path::new("."));
                 let path = dir.join(s);
-                if path.is_file() {
-                    let path = path.canonicalize().unwrap_or(path);
-                    Some(Value::Text(path.to_string_lossy().into_owned()))
-                } else {
-                    cx.error(
-                        item.origin,
-                        key,
-                        format!("file '{}' does not exist", path.display()),
-                    );
-                    None
+                // What it is, told without opening it (a FIFO would block).
+                match cosim::data_file::check(&path) {
+                    Ok(_) => {
+                        let path = path.canonicalize().unwrap_or(path);
+                        Some(Value::Text(path.to_string_lossy().into_owned()))
+                    }
+                    Err(e) => {
+                        cx.error(item.origin, key, e.to_string());
+                        None
+                    }
                 }
             }
             _ => wrong(cx, "a file name"),

@@ -1,6 +1,7 @@
 //! A config document: TOML files merged along their `extends` chain into one tree whose
 //! every value remembers the file and place it came from.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use toml::de::{DeTable, DeValue};
@@ -19,6 +20,67 @@ pub struct Sources {
     laid: Vec<usize>,
     /// Bytes read over every file, bounded by [`MAX_TOTAL_BYTES`].
     total_bytes: u64,
+    /// Per file, where its lines start: an error's line and column are found in
+    /// logarithmic time, not by rescanning the file (100 000 errors in a 4 MB file took a
+    /// minute that way).
+    lines: Vec<LineIndex>,
+}
+
+/// The byte offsets of a text's lines, and how many characters precede every
+/// [`CHECKPOINT_BYTES`]-th byte (columns count characters, and a line may be megabytes).
+#[derive(Debug, Default, Clone)]
+struct LineIndex {
+    starts: Vec<usize>,
+    checkpoints: Vec<usize>,
+}
+
+const CHECKPOINT_BYTES: usize = 256;
+
+/// Whether a byte starts a character (is not a UTF-8 continuation byte).
+fn starts_char(b: &u8) -> bool {
+    b & 0xC0 != 0x80
+}
+
+impl LineIndex {
+    fn new(text: &str) -> Self {
+        let bytes = text.as_bytes();
+        let newlines = bytes.iter().enumerate().filter(|(_, b)| **b == b'\n');
+        let starts = std::iter::once(0)
+            .chain(newlines.map(|(i, _)| i + 1))
+            .collect();
+        let mut checkpoints = Vec::with_capacity(bytes.len() / CHECKPOINT_BYTES + 1);
+        let mut chars = 0;
+        for chunk in bytes.chunks(CHECKPOINT_BYTES) {
+            checkpoints.push(chars);
+            chars += chunk.iter().filter(|b| starts_char(b)).count();
+        }
+        // The end of the text, for an offset there.
+        checkpoints.push(chars);
+        LineIndex {
+            starts,
+            checkpoints,
+        }
+    }
+
+    /// Characters before byte `offset`.
+    fn chars_before(&self, bytes: &[u8], offset: usize) -> usize {
+        let checkpoint = offset / CHECKPOINT_BYTES;
+        let from = checkpoint * CHECKPOINT_BYTES;
+        self.checkpoints[checkpoint]
+            + bytes[from..offset]
+                .iter()
+                .filter(|b| starts_char(b))
+                .count()
+    }
+
+    /// 1-based line and column (in characters) of byte `offset`.
+    fn locate(&self, text: &str, offset: usize) -> (usize, usize) {
+        let line = self.starts.partition_point(|&s| s <= offset).max(1);
+        let start = self.starts[line - 1];
+        let bytes = text.as_bytes();
+        let column = self.chars_before(bytes, offset) - self.chars_before(bytes, start) + 1;
+        (line, column)
+    }
 }
 
 impl Sources {
@@ -34,9 +96,7 @@ impl Sources {
     pub fn location(&self, origin: Origin) -> Option<Location> {
         let (path, text) = self.files.get(origin.file)?;
         let offset = origin.offset.min(text.len());
-        let before = &text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let (line, column) = self.lines.get(origin.file)?.locate(text, offset);
         Some(Location {
             file: path.clone(),
             line,
@@ -59,7 +119,7 @@ impl Sources {
 }
 
 /// Where a value was written: file index and byte offset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Origin {
     pub file: usize,
     pub offset: usize,
@@ -114,6 +174,20 @@ impl Table {
         self.entries.iter().find(|e| e.key == key)
     }
 
+    /// The value at a dotted key (`run.hosting`), through nested tables.
+    pub fn lookup(&self, dotted: &str) -> Option<&Item> {
+        let (first, rest) = match dotted.split_once('.') {
+            Some((first, rest)) => (first, Some(rest)),
+            None => (dotted, None),
+        };
+        let item = &self.get(first)?.item;
+        match (rest, &item.node) {
+            (None, _) => Some(item),
+            (Some(rest), Node::Table(t)) => t.lookup(rest),
+            (Some(_), _) => None,
+        }
+    }
+
     fn remove(&mut self, key: &str) -> Option<Entry> {
         let i = self.entries.iter().position(|e| e.key == key)?;
         Some(self.entries.remove(i))
@@ -126,9 +200,17 @@ impl Table {
     }
 
     fn merge_with(&mut self, overlay: Table, appended: &[&str]) {
+        // The keys' places, found once: a merge is linear in both tables (a scan per key
+        // made a base and a file of 60 000 keys each take half a minute).
+        let mut places: HashMap<String, usize> = self
+            .entries
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (e.key.clone(), i))
+            .collect();
         for entry in overlay.entries {
             let append = appended.contains(&entry.key.as_str());
-            match self.entries.iter_mut().find(|e| e.key == entry.key) {
+            match places.get(&entry.key).map(|&i| &mut self.entries[i]) {
                 Some(existing) => match (&mut existing.item.node, entry.item.node) {
                     (Node::Table(base), Node::Table(top)) => base.merge_with(top, &[]),
                     (Node::Array(base), Node::Array(top)) if append => base.extend(top),
@@ -140,7 +222,10 @@ impl Table {
                         existing.key_origin = entry.key_origin;
                     }
                 },
-                None => self.entries.push(entry),
+                None => {
+                    places.insert(entry.key.clone(), self.entries.len());
+                    self.entries.push(entry);
+                }
             }
         }
     }
@@ -157,6 +242,20 @@ pub struct Document {
     pub sources: Sources,
     /// The file the user named.
     pub path: PathBuf,
+    /// The config's values that the command line replaced, in order: validation checks
+    /// them too (a config is not valid because a flag hides its mistake).
+    pub replaced: Vec<Replaced>,
+}
+
+/// A value of the config laid over by the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replaced {
+    /// The dotted key (`run.hosting`).
+    pub key: String,
+    /// The config's value, where it was written.
+    pub item: Item,
+    /// What replaced it (`--in-process`, `--set #1`).
+    pub by: String,
 }
 
 const EXTENDS: &str = "extends";
@@ -175,6 +274,7 @@ impl Document {
             root,
             sources,
             path: path.to_path_buf(),
+            replaced: Vec::new(),
         })
     }
 
@@ -186,6 +286,7 @@ impl Document {
             root,
             sources,
             path: name.to_path_buf(),
+            replaced: Vec::new(),
         })
     }
 }
@@ -203,8 +304,21 @@ impl Document {
     ) -> Result<(), ConfigError> {
         let toml = format!("{key} = {value}\n");
         let overlay = parse_file(Path::new(origin), toml, &mut self.sources, &mut Vec::new())?;
-        self.root.merge(overlay);
+        self.lay_over(key, overlay, origin);
         Ok(())
+    }
+
+    /// Merges a command line's `overlay` (which sets `key`), remembering the value it
+    /// replaces.
+    fn lay_over(&mut self, key: &str, overlay: Table, by: &str) {
+        if let Some(item) = self.root.lookup(key) {
+            self.replaced.push(Replaced {
+                key: key.to_string(),
+                item: item.clone(),
+                by: by.to_string(),
+            });
+        }
+        self.root.merge(overlay);
     }
 
     pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<(), ConfigError> {
@@ -234,7 +348,7 @@ impl Document {
             }
             let toml = format!("{key} = {}\n", value.trim());
             let overlay = parse_file(&name, toml, &mut self.sources, &mut Vec::new())?;
-            self.root.merge(overlay);
+            self.lay_over(key, overlay, &name.to_string_lossy());
         }
         Ok(())
     }
@@ -252,21 +366,23 @@ fn load_file(
             format!("cannot read config file '{}': {why}", path.display()),
         )
     };
-    // A config is a small regular file: not a device, a FIFO or a folder that would block
-    // or never end.
-    let metadata = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
-    if !metadata.is_file() || metadata.len() > MAX_CONFIG_BYTES {
-        return Err(cannot(format!(
-            "not a regular file of at most {MAX_CONFIG_BYTES} bytes"
-        )));
-    }
-    if sources.total_bytes + metadata.len() > MAX_TOTAL_BYTES || sources.files.len() >= MAX_FILES {
-        return Err(cannot(format!(
+    // A config is a small regular text file: not a device, a FIFO or a folder that would
+    // block or never end (told without opening it), and read bounded.
+    let too_many = || {
+        cannot(format!(
             "a config and its bases may hold at most {MAX_FILES} files and {MAX_TOTAL_BYTES} bytes in all"
-        )));
+        ))
+    };
+    let length = cosim::data_file::check(path).map_err(|e| cannot(e.reason()))?;
+    if sources.total_bytes + length > MAX_TOTAL_BYTES || sources.files.len() >= MAX_FILES {
+        return Err(too_many());
     }
-    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
+    let text =
+        cosim::data_file::read_text(path, MAX_CONFIG_BYTES).map_err(|e| cannot(e.reason()))?;
     sources.total_bytes += text.len() as u64;
+    if sources.total_bytes > MAX_TOTAL_BYTES {
+        return Err(too_many());
+    }
     parse_file(path, text, sources, chain)
 }
 
@@ -289,6 +405,7 @@ fn parse_file(
         ));
     }
     let file = sources.files.len();
+    sources.lines.push(LineIndex::new(&text));
     sources.files.push((path.to_path_buf(), text));
     let text = &sources.files[file].1;
     let parsed = DeTable::parse(text).map_err(|e| {
@@ -305,11 +422,11 @@ fn parse_file(
         let dir = path.parent().unwrap_or(Path::new("."));
         for (base, origin) in extends_list(&extends, sources)? {
             let base_path = dir.join(&base);
-            if !base_path.is_file() {
+            if let Err(e) = cosim::data_file::check(&base_path) {
                 return Err(sources.error(
                     origin,
                     EXTENDS,
-                    format!("base config '{}' does not exist", base_path.display()),
+                    format!("base config '{}' {}", base_path.display(), e.reason()),
                 ));
             }
             // A base reached twice (two bases extending a common one) is merged once:
@@ -435,6 +552,27 @@ mod tests {
         let b = t.get("b").unwrap();
         let at = doc.sources.location(b.key_origin).unwrap();
         assert_eq!((at.line, at.column), (3, 1));
+    }
+
+    #[test]
+    fn locations_are_those_of_a_count_from_the_start() {
+        let text = "a = 1\n\nb = \"é€😀\" # x\n".repeat(40) + &"x".repeat(700) + "é\nz\n";
+        let index = LineIndex::new(&text);
+        for offset in (0..=text.len()).filter(|&o| text.is_char_boundary(o)) {
+            let before = &text[..offset];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            assert_eq!(
+                index.locate(&text, offset),
+                (line, column),
+                "offset {offset}"
+            );
+        }
+        let exact = "y".repeat(2 * CHECKPOINT_BYTES);
+        assert_eq!(
+            LineIndex::new(&exact).locate(&exact, exact.len()),
+            (1, exact.len() + 1)
+        );
     }
 
     #[test]
