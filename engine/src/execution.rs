@@ -317,11 +317,11 @@ fn host_and_run<B: Backend>(
     let mut backend = match backend {
         Ok(b) => b,
         Err(faults) => {
-            let outcome = Outcome::new(Some(Stop::Failed {
-                step: None,
-                time: scenario.run.start_time,
+            let outcome = Outcome::new(Some(Stop::from_start_up(
+                scenario.run.start_time,
                 faults,
-            }));
+                signals::interrupted(),
+            )));
             let hosted = Hosted {
                 pids: Vec::new(),
                 compute: Vec::new(),

@@ -33,6 +33,10 @@ pub struct UnpackOptions {
     /// Where the temporary folder is made; the system's temporary folder if `None`. Its
     /// file system must allow executing (`dlopen` fails on a `noexec` mount).
     pub parent_directory: Option<PathBuf>,
+    /// Asked between entries and every megabyte: when it says so, unpacking stops with
+    /// [`FmuError::Interrupted`] (a large FMU takes seconds, and a user's Ctrl-C must not
+    /// wait for it).
+    pub interrupted: Option<fn() -> bool>,
 }
 
 impl Default for UnpackOptions {
@@ -42,6 +46,7 @@ impl Default for UnpackOptions {
             max_total_size: 2 << 30,
             max_entries: 10_000,
             parent_directory: None,
+            interrupted: None,
         }
     }
 }
@@ -131,7 +136,13 @@ impl Fmu {
 
         let directory = make_private_directory(options)?;
         let mut remaining = options.max_total_size;
+        let stop = || options.interrupted.is_some_and(|asked| asked());
         for entry in &entries {
+            if stop() {
+                return Err(FmuError::Interrupted {
+                    archive: archive_path.clone(),
+                });
+            }
             let target = directory.path().join(&entry.path);
             if entry.is_directory {
                 create_directories(&target)?;
@@ -150,7 +161,18 @@ impl Fmu {
                     action: "create a file of the unpacked FMU",
                     source,
                 })?;
-            let written = copy_entry(&mut zip, entry, &archive_path, &mut output, remaining)?;
+            let mut checked = Interruptible {
+                output: &mut output,
+                stop: &stop,
+                since_check: 0,
+            };
+            let written = copy_entry(&mut zip, entry, &archive_path, &mut checked, remaining)
+                .map_err(|e| match e {
+                    FmuError::Zip { .. } if stop() => FmuError::Interrupted {
+                        archive: archive_path.clone(),
+                    },
+                    e => e,
+                })?;
             remaining -= written;
         }
 
@@ -343,6 +365,30 @@ fn relative_path(name: &str) -> Result<PathBuf, &'static str> {
         }
     }
     Ok(path)
+}
+
+/// A writer that fails once `stop` says so, asked every megabyte written.
+struct Interruptible<'a, W: io::Write> {
+    output: &'a mut W,
+    stop: &'a dyn Fn() -> bool,
+    since_check: usize,
+}
+
+impl<W: io::Write> io::Write for Interruptible<'_, W> {
+    fn write(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        self.since_check += bytes.len();
+        if self.since_check >= 1 << 20 {
+            self.since_check = 0;
+            if (self.stop)() {
+                return Err(io::Error::new(io::ErrorKind::Interrupted, "asked to stop"));
+            }
+        }
+        self.output.write(bytes)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.output.flush()
+    }
 }
 
 /// Decompresses one entry into `output`, refusing more than `limit` bytes (the sizes an

@@ -100,6 +100,8 @@ pub enum FmuError {
     },
     /// The archive unpacks to more bytes than allowed.
     TooLarge { archive: PathBuf, limit: u64 },
+    /// Unpacking was asked to stop (a signal) before it was done.
+    Interrupted { archive: PathBuf },
     /// The archive has no `modelDescription.xml` at its root.
     MissingModelDescription { archive: PathBuf },
     /// `modelDescription.xml` is not well-formed XML (or not UTF-8).
@@ -231,6 +233,9 @@ impl fmt::Display for FmuError {
                 "{}: unpacks to more than the limit of {limit} bytes",
                 archive.display()
             ),
+            FmuError::Interrupted { archive } => {
+                write!(f, "{}: unpacking was interrupted", archive.display())
+            }
             FmuError::MissingModelDescription { archive } => write!(
                 f,
                 "{}: no modelDescription.xml at the root of the archive",

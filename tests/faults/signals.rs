@@ -76,3 +76,41 @@ fn ctrl_c_cuts_a_pacing_wait_short() {
     );
     assert_nothing_left(pid);
 }
+
+/// A signal at any moment of the start-up, 5 to 200 ms after the launch (reading the
+/// config, the sweep, the services, spawning, the handshake, the first steps): the run
+/// ends as interrupted with 128 + n, never as failed, its summary (once it has one) says
+/// so, and nothing is left behind.
+#[test]
+fn a_signal_during_start_up_is_an_interruption() {
+    let dir = scratch("sig-start-up");
+    let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
+    let mut rng = Rng::new(0x51_6e_a1);
+    let signals = [("INT", 2), ("TERM", 15), ("HUP", 1)];
+    for trial in 0..15 {
+        let (name, number) = signals[trial % signals.len()];
+        let run = start(&config, &dir.join(format!("trial-{trial}")), &[]);
+        let pid = run.pid();
+        let delay = Duration::from_millis(5 + rng.below(196));
+        // The moment of the fault, not a wait for an event.
+        std::thread::sleep(delay);
+        send_signal(pid, name);
+        let ended = run.wait(Instant::now());
+        let what = format!("trial {trial}: SIG{name} {delay:?} after the launch");
+        // Before its handler is installed, the signal's default ends the process: the
+        // same interruption, told by the kernel instead.
+        let interrupted = ended.code == Some(128 + number) || ended.signal == Some(number);
+        assert!(
+            interrupted,
+            "{what}: exit {:?}, signal {:?}: {}",
+            ended.code, ended.signal, ended.stderr
+        );
+        assert!(!ended.stderr.contains("failed"), "{what}: {}", ended.stderr);
+        if let Ok(text) = std::fs::read_to_string(ended.out.join("summary.json")) {
+            let summary: serde_json::Value =
+                serde_json::from_str(&text).unwrap_or_else(|e| panic!("{what}: {e}: {text}"));
+            assert_eq!(summary["status"], "interrupted", "{what}: {summary}");
+        }
+        assert_nothing_left(pid);
+    }
+}

@@ -58,6 +58,7 @@ impl FmuKind {
             unpack_parent().map_err(|e| format!("cannot make a folder to unpack into: {e}"))?;
         let options = fmi::UnpackOptions {
             parent_directory: Some(parent),
+            interrupted: Some(crate::signals::interrupted),
             ..Default::default()
         };
         let started = std::time::Instant::now();

@@ -23,8 +23,9 @@ pub enum Stop {
         time: f64,
         faults: Vec<Fault>,
     },
-    /// A signal asked the orchestrator to stop.
-    Interrupted { step: u64, time: f64 },
+    /// A signal asked the orchestrator to stop: at a step, or (no step) while the run
+    /// was starting.
+    Interrupted { step: Option<u64>, time: f64 },
     /// An observer (the log) could not take the step.
     Observer { step: u64, time: f64, error: String },
 }
@@ -40,11 +41,35 @@ impl std::fmt::Display for Stop {
                 let texts: Vec<String> = faults.iter().map(|x| x.to_string()).collect();
                 f.write_str(&texts.join("; "))
             }
-            Stop::Interrupted { step, time } => {
+            Stop::Interrupted {
+                step: Some(step),
+                time,
+            } => {
                 write!(f, "interrupted at step {step} (t = {} s)", time_text(*time))
             }
+            Stop::Interrupted { step: None, .. } => f.write_str("interrupted while starting"),
             Stop::Observer { step, time, error } => {
                 write!(f, "at step {step} (t = {} s): {error}", time_text(*time))
+            }
+        }
+    }
+}
+
+impl Stop {
+    /// Why a run that did not get to its first step stopped: a signal that came while it
+    /// started (`interrupted`, or a fault that says so) is an interruption, like one
+    /// during the steps, whatever else it made fail.
+    pub fn from_start_up(t0: f64, faults: Vec<Fault>, interrupted: bool) -> Stop {
+        if interrupted || faults.iter().any(|f| f.kind == FaultKind::Interrupted) {
+            Stop::Interrupted {
+                step: None,
+                time: t0,
+            }
+        } else {
+            Stop::Failed {
+                step: None,
+                time: t0,
+                faults,
             }
         }
     }
@@ -119,11 +144,7 @@ pub fn run(
         .initialize(t0, h, &mut master.outputs)
         .and_then(|()| master.check_finite(&all, None, t0, false));
     if let Err(faults) = initialised {
-        outcome.stop = Some(Stop::Failed {
-            step: None,
-            time: t0,
-            faults,
-        });
+        outcome.stop = Some(Stop::from_start_up(t0, faults, interrupted()));
         outcome.wall_time = started.elapsed();
         outcome.non_finite = master.non_finite;
         return outcome;
@@ -140,7 +161,10 @@ pub fn run(
             match pacer.start(t, interrupted) {
                 Some(late) => start_jitter_ns = late,
                 None => {
-                    outcome.stop = Some(Stop::Interrupted { step: k, time: t });
+                    outcome.stop = Some(Stop::Interrupted {
+                        step: Some(k),
+                        time: t,
+                    });
                     break;
                 }
             }
@@ -185,7 +209,10 @@ pub fn run(
             }
         }
         if interrupted() {
-            outcome.stop = Some(Stop::Interrupted { step: k, time: t });
+            outcome.stop = Some(Stop::Interrupted {
+                step: Some(k),
+                time: t,
+            });
             break;
         }
     }
@@ -247,7 +274,10 @@ impl<'a> Master<'a> {
         };
         if let Err(faults) = &stepped {
             if faults.iter().any(|f| f.kind == FaultKind::Interrupted) {
-                return Some(Stop::Interrupted { step: k, time: t });
+                return Some(Stop::Interrupted {
+                    step: Some(k),
+                    time: t,
+                });
             }
             if !continuous_only(faults) {
                 return Some(failed(faults.clone()));

@@ -84,10 +84,17 @@ pub fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    let Some(scenario) = load(path, &args.overrides, &args.flags()) else {
+    // Before the config is read: a signal while it loads (an FMU can take seconds to
+    // unpack) ends the command as one during the run does, with 128 + its number.
+    signals::install();
+    let scenario = load(path, &args.overrides, &args.flags());
+    if let Some(signal) = signals::received() {
+        eprintln!("interrupted while reading the config: nothing was run");
+        return 128 + signal;
+    }
+    let Some(scenario) = scenario else {
         return EXIT_CONFIG;
     };
-    signals::install();
     transport::quiet_iceoryx_logging();
     // On a terminal only (not in CI, not piped, not with --quiet), like the sweep's.
     let bar = if args.quiet {
