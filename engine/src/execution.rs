@@ -2,11 +2,13 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::sync::{Arc, Mutex};
 
 use transport::{self, RunPrefix};
 
 use crate::config::{CpuPlacement, Hosting, Scenario};
-use crate::hosting::in_process::InProcess;
+use crate::hosting::in_process::{Call, Calls, InProcess};
 use crate::hosting::processes::{Launch, Processes};
 use crate::hosting::{Backend, Fault, Placement};
 use crate::master::pacing;
@@ -89,6 +91,19 @@ pub enum Ending {
     ResultsLost,
 }
 
+impl Ending {
+    /// The process's exit code for a run that ended so (a completed run whose verdicts
+    /// failed gets 4 from the caller, which judges them).
+    pub fn exit_code(self) -> i32 {
+        match self {
+            Ending::Completed => 0,
+            Ending::Failed => 1,
+            Ending::Interrupted(signal) => 128 + signal,
+            Ending::ResultsLost => 3,
+        }
+    }
+}
+
 pub struct RunReport {
     pub run_dir: PathBuf,
     pub summary: Summary,
@@ -120,17 +135,20 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         pin(&cpus)?;
     }
     let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
-    let mut log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
+    let log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
     inputs_file::write_all(scenario, &run_dir.join("components"))?;
-    let mut verdicts = VerdictObserver::new(&scenario.verdicts);
-    let mut observers = Observers {
-        log: &mut log,
-        verdicts: &mut verdicts,
+    // Behind a lock: an in-process run whose component call hangs is ended by its
+    // watchdog thread, which then writes what the master's thread cannot.
+    let observed = Mutex::new(Some(Observers {
+        log,
+        verdicts: VerdictObserver::new(&scenario.verdicts),
         progress: options
             .progress
             .clone()
             .map(|p| Ticker::new(p, scenario.run.steps)),
-    };
+    }));
+    let summary_file = Mutex::new(Some(summary_file));
+    let mut observers = Locked(&observed);
     if !explicit && scenario.run.hosting == Hosting::Processes {
         pin(&cpus)?;
     }
@@ -153,16 +171,31 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     let (outcome, hosted, late_faults) = match scenario.run.hosting {
         Hosting::InProcess => {
             write_parameter_records(scenario, &run_dir)?;
-            let backend = phases::timed(&mut phases.spawn_s, || {
-                InProcess::new(scenario).map_err(|f| vec![f])
-            });
-            host_and_run(
+            let calls = Arc::new(Calls::default());
+            let done = AtomicBool::new(false);
+            let abandoned = Abandoned {
                 scenario,
-                &mut observers,
-                backend,
-                privileges.clone(),
-                &mut phases,
-            )
+                run_dir: &run_dir,
+                observed: &observed,
+                summary_file: &summary_file,
+                privileges: privileges.clone(),
+            };
+            std::thread::scope(|scope| {
+                let watchdog = scope.spawn(|| watch_calls(scenario, &calls, &done, &abandoned));
+                let backend = phases::timed(&mut phases.spawn_s, || {
+                    InProcess::new(scenario, calls.clone()).map_err(|f| vec![f])
+                });
+                let result = host_and_run(
+                    scenario,
+                    &mut observers,
+                    backend,
+                    privileges.clone(),
+                    &mut phases,
+                );
+                done.store(true, AtomicOrdering::Relaxed);
+                watchdog.thread().unpark();
+                result
+            })
         }
         Hosting::Processes => {
             phases::timed(&mut phases.sweep_s, || {
@@ -216,6 +249,8 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     };
     drop(entered);
     let results_started = std::time::Instant::now();
+    let Observers { log, verdicts, .. } = taken(&observed).expect("the run's observers");
+    let summary_file = taken(&summary_file).expect("the run's summary file");
     let (rows, mut log_error) = log.close();
     if scenario.log_mf4 && log_error.is_none() {
         // The MDF 4 copy, streamed from the CSV (which it does not change).
@@ -506,13 +541,13 @@ fn summarize(
 
 /// What the master's observer is: the log, then the verdicts (which never fail), and
 /// the progress, if told.
-struct Observers<'a> {
-    log: &'a mut CsvLog,
-    verdicts: &'a mut VerdictObserver,
+struct Observers {
+    log: CsvLog,
+    verdicts: VerdictObserver,
     progress: Option<Ticker>,
 }
 
-impl StepObserver for Observers<'_> {
+impl StepObserver for Observers {
     fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
         if let Some(ticker) = &mut self.progress {
             ticker.step(step);
@@ -520,6 +555,128 @@ impl StepObserver for Observers<'_> {
         self.log.observe(step, time, outputs)?;
         self.verdicts.observe(step, time, outputs)
     }
+}
+
+/// The observers as the master's thread sees them, locked for each step.
+struct Locked<'a>(&'a Mutex<Option<Observers>>);
+
+impl StepObserver for Locked<'_> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+        match lock(self.0).as_mut() {
+            Some(observers) => observers.observe(step, time, outputs),
+            // Taken by the watchdog, which ends the run: nothing more is logged.
+            None => Err("the run was ended by its watchdog".into()),
+        }
+    }
+}
+
+fn lock<T>(mutex: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn taken<T>(mutex: &Mutex<Option<T>>) -> Option<T> {
+    lock(mutex).take()
+}
+
+/// What the in-process watchdog needs to end a run whose master's thread is stuck in a
+/// component's call.
+struct Abandoned<'a> {
+    scenario: &'a Scenario,
+    run_dir: &'a Path,
+    observed: &'a Mutex<Option<Observers>>,
+    summary_file: &'a Mutex<Option<SummaryFile>>,
+    privileges: Option<realtime::Privileges>,
+}
+
+/// The in-process watchdog: every tick it looks at the component call in progress; one
+/// that has not returned within its timeout (the start-up timeout for a component's
+/// set-up, the step timeout for any other call), or while a signal asks to stop, ends
+/// the run (see [`end_abandoned`]). Returns when `done`.
+fn watch_calls(scenario: &Scenario, calls: &Calls, done: &AtomicBool, abandoned: &Abandoned) {
+    signals::block_in_this_thread();
+    const TICK: std::time::Duration = std::time::Duration::from_millis(10);
+    while !done.load(AtomicOrdering::Relaxed) {
+        // Woken at once when the run is done.
+        std::thread::park_timeout(TICK);
+        let Some(call) = calls.in_progress() else {
+            continue;
+        };
+        let step = (call.call == Call::Step).then_some(call.step);
+        let time = scenario.run.time(call.step);
+        let timeout = match call.call {
+            Call::SetUp => scenario.run.startup_timeout,
+            _ => scenario.run.step_timeout,
+        };
+        let stop = if signals::interrupted() && call.for_ >= TICK {
+            Stop::Interrupted { step, time }
+        } else if call.for_ >= timeout {
+            let name = &scenario.components[call.component].name;
+            Stop::Failed {
+                step,
+                time,
+                faults: vec![Fault {
+                    component: name.clone(),
+                    kind: crate::hosting::FaultKind::TimedOut,
+                    detail: format!(
+                        "no answer to its {} within {} s (in-process: its call has not returned, and cannot be taken back; the run ends here)",
+                        call.call.as_str(),
+                        crate::master::time_text(call.for_.as_secs_f64())
+                    ),
+                }],
+            }
+        } else {
+            continue;
+        };
+        if calls.abandon(&call) {
+            end_abandoned(abandoned, &stop);
+        }
+    }
+}
+
+/// Ends a run whose master's thread is stuck in a call: the log closed with every whole
+/// step, the summary written, the error told as the command line tells it, and the
+/// process ended with the run's exit code — the stuck thread cannot be ended otherwise.
+/// (So a caller of [`execute`] with in-process hosting gives it a process of its own.)
+fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
+    let scenario = abandoned.scenario;
+    let ending = match stop {
+        Stop::Interrupted { .. } => Ending::Interrupted(signals::received().unwrap_or(2)),
+        _ => Ending::Failed,
+    };
+    let mut rows = 0;
+    let mut outcomes = Vec::new();
+    if let Some(Observers { log, verdicts, .. }) = taken(abandoned.observed) {
+        rows = log.close().0;
+        outcomes = verdicts.finish(RunEnd {
+            completed: false,
+            planned_end: scenario.run.time(scenario.run.steps),
+        });
+    }
+    let hosted = Hosted {
+        pids: Vec::new(),
+        compute: Vec::new(),
+        placement: Placement::default(),
+        privileges: abandoned.privileges.clone(),
+    };
+    let mut summary = summarize(
+        scenario,
+        &Outcome::new(Some(stop.clone())),
+        rows,
+        Some(stop),
+        &hosted,
+    );
+    summary.verdicts = outcomes;
+    if let Some(file) = taken(abandoned.summary_file) {
+        if let Err(why) = file.write(&summary) {
+            eprintln!("error: {why}");
+        }
+    }
+    eprintln!("error: {stop}");
+    println!("results: {}", abandoned.run_dir.display());
+    realtime::leave();
+    std::process::exit(ending.exit_code())
 }
 
 fn process_exists(pid: u32) -> bool {

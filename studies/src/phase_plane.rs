@@ -97,7 +97,7 @@ fn trajectory(scenario: &Scenario, spec: &PhasePlaneSpec, x0: [f64; 2]) -> Traje
         last: spec.steps,
         points: Vec::new(),
     };
-    let error = match InProcess::new(&s) {
+    let error = match InProcess::new(&s, Default::default()) {
         Err(fault) => Some(fault.to_string()),
         Ok(mut backend) => master::run(&s, &mut backend, &mut recorder, &|| false)
             .stop
@@ -134,7 +134,7 @@ pub fn analyse(
     );
     let field = |x: [f64; 2]| -> Option<[f64; 2]> {
         let s = with_start(scenario, spec, x);
-        let mut backend = InProcess::new(&s).ok()?;
+        let mut backend = InProcess::new(&s, Default::default()).ok()?;
         let out = backend.probe_at_start(&s, spec.plant).ok()?;
         let f = [out[rate_b], out[rate_g]];
         (f[0].is_finite() && f[1].is_finite()).then_some(f)

@@ -2,6 +2,7 @@
 //! real configs and read the files it writes.
 #![allow(dead_code)]
 
+pub mod misbehaving_fmu;
 pub mod python;
 
 use std::path::{Path, PathBuf};

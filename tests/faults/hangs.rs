@@ -76,3 +76,104 @@ fn ctrl_c_beats_a_hung_component() {
     );
     assert_nothing_left(pid);
 }
+
+/// A config that runs the misbehaving FMU (tests/common/misbehaving_fmu.rs) in `mode`
+/// from step `at` on.
+fn misbehaving(dir: &std::path::Path, mode: u32, at: u32, step_timeout: f64) -> std::path::PathBuf {
+    let fmu = crate::common::misbehaving_fmu::build(dir);
+    write(
+        dir,
+        &format!("mode{mode}.toml"),
+        &format!(
+            "[run]\nstop_time = 600.0\nstep_timeout = {step_timeout:?}\n[components.model]\nkind = \"fmu\"\nfmu = {:?}\nfail_at = {at}\nmode = {mode}\n",
+            fmu.display().to_string()
+        ),
+    )
+}
+
+/// The system call the main thread of `pid` is in (`/proc/<pid>/syscall`), if any.
+fn main_thread_syscall(pid: u32) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/syscall")).ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
+/// Linux x86_64's `clock_nanosleep`, where C's `sleep` waits.
+const CLOCK_NANOSLEEP: u64 = 230;
+
+/// An FMU call that never returns (asleep or in a loop), in-process or in its process:
+/// the run ends at the step timeout, naming the component, with every whole step in the
+/// log and the summary written — in-process by the watchdog, although the master's
+/// thread is still in the call.
+#[test]
+fn a_call_that_never_returns_is_named_at_its_timeout() {
+    let _machine = crate::support::timed();
+    let dir = scratch("hang-fmu");
+    for (mode, hosting) in [(2, "--in-process"), (3, "--in-process"), (2, ""), (3, "")] {
+        let config = misbehaving(&dir, mode, 500, 0.5);
+        let out = dir.join(format!("run{mode}{hosting}"));
+        let extra: &[&str] = if hosting.is_empty() { &[] } else { &[hosting] };
+        let run = start(&config, &out, extra);
+        let ended = run.wait(Instant::now());
+        let mode = format!("mode {mode} {hosting}");
+        assert_eq!(ended.code, Some(1), "{mode}: {}", ended.stderr);
+        assert!(
+            ended
+                .stderr
+                .contains("component 'model' timed out: no answer to its Step within")
+                && ended.stderr.contains("step 500")
+                && ended.stderr.contains("in-process") == !hosting.is_empty(),
+            "{mode}: {}",
+            ended.stderr
+        );
+        // Named within the timeout + 1 s by the orchestrator's clock.
+        let waited: f64 = ended
+            .stderr
+            .split("no answer to its Step within ")
+            .nth(1)
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no waited time: {}", ended.stderr));
+        assert!(
+            (0.5..1.5).contains(&waited),
+            "{mode}: named after {waited} s"
+        );
+        // The FMU steps in the continuous stage: in its process, the row of t_500 (whose
+        // every value is known) is logged before the master gives the stage up;
+        // in-process the watchdog ends the run inside step 500, at the last row the
+        // master's thread logged.
+        let rows = if hosting.is_empty() { 501 } else { 500 };
+        let log = ended.log();
+        assert_eq!(log.rows.len(), rows, "{mode}: the steps before the hang");
+        let summary = ended.summary();
+        assert_eq!(summary["status"], "failed", "{mode}: {summary}");
+        assert_eq!(summary["rows_logged"], rows, "{mode}");
+        assert!(summary["error"].as_str().unwrap().contains("'model'"));
+    }
+}
+
+/// SIGTERM while an in-process call hangs (asleep in the FMU's `doStep`, a step timeout
+/// of 30 s): the run ends at once as interrupted, 143, with its log and summary.
+#[test]
+fn a_signal_ends_a_hung_in_process_call() {
+    let _machine = crate::support::timed();
+    let dir = scratch("hang-in-process-signal");
+    let config = misbehaving(&dir, 2, 0, 30.0);
+    let run = start(&config, &dir.join("run"), &["--in-process"]);
+    let pid = run.pid();
+    assert!(
+        wait_until(RUN_BOUND, || main_thread_syscall(pid)
+            == Some(CLOCK_NANOSLEEP)),
+        "the master's thread did not get into the FMU's sleep within {RUN_BOUND:?}"
+    );
+    let sent = Instant::now();
+    send_signal(pid, "TERM");
+    let ended = run.wait(sent);
+    assert_eq!(ended.code, Some(143), "{}", ended.stderr);
+    assert!(
+        ended.after < Duration::from_secs(5),
+        "took {:?} after the signal",
+        ended.after
+    );
+    assert_eq!(ended.summary()["status"], "interrupted");
+    assert_nothing_left(pid);
+}
