@@ -121,7 +121,7 @@ fn a_call_that_never_returns_is_named_at_its_timeout() {
                 .stderr
                 .contains("component 'model' timed out: no answer to its Step within")
                 && ended.stderr.contains("step 500")
-                && ended.stderr.contains("in-process") == !hosting.is_empty(),
+                && ended.stderr.contains("in-process") != hosting.is_empty(),
             "{mode}: {}",
             ended.stderr
         );
