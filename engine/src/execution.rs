@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex};
 
-use transport::{self, RunPrefix};
+use transport::{self, RunPrefix, TransportError};
 
 use crate::config::{CpuPlacement, Hosting, Scenario};
 use crate::hosting::in_process::{Call, Calls, InProcess};
@@ -92,6 +92,24 @@ pub enum Ending {
 }
 
 impl Ending {
+    fn of(stop: Option<&Stop>) -> Ending {
+        match stop {
+            None => Ending::Completed,
+            Some(Stop::Interrupted { .. }) => Ending::Interrupted(signals::received().unwrap_or(2)),
+            Some(Stop::Observer { .. }) | Some(Stop::Unwritable { .. }) => Ending::ResultsLost,
+            // A component whose files could not be written: the results are lost.
+            Some(Stop::Failed { faults, .. })
+                if !faults.is_empty()
+                    && faults
+                        .iter()
+                        .all(|f| f.kind == crate::hosting::FaultKind::Unwritable) =>
+            {
+                Ending::ResultsLost
+            }
+            Some(Stop::Failed { .. }) => Ending::Failed,
+        }
+    }
+
     /// The process's exit code for a run that ended so (a completed run whose verdicts
     /// failed gets 4 from the caller, which judges them).
     pub fn exit_code(self) -> i32 {
@@ -127,16 +145,45 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     };
     let run_dir =
         crate::run_dir::create_with(options.out_dir.as_deref(), &scenario.name, options.existing)?;
+    // From here on every way the run ends is told in its summary.
+    let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
     let (cpus, chosen_by) = resolve_cpus(scenario);
     let explicit = matches!(scenario.run.cpus, CpuPlacement::Cpus(_));
     // An explicit CPU list pins every thread of the run, the log writer's too; the
     // automatic choice leaves the writer free to run beside the step chain.
     if explicit {
-        pin(&cpus)?;
+        if let Err(e) = pin(&cpus) {
+            return Ok(ended_before_start(
+                scenario,
+                run_dir,
+                summary_file,
+                not_started(e),
+                phases,
+            ));
+        }
     }
-    let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
-    let log = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged)?;
-    inputs_file::write_all(scenario, &run_dir.join("components"))?;
+    let started = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged).and_then(|log| {
+        inputs_file::write_all(scenario, &run_dir.join("components"))?;
+        if scenario.run.hosting == Hosting::InProcess {
+            write_parameter_records(scenario, &run_dir)?;
+        }
+        Ok(log)
+    });
+    let log = match started {
+        Ok(log) => log,
+        Err(e) => {
+            let stop = Stop::Unwritable {
+                error: e.to_string(),
+            };
+            return Ok(ended_before_start(
+                scenario,
+                run_dir,
+                summary_file,
+                stop,
+                phases,
+            ));
+        }
+    };
     // Behind a lock: an in-process run whose component call hangs is ended by its
     // watchdog thread, which then writes what the master's thread cannot.
     let observed = Mutex::new(Some(Observers {
@@ -150,7 +197,17 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     let summary_file = Mutex::new(Some(summary_file));
     let mut observers = Locked(&observed);
     if !explicit && scenario.run.hosting == Hosting::Processes {
-        pin(&cpus)?;
+        if let Err(e) = pin(&cpus) {
+            drop(taken(&observed));
+            let summary_file = taken(&summary_file).expect("the run's summary file");
+            return Ok(ended_before_start(
+                scenario,
+                run_dir,
+                summary_file,
+                not_started(e),
+                phases,
+            ));
+        }
     }
     // The master's priority, if the run asks for one; its components get one less where
     // the master got its own.
@@ -170,7 +227,6 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     };
     let (outcome, hosted, late_faults) = match scenario.run.hosting {
         Hosting::InProcess => {
-            write_parameter_records(scenario, &run_dir)?;
             let calls = Arc::new(Calls::default());
             let done = AtomicBool::new(false);
             let abandoned = Abandoned {
@@ -202,14 +258,11 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
                 transport::sweep_dead_runs(process_exists, &signals::interrupted);
                 crate::fmu::sweep_dead_unpacks(process_exists);
             });
-            let executable = std::env::current_exe().map_err(|e| {
-                std::io::Error::new(
-                    e.kind(),
-                    format!("cannot find the orchestrator executable: {e}"),
-                )
-            })?;
-            match RunPrefix::create(std::process::id()) {
-                Ok(prefix) => {
+            let executable = std::env::current_exe().map_err(|e| TransportError::Setup {
+                detail: format!("cannot find the orchestrator executable: {e}"),
+            });
+            match executable.and_then(|exe| Ok((exe, RunPrefix::create(std::process::id())?))) {
+                Ok((executable, prefix)) => {
                     let launch = Launch {
                         run_dir: &run_dir,
                         prefix: &prefix,
@@ -259,8 +312,10 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
             log_error = Some(format!("cannot write the MDF 4 log: {e}"));
         }
     }
-    if let Some(record) = &outcome.pacing {
-        record.write_series(&run_dir.join(TIMING_FILE))?;
+    if let (Some(record), None) = (&outcome.pacing, &log_error) {
+        if let Err(e) = record.write_series(&run_dir.join(TIMING_FILE)) {
+            log_error = Some(e.to_string());
+        }
     }
     phases.results_s = phases::seconds(results_started.elapsed());
     let mut stop = outcome.stop.clone();
@@ -279,12 +334,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
             faults: late_faults,
         });
     }
-    let mut ending = match &stop {
-        None => Ending::Completed,
-        Some(Stop::Interrupted { .. }) => Ending::Interrupted(signals::received().unwrap_or(2)),
-        Some(Stop::Observer { .. }) => Ending::ResultsLost,
-        Some(Stop::Failed { .. }) => Ending::Failed,
-    };
+    let mut ending = Ending::of(stop.as_ref());
     let mut summary = summarize(scenario, &outcome, rows, stop.as_ref(), &hosted);
     summary.phases = phases;
     summary.verdicts = verdicts.finish(RunEnd {
@@ -307,6 +357,50 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         ending,
         step_latency: outcome.step_latency,
     })
+}
+
+/// The stop of a run that could not be set up for a reason of the machine's (CPUs to pin
+/// to).
+fn not_started(e: std::io::Error) -> Stop {
+    Stop::Failed {
+        step: None,
+        time: 0.0,
+        faults: vec![Fault {
+            component: "orchestrator".into(),
+            kind: crate::hosting::FaultKind::Transport,
+            detail: e.to_string(),
+        }],
+    }
+}
+
+/// The report of a run that ended before it started (its log or its components' files
+/// could not be written, its CPUs not pinned to), its summary written in the room
+/// reserved for it.
+fn ended_before_start(
+    scenario: &Scenario,
+    run_dir: PathBuf,
+    summary_file: SummaryFile,
+    stop: Stop,
+    phases: Phases,
+) -> RunReport {
+    let hosted = Hosted {
+        pids: Vec::new(),
+        compute: Vec::new(),
+        placement: Placement::default(),
+        privileges: None,
+    };
+    let outcome = Outcome::new(Some(stop.clone()));
+    let mut summary = summarize(scenario, &outcome, 0, Some(&stop), &hosted);
+    summary.phases = phases;
+    if let Err(why) = summary_file.write(&summary) {
+        summary.error = Some(format!("{stop}; then {why}"));
+    }
+    RunReport {
+        run_dir,
+        summary,
+        ending: Ending::of(Some(&stop)),
+        step_latency: outcome.step_latency,
+    }
 }
 
 /// The CPUs of the run and why: the list the config gives, none for `any`, and for
@@ -425,7 +519,9 @@ fn summarize(
         hosting: scenario.run.hosting.as_str(),
         status: match stop {
             None => "completed",
-            Some(Stop::Failed { .. }) | Some(Stop::Observer { .. }) => "failed",
+            Some(Stop::Failed { .. })
+            | Some(Stop::Observer { .. })
+            | Some(Stop::Unwritable { .. }) => "failed",
             Some(Stop::Interrupted { .. }) => "interrupted",
         },
         error: stop.map(|s| s.to_string()),

@@ -81,3 +81,74 @@ fn a_results_folder_in_use_is_refused_unless_forced() {
     assert!(!stray.exists(), "--force clears the folder first");
     assert_eq!(std::fs::read(out.join("log.csv")).unwrap(), log_before);
 }
+
+/// A disk that is full at any moment of the start or the run, paced or not: the run
+/// exits 3 naming the file it could not write — never "died", never a failed component —
+/// and its summary is either whole and says why, or, when not even its reservation fit,
+/// absent: never empty, never still "running".
+#[test]
+fn a_full_disk_at_any_moment_is_named_and_the_summary_is_never_left_running() {
+    let dir = scratch("full-disk-moments");
+    let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
+    let mut script = String::new();
+    let sizes: Vec<u32> = (1..=16).map(|pages| pages * 4).collect();
+    for kib in &sizes {
+        for paced in [false, true] {
+            let name = format!("{kib}k{}", if paced { "-paced" } else { "" });
+            let mount = dir.join(&name);
+            std::fs::create_dir_all(&mount).unwrap();
+            let pacing = if paced { "--realtime=100" } else { "" };
+            script.push_str(&format!(
+                "mount -t tmpfs -o size={kib}k tmpfs {mount}; \
+                 code=0; \"$ORCHESTRATOR\" {config} --out {mount}/run {pacing} > {dir}/{name}.stdout \
+                 2> {dir}/{name}.stderr || code=$?; echo $code > {dir}/{name}.code; \
+                 if [ -e {mount}/run/summary.json ]; then cp {mount}/run/summary.json {dir}/{name}.summary; fi\n",
+                mount = mount.display(),
+                config = config.display(),
+                dir = dir.display(),
+            ));
+        }
+    }
+    let Some(command) = in_private_mounts(&script) else {
+        return;
+    };
+    let finished = finish_within(command, RUN_BOUND * 4, "32 runs on full disks");
+    assert_eq!(finished.code, Some(0), "{}", finished.stderr);
+    let (mut no_summary, mut component_files) = (0, 0);
+    for kib in &sizes {
+        for paced in ["", "-paced"] {
+            let name = format!("{kib}k{paced}");
+            let read = |suffix: &str| {
+                std::fs::read_to_string(dir.join(format!("{name}.{suffix}"))).unwrap_or_default()
+            };
+            let (code, stderr) = (read("code"), read("stderr"));
+            assert_eq!(code.trim(), "3", "{name}: {stderr}");
+            assert!(
+                stderr.contains("No space left on device"),
+                "{name}: {stderr}"
+            );
+            assert!(!stderr.contains(" died"), "{name}: {stderr}");
+            component_files += usize::from(stderr.contains("could not be given its files"));
+            match std::fs::read_to_string(dir.join(format!("{name}.summary"))) {
+                Err(_) => no_summary += 1,
+                Ok(text) => {
+                    let summary: serde_json::Value = serde_json::from_str(&text)
+                        .unwrap_or_else(|e| panic!("{name}: {e}: {text:?}"));
+                    assert_eq!(summary["status"], "failed", "{name}: {summary}");
+                    assert!(
+                        summary["error"]
+                            .as_str()
+                            .is_some_and(|e| e.contains("No space left on device")),
+                        "{name}: {summary}"
+                    );
+                }
+            }
+        }
+    }
+    // The sizes reach every moment: too small for the summary's room, full while the
+    // components' files are written, full during the run.
+    assert!(
+        no_summary > 0 && component_files > 0,
+        "{no_summary} {component_files}"
+    );
+}

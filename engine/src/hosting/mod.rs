@@ -96,6 +96,9 @@ pub enum FaultKind {
     Deadline,
     /// A signal asked the orchestrator to stop while it waited for the step.
     Interrupted,
+    /// The files a component is started with could not be written (a full disk): the
+    /// run's results are lost, not the component.
+    Unwritable,
 }
 
 impl std::fmt::Display for Fault {
@@ -107,6 +110,7 @@ impl std::fmt::Display for Fault {
             FaultKind::Transport => "lost its connection",
             FaultKind::Deadline => "missed a deadline",
             FaultKind::Interrupted => "was interrupted",
+            FaultKind::Unwritable => "could not be given its files",
         };
         write!(f, "component '{}' {what}: {}", self.component, self.detail)
     }

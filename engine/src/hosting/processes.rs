@@ -167,83 +167,28 @@ impl Processes {
         let dir = launch.run_dir.join("components");
         let mut processes = Vec::new();
         for (index, spec) in scenario.components.iter().enumerate() {
-            let fault = |detail: String| {
-                vec![Fault {
-                    component: spec.name.clone(),
-                    kind: FaultKind::Died,
-                    detail,
-                }]
-            };
-            let params_path = dir.join(format!("{}.params.toml", spec.name));
-            let launch_path = dir.join(format!("{}.launch.toml", spec.name));
-            let stderr_path = dir.join(format!("{}.stderr.log", spec.name));
-            std::fs::create_dir_all(&dir)
-                .and_then(|()| params_file::write(&params_path, &spec.parameters))
-                .map_err(|e| fault(format!("cannot write {}: {e}", params_path.display())))?;
-            let component_wiring = wiring.components[index].clone();
-            let producers = component_wiring
-                .upstream()
-                .iter()
-                .filter_map(|p| wiring.index(p))
-                .map(|i| ProducerInfo {
-                    name: wiring.components[i].name.clone(),
-                    timing: wiring.components[i].timing,
-                    outputs: wiring.components[i].outputs,
-                })
-                .collect();
-            let file = LaunchFile {
-                protocol: transport::samples::PROTOCOL_VERSION,
-                prefix: launch.prefix.as_str().to_string(),
-                root: launch.prefix.root().to_path_buf(),
-                events: flavor.as_str().to_string(),
-                wait: strategy.as_str().to_string(),
+            let told = Told {
+                dir: &dir,
                 index,
-                master_pid: std::process::id(),
-                idle_timeout: idle_timeout.as_secs_f64(),
-                parameters: params_path.clone(),
-                wiring: component_wiring,
-                producers,
+                flavor,
+                strategy,
+                idle_timeout,
+                cpus: cpus.clone(),
             };
-            file.write(&launch_path).map_err(|e| fault(e.to_string()))?;
-            let stderr = File::create(&stderr_path)
-                .map_err(|e| fault(format!("cannot create {}: {e}", stderr_path.display())))?;
-            let command = spawn::component_command(
-                &spec.kind,
-                &spec.name,
-                spec.description.role,
-                launch.executable,
-            );
-            let child = spawn::spawn(command, &launch_path, stderr, cpus, launch.realtime)
-                .map_err(|e| {
-                    fault(format!(
-                        "cannot start its process ({}): {e}",
-                        spawn::program_of(&spec.kind, launch.executable)
-                    ))
-                })?;
-            processes.push(ComponentProcess {
-                name: spec.name.clone(),
-                kind_label: spec.kind.label(),
-                child,
-                exit: None,
-                stderr_path,
-                fingerprint: spec.kind.fingerprint(),
-                hung: false,
-                terminated: false,
-            });
+            match start_one(spec, &wiring, launch, &told) {
+                Ok(process) => processes.push(process),
+                Err(fault) => {
+                    // Those started already would wait for their first tick in vain.
+                    kill_all(&mut processes);
+                    return Err(vec![fault]);
+                }
+            }
         }
         let pids = processes.iter().map(|p| p.child.id()).collect();
         let watchdog = match Watchdog::start(launch.prefix, flavor, pids) {
             Ok(w) => w,
             Err(e) => {
-                for p in &mut processes {
-                    crate::realtime::set_normal_of(p.child.id());
-                    let _ = p.child.kill();
-                }
-                // No wait for a process at SCHED_FIFO (see kill_and_reap).
-                crate::realtime::set_normal();
-                for p in &mut processes {
-                    let _ = p.child.wait();
-                }
+                kill_all(&mut processes);
                 return Err(master_fault(e));
             }
         };
@@ -737,6 +682,117 @@ impl Drop for Processes {
     fn drop(&mut self) {
         self.kill_and_reap();
         self.exchange.clean_up_dead_nodes();
+    }
+}
+
+/// What a component process is told besides its own spec: where its files go, its place
+/// in the scenario, how the run waits and on which CPUs.
+struct Told<'a> {
+    dir: &'a Path,
+    index: usize,
+    flavor: transport::EventFlavor,
+    strategy: WaitStrategy,
+    idle_timeout: Duration,
+    cpus: Option<nix::sched::CpuSet>,
+}
+
+/// Writes one component's parameter and launch files and starts its process. A file
+/// that cannot be written (a full disk) is the run's results lost, not the component's
+/// death.
+fn start_one(
+    spec: &crate::config::ComponentSpec,
+    wiring: &Wiring,
+    launch: &Launch,
+    told: &Told,
+) -> Result<ComponentProcess, Fault> {
+    let fault = |kind: FaultKind, detail: String| Fault {
+        component: spec.name.clone(),
+        kind,
+        detail,
+    };
+    let unwritable = |path: &Path, e: &dyn std::fmt::Display| {
+        fault(
+            FaultKind::Unwritable,
+            format!("cannot write {}: {e}", path.display()),
+        )
+    };
+    let params_path = told.dir.join(format!("{}.params.toml", spec.name));
+    let launch_path = told.dir.join(format!("{}.launch.toml", spec.name));
+    let stderr_path = told.dir.join(format!("{}.stderr.log", spec.name));
+    std::fs::create_dir_all(told.dir)
+        .and_then(|()| params_file::write(&params_path, &spec.parameters))
+        .map_err(|e| unwritable(&params_path, &e))?;
+    let component_wiring = wiring.components[told.index].clone();
+    let producers = component_wiring
+        .upstream()
+        .iter()
+        .filter_map(|p| wiring.index(p))
+        .map(|i| ProducerInfo {
+            name: wiring.components[i].name.clone(),
+            timing: wiring.components[i].timing,
+            outputs: wiring.components[i].outputs,
+        })
+        .collect();
+    let file = LaunchFile {
+        protocol: transport::samples::PROTOCOL_VERSION,
+        prefix: launch.prefix.as_str().to_string(),
+        root: launch.prefix.root().to_path_buf(),
+        events: told.flavor.as_str().to_string(),
+        wait: told.strategy.as_str().to_string(),
+        index: told.index,
+        master_pid: std::process::id(),
+        idle_timeout: told.idle_timeout.as_secs_f64(),
+        parameters: params_path.clone(),
+        wiring: component_wiring,
+        producers,
+    };
+    file.write(&launch_path)
+        .map_err(|e| fault(FaultKind::Unwritable, e.to_string()))?;
+    let stderr = File::create(&stderr_path).map_err(|e| unwritable(&stderr_path, &e))?;
+    let command = spawn::component_command(
+        &spec.kind,
+        &spec.name,
+        spec.description.role,
+        launch.executable,
+    );
+    let child = spawn::spawn(
+        command,
+        &launch_path,
+        stderr,
+        told.cpus.clone(),
+        launch.realtime,
+    )
+    .map_err(|e| {
+        fault(
+            FaultKind::Died,
+            format!(
+                "cannot start its process ({}): {e}",
+                spawn::program_of(&spec.kind, launch.executable)
+            ),
+        )
+    })?;
+    Ok(ComponentProcess {
+        name: spec.name.clone(),
+        kind_label: spec.kind.label(),
+        child,
+        exit: None,
+        stderr_path,
+        fingerprint: spec.kind.fingerprint(),
+        hung: false,
+        terminated: false,
+    })
+}
+
+/// Kills and reaps processes started before the run could begin, each at normal
+/// scheduling, and the master too before it reaps (see [`Processes::kill_and_reap`]).
+fn kill_all(processes: &mut [ComponentProcess]) {
+    for p in processes.iter_mut() {
+        crate::realtime::set_normal_of(p.child.id());
+        let _ = p.child.kill();
+    }
+    crate::realtime::set_normal();
+    for p in processes.iter_mut() {
+        let _ = p.child.wait();
     }
 }
 

@@ -28,6 +28,8 @@ pub enum Stop {
     Interrupted { step: Option<u64>, time: f64 },
     /// An observer (the log) could not take the step.
     Observer { step: u64, time: f64, error: String },
+    /// The run's files could not be written before it started (a full disk).
+    Unwritable { error: String },
 }
 
 impl std::fmt::Display for Stop {
@@ -51,6 +53,7 @@ impl std::fmt::Display for Stop {
             Stop::Observer { step, time, error } => {
                 write!(f, "at step {step} (t = {} s): {error}", time_text(*time))
             }
+            Stop::Unwritable { error } => write!(f, "before the start: {error}"),
         }
     }
 }

@@ -193,7 +193,11 @@ impl SummaryFile {
         text.push_str(&" ".repeat(Self::RESERVED_BYTES.saturating_sub(text.len() + 1)));
         text.push('\n');
         let mut file = File::create(path).map_err(named)?;
-        file.write_all(text.as_bytes()).map_err(named)?;
+        if let Err(e) = file.write_all(text.as_bytes()) {
+            // A full disk: no half-written reservation is left to pass for a summary.
+            let _ = std::fs::remove_file(path);
+            return Err(named(e));
+        }
         Ok(SummaryFile {
             file,
             path: path.to_path_buf(),
