@@ -173,7 +173,7 @@ impl Processes {
                 flavor,
                 strategy,
                 idle_timeout,
-                cpus: cpus.clone(),
+                cpus,
             };
             match start_one(spec, &wiring, launch, &told) {
                 Ok(process) => processes.push(process),
@@ -755,22 +755,16 @@ fn start_one(
         spec.description.role,
         launch.executable,
     );
-    let child = spawn::spawn(
-        command,
-        &launch_path,
-        stderr,
-        told.cpus.clone(),
-        launch.realtime,
-    )
-    .map_err(|e| {
-        fault(
-            FaultKind::Died,
-            format!(
-                "cannot start its process ({}): {e}",
-                spawn::program_of(&spec.kind, launch.executable)
-            ),
-        )
-    })?;
+    let child =
+        spawn::spawn(command, &launch_path, stderr, told.cpus, launch.realtime).map_err(|e| {
+            fault(
+                FaultKind::Died,
+                format!(
+                    "cannot start its process ({}): {e}",
+                    spawn::program_of(&spec.kind, launch.executable)
+                ),
+            )
+        })?;
     Ok(ComponentProcess {
         name: spec.name.clone(),
         kind_label: spec.kind.label(),
