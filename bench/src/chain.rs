@@ -126,7 +126,9 @@ pub fn serve(prefix: &RunPrefix, i: usize, n: usize, candidate: &Candidate) -> R
         EventFlavor::Semaphore => {
             serve_as::<transport::semaphore_ipc::Service>(prefix, i, n, candidate.wait)
         }
-        EventFlavor::Datagram => serve_as::<ipc::Service>(prefix, i, n, candidate.wait),
+        EventFlavor::Datagram => {
+            serve_as::<transport::datagram_ipc::Service>(prefix, i, n, candidate.wait)
+        }
     }
 }
 
@@ -152,7 +154,9 @@ pub fn measure(n: usize, steps: u64, candidate: &Candidate) -> Result<Vec<Durati
         EventFlavor::Semaphore => {
             measure_as::<transport::semaphore_ipc::Service>(n, steps, candidate)
         }
-        EventFlavor::Datagram => measure_as::<ipc::Service>(n, steps, candidate),
+        EventFlavor::Datagram => {
+            measure_as::<transport::datagram_ipc::Service>(n, steps, candidate)
+        }
     }
 }
 

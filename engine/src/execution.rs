@@ -145,8 +145,19 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     };
     let run_dir =
         crate::run_dir::create_with(options.out_dir.as_deref(), &scenario.name, options.existing)?;
-    // From here on every way the run ends is told in its summary.
+    // From here on every way the run ends is told in its summary, a crash too.
     let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
+    signals::arm_crash_summary(
+        summary_file.fd(),
+        |signal| crash_summary(scenario, signal),
+        |signal| {
+            format!(
+                "error: {}\nresults: {}",
+                crash_error(signal),
+                run_dir.display()
+            )
+        },
+    );
     let (cpus, chosen_by) = resolve_cpus(scenario);
     let explicit = matches!(scenario.run.cpus, CpuPlacement::Cpus(_));
     // An explicit CPU list pins every thread of the run, the log writer's too; the
@@ -357,6 +368,28 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         ending,
         step_latency: outcome.step_latency,
     })
+}
+
+/// Why the orchestrator crashed with `signal`, as its summary and stderr say it.
+fn crash_error(signal: &str) -> String {
+    format!(
+        "the orchestrator crashed with {signal} during the run: the shared memory of the run was altered or removed (by another process of this user?), or this is a bug; the log holds the steps written before"
+    )
+}
+
+/// The summary a crash leaves: what is known before the run, and why it ended.
+fn crash_summary(scenario: &Scenario, signal: &str) -> String {
+    let summary = serde_json::json!({
+        "scenario": scenario.name,
+        "config_file": scenario.path.display().to_string(),
+        "config_hash": scenario.config_hash,
+        "hosting": scenario.run.hosting.as_str(),
+        "status": "failed",
+        "error": crash_error(signal),
+        "crashed_with": signal,
+        "log_file": LOG_FILE,
+    });
+    serde_json::to_string_pretty(&summary).expect("a summary serializes") + "\n"
 }
 
 /// The stop of a run that could not be set up for a reason of the machine's (CPUs to pin

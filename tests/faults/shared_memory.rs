@@ -16,8 +16,13 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
     let victim = dir.join("victim.txt");
     std::fs::write(&victim, "not the bench's\n").unwrap();
     let config = config("hw1_step_30kph");
+    // iceoryx2's shared default root planted as a link into another user's folder: never
+    // used (each run has a private root of its own), so nothing lands there.
+    let planted = dir.join("planted");
+    std::fs::create_dir_all(&planted).unwrap();
     let script = format!(
         "mount -t tmpfs tmpfs /dev/shm
+         mount -t tmpfs tmpfs /tmp; ln -s {planted} /tmp/iceoryx2
          ln -s /dev/shm /dev/shm/a; ln -s /dev/shm /dev/shm/b; ln -s a /dev/shm/c
          d=/dev/shm; for i in $(seq 1 64); do d=$d/n; done; mkdir -p $d
          mkdir /dev/shm/many; for i in $(seq 1 5000); do : > /dev/shm/many/f$i; done
@@ -28,6 +33,7 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
          find /dev/shm -maxdepth 1 -name 'simbench_*' ! -type l > {dir}/bench_files
          test -L /dev/shm/simbench_999999999_dead00_x.data",
         victim = victim.display(),
+        planted = planted.display(),
         config = config.display(),
         dir = dir.display()
     );
@@ -58,4 +64,9 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
         "not the bench's\n"
     );
     Log::read(&dir.join("run/log.csv"));
+    assert_eq!(
+        std::fs::read_dir(&planted).unwrap().count(),
+        0,
+        "files landed in the planted root"
+    );
 }

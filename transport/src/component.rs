@@ -56,7 +56,7 @@ pub fn serve(
             run_loop(ports, launch, component, options)
         }
         EventFlavor::Datagram => {
-            let ports = ComponentPorts::<ipc::Service>::open(launch, fingerprint)?;
+            let ports = ComponentPorts::<crate::datagram_ipc::Service>::open(launch, fingerprint)?;
             run_loop(ports, launch, component, options)
         }
     }

@@ -15,9 +15,11 @@
 //! * [`prefix`]: per-run isolation (a prefix and a private root folder) and the sweep of
 //!   what killed runs left;
 //! * [`probe`]: the far side of one component, for the conformance check;
-//! * [`semaphore_ipc`]: the service type with semaphore events.
+//! * [`semaphore_ipc`] and [`datagram_ipc`]: the two service types, by what carries their
+//!   events.
 
 pub mod component;
+pub mod datagram_ipc;
 mod error;
 pub mod integrity;
 pub mod launch;

@@ -60,9 +60,9 @@ pub fn create_master(
         EventFlavor::Semaphore => Box::new(MasterPorts::<crate::semaphore_ipc::Service>::create(
             run, wiring, strategy,
         )?),
-        EventFlavor::Datagram => {
-            Box::new(MasterPorts::<ipc::Service>::create(run, wiring, strategy)?)
-        }
+        EventFlavor::Datagram => Box::new(MasterPorts::<crate::datagram_ipc::Service>::create(
+            run, wiring, strategy,
+        )?),
     })
 }
 
@@ -253,7 +253,7 @@ impl MasterWaker {
     pub fn open(run: &RunPrefix, flavor: EventFlavor) -> Result<Self, TransportError> {
         match flavor {
             EventFlavor::Semaphore => Self::open_as::<crate::semaphore_ipc::Service>(run),
-            EventFlavor::Datagram => Self::open_as::<ipc::Service>(run),
+            EventFlavor::Datagram => Self::open_as::<crate::datagram_ipc::Service>(run),
         }
     }
 

@@ -363,10 +363,12 @@ pub fn sweep_dead_runs(is_alive: impl Fn(u32) -> bool, stop: &dyn Fn() -> bool) 
     swept
 }
 
-/// Takes the group and other permissions off every shared-memory file of the run:
-/// iceoryx2 makes its management segment writable by everyone on purpose (so that any
-/// user may clean up after a dead process), and a run needs no one but its own user.
-/// Returns how many files were changed.
+/// Takes the group and other permissions off every shared-memory file of the run. The
+/// bench's own service types make none that others may open (their node counter is a
+/// file in the root), but a component on iceoryx2's plain `ipc::Service` (the Python
+/// binding) makes its node counter in `/dev/shm` writable by everyone, on purpose (so
+/// that any user may clean up): a run needs no one but its own user. Returns how many
+/// files were changed.
 pub fn make_run_files_private(run: &RunPrefix) -> usize {
     use std::os::unix::fs::PermissionsExt;
     let mut changed = 0;

@@ -79,7 +79,9 @@ pub fn create_probe(
         EventFlavor::Semaphore => Box::new(ProbePorts::<crate::semaphore_ipc::Service>::create(
             run, wiring, feed,
         )?),
-        EventFlavor::Datagram => Box::new(ProbePorts::<ipc::Service>::create(run, wiring, feed)?),
+        EventFlavor::Datagram => Box::new(ProbePorts::<crate::datagram_ipc::Service>::create(
+            run, wiring, feed,
+        )?),
     })
 }
 

@@ -1,6 +1,7 @@
-//! An iceoryx2 service type that is `ipc::Service` in every respect but its events: they
+//! An iceoryx2 service type that is `ipc::Service` in every respect but two: its events
 //! are POSIX semaphores in shared memory (iceoryx2-cal's `SemaphoreShmCountingBitSet`)
-//! instead of a Unix datagram per notification.
+//! instead of a Unix datagram per notification, and its node counter is a file in the
+//! run's private root (see [`crate::datagram_ipc`]).
 //!
 //! A semaphore post to a listener that is not waiting is an atomic add in user space, and a
 //! wake-up is a futex wake: on the bench's 2-core VM a hand-off costs about 1 µs on one core
@@ -31,7 +32,7 @@ impl iceoryx2::service::Service for Service {
     type StaticStorage = static_storage::recommended::Ipc;
     type ConfigSerializer = serialize::recommended::Recommended;
     type PersistentDynamicStorage<T: Debug + Send + Sync + ZeroCopySend + 'static> =
-        dynamic_storage::recommended::PersistentIpc<T>;
+        dynamic_storage::file::Storage<T>;
     type Bag = bag::recommended::Recommended;
     type DynamicStorage<T: Debug + Send + Sync + ZeroCopySend + 'static> =
         dynamic_storage::recommended::Ipc<T>;

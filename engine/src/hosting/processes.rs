@@ -864,9 +864,16 @@ pub fn describe_exit(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {
         (Some(code), _) => format!("exited with code {code}"),
         (None, Some(sig)) => {
-            let name = Signal::try_from(sig)
-                .map_or_else(|_| format!("signal {sig}"), |s| s.as_str().to_string());
-            format!("was killed by {name}")
+            let signal = Signal::try_from(sig).ok();
+            let name = signal.map_or_else(|| format!("signal {sig}"), |s| s.as_str().to_string());
+            // What a crash of the bench's own component most likely means.
+            let why = match signal {
+                Some(Signal::SIGSEGV | Signal::SIGBUS) => {
+                    " (a crash: memory it read was not what it should be — the run's shared memory altered or removed by another process, or a bug in the component)"
+                }
+                _ => "",
+            };
+            format!("was killed by {name}{why}")
         }
         _ => "ended".to_string(),
     }

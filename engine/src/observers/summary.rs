@@ -204,8 +204,14 @@ impl SummaryFile {
         })
     }
 
+    /// The file, for [`crate::signals::arm_crash_summary`].
+    pub fn fd(&self) -> std::os::fd::RawFd {
+        std::os::fd::AsRawFd::as_raw_fd(&self.file)
+    }
+
     /// Writes the summary over the reservation; on failure no half summary is left.
     pub fn write(self, summary: &Summary) -> Result<(), String> {
+        crate::signals::disarm_crash_summary();
         let text = serde_json::to_string_pretty(summary).expect("a summary serializes") + "\n";
         let written = self
             .file
@@ -215,6 +221,13 @@ impl SummaryFile {
             let _ = std::fs::remove_file(&self.path);
             format!("cannot write the summary {}: {e}", self.path.display())
         })
+    }
+}
+
+impl Drop for SummaryFile {
+    /// Its file closes: a crash must not write into whatever file gets its number next.
+    fn drop(&mut self) {
+        crate::signals::disarm_crash_summary();
     }
 }
 
