@@ -8,10 +8,12 @@
 //!   user runs them ([`scenario`]), for every way of waiting ([`candidates`]) and at the
 //!   defaults, beside the floor chain of the same length and in-process hosting;
 //! * the cost of the end-to-end check (CRC) of the scenario's samples, per step;
-//! * with `--realtime`, real-time pacing instead: wake-up latency and a soak ([`realtime`]).
+//! * with `--realtime`, real-time pacing instead: wake-up latency and a soak ([`realtime`]);
+//! * with `--fixed-cost`, what a run costs besides its steps, start to exit ([`fixed_cost`]).
 
 pub mod candidates;
 pub mod chain;
+pub mod fixed_cost;
 pub mod realtime;
 pub mod scenario;
 pub mod worker;

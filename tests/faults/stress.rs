@@ -1,69 +1,157 @@
-//! Under load: runs and sweeps side by side with CPU hogs, for a minute; and a scenario
-//! of forty component processes.
+//! Under load: three hundred short runs beside four CPU hogs and a fault suite; and a
+//! scenario of forty component processes.
 
 use std::time::{Duration, Instant};
 
 use crate::common::*;
 
-const STRESS: Duration = Duration::from_secs(60);
+/// Short scenarios of every kind as processes, each with the `--set` that keeps it short.
+const SHORT_RUNS: [(&str, &str); 5] = [
+    ("hw1_step_50kph", "run.stop_time=0.3"),
+    ("hw4_s1", "run.stop_time=0.3"),
+    ("hw2_lp10", "run.stop_time=0.3"),
+    ("hw5_follow", "run.stop_time=0.3"),
+    ("fmu_bouncing_ball", "run.stop_time=1.0"),
+];
 
-/// A minute of process-hosted runs and sweeps, two at a time, beside two CPU hogs: not
-/// one fails, and every log is byte for byte the one a quiet machine gives.
+/// How many short runs the stress test makes (two at a time).
+const RUNS: usize = 300;
+
+/// Three hundred short runs of five scenarios as processes, two at a time, beside four
+/// CPU hogs and a fault suite of its own (components killed, stopped, runs interrupted,
+/// on a full disk where namespaces allow): not one fails, and every log is byte for
+/// byte the one a quiet in-process run gives. Every fault case meanwhile ends as it
+/// should. The start-up stalls of a busy machine (a three-minute wait, components that
+/// missed their 10 s connect timeout) showed as failures here.
 #[test]
-fn runs_and_sweeps_under_load_all_complete_with_the_same_logs() {
+fn three_hundred_short_runs_under_four_hogs_and_a_fault_suite_all_complete() {
     let _machine = crate::support::loading();
     let dir = scratch("stress");
-    let hw4 = run(&config("hw4_s1"), &["--in-process"]);
-    let hw1 = run(&config("hw1_step_50kph"), &["--in-process"]);
-    let (hw4, hw1) = (hw4.assert_ok().log_bytes(), hw1.assert_ok().log_bytes());
-    let hogs = CpuHogs::start(2);
-    let started = Instant::now();
+    let references: Vec<Vec<u8>> = SHORT_RUNS
+        .iter()
+        .map(|(name, set)| {
+            // Cut short, a scenario may fail a verdict (exit 4); its log is whole.
+            let quiet = run(&config(name), &["--in-process", "--set", set, "-q"]);
+            assert!(
+                matches!(quiet.code(), Some(0) | Some(EXIT_VERDICT)),
+                "{name}: {}",
+                quiet.stderr()
+            );
+            quiet.log_bytes()
+        })
+        .collect();
+    let hogs = CpuHogs::start(4);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let faults = {
+        let (dir, stop) = (dir.clone(), stop.clone());
+        std::thread::spawn(move || fault_suite(&dir, &stop))
+    };
+    let next = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
     let workers: Vec<_> = (0..2)
-        .map(|worker| {
-            let dir = dir.clone();
-            let (hw4, hw1) = (hw4.clone(), hw1.clone());
+        .map(|_| {
+            let (dir, next, references) = (dir.clone(), next.clone(), references.clone());
             std::thread::spawn(move || {
-                let mut done = 0;
-                while started.elapsed() < STRESS {
-                    let out = dir.join(format!("w{worker}-{done}"));
-                    if worker == 0 {
-                        let output = orchestrator()
-                            .arg(config("hw4_s1"))
-                            .arg("--out")
-                            .arg(&out)
-                            .output()
-                            .unwrap();
-                        let stderr = String::from_utf8_lossy(&output.stderr);
-                        assert!(completed(&output), "run {done}: {stderr}");
-                        assert!(
-                            std::fs::read(out.join("log.csv")).unwrap() == hw4,
-                            "run {done}"
-                        );
-                    } else {
-                        let output = orchestrator()
-                            .arg("sweep")
-                            .arg(config("hw1_step_sweep"))
-                            .arg("--out")
-                            .arg(&out)
-                            .output()
-                            .unwrap();
-                        let stderr = String::from_utf8_lossy(&output.stderr);
-                        assert!(completed(&output), "sweep {done}: {stderr}");
-                        let variant = std::fs::read(out.join("v_x_kph=50/log.csv")).unwrap();
-                        assert!(variant == hw1, "sweep {done}");
+                let mut failures = Vec::new();
+                let mut slowest = Duration::ZERO;
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if i >= RUNS {
+                        break (failures, slowest);
                     }
-                    done += 1;
+                    let (name, set) = SHORT_RUNS[i % SHORT_RUNS.len()];
+                    let out = dir.join(format!("run-{i}"));
+                    let started = Instant::now();
+                    let ended = crate::support::start(&config(name), &out, &["--set", set, "-q"])
+                        .wait(started);
+                    slowest = slowest.max(ended.after);
+                    let log = std::fs::read(out.join("log.csv")).unwrap_or_default();
+                    if !matches!(ended.code, Some(0) | Some(EXIT_VERDICT)) {
+                        failures.push(format!(
+                            "run {i} ({name}): exit {:?}: {}",
+                            ended.code, ended.stderr
+                        ));
+                    } else if log != references[i % SHORT_RUNS.len()] {
+                        failures.push(format!(
+                            "run {i} ({name}): the log differs from the quiet run's"
+                        ));
+                    } else {
+                        let _ = std::fs::remove_dir_all(&out);
+                    }
                 }
-                done
             })
         })
         .collect();
-    let done: Vec<usize> = workers.into_iter().map(|w| w.join().unwrap()).collect();
+    let mut failures = Vec::new();
+    let mut slowest = Duration::ZERO;
+    for worker in workers {
+        let (f, s) = worker.join().unwrap();
+        failures.extend(f);
+        slowest = slowest.max(s);
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let fault_cases = faults.join().unwrap();
     drop(hogs);
-    eprintln!("under load: {} runs, {} sweeps", done[0], done[1]);
-    assert!(done[0] >= 3 && done[1] >= 3, "{done:?}");
-    // Every run folder has been compared with the quiet run's: not kept once checked.
-    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!(
+        "under four hogs and {fault_cases} fault cases: {RUNS} runs, the slowest {slowest:?}"
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {RUNS} runs failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    assert!(fault_cases > 0, "the fault suite ran no case");
+}
+
+/// Fault cases in turn until `stop`, each checked: a component killed, a component
+/// stopped (its step times out), the orchestrator interrupted, a full disk (where
+/// namespaces allow). Returns how many ran.
+fn fault_suite(dir: &std::path::Path, stop: &std::sync::atomic::AtomicBool) -> usize {
+    let long = variant(
+        dir,
+        "hw4_s1",
+        "[run]\nstop_time = 600.0\nstep_timeout = 0.5\n",
+    );
+    let mut cases = 0;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        let out = dir.join(format!("fault-{cases}"));
+        match cases % 4 {
+            0 | 1 => {
+                let mut run = crate::support::start(&long, &out, &[]);
+                let victim = if cases % 4 == 0 { "plant" } else { "driver" };
+                let pid = run.component(victim);
+                send_signal(pid, if cases % 4 == 0 { "KILL" } else { "STOP" });
+                let ended = run.wait(Instant::now());
+                assert_eq!(ended.code, Some(1), "fault case {cases}: {}", ended.stderr);
+                assert!(
+                    ended.stderr.contains(&format!("component '{victim}'")),
+                    "fault case {cases}: {}",
+                    ended.stderr
+                );
+            }
+            2 => {
+                let mut run = crate::support::start(&long, &out, &[]);
+                run.component("plant");
+                send_signal(run.pid(), "TERM");
+                let ended = run.wait(Instant::now());
+                assert_eq!(ended.code, Some(143), "fault case {cases}: {}", ended.stderr);
+            }
+            _ => {
+                if let Some(mut command) = crate::support::in_private_mounts(&format!(
+                    "mount -t tmpfs -o size=64k tmpfs {out}; code=0; \"$ORCHESTRATOR\" {long} --out {out}/run -q || code=$?; test $code = 3",
+                    out = out.display(),
+                    long = long.display()
+                )) {
+                    std::fs::create_dir_all(&out).unwrap();
+                    let status = command.status().unwrap();
+                    assert!(status.success(), "fault case {cases}: a full disk is not exit 3");
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&out);
+        cases += 1;
+    }
+    cases
 }
 
 /// Forty components, twenty vehicles each with its driver, as forty processes: the log
@@ -98,10 +186,4 @@ fn forty_component_processes_run_in_lockstep() {
         40
     );
     assert!(processes.log_bytes() == alone.assert_ok().log_bytes());
-}
-
-/// Whether a run (or sweep) completed: exit 0, or 4 when only verdicts failed (hw4_s1's
-/// fail by design; the logs are compared byte for byte anyway).
-fn completed(output: &std::process::Output) -> bool {
-    matches!(output.status.code(), Some(0) | Some(EXIT_VERDICT))
 }

@@ -121,10 +121,17 @@ impl RunPrefix {
         pid_of(&self.prefix[PREFIX_START.len()..], '_')
     }
 
-    /// The iceoryx2 config of the run: every setting default but the file prefix and the
-    /// root path.
+    /// The iceoryx2 config of the run: every setting default but the file prefix, the
+    /// root path, and iceoryx2's own search for dead nodes whenever a node is made or
+    /// dropped or a service opened. That search reads every node of the root, each time
+    /// (with the components joining one by one, a quadratic cost); in a root of its own
+    /// a run's only dead nodes are its own, which the master cleans up when the run
+    /// ends, and the root goes with the run.
     pub fn config(&self) -> Result<Config, TransportError> {
         let mut config = Config::default();
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.service.cleanup_dead_nodes_on_open = false;
         config.global.prefix = FileName::new(self.prefix.as_bytes())
             .map_err(|e| TransportError::setup(format!("run prefix '{}': {e:?}", self.prefix)))?;
         let root = self.root.to_str().ok_or_else(|| {

@@ -27,6 +27,14 @@ pub struct BenchArgs {
     /// time, once per --priority.
     #[arg(long)]
     realtime: bool,
+    /// The fixed cost of a run instead: the scenario (default configs/hw4_s1.toml) run
+    /// from process start to exit, minus its stepping, as processes and in-process,
+    /// beside the bare start of the binary; --runs of each.
+    #[arg(long, conflicts_with = "realtime")]
+    fixed_cost: bool,
+    /// With --fixed-cost: runs of each variant.
+    #[arg(long, default_value_t = 100, requires = "fixed_cost")]
+    runs: usize,
     /// With --realtime: wall-clock length of each soak run [s] (e.g. 600).
     #[arg(long, default_value_t = 10.0, requires = "realtime")]
     duration: f64,
@@ -102,6 +110,16 @@ fn report(result: Result<(), BenchError>) -> i32 {
 pub fn run(args: &BenchArgs) -> i32 {
     if args.realtime {
         return run_realtime(args);
+    }
+    if args.fixed_cost {
+        let options = ::bench::fixed_cost::FixedCostOptions {
+            config: args
+                .config
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(DEFAULT_SOAK_CONFIG)),
+            runs: args.runs,
+        };
+        return report(::bench::fixed_cost::run(&options));
     }
     let options = BenchOptions {
         config: args.config.clone(),
