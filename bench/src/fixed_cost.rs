@@ -129,6 +129,9 @@ fn run_once(
     Ok((took, phases))
 }
 
+/// One phase's seconds, read from a run's phases.
+type PhaseOf = fn(&Phases) -> f64;
+
 fn print(config: &Path, floor: &Figures, local: &Figures, processes: &Figures) {
     let runs = floor.fixed.count();
     println!(
@@ -153,7 +156,7 @@ fn print(config: &Path, floor: &Figures, local: &Figures, processes: &Figures) {
         );
     }
     println!("phases of the run as processes, p50 / p99 ms:");
-    let phase = |get: fn(&Phases) -> f64| {
+    let phase = |get: PhaseOf| {
         let mut r = LatencyRecorder::new();
         for p in &processes.phases {
             r.record(Duration::from_secs_f64(get(p)));
@@ -161,7 +164,7 @@ fn print(config: &Path, floor: &Figures, local: &Figures, processes: &Figures) {
         let p = r.percentiles();
         format!("{:.1} / {:.1}", p.p50_us / 1e3, p.p99_us / 1e3)
     };
-    let rows: [(&str, fn(&Phases) -> f64); 8] = [
+    let rows: [(&str, PhaseOf); 8] = [
         ("validation", |p| p.validation_s),
         ("sweep", |p| p.sweep_s),
         ("services", |p| p.services_s),
