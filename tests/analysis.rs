@@ -6,6 +6,7 @@ mod common;
 
 use std::path::Path;
 
+use common::Bounded;
 use common::{config, orchestrator, relative_error, scratch, write};
 use serde_json::Value;
 
@@ -19,7 +20,7 @@ fn analyze(config: &Path, extra: &[&str]) -> Value {
         .arg(config)
         .arg("--json")
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(
         out.status.success(),
@@ -221,7 +222,7 @@ fn lecture_practice_session_answers() {
 fn the_table_says_the_same_as_the_json() {
     let out = orchestrator()
         .args(["analyze", "configs/lecture.toml"])
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
@@ -245,7 +246,7 @@ fn the_table_says_the_same_as_the_json() {
     let out = orchestrator()
         .args(["analyze", "configs/lecture.toml", "--out"])
         .arg(&file)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(out.status.success());
     let written: Value =
@@ -478,7 +479,7 @@ fn analyze_fails(args: &[&str]) -> String {
     let out = orchestrator()
         .arg("analyze")
         .args(args)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert_eq!(
         out.status.code(),

@@ -7,6 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::Bounded;
 use common::{config, orchestrator, scratch, write, EXIT_VERDICT};
 use serde_json::Value;
 
@@ -57,7 +58,7 @@ fn test(configs: &[PathBuf], out: &Path, extra: &[&str]) -> (Option<i32>, String
         .arg(out)
         .arg("--in-process")
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     (
         output.status.code(),
@@ -304,7 +305,7 @@ fn shards_merged_equal_the_unsharded_campaign() {
         .args(["--junit", merged_xml.to_str().unwrap()])
         .arg("--out")
         .arg(&merged)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(1), "{stdout}");
@@ -334,7 +335,7 @@ fn shards_merged_equal_the_unsharded_campaign() {
         let output = orchestrator()
             .args(["test", "merge"])
             .args(dirs)
-            .output()
+            .bounded_output()
             .expect("orchestrator runs");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{stderr}");

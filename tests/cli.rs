@@ -89,7 +89,7 @@ fn a_mistyped_subcommand_is_suggested() {
     for (typed, meant) in [("chek", "check"), ("anlyze", "analyze"), ("swep", "sweep")] {
         let out = orchestrator()
             .args([typed, "configs/hw4_s1.toml"])
-            .output()
+            .bounded_output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{stderr}");
@@ -100,21 +100,24 @@ fn a_mistyped_subcommand_is_suggested() {
         );
         assert!(!stderr.contains("cannot be used with"), "{stderr}");
     }
-    let out = orchestrator().arg("xyzzy").output().unwrap();
+    let out = orchestrator().arg("xyzzy").bounded_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains("the subcommands are run, check"),
         "{stderr}"
     );
-    let out = orchestrator().arg("hw4_s1").output().unwrap();
+    let out = orchestrator().arg("hw4_s1").bounded_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("tip: a config is named by its path: orchestrator configs/hw4_s1.toml"),
         "{stderr}"
     );
     // A config path still runs as before (here, one that does not exist).
-    let out = orchestrator().arg("configs/nope.toml").output().unwrap();
+    let out = orchestrator()
+        .arg("configs/nope.toml")
+        .bounded_output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(!stderr.contains("subcommand"), "{stderr}");
@@ -135,7 +138,7 @@ fn completions_for_each_shell() {
     }
     let out = orchestrator()
         .args(["completions", "tcsh"])
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
@@ -157,13 +160,12 @@ fn a_results_error_names_its_path() {
         .arg(config("hw1_step_50kph"))
         .args(["--in-process", "--set", "run.stop_time=0.01", "--out"])
         .arg(&out)
-        .output()
+        .bounded_output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(3), "{stderr}");
     assert!(
-        stderr.contains("cannot write the results: ")
-            && stderr.contains("components/plant.inputs.toml: "),
+        stderr.contains("before the start: ") && stderr.contains("components/plant.inputs.toml: "),
         "{stderr}"
     );
 }
@@ -185,7 +187,7 @@ fn on_a_terminal(args: &[&str], ci: bool) -> String {
     } else {
         script.env_remove("CI");
     }
-    let out = script.output().expect("script (util-linux) runs");
+    let out = script.bounded_output().expect("script (util-linux) runs");
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -215,7 +217,7 @@ fn a_run_shows_progress_on_a_terminal_only() {
     let out = orchestrator()
         .args(["configs/hw4_s1.toml", "--out"])
         .arg(&piped)
-        .output()
+        .bounded_output()
         .unwrap();
     assert!(!String::from_utf8_lossy(&out.stderr).contains("/10000 steps"));
     assert_eq!(
@@ -325,7 +327,7 @@ fn describe_lists_the_units() {
     assert_eq!(kph["key_suffixes"][0], "_kph");
     let out = orchestrator()
         .args(["describe", "--units", "plant"])
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
@@ -377,7 +379,11 @@ fn a_later_file_replaces_a_bases_parameter_in_any_spelling() {
         "hw1_step_50kph",
         "[components.plant]\nv_x = 10\nv_x_kph = 36\n",
     );
-    let out = orchestrator().arg("check").arg(&twice).output().unwrap();
+    let out = orchestrator()
+        .arg("check")
+        .arg(&twice)
+        .bounded_output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
@@ -442,7 +448,11 @@ fn a_parameter_takes_another_components_calculated_parameter() {
         ("l_f_m = \"plant.l_f_used\"", "without a unit suffix"),
     ] {
         let config = twin(&dir, extra);
-        let out = orchestrator().arg("check").arg(&config).output().unwrap();
+        let out = orchestrator()
+            .arg("check")
+            .arg(&config)
+            .bounded_output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{extra}: {stderr}");
         assert!(
@@ -461,7 +471,11 @@ fn a_parameter_takes_another_components_calculated_parameter() {
             config.display().to_string()
         ),
     );
-    let out = orchestrator().arg("check").arg(&cycle).output().unwrap();
+    let out = orchestrator()
+        .arg("check")
+        .arg(&cycle)
+        .bounded_output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("(a cycle)"), "{stderr}");

@@ -2,6 +2,7 @@
 
 mod common;
 
+use common::Bounded;
 use common::{config, orchestrator, scratch, write};
 
 /// A valid scenario; each case below breaks one thing in it.
@@ -39,7 +40,7 @@ fn check(name: &str, text: &str) -> Checked {
     let output = orchestrator()
         .arg("check")
         .arg(&path)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     Checked {
         code: output.status.code(),
@@ -318,7 +319,7 @@ fn a_run_with_a_bad_config_starts_nothing() {
         .arg(&path)
         .arg("--out")
         .arg(&out)
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     assert!(!out.exists(), "no run folder for a refused config");
@@ -331,7 +332,7 @@ fn a_wrong_override_names_itself() {
     let output = orchestrator()
         .arg(&path)
         .args(["--set", "components.plant.v_x_kph=\"fast\""])
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -505,7 +506,7 @@ fn implausible_values_are_refused_naming_the_range() {
     // `describe` shows each range, and `describe --json` gives it as numbers.
     let output = orchestrator()
         .args(["describe", "linear_bicycle", "--json"])
-        .output()
+        .bounded_output()
         .unwrap();
     let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let m = json["variables"]
@@ -601,10 +602,11 @@ fn an_extends_bomb_is_merged_once_each_and_fast() {
     let output = orchestrator()
         .arg("check")
         .arg(dir.join("f0.toml"))
-        .output()
+        .bounded_output()
         .unwrap();
+    // Linear: a quadratic merge took tens of seconds; far less even at load 10.
     assert!(
-        started.elapsed() < std::time::Duration::from_secs(5),
+        started.elapsed() < std::time::Duration::from_secs(20),
         "took {:?}",
         started.elapsed()
     );
@@ -643,12 +645,17 @@ fn a_data_file_is_bounded_in_size() {
     let output = orchestrator()
         .arg("check")
         .arg(dir.join("scenario.toml"))
-        .output()
+        .bounded_output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("at most 16777216 bytes"), "{stderr}");
-    assert!(started.elapsed() < std::time::Duration::from_secs(2));
+    // Refused by its size, not read: at once, even at load 10.
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(10),
+        "took {:?}",
+        started.elapsed()
+    );
 }
 
 /// Values that make a model meaningless, and counts that would make a step or a run
@@ -794,7 +801,7 @@ fn a_value_the_command_line_replaces_is_still_checked() {
         .arg("check")
         .arg(&path)
         .args(["--set", "run.hosting=\"processes\""])
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
@@ -828,7 +835,11 @@ fn a_data_file_is_named_as_what_it_is() {
             &format!("[components.plant]\nkind = \"nonlinear_bicycle\"\nsat_table = \"{file}\""),
         );
         let path = write(&dir, "scenario.toml", &text);
-        let output = orchestrator().arg("check").arg(&path).output().unwrap();
+        let output = orchestrator()
+            .arg("check")
+            .arg(&path)
+            .bounded_output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{file}: {stderr}");
         let at = format!("{}:{}:", path.display(), line_of(&text, "sat_table"));

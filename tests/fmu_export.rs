@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use common::Bounded;
 use common::{orchestrator, repo, scratch, Log};
 use cosim::{Causality, StepTiming};
 use engine::config::{ComponentSpec, InputSource, Scenario};
@@ -136,7 +137,7 @@ fn export(kind: &str, version: &str, settings: &[String], out: &Path) -> Vec<u8>
         .args(["export-fmu", kind, "--fmi", version, "--out"])
         .arg(out)
         .args(settings.iter().flat_map(|s| ["--set", s.as_str()]))
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(
         output.status.success(),
@@ -175,7 +176,7 @@ fn bench_run(config: &str, step: Option<f64>, dir: &Path) -> BenchRun {
         command.args(["--set", o]);
     }
     // The run completes; a config whose verdicts fail by design exits with 4.
-    let output = command.output().expect("the orchestrator runs");
+    let output = command.bounded_output().expect("the orchestrator runs");
     let code = output.status.code();
     assert!(
         code == Some(0)
@@ -506,7 +507,7 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
     let output = Command::new(&python)
         .arg(repo().join("tests/python/fmu_check.py"))
         .arg(&job)
-        .output()
+        .bounded_output()
         .expect("python runs");
     assert!(
         output.status.success(),
@@ -652,7 +653,7 @@ fn wrong_exports_exit_2_with_a_clear_error() {
             .args(["export-fmu", kind, "--out"])
             .arg(&out)
             .args(extra.iter().flat_map(|s| ["--set", *s]))
-            .output()
+            .bounded_output()
             .expect("orchestrator runs");
         assert!(!out.exists(), "{kind} {extra:?}: an FMU was written");
         (
@@ -727,7 +728,7 @@ fn wrong_exports_exit_2_with_a_clear_error() {
     let output = orchestrator()
         .args(["export-fmu", "lane_keeping", "--fmi", "4", "--out"])
         .arg(dir.join("y.fmu"))
-        .output()
+        .bounded_output()
         .expect("runs");
     assert_eq!(output.status.code(), Some(2));
     let output = orchestrator()
@@ -741,7 +742,7 @@ fn wrong_exports_exit_2_with_a_clear_error() {
         ])
         .args(["--library", "/nonexistent/libsimbench_fmu.so", "--out"])
         .arg(dir.join("z.fmu"))
-        .output()
+        .bounded_output()
         .expect("runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");

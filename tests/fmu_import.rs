@@ -7,6 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::Bounded;
 use common::{orchestrator, repo, scratch, write, Log};
 
 const MODELS: [&str; 3] = ["BouncingBall", "Dahlquist", "Feedthrough"];
@@ -66,7 +67,7 @@ fn run_reference(dir: &Path, version: &str, model: &str, extra: &[&str]) -> Log 
         .arg("--out")
         .arg(&out)
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(
         output.status.success(),
@@ -144,7 +145,7 @@ table = [[0, 1], [0.004, 5]]
             .arg("--out")
             .arg(&out)
             .args(hosting)
-            .output()
+            .bounded_output()
             .expect("runs");
         assert!(
             output.status.success(),
@@ -190,7 +191,7 @@ initial = 0.5
         .arg(&config)
         .arg("--out")
         .arg(dir.join("run"))
-        .output()
+        .bounded_output()
         .expect("runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
@@ -206,7 +207,7 @@ fn check(dir: &Path, name: &str, text: &str) -> (Option<i32>, String) {
     let output = orchestrator()
         .arg("check")
         .arg(&path)
-        .output()
+        .bounded_output()
         .expect("runs");
     (
         output.status.code(),
@@ -287,7 +288,7 @@ fn an_fmu_that_fails_or_crashes_is_named_and_the_log_keeps_its_whole_steps() {
             .arg(&config)
             .arg("--out")
             .arg(&out)
-            .output()
+            .bounded_output()
             .expect("runs");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(1), "mode {mode}: {stderr}");

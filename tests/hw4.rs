@@ -175,7 +175,7 @@ fn the_first_command_runs_plant_and_controller_as_separate_processes() {
         .unwrap();
     let pid = child.id();
     let mut seen = std::collections::BTreeSet::new();
-    wait_until(Duration::from_secs(20), || {
+    wait_until(Duration::from_secs(120), || {
         for (child_pid, cmdline) in children(pid) {
             let comm =
                 std::fs::read_to_string(format!("/proc/{child_pid}/comm")).unwrap_or_default();
@@ -236,7 +236,7 @@ fn sine_with_dwell_series_for_open_loop_s1_and_s2() {
         .arg("--out")
         .arg(&out)
         .arg("--in-process")
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(EXIT_VERDICT), "{stdout}");

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use common::Bounded;
 use common::{config, orchestrator, repo, scratch, write};
 
 /// The virtual environment with asammdf; without PyPI this fails the test, saying so.
@@ -30,7 +31,7 @@ fn check_with_asammdf(run_dir: &Path) {
     let out = Command::new(python())
         .arg(repo().join("tests/python/mdf4_check.py"))
         .arg(run_dir)
-        .output()
+        .bounded_output()
         .expect("python starts");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -49,7 +50,7 @@ fn run_to(config: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
         .arg("--out")
         .arg(out)
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs")
 }
 
@@ -143,7 +144,7 @@ fn peak_kb(args: &[&str]) -> u64 {
         .arg(script)
         .arg(env!("CARGO_BIN_EXE_orchestrator"))
         .args(args)
-        .output()
+        .bounded_output()
         .expect("python3 starts");
     assert!(
         out.status.success(),

@@ -6,6 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+use common::Bounded;
 use common::{config, orchestrator, relative_error, run, scratch, succeed, write, Log};
 use serde_json::Value;
 
@@ -14,7 +15,7 @@ fn plot(args: &[&str], inputs: &[&Path]) -> Output {
         .arg("plot")
         .args(inputs)
         .args(args)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs")
 }
 
@@ -369,7 +370,7 @@ fn hw3_phase_portraits_mark_equilibria_and_converging_starts() {
     let out = orchestrator()
         .args(["phase-plane", "configs/hw3_100kph_0deg.toml", "--out"])
         .arg(&pp)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     assert!(
         out.status.success(),
@@ -533,7 +534,7 @@ fn identical_variants_stay_visible_and_the_legend_says_so() {
         .arg(config("hw4_linear_sweep"))
         .arg("--out")
         .arg(&dir)
-        .output()
+        .bounded_output()
         .unwrap();
     assert!(
         out.status.code() == Some(0) || out.status.code() == Some(4),
@@ -693,7 +694,7 @@ fn legends_sit_where_no_data_is() {
         .arg(config("hw4_sweep"))
         .arg("--out")
         .arg(&dir)
-        .output()
+        .bounded_output()
         .unwrap();
     assert!(
         matches!(out.status.code(), Some(0) | Some(4)),

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+use common::Bounded;
 use common::{config, orchestrator, repo, scratch, write, Log, EXIT_VERDICT};
 
 /// The virtual environment's `bin` folder, with `python3` and the iceoryx2 package.
@@ -64,7 +65,7 @@ fn run_in(command: &mut Command, config: &Path, out: &Path, extra: &[&str]) -> O
         .arg("--out")
         .arg(out)
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs")
 }
 
@@ -156,7 +157,7 @@ fn check_component(args: &[&str]) -> Output {
     with_python()
         .arg("check-component")
         .args(args)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs")
 }
 
@@ -403,7 +404,7 @@ fn a_program_that_describes_itself_wrongly_is_refused_at_load() {
         let output = orchestrator()
             .arg("check")
             .arg(&path)
-            .output()
+            .bounded_output()
             .expect("runs");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{stderr}");
@@ -440,7 +441,7 @@ fn describe_shows_an_external_component() {
     let output = with_python()
         .args(["describe", "--external", "--", "python3"])
         .arg(repo().join("examples/python/vsc_sliding_mode.py"))
-        .output()
+        .bounded_output()
         .expect("runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stdout}");
@@ -453,7 +454,7 @@ fn describe_shows_an_external_component() {
     // calculated parameter.
     let rust = orchestrator()
         .args(["describe", "sliding_mode_yaw"])
-        .output()
+        .bounded_output()
         .expect("runs");
     let columns = |text: &str| -> Vec<String> {
         text.lines()

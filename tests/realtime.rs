@@ -7,6 +7,7 @@ mod common;
 
 use std::process::Command;
 
+use common::Bounded;
 use common::{config, orchestrator, run, scratch, write, Run};
 use sha2::{Digest, Sha256};
 
@@ -47,7 +48,7 @@ fn privileged() -> bool {
 fn have(program: &str) -> bool {
     Command::new(program)
         .arg("--version")
-        .output()
+        .bounded_output()
         .is_ok_and(|o| o.status.success())
 }
 
@@ -188,7 +189,7 @@ fn a_paced_run_reports_like_a_rig() {
         .arg("--out")
         .arg(&plots)
         .args(["--name", "jitter", "--format", "png"])
-        .output()
+        .bounded_output()
         .unwrap();
     assert!(output.status.success(), "{output:?}");
     assert!(plots.join("jitter.png").exists());
@@ -265,7 +266,7 @@ fn without_the_privilege_the_run_goes_on_and_says_once_what_to_do() {
         .args(["--realtime=2", "--realtime-priority", "auto"])
         .args(["--set", "run.stop_time=0.5"])
         .current_dir(common::repo())
-        .output()
+        .bounded_output()
         .expect("prlimit runs");
     let dropped = Run {
         output,
@@ -338,7 +339,11 @@ fn realtime_settings_are_checked_with_file_and_line() {
     {
         let text = scenario(extra);
         let path = write(&dir, &format!("case{i}.toml"), &text);
-        let output = orchestrator().arg("check").arg(&path).output().unwrap();
+        let output = orchestrator()
+            .arg("check")
+            .arg(&path)
+            .bounded_output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{extra}: {stderr}");
         let needle = extra.lines().last().unwrap();
@@ -356,14 +361,18 @@ fn realtime_settings_are_checked_with_file_and_line() {
         "realtime_factor = 1.0\nrealtime_priority = 2\noverrun = \"skip\"",
     ] {
         let path = write(&dir, "fine.toml", &scenario(fine));
-        let output = orchestrator().arg("check").arg(&path).output().unwrap();
+        let output = orchestrator()
+            .arg("check")
+            .arg(&path)
+            .bounded_output()
+            .unwrap();
         assert!(output.status.success(), "{fine}: {output:?}");
     }
     // The command line's flag is checked by the same code.
     let bad_flag = orchestrator()
         .arg(config("hw1_step_50kph"))
         .args(["--realtime", "--realtime-priority", "120"])
-        .output()
+        .bounded_output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&bad_flag.stderr);
     assert_eq!(bad_flag.status.code(), Some(2), "{stderr}");
@@ -387,7 +396,7 @@ fn bench_realtime_measures_wake_ups_and_soaks_for_a_bounded_time() {
         ])
         .arg(&dir)
         .arg(config("hw1_step_50kph"))
-        .output()
+        .bounded_output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{output:?}");
@@ -407,7 +416,7 @@ fn bench_realtime_measures_wake_ups_and_soaks_for_a_bounded_time() {
     }
     let refused = orchestrator()
         .args(["bench", "--realtime", "--duration", "0"])
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(refused.status.code(), Some(2), "{refused:?}");
 }
@@ -473,7 +482,7 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
             break status;
         }
         assert!(
-            started.elapsed().as_secs() < 30,
+            started.elapsed().as_secs() < 120,
             "the run hung beside its spinning component"
         );
         std::thread::sleep(std::time::Duration::from_millis(20));

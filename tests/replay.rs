@@ -7,6 +7,7 @@ mod common;
 
 use std::path::Path;
 
+use common::Bounded;
 use common::{config, orchestrator, run, scratch, write, EXIT_VERDICT};
 
 fn replay(run_dir: &Path, component: &str, out: &Path) -> (Option<i32>, String, String) {
@@ -16,7 +17,7 @@ fn replay(run_dir: &Path, component: &str, out: &Path) -> (Option<i32>, String, 
         .args(["--component", component])
         .arg("--out")
         .arg(out)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     (
         output.status.code(),
@@ -117,7 +118,7 @@ fn malformed_recordings_are_config_errors_with_their_lines() {
     let output = orchestrator()
         .arg("check")
         .arg(&path)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
@@ -143,7 +144,11 @@ fn malformed_recordings_are_config_errors_with_their_lines() {
         "missing.toml",
         "[run]\nstop_time = 1.0\n\n[components.recorded]\nkind = \"replay\"\nfile = \"bad.csv\"\noutputs = { b = \"b\", c = \"c\" }\n",
     );
-    let output = orchestrator().arg("check").arg(&missing).output().unwrap();
+    let output = orchestrator()
+        .arg("check")
+        .arg(&missing)
+        .bounded_output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2));
     assert!(

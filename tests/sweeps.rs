@@ -57,7 +57,7 @@ fn named_variants_and_a_bad_variant() {
         .arg(&path)
         .arg("--out")
         .arg(dir.join("out"))
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -194,7 +194,7 @@ fn a_report_config_is_strict_about_its_keys() {
         .arg(&config)
         .arg("--out")
         .arg(dir.join("out"))
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -233,7 +233,7 @@ fn a_report_with_a_failing_section_still_writes_its_page() {
         .arg(&report)
         .arg("--out")
         .arg(&out)
-        .output()
+        .bounded_output()
         .unwrap();
     assert_eq!(
         output.status.code(),

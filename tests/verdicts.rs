@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::Bounded;
 use common::{orchestrator, run, scratch, write, EXIT_VERDICT};
 use serde_json::Value;
 
@@ -331,7 +332,7 @@ check = "max"
     let output = orchestrator()
         .arg("check")
         .arg(&config)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     let stderr = String::from_utf8_lossy(&output.stderr).to_string();
     assert_eq!(output.status.code(), Some(2), "{stderr}");

@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use super::Bounded;
+
 const CRASHING: &str = r#"
 #include <stdbool.h>
 #include <stddef.h>
@@ -80,6 +82,12 @@ const CRASHING_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 
 /// Compiles the misbehaving FMU with the machine's C compiler and zips it into `dir`.
 pub fn build(dir: &Path) -> PathBuf {
+    build_with_resource(dir, 0)
+}
+
+/// The same FMU with a resource file of `bytes` zeros besides (a large FMU, seconds to
+/// unpack).
+pub fn build_with_resource(dir: &Path, bytes: usize) -> PathBuf {
     let source = dir.join("crashing.c");
     let library = dir.join("Crashing.so");
     std::fs::write(&source, CRASHING).unwrap();
@@ -87,14 +95,18 @@ pub fn build(dir: &Path) -> PathBuf {
         .args(["-shared", "-fPIC", "-O1", "-o"])
         .arg(&library)
         .arg(&source)
-        .output()
+        .bounded_output()
         .expect("the C compiler runs");
     assert!(
         output.status.success(),
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let fmu = dir.join("Crashing.fmu");
+    let fmu = dir.join(if bytes > 0 {
+        "Large.fmu"
+    } else {
+        "Crashing.fmu"
+    });
     let file = std::fs::File::create(&fmu).unwrap();
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default();
@@ -103,6 +115,13 @@ pub fn build(dir: &Path) -> PathBuf {
     zip.start_file("binaries/x86_64-linux/Crashing.so", options)
         .unwrap();
     std::io::Write::write_all(&mut zip, &std::fs::read(&library).unwrap()).unwrap();
+    if bytes > 0 {
+        zip.start_file("resources/large.bin", options).unwrap();
+        let block = vec![0u8; 1 << 20];
+        for _ in 0..bytes.div_ceil(block.len()) {
+            std::io::Write::write_all(&mut zip, &block).unwrap();
+        }
+    }
     zip.finish().unwrap();
     fmu
 }

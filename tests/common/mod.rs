@@ -158,7 +158,7 @@ impl Run {
 
 /// Runs a command to its end, failing the test with its stderr unless it succeeds.
 pub fn succeed(command: &mut Command) -> Output {
-    let output = command.output().expect("the command starts");
+    let output = command.bounded_output().expect("the command starts");
     assert!(
         output.status.success(),
         "{:?} failed:\n{}",
@@ -177,7 +177,7 @@ pub fn run(config: &Path, extra: &[&str]) -> Run {
         .arg("--out")
         .arg(&dir)
         .args(extra)
-        .output()
+        .bounded_output()
         .expect("orchestrator runs");
     Run {
         output,
@@ -391,5 +391,62 @@ impl Drop for CpuHogs {
         for t in self.threads.drain(..) {
             let _ = t.join();
         }
+    }
+}
+
+/// The longest a command of a test may take before the test calls it hung (a sweep or a
+/// report of many runs on a machine at load 10 included).
+pub const COMMAND_BOUND: std::time::Duration = std::time::Duration::from_secs(600);
+
+/// `Command::output`, bounded: a command that has not ended within [`COMMAND_BOUND`] is
+/// killed and the test fails naming it, instead of waiting for ever.
+pub trait Bounded {
+    fn bounded_output(&mut self) -> std::io::Result<std::process::Output>;
+}
+
+impl Bounded for std::process::Command {
+    fn bounded_output(&mut self) -> std::io::Result<std::process::Output> {
+        use std::io::Read;
+        use std::process::Stdio;
+        let shown = format!("{self:?}");
+        let mut child = self.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn()?;
+        let reader = |stream: Option<Box<dyn Read + Send>>| {
+            std::thread::spawn(move || {
+                let mut bytes = Vec::new();
+                if let Some(mut stream) = stream {
+                    let _ = stream.read_to_end(&mut bytes);
+                }
+                bytes
+            })
+        };
+        let stdout = reader(
+            child
+                .stdout
+                .take()
+                .map(|s| Box::new(s) as Box<dyn Read + Send>),
+        );
+        let stderr = reader(
+            child
+                .stderr
+                .take()
+                .map(|s| Box::new(s) as Box<dyn Read + Send>),
+        );
+        let deadline = Instant::now() + COMMAND_BOUND;
+        let status = loop {
+            if let Some(status) = child.try_wait()? {
+                break status;
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("{shown} did not end within {COMMAND_BOUND:?}");
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        };
+        Ok(std::process::Output {
+            status,
+            stdout: stdout.join().unwrap_or_default(),
+            stderr: stderr.join().unwrap_or_default(),
+        })
     }
 }

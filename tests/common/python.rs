@@ -6,6 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use super::Bounded;
+
 use super::repo;
 
 /// `target/<name>`: beside the test binaries' own folder.
@@ -18,7 +20,7 @@ pub fn venv_dir(name: &str) -> PathBuf {
 
 fn run_checked(command: &mut Command, what: &str) -> Result<(), String> {
     let output = command
-        .output()
+        .bounded_output()
         .map_err(|e| format!("{what}: cannot start {command:?}: {e}"))?;
     if output.status.success() {
         return Ok(());

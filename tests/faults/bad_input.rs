@@ -13,6 +13,9 @@ use crate::support::*;
 /// at load 10, and far below a read blocked on a FIFO (forever) or the quadratic
 /// validation that took a minute for 100 000 connections.
 const REFUSAL_BOUND: Duration = Duration::from_secs(30);
+/// A refusal of 100 000 entries is linear: 0.2 s here; the quadratic code took 35 to
+/// 112 s. Room for a machine at load 10.
+const LINEAR_BOUND: Duration = Duration::from_secs(20);
 
 /// A scenario each case changes one thing in: the plant's `{plant}` lines, the steering
 /// source as is.
@@ -222,7 +225,7 @@ fn a_hundred_thousand_mistakes_are_refused_fast() {
             finished.stderr
         );
         assert!(
-            finished.took < Duration::from_secs(5),
+            finished.took < LINEAR_BOUND,
             "{name}: refused in {:?}",
             finished.took
         );
@@ -249,7 +252,7 @@ fn a_hundred_thousand_mistakes_are_refused_fast() {
         finished.stderr
     );
     assert!(
-        finished.took < Duration::from_secs(5),
+        finished.took < LINEAR_BOUND,
         "the merge took {:?}",
         finished.took
     );

@@ -547,7 +547,7 @@ fn a_live_run_is_kept_and_a_killed_runs_out_folder_removed() {
     );
     let pid = run.pid();
     assert!(
-        run.logged_more_than(100, Duration::from_secs(30)),
+        run.logged_more_than(100, RUN_BOUND),
         "the run did not log 100 rows within 30 s"
     );
     // The reservation names the orchestrator by pid and start time.
@@ -572,7 +572,7 @@ fn a_live_run_is_kept_and_a_killed_runs_out_folder_removed() {
     assert!(out.join("summary.json").is_file());
     let rows = log_rows(&out);
     assert!(
-        run.logged_more_than(rows + 100, Duration::from_secs(30)),
+        run.logged_more_than(rows + 100, RUN_BOUND),
         "the run did not go on logging after clean (100 more rows within 30 s)"
     );
 

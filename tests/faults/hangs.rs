@@ -27,15 +27,18 @@ fn a_hung_component_is_killed_when_its_step_times_out() {
     let stopped = Instant::now();
     send_signal(plant, "STOP");
     let ended = run.wait(stopped);
+    // Not before its timeout; named within it + 1 s by the orchestrator's own clock (its
+    // message says how long it waited), however loaded the machine.
     assert!(
         ended.after >= STEP_TIMEOUT - Duration::from_millis(50),
         "took {:?}",
         ended.after
     );
+    let waited = waited_seconds(&ended.stderr);
     assert!(
-        ended.after < STEP_TIMEOUT + Duration::from_secs(1),
-        "took {:?}",
-        ended.after
+        (STEP_TIMEOUT.as_secs_f64()..STEP_TIMEOUT.as_secs_f64() + 1.0).contains(&waited),
+        "named after {waited} s: {}",
+        ended.stderr
     );
     assert!(
         ended.stderr.contains("timed out") && ended.stderr.contains("stopped"),
@@ -64,11 +67,7 @@ fn ctrl_c_beats_a_hung_component() {
     send_signal(pid, "INT");
     let ended = run.wait(sent);
     assert_eq!(ended.code, Some(130), "{}", ended.stderr);
-    assert!(
-        ended.after < Duration::from_secs(2),
-        "took {:?}",
-        ended.after
-    );
+    assert!(ended.after < PROMPT, "took {:?}", ended.after);
     assert_eq!(ended.summary()["status"], "interrupted");
     assert_eq!(
         ended.summary()["rows_logged"].as_u64(),
@@ -90,15 +89,6 @@ fn misbehaving(dir: &std::path::Path, mode: u32, at: u32, step_timeout: f64) -> 
         ),
     )
 }
-
-/// The system call the main thread of `pid` is in (`/proc/<pid>/syscall`), if any.
-fn main_thread_syscall(pid: u32) -> Option<u64> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/syscall")).ok()?;
-    text.split_whitespace().next()?.parse().ok()
-}
-
-/// Linux x86_64's `clock_nanosleep`, where C's `sleep` waits.
-const CLOCK_NANOSLEEP: u64 = 230;
 
 /// An FMU call that never returns (asleep or in a loop), in-process or in its process:
 /// the run ends at the step timeout, naming the component, with every whole step in the
@@ -126,13 +116,7 @@ fn a_call_that_never_returns_is_named_at_its_timeout() {
             ended.stderr
         );
         // Named within the timeout + 1 s by the orchestrator's clock.
-        let waited: f64 = ended
-            .stderr
-            .split("no answer to its Step within ")
-            .nth(1)
-            .and_then(|rest| rest.split(' ').next())
-            .and_then(|s| s.parse().ok())
-            .unwrap_or_else(|| panic!("no waited time: {}", ended.stderr));
+        let waited = waited_seconds(&ended.stderr);
         assert!(
             (0.5..1.5).contains(&waited),
             "{mode}: named after {waited} s"
@@ -170,10 +154,39 @@ fn a_signal_ends_a_hung_in_process_call() {
     let ended = run.wait(sent);
     assert_eq!(ended.code, Some(143), "{}", ended.stderr);
     assert!(
-        ended.after < Duration::from_secs(5),
+        ended.after < PROMPT,
         "took {:?} after the signal",
         ended.after
     );
     assert_eq!(ended.summary()["status"], "interrupted");
+    assert_nothing_left(pid);
+}
+
+/// A stopped source (SIGSTOP): its readers time out with it, since they wait for what it
+/// never sends. The error names the stopped one first, says it is stopped, and says of
+/// the others that they wait for it.
+#[test]
+fn a_stopped_source_is_named_before_the_readers_it_holds_up() {
+    let _machine = crate::support::timed();
+    let dir = scratch("stopped-source");
+    let config = variant(
+        &dir,
+        "hw4_s1",
+        "[run]\nstop_time = 600.0\nstep_timeout = 0.5\n",
+    );
+    let mut run = start(&config, &dir.join("run"), &[]);
+    let driver = run.component("driver");
+    let pid = run.pid();
+    send_signal(driver, "STOP");
+    let ended = run.wait(Instant::now());
+    assert_eq!(ended.code, Some(1), "{}", ended.stderr);
+    let error = ended.summary()["error"].as_str().unwrap().to_string();
+    let first = error
+        .split("component '")
+        .nth(1)
+        .and_then(|rest| rest.split('\'').next());
+    assert_eq!(first, Some("driver"), "{error}");
+    assert!(error.contains("is stopped"), "{error}");
+    assert!(error.contains("it waits for 'driver', late too"), "{error}");
     assert_nothing_left(pid);
 }

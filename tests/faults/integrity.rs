@@ -59,7 +59,7 @@ fn a_sample_altered_in_shared_memory_stops_the_run() {
     reference.assert_ok();
     // Paced at real time, so that the run is still going while the forger works.
     let mut run = start(&config, &dir.join("run"), &["--realtime=1"]);
-    assert!(run.logged_more_than(300, Duration::from_secs(30)));
+    assert!(run.logged_more_than(300, RUN_BOUND));
     let pid = run.pid();
     let segments = data_segments(&run_prefix(&run.out));
     assert!(
@@ -102,7 +102,7 @@ fn a_foreign_process_cannot_join_or_disturb_a_run() {
     let reference = run(&config, &["--in-process"]);
     reference.assert_ok();
     let mut run = start(&config, &dir.join("run"), &["--realtime=10"]);
-    assert!(run.logged_more_than(100, Duration::from_secs(20)));
+    assert!(run.logged_more_than(100, RUN_BOUND));
     let run_prefix =
         transport::RunPrefix::join(&run_prefix(&run.out), &run_root(&run.out)).unwrap();
     let node = NodeBuilder::new()
@@ -158,7 +158,7 @@ fn run_files_are_private() {
     let dir = scratch("private");
     let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 30.0\n");
     let mut run = start(&config, &dir.join("run"), &["--realtime=10"]);
-    assert!(run.logged_more_than(100, Duration::from_secs(20)));
+    assert!(run.logged_more_than(100, RUN_BOUND));
     let prefix = run_prefix(&run.out);
     let root = run_root(&run.out);
     let mut shared = Vec::new();
@@ -297,7 +297,7 @@ fn another_user_gets_no_handle_on_a_run_from_its_first_moment() {
     let have = |program: &str| {
         std::process::Command::new(program)
             .arg("--version")
-            .output()
+            .bounded_output()
             .is_ok_and(|o| o.status.success())
     };
     if !root || !have("setpriv") || !have("cc") {
@@ -312,7 +312,7 @@ fn another_user_gets_no_handle_on_a_run_from_its_first_moment() {
         .args(["-O1", "-o"])
         .arg(&watcher)
         .arg(&source)
-        .output()
+        .bounded_output()
         .unwrap();
     assert!(
         built.status.success(),

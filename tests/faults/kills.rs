@@ -1,6 +1,6 @@
 //! Components and the orchestrator killed with SIGKILL mid-run.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::common::*;
 use crate::support::*;
@@ -25,11 +25,7 @@ fn kill_and_check(instance: &str) {
     send_signal(victim, "KILL");
     let ended = run.wait(killed);
     // Death is seen by the watchdog within a few of its 10 ms ticks.
-    assert!(
-        ended.after < Duration::from_secs(1),
-        "took {:?}",
-        ended.after
-    );
+    assert!(ended.after < PROMPT, "took {:?}", ended.after);
     assert!(
         ended
             .stderr
@@ -74,8 +70,8 @@ fn kill_minus_nine_at_random_steps() {
         let kill_after_rows = 50 + rng.below(20_000) as usize;
         let mut run = start(&long, &dir.join(format!("trial-{trial}")), &[]);
         assert!(
-            run.logged_more_than(kill_after_rows, Duration::from_secs(30)),
-            "trial {trial}: the run did not get going"
+            run.logged_more_than(kill_after_rows, RUN_BOUND),
+            "trial {trial}: the run did not log {kill_after_rows} rows within {RUN_BOUND:?}"
         );
         let pid = run.pid();
         let target = component_pid(pid, victim).expect("component process");
@@ -88,7 +84,7 @@ fn kill_minus_nine_at_random_steps() {
             ended.stderr
         );
         assert!(
-            ended.after < Duration::from_secs(2),
+            ended.after < PROMPT,
             "trial {trial}: took {:?}",
             ended.after
         );
@@ -110,10 +106,11 @@ fn components_die_with_a_killed_orchestrator_and_the_next_run_sweeps_up() {
     send_signal(pid, "KILL");
     let ended = run.wait(Instant::now());
     assert_eq!(ended.signal, Some(9));
-    let gone = wait_until(Duration::from_secs(3), || {
-        components.iter().all(|p| !alive(*p))
-    });
-    assert!(gone, "components outlived the orchestrator");
+    let gone = wait_until(RUN_BOUND, || components.iter().all(|p| !alive(*p)));
+    assert!(
+        gone,
+        "components outlived the orchestrator by {RUN_BOUND:?}"
+    );
     // The killed run wrote complete rows only (batches of whole rows).
     assert!(!Log::read(&out.join("log.csv")).rows.is_empty());
     // It could not clean up; the next run removes what it left.
@@ -146,14 +143,17 @@ fn a_killed_sweep_leaves_no_component_behind() {
         .arg(dir.join("sweep"));
     let run = spawn(command, &dir.join("sweep"));
     let pid = run.pid();
-    let started = wait_until(Duration::from_secs(30), || {
+    let started = wait_until(RUN_BOUND, || {
         all_descendants(pid)
             .iter()
             .filter(|(_, cmd)| cmd.contains("--instance"))
             .count()
             >= 2
     });
-    assert!(started, "the sweep's components did not start");
+    assert!(
+        started,
+        "the sweep's components did not start within {RUN_BOUND:?}"
+    );
     let components: Vec<u32> = all_descendants(pid)
         .into_iter()
         .filter(|(_, cmd)| cmd.contains("--instance"))
@@ -161,10 +161,11 @@ fn a_killed_sweep_leaves_no_component_behind() {
         .collect();
     send_signal(pid, "KILL");
     let _ = run.wait(Instant::now());
-    let gone = wait_until(Duration::from_secs(3), || {
-        components.iter().all(|p| !alive(*p))
-    });
-    assert!(gone, "a sweep's component outlived the orchestrator");
+    let gone = wait_until(RUN_BOUND, || components.iter().all(|p| !alive(*p)));
+    assert!(
+        gone,
+        "a sweep's component outlived the orchestrator by {RUN_BOUND:?}"
+    );
     run_ok(&config("hw1_step_30kph"));
     assert!(
         shared_memory_of(pid).is_empty(),

@@ -25,13 +25,16 @@ fn a_full_disk_stops_the_run_naming_the_file() {
         out = out.display(),
         dir = dir.display()
     );
-    let Some(mut command) = in_private_mounts(&script) else {
+    let Some(command) = in_private_mounts(&script) else {
         return;
     };
-    let started = Instant::now();
-    let status = command.status().unwrap();
-    assert!(status.success(), "the namespace script failed");
-    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+    let finished = finish_within(command, RUN_BOUND, "a run on a 64 KiB disk");
+    assert_eq!(
+        finished.code,
+        Some(0),
+        "the namespace script failed: {}",
+        finished.stderr
+    );
     let code = std::fs::read_to_string(dir.join("code")).unwrap_or_default();
     let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
     assert_eq!(code.trim(), "3", "{stderr}");

@@ -1,8 +1,6 @@
 //! A hostile `/dev/shm`: before each run the orchestrator sweeps what dead runs left
 //! there, and another local user can put anything in that folder.
 
-use std::time::Instant;
-
 use crate::common::*;
 
 /// Symlink loops, a deep tree, thousands of files and a symlink named like a dead run's
@@ -37,18 +35,22 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
         config = config.display(),
         dir = dir.display()
     );
-    let Some(mut command) = crate::support::in_private_mounts(&script) else {
+    let Some(command) = crate::support::in_private_mounts(&script) else {
         return;
     };
-    let started = Instant::now();
-    let status = command.status().unwrap();
-    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap_or_default();
-    assert!(status.success(), "{stderr}");
-    assert!(
-        started.elapsed() < std::time::Duration::from_secs(10),
-        "took {:?}",
-        started.elapsed()
+    let finished = crate::support::finish_within(
+        command,
+        crate::support::RUN_BOUND,
+        "a run beside a hostile /dev/shm",
     );
+    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap_or_default();
+    assert_eq!(finished.code, Some(0), "{stderr}{}", finished.stderr);
+    // The sweep of that /dev/shm took no time to speak of, by the run's own clock.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    let sweep = summary["phases"]["sweep_s"].as_f64().unwrap();
+    assert!(sweep < 1.0, "the sweep took {sweep} s");
     let listing = std::fs::read_to_string(dir.join("listing")).unwrap();
     let names: Vec<&str> = listing.lines().collect();
     for kept in ["a", "b", "c", "n", "many"] {

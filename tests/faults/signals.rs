@@ -13,19 +13,15 @@ fn interrupt(name: &str, signal: &str, code: i32, extra: &[&str]) {
     let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
     let mut run = start(&config, &dir.join("run"), extra);
     assert!(
-        run.logged_more_than(500, Duration::from_secs(30)),
-        "not stepping"
+        run.logged_more_than(500, RUN_BOUND),
+        "the run did not log 500 rows within {RUN_BOUND:?}"
     );
     let pid = run.pid();
     let sent = Instant::now();
     send_signal(pid, signal);
     let ended = run.wait(sent);
     assert_eq!(ended.code, Some(code), "{}", ended.stderr);
-    assert!(
-        ended.after < Duration::from_secs(1),
-        "took {:?}",
-        ended.after
-    );
+    assert!(ended.after < PROMPT, "took {:?}", ended.after);
     let summary = ended.summary();
     assert_eq!(summary["status"], "interrupted");
     assert_eq!(
@@ -59,21 +55,18 @@ fn ctrl_c_cuts_a_pacing_wait_short() {
     let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 10.0\n");
     let run = start(&config, &dir.join("run"), &["--realtime=0.0001"]);
     let pid = run.pid();
-    // Into the first steps' waits: the components are up and stepping, slowly.
-    let out = run.out.clone();
-    assert!(wait_until(Duration::from_secs(20), || {
-        out.join("components/driver.launch.toml").exists() && children(pid).len() == 2
-    }));
-    std::thread::sleep(Duration::from_millis(500));
+    // Into a step's pacing wait: the master's thread asleep in clock_nanosleep (it naps
+    // at most 10 ms at a time, so it may be caught between naps: then once more).
+    assert!(
+        wait_until(RUN_BOUND, || main_thread_syscall(pid)
+            == Some(CLOCK_NANOSLEEP)),
+        "the master did not get into a pacing wait within {RUN_BOUND:?}"
+    );
     let sent = Instant::now();
     send_signal(pid, "INT");
     let ended = run.wait(sent);
     assert_eq!(ended.code, Some(130), "{}", ended.stderr);
-    assert!(
-        ended.after < Duration::from_secs(1),
-        "took {:?}",
-        ended.after
-    );
+    assert!(ended.after < PROMPT, "took {:?}", ended.after);
     assert_nothing_left(pid);
 }
 
@@ -113,4 +106,65 @@ fn a_signal_during_start_up_is_an_interruption() {
         }
         assert_nothing_left(pid);
     }
+}
+
+/// Ctrl-C while a large FMU is unpacked (1.5 GB of resources, seconds to write): the
+/// unpacking stops, nothing was run, the exit is 130, and the half-unpacked folder is
+/// gone.
+#[test]
+fn ctrl_c_during_an_fmu_s_unpacking_stops_it() {
+    let _machine = crate::support::timed();
+    let dir = scratch("sigint-unpack");
+    let fmu = crate::common::misbehaving_fmu::build_with_resource(&dir, 1536 << 20);
+    let config = write(
+        &dir,
+        "large.toml",
+        &format!(
+            "[run]\nstop_time = 1.0\n[components.model]\nkind = \"fmu\"\nfmu = {:?}\n",
+            fmu.display().to_string()
+        ),
+    );
+    let run = start(&config, &dir.join("run"), &[]);
+    let pid = run.pid();
+    // Into the unpacking: its folder holds part of the large file.
+    let unpacked = std::env::temp_dir().join(format!("simbench-fmu-{pid}"));
+    let large_file_growing = || {
+        walk_files(&unpacked)
+            .iter()
+            .any(|f| f.ends_with("large.bin") && std::fs::metadata(f).is_ok_and(|m| m.len() > 0))
+    };
+    assert!(
+        wait_until(RUN_BOUND, || large_file_growing() || !alive(pid)),
+        "the unpacking did not begin within {RUN_BOUND:?}"
+    );
+    let sent = Instant::now();
+    send_signal(pid, "INT");
+    let ended = run.wait(sent);
+    assert_eq!(ended.code, Some(130), "{}", ended.stderr);
+    assert!(
+        ended.after < PROMPT,
+        "took {:?} after the signal",
+        ended.after
+    );
+    assert!(ended.stderr.contains("interrupted"), "{}", ended.stderr);
+    assert!(!ended.out.join("summary.json").exists(), "nothing was run");
+    assert!(
+        !unpacked.exists() || walk_files(&unpacked).is_empty(),
+        "the half-unpacked FMU is left: {:?}",
+        walk_files(&unpacked)
+    );
+}
+
+/// Every file below `dir` (none if it does not exist).
+fn walk_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            found.extend(walk_files(&path));
+        } else {
+            found.push(path);
+        }
+    }
+    found
 }

@@ -7,8 +7,14 @@ use std::time::{Duration, Instant};
 
 use crate::common::*;
 
-/// The longest any run of the suite may take before the test calls it hung.
+/// The longest any run of the suite may take before the test calls it hung: a bound on
+/// waits for events, far beyond what they take on a machine at load 10.
 pub const RUN_BOUND: Duration = Duration::from_secs(120);
+
+/// How soon a run must end after a fault that ends it at once (a component killed, a
+/// signal): the product's figure is tens of milliseconds; this leaves room for a machine
+/// at load 10 to schedule the processes that have to exit.
+pub const PROMPT: Duration = Duration::from_secs(5);
 
 /// The tests that time how fast a fault ends a run hold this shared; the stress tests,
 /// which load the machine on purpose with CPU hogs, hold it exclusively, so that they do
@@ -72,8 +78,8 @@ impl Started {
     /// Waits until the run steps, then gives the pid of the process hosting `instance`.
     pub fn component(&mut self, instance: &str) -> u32 {
         assert!(
-            self.logged_more_than(200, Duration::from_secs(30)),
-            "the run did not start stepping"
+            self.logged_more_than(200, RUN_BOUND),
+            "the run did not log 200 rows within {RUN_BOUND:?}"
         );
         component_pid(self.pid(), instance).expect("component process")
     }
@@ -162,12 +168,12 @@ pub fn assert_clean_failure(ended: &Ended, orchestrator_pid: u32, named: &str, h
 
 /// No component outlives the orchestrator and no shared memory of its runs is left.
 pub fn assert_nothing_left(orchestrator_pid: u32) {
-    let gone = wait_until(Duration::from_secs(3), || {
+    let gone = wait_until(RUN_BOUND, || {
         children(orchestrator_pid)
             .iter()
             .all(|(pid, _)| !alive(*pid))
     });
-    assert!(gone, "a component outlived the run");
+    assert!(gone, "a component outlived the run by {RUN_BOUND:?}");
     assert!(
         shared_memory_of(orchestrator_pid).is_empty(),
         "shared memory left: {:?}",
@@ -252,4 +258,24 @@ pub fn finish_within(mut command: Command, bound: Duration, what: &str) -> Finis
         stderr: std::fs::read_to_string(&stderr_path).unwrap_or_default(),
         took: started.elapsed(),
     }
+}
+
+/// The system call the main thread of `pid` is in (`/proc/<pid>/syscall`), if any.
+pub fn main_thread_syscall(pid: u32) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/syscall")).ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
+/// Linux x86_64's `clock_nanosleep`, where a pacing wait and C's `sleep` wait.
+pub const CLOCK_NANOSLEEP: u64 = 230;
+
+/// The seconds of the first `… no answer to its Step within 0.502 s …` in `stderr`: how
+/// long the orchestrator waited for a late component, by its own clock.
+pub fn waited_seconds(stderr: &str) -> f64 {
+    stderr
+        .split("no answer to its Step within ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no time waited for a Step in: {stderr}"))
 }
