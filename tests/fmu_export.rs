@@ -156,6 +156,7 @@ struct BenchRun {
 
 fn bench_run(config: &str, step: Option<f64>, dir: &Path) -> BenchRun {
     let path = common::config(config);
+    register_builtin_kinds();
     let plain = Scenario::load(&path).expect("the shipped config loads");
     let all: Vec<String> = plain
         .components
@@ -751,4 +752,15 @@ fn wrong_exports_exit_2_with_a_clear_error() {
         "{stderr}"
     );
     assert!(!dir.join("z.fmu").exists());
+}
+
+/// The built-in kinds, registered once, as the orchestrator registers them at its start.
+fn register_builtin_kinds() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let mut models = plant::kinds();
+        models.extend(controllers::kinds());
+        let builtin = engine::kinds::builtin::BuiltinKinds::new(models);
+        engine::kinds::register(std::sync::Arc::new(builtin));
+    });
 }

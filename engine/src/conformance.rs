@@ -27,8 +27,8 @@ use transport::{EventFlavor, Launch, OutputSample, ProducerInfo, RunPrefix};
 use crate::config::ComponentSpec;
 use crate::hosting::processes::describe_exit;
 use crate::hosting::spawn;
+use crate::kinds::ProcessEntry;
 use crate::params_file;
-use crate::registry::ComponentKind;
 
 /// How the check drives the component.
 #[derive(Debug, Clone)]
@@ -114,17 +114,18 @@ fn describe_outcome(spec: &ComponentSpec) -> Outcome {
             cosim::StepTiming::Continuous => "continuous",
         }
     );
-    match &spec.kind {
-        ComponentKind::External(e) => pass(
+    let kind = &spec.kind;
+    match kind.process() {
+        ProcessEntry::Program { command } => pass(
             "describe",
             format!(
                 "`{} --describe` printed a valid description of '{}': {counts}; fingerprint {:#018x}",
-                e.shown(),
+                crate::kinds::shown_command(&command),
                 d.kind,
-                e.fingerprint
+                kind.fingerprint()
             ),
         ),
-        kind => pass(
+        ProcessEntry::Own { .. } => pass(
             "describe",
             format!("{}: {counts}; fingerprint {:#018x}", kind.label(), kind.fingerprint()),
         ),
@@ -184,9 +185,9 @@ impl Session {
             after: String::new(),
         };
         let wiring = Wiring::new(vec![feed, dut], &[0, DUT]);
-        let flavor = match spec.kind {
-            ComponentKind::External(_) => EventFlavor::Datagram,
-            _ => EventFlavor::default(),
+        let flavor = match spec.kind.process() {
+            ProcessEntry::Program { .. } => EventFlavor::Datagram,
+            ProcessEntry::Own { .. } => EventFlavor::default(),
         };
         let prefix = RunPrefix::create(std::process::id()).map_err(|e| e.to_string())?;
         let probe = create_probe(&prefix, &wiring, FEED, flavor).map_err(|e| e.to_string())?;
@@ -218,12 +219,13 @@ impl Session {
         launch.write(&launch_path).map_err(|e| e.to_string())?;
         let stderr = File::create(&stderr_path)
             .map_err(|e| format!("cannot create {}: {e}", stderr_path.display()))?;
-        let command = spawn::component_command(&spec.kind, &spec.name, d.role, &options.executable);
+        let command =
+            spawn::component_command(spec.kind.as_ref(), &spec.name, d.role, &options.executable);
         let child =
             spawn::spawn(command, &launch_path, stderr, None, Default::default()).map_err(|e| {
                 format!(
                     "cannot start {}: {e}",
-                    spawn::program_of(&spec.kind, &options.executable)
+                    spawn::program_of(spec.kind.as_ref(), &options.executable)
                 )
             })?;
         Ok(Session {

@@ -21,13 +21,14 @@ pub mod external;
 pub mod fmu;
 pub mod hosting;
 pub mod inputs_file;
+pub mod kinds;
 pub mod master;
 pub mod observers;
 pub mod owner;
 pub mod params_file;
 pub mod phases;
 pub mod realtime;
-pub mod registry;
+
 pub mod replay;
 pub mod run_dir;
 pub mod signals;

@@ -60,7 +60,7 @@ impl Instance {
                 "the FMU's description has token {token}, its resources {expected}: the files do not belong together"
             ));
         }
-        let kind = engine::registry::find(&settings.kind).ok_or_else(|| {
+        let kind = builtin_kind(&settings.kind).ok_or_else(|| {
             format!(
                 "this library has no component kind '{}': export the FMU again with this build",
                 settings.kind
@@ -418,6 +418,15 @@ pub fn path_from_uri(uri: &str) -> Result<PathBuf, String> {
     let text = String::from_utf8(decoded)
         .map_err(|_| format!("resource location '{uri}' is not UTF-8"))?;
     Ok(PathBuf::from(text))
+}
+
+/// The built-in model `name`, which an exported FMU runs: the library is its own process
+/// inside another tool, with no orchestrator to register kinds.
+fn builtin_kind(name: &str) -> Option<Kind> {
+    plant::kinds()
+        .into_iter()
+        .chain(controllers::kinds())
+        .find(|k| k.name == name)
 }
 
 #[cfg(test)]

@@ -61,3 +61,17 @@ pub const LIBRARY_FILE: &str = "libsimbench_fmu.so";
 
 #[cfg(test)]
 mod tests;
+
+/// Registers the built-in kinds once, as the orchestrator does at its start: exporting
+/// reads a kind's settings through the registry.
+#[cfg(test)]
+pub(crate) fn register_builtin_kinds() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let mut models = plant::kinds();
+        models.extend(controllers::kinds());
+        engine::kinds::register(std::sync::Arc::new(
+            engine::kinds::builtin::BuiltinKinds::new(models),
+        ));
+    });
+}

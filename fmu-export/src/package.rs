@@ -156,6 +156,7 @@ mod tests {
     const LIBRARY: &[u8] = b"\x7fELF not really";
 
     fn linear_bicycle() -> Vec<String> {
+        crate::register_builtin_kinds();
         [
             "m=1723.8",
             "I_z=4175",

@@ -38,6 +38,7 @@ impl Drop for Scratch {
 /// Exports lane_keeping, unpacks its resources into a fresh folder; returns the folder
 /// and the token of the description.
 fn unpacked(version: FmiVersion, name: &str) -> (Scratch, String) {
+    crate::register_builtin_kinds();
     let settings: Vec<String> = SETTINGS.iter().map(|s| s.to_string()).collect();
     let fmu = package::export("lane_keeping", &settings, version, b"library").unwrap();
     let dir = std::env::temp_dir().join(format!("simbench-fmu-{name}-{}", std::process::id()));

@@ -1,6 +1,9 @@
 //! `orchestrator`: the co-simulation master of the bench. See `cli` for the commands.
 
 mod cli;
+#[cfg(test)]
+mod config_fuzz;
+mod kinds;
 
 fn main() {
     // Like any Unix tool: `orchestrator describe | head` ends quietly, not with a panic.

@@ -3,10 +3,8 @@
 use cosim::units::{self, KEY_SUFFIXES};
 use cosim::{Causality, Value, Variable, VariableType};
 
-use super::{join, ComponentSpec, Context, Entry, InputSource, Item, Node, Origin, Table};
-use crate::external::{self, EXTERNAL_KIND};
-use crate::fmu::{FmuKind, FMU_KIND};
-use crate::registry::{self, ComponentKind};
+use super::{join, ComponentSpec, Context, Entry, InputSource, Item, Node, Origin};
+use crate::kinds;
 
 /// A component being validated: its spec and where it was written.
 pub(crate) struct Resolved {
@@ -46,8 +44,6 @@ const START: &str = "start";
 /// The name the transport gives the orchestrator's own services.
 const RESERVED: &str = transport::wiring::MASTER;
 const KIND: &str = "kind";
-/// An FMU component's file (`kind = "fmu"`), relative to the config that names it.
-const FMU: &str = "fmu";
 const PARAMETERS_FROM: &str = "parameters_from";
 
 pub(crate) fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
@@ -370,25 +366,6 @@ fn finish(cx: &mut Context, c: &mut Resolved) {
     }
 }
 
-/// `fmu = "models/X.fmu"` of a `kind = "fmu"` component: unpacked and described now, so
-/// that its variables are checked like any kind's.
-fn read_fmu(cx: &mut Context, table: &Table, entry: &Entry, path: &str) -> Option<ComponentKind> {
-    let (fmu_path, origin) = cx.required_file(
-        table,
-        entry,
-        path,
-        FMU,
-        "a component of kind 'fmu' names its file: fmu = \"models/X.fmu\"",
-    )?;
-    match FmuKind::unpack(&fmu_path) {
-        Ok(kind) => Some(ComponentKind::Fmu(kind)),
-        Err(e) => {
-            cx.error(origin, &join(path, FMU), e);
-            None
-        }
-    }
-}
-
 fn valid_name(name: &str) -> bool {
     let mut chars = name.chars();
     chars
@@ -417,32 +394,24 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             &path,
             format!(
                 "'kind' is missing; known kinds: {}",
-                registry::names().join(", ")
+                kinds::names().join(", ")
             ),
         );
         return None;
     };
     let kind_name = cx.string(&kind_entry.item, &join(&path, KIND))?;
-    let kind = if kind_name == FMU_KIND {
-        read_fmu(cx, table, entry, &path)?
-    } else if kind_name == EXTERNAL_KIND {
-        external::config::read(cx, table, entry, &path)?
-    } else if kind_name == crate::replay::REPLAY_KIND {
-        crate::replay::read_config(cx, table, entry, &path)?
-    } else {
-        let Some(kind) = registry::find(kind_name) else {
-            let message = format!(
-                "unknown component kind '{kind_name}'; known kinds: {}, {FMU_KIND}, {EXTERNAL_KIND}, {}",
-                registry::names().join(", "),
-                crate::replay::REPLAY_KIND
-            );
-            cx.error(kind_entry.item.origin, &join(&path, KIND), message);
-            return None;
-        };
-        ComponentKind::Builtin(kind)
+    let Some(provider) = kinds::find(kind_name) else {
+        let message = format!(
+            "unknown component kind '{kind_name}'; known kinds: {}",
+            kinds::names().join(", ")
+        );
+        cx.error(kind_entry.item.origin, &join(&path, KIND), message);
+        return None;
     };
+    let kind = provider.read(kind_name, cx, table, entry, &path)?;
+    let kind_keys = provider.keys();
     let kind_label = kind.label();
-    let description = kind.describe();
+    let description = kind.description().clone();
     let mut parameters = description.default_parameters();
     let inputs: Vec<&Variable> = description.inputs().collect();
     let mut input_starts: Vec<f64> = inputs
@@ -460,9 +429,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         let key = join(&path, &e.key);
         match e.key.as_str() {
             KIND => {}
-            FMU if kind.name() == FMU_KIND => {}
-            external::config::COMMAND if kind.name() == EXTERNAL_KIND => {}
-            k if kind.name() == crate::replay::REPLAY_KIND && crate::replay::KEYS.contains(&k) => {}
+            k if kind_keys.contains(&k) => {}
             PARAMETERS_FROM => {
                 if let Some(source) = cx.string(&e.item, &key) {
                     parameters_from = Some((source.to_string(), e.item.origin));

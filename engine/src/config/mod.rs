@@ -7,8 +7,6 @@
 mod components;
 pub mod document;
 pub mod error;
-#[cfg(test)]
-mod fuzz;
 pub mod phase_plane;
 pub mod sweep;
 mod verdicts;
@@ -183,7 +181,7 @@ pub enum InputSource {
 #[derive(Debug, Clone)]
 pub struct ComponentSpec {
     pub name: String,
-    pub kind: crate::registry::ComponentKind,
+    pub kind: std::sync::Arc<dyn crate::kinds::ComponentKind>,
     pub description: ModelDescription,
     /// Every parameter and state start value, SI.
     pub parameters: Parameters,
@@ -395,10 +393,10 @@ impl Scenario {
 ///
 /// Errors are one message per mistake, each naming the setting it is about.
 pub fn component_settings(kind: &str, settings: &[String]) -> Result<ComponentSpec, Vec<String>> {
-    if crate::registry::find(kind).is_none() && kind != crate::external::EXTERNAL_KIND {
+    if crate::kinds::find(kind).is_none() {
         return Err(vec![format!(
             "unknown component kind '{kind}'; known kinds: {}",
-            crate::registry::names().join(", ")
+            crate::kinds::names().join(", ")
         )]);
     }
     const NAME: &str = "component";
@@ -463,7 +461,7 @@ fn config_hash(sources: &Sources) -> String {
 }
 
 /// Validation state: the sources for locations and the errors found so far.
-pub(crate) struct Context<'a> {
+pub struct Context<'a> {
     pub sources: &'a Sources,
     pub errors: Vec<ConfigError>,
     /// Each component's index by name, once they are read: every connection, verdict and

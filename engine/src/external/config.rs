@@ -2,8 +2,10 @@
 //! folder, and the program described at once, so that its variables are checked like any
 //! kind's.
 
+use std::sync::Arc;
+
 use crate::config::{join, Context, Entry, Node, Table};
-use crate::registry::ComponentKind;
+use crate::kinds::ComponentKind;
 
 use super::{resolve_command, ExternalKind};
 
@@ -17,7 +19,7 @@ pub(crate) fn read(
     table: &Table,
     entry: &Entry,
     path: &str,
-) -> Option<ComponentKind> {
+) -> Option<Arc<dyn ComponentKind>> {
     let key = join(path, COMMAND);
     let Some(command) = table.get(COMMAND) else {
         cx.error(
@@ -50,7 +52,7 @@ pub(crate) fn read(
         .unwrap_or(std::path::Path::new("."));
     let words = resolve_command(&words, dir);
     match ExternalKind::describe(&words) {
-        Ok(kind) => Some(ComponentKind::External(kind)),
+        Ok(kind) => Some(Arc::new(kind)),
         Err(e) => {
             cx.error(command.item.origin, &key, e);
             None

@@ -14,7 +14,13 @@ pub mod config;
 pub mod describe;
 pub mod json;
 
+use std::ffi::OsString;
+use std::sync::Arc;
+
 use cosim::{Component, ComponentError, ModelDescription, Parameters};
+
+use crate::config::{Context, Entry, Table};
+use crate::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry};
 
 /// The kind name of every external component.
 pub const EXTERNAL_KIND: &str = "external";
@@ -72,22 +78,75 @@ impl ExternalKind {
     }
 }
 
-/// The command line, words joined by spaces, each quoted when it needs to be.
-pub fn shown_command(command: &[String]) -> String {
-    command
-        .iter()
-        .map(|w| {
-            if !w.is_empty()
-                && w.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@".contains(c))
-            {
-                w.clone()
-            } else {
-                format!("'{}'", w.replace('\'', "'\\''"))
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
+pub use crate::kinds::shown_command;
+
+/// `kind = "external"`: programs that speak the wire protocol, each described by its own
+/// `--describe` when the scenario is read.
+pub struct ExternalKinds;
+
+impl KindProvider for ExternalKinds {
+    fn names(&self) -> Vec<String> {
+        vec![EXTERNAL_KIND.to_string()]
+    }
+
+    fn keys(&self) -> &[&'static str] {
+        &[config::COMMAND]
+    }
+
+    fn read(
+        &self,
+        _name: &str,
+        cx: &mut Context,
+        table: &Table,
+        entry: &Entry,
+        path: &str,
+    ) -> Option<Arc<dyn ComponentKind>> {
+        config::read(cx, table, entry, path)
+    }
+
+    fn descriptions(&self) -> Vec<ModelDescription> {
+        vec![kind_description()]
+    }
+
+    fn in_component_process(
+        &self,
+        name: &str,
+        _arguments: &[OsString],
+        _parameters: &Parameters,
+    ) -> Result<Arc<dyn ComponentKind>, KindError> {
+        Err(KindError(format!(
+            "a component of kind '{name}' runs its own program, not `orchestrator component`"
+        )))
+    }
+}
+
+impl ComponentKind for ExternalKind {
+    fn name(&self) -> &str {
+        EXTERNAL_KIND
+    }
+
+    fn label(&self) -> String {
+        ExternalKind::label(self)
+    }
+
+    fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+
+    /// What `--describe` printed, hashed: what its handshake must report.
+    fn fingerprint(&self) -> u64 {
+        self.fingerprint
+    }
+
+    fn instantiate(&self, _instance: &str) -> Box<dyn Component> {
+        Box::new(NotInProcess::new(self))
+    }
+
+    fn process(&self) -> ProcessEntry {
+        ProcessEntry::Program {
+            command: self.command.clone(),
+        }
+    }
 }
 
 /// The handshake fingerprint of an external component: FNV-1a 64 (offset basis

@@ -12,8 +12,12 @@ pub mod component;
 pub mod description;
 pub mod units;
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+use crate::config::{join, Context, Entry, Table};
+use crate::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry};
 
 pub use component::FmuComponent;
 pub use description::{FmuDescription, FMU_KIND};
@@ -132,6 +136,119 @@ pub fn sweep_dead_unpacks(is_alive: impl Fn(u32) -> bool) {
         let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
         if is_dir && !is_alive(pid) {
             let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// The key of an FMU component's file (`fmu = "models/X.fmu"`), relative to its config.
+const FMU_KEY: &str = "fmu";
+/// The arguments that tell a component process where its FMU was unpacked.
+const FMU_DIR_ARG: &str = "--fmu-dir";
+const FMU_ARG: &str = "--fmu";
+
+/// `kind = "fmu"`: Co-Simulation FMUs, each unpacked and described when the scenario is
+/// read, so that its variables are checked like any kind's.
+pub struct FmuKinds;
+
+impl KindProvider for FmuKinds {
+    fn names(&self) -> Vec<String> {
+        vec![FMU_KIND.to_string()]
+    }
+
+    fn keys(&self) -> &[&'static str] {
+        &[FMU_KEY]
+    }
+
+    fn read(
+        &self,
+        _name: &str,
+        cx: &mut Context,
+        table: &Table,
+        entry: &Entry,
+        path: &str,
+    ) -> Option<Arc<dyn ComponentKind>> {
+        let (fmu_path, origin) = cx.required_file(
+            table,
+            entry,
+            path,
+            FMU_KEY,
+            "a component of kind 'fmu' names its file: fmu = \"models/X.fmu\"",
+        )?;
+        match FmuKind::unpack(&fmu_path) {
+            Ok(kind) => Some(Arc::new(kind)),
+            Err(e) => {
+                cx.error(origin, &join(path, FMU_KEY), e);
+                None
+            }
+        }
+    }
+
+    fn descriptions(&self) -> Vec<cosim::ModelDescription> {
+        vec![kind_description()]
+    }
+
+    fn describe(&self, target: &str) -> Option<Result<Arc<dyn ComponentKind>, KindError>> {
+        let path = Path::new(target);
+        (target.ends_with(".fmu") || path.is_file()).then(|| {
+            FmuKind::unpack(path)
+                .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+                .map_err(|e| KindError(format!("{target}: {e}")))
+        })
+    }
+
+    fn in_component_process(
+        &self,
+        _name: &str,
+        arguments: &[OsString],
+        _parameters: &cosim::Parameters,
+    ) -> Result<Arc<dyn ComponentKind>, KindError> {
+        let value = |key: &str| {
+            arguments
+                .iter()
+                .position(|a| a == key)
+                .and_then(|i| arguments.get(i + 1))
+                .map(PathBuf::from)
+                .ok_or_else(|| KindError(format!("missing {key}")))
+        };
+        FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?)
+            .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+            .map_err(KindError)
+    }
+}
+
+impl ComponentKind for FmuKind {
+    fn name(&self) -> &str {
+        FMU_KIND
+    }
+
+    fn label(&self) -> String {
+        FmuKind::label(self)
+    }
+
+    fn description(&self) -> &cosim::ModelDescription {
+        &self.map.description
+    }
+
+    fn unsupported(&self) -> &[(String, String)] {
+        &self.map.unsupported
+    }
+
+    fn unpack_time(&self) -> std::time::Duration {
+        self.unpacked_in
+    }
+
+    fn instantiate(&self, instance: &str) -> Box<dyn cosim::Component> {
+        FmuKind::instantiate(self, instance)
+    }
+
+    fn process(&self) -> ProcessEntry {
+        ProcessEntry::Own {
+            arguments: vec![
+                FMU_DIR_ARG.into(),
+                self.fmu.directory().into(),
+                FMU_ARG.into(),
+                self.source.clone().into(),
+            ],
         }
     }
 }

@@ -9,9 +9,8 @@ use std::time::{Duration, Instant};
 
 use transport::{Launch, ServeOptions};
 
-use crate::fmu::FmuKind;
+use crate::kinds;
 use crate::params_file;
-use crate::registry::{self, ComponentKind};
 
 /// Exit codes of a component process.
 pub mod exit {
@@ -28,9 +27,12 @@ struct ComponentArgs {
     instance: String,
     kind: String,
     launch: PathBuf,
-    /// For `kind = "fmu"`: the folder the orchestrator unpacked it into, and the `.fmu`.
-    fmu: Option<(PathBuf, PathBuf)>,
+    /// Everything else: the kind's own (see [`kinds::ProcessEntry::Own`]).
+    kind_arguments: Vec<OsString>,
 }
+
+/// The options of `orchestrator component` itself, each with a value.
+const OWN_OPTIONS: [&str; 3] = ["--instance", "--kind", "--launch"];
 
 impl ComponentArgs {
     fn parse(args: &[OsString]) -> Result<Self, String> {
@@ -46,15 +48,20 @@ impl ComponentArgs {
                 .map(str::to_string)
                 .ok_or_else(|| format!("{key} is not UTF-8"))
         };
-        let fmu = match (value("--fmu-dir"), value("--fmu")) {
-            (Ok(dir), Ok(file)) => Some((PathBuf::from(dir), PathBuf::from(file))),
-            _ => None,
-        };
+        let mut kind_arguments = Vec::new();
+        let mut words = args.iter();
+        while let Some(word) = words.next() {
+            if OWN_OPTIONS.iter().any(|o| word == o) {
+                words.next();
+            } else {
+                kind_arguments.push(word.clone());
+            }
+        }
         Ok(ComponentArgs {
             instance: text("--instance")?,
             kind: text("--kind")?,
             launch: PathBuf::from(value("--launch")?),
-            fmu,
+            kind_arguments,
         })
     }
 }
@@ -73,17 +80,8 @@ pub fn main(command_line: &[OsString]) -> i32 {
         eprintln!("{}: {message}", args.instance);
         exit::SETUP_FAILED
     };
-    // A replay's kind is made from its parameters (read below): its outputs are the
-    // config's.
-    let replay = args.kind == crate::replay::REPLAY_KIND;
-    let kind = match (&args.fmu, registry::find(&args.kind)) {
-        (Some((dir, file)), _) => match FmuKind::open_unpacked(dir, file) {
-            Ok(fmu) => Some(ComponentKind::Fmu(fmu)),
-            Err(e) => return fail(e),
-        },
-        (None, Some(kind)) => Some(ComponentKind::Builtin(kind)),
-        (None, None) if replay => None,
-        (None, None) => return fail(format!("unknown component kind '{}'", args.kind)),
+    let Some(provider) = kinds::find(&args.kind) else {
+        return fail(format!("unknown component kind '{}'", args.kind));
     };
     transport::quiet_iceoryx_logging();
     let launch = match Launch::read(&args.launch) {
@@ -99,14 +97,12 @@ pub fn main(command_line: &[OsString]) -> i32 {
             ))
         }
     };
-    let kind = match kind {
-        Some(kind) => kind,
-        None => match crate::replay::ReplayKind::from_parameters(&parameters) {
-            Ok(r) => ComponentKind::Replay(r),
-            Err(e) => return fail(e),
-        },
+    // Some kinds are made from their parameters (a replay's outputs are the config's).
+    let kind = match provider.in_component_process(&args.kind, &args.kind_arguments, &parameters) {
+        Ok(kind) => kind,
+        Err(e) => return fail(e.to_string()),
     };
-    let description = kind.describe();
+    let description = kind.description().clone();
     if let Ok(name) = std::ffi::CString::new(description.role.as_str()) {
         let _ = nix::sys::prctl::set_name(&name);
     }
@@ -135,12 +131,7 @@ pub fn main(command_line: &[OsString]) -> i32 {
             last_tick.store(started.elapsed().as_millis() as u64, Ordering::Relaxed);
         }),
     };
-    match transport::serve(
-        &launch,
-        component.as_mut(),
-        description.fingerprint(),
-        &options,
-    ) {
+    match transport::serve(&launch, component.as_mut(), kind.fingerprint(), &options) {
         Ok(transport::ServeEnd::Terminated) => exit::TERMINATED,
         Err(e) => fail(e.to_string()),
     }
@@ -196,6 +187,7 @@ mod tests {
         .collect();
         let parsed = ComponentArgs::parse(&args).unwrap();
         assert_eq!(parsed.kind, "linear_bicycle");
+        assert!(parsed.kind_arguments.is_empty());
         assert_eq!(parsed.launch, PathBuf::from("/tmp/x y/plant.launch.toml"));
         assert!(ComponentArgs::parse(&args[..4]).is_err());
     }

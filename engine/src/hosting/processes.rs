@@ -750,7 +750,7 @@ fn start_one(
         .map_err(|e| fault(FaultKind::Unwritable, e.to_string()))?;
     let stderr = File::create(&stderr_path).map_err(|e| unwritable(&stderr_path, &e))?;
     let command = spawn::component_command(
-        &spec.kind,
+        spec.kind.as_ref(),
         &spec.name,
         spec.description.role,
         launch.executable,
@@ -761,7 +761,7 @@ fn start_one(
                 FaultKind::Died,
                 format!(
                     "cannot start its process ({}): {e}",
-                    spawn::program_of(&spec.kind, launch.executable)
+                    spawn::program_of(spec.kind.as_ref(), launch.executable)
                 ),
             )
         })?;
@@ -797,7 +797,7 @@ fn event_flavor(scenario: &Scenario) -> (transport::EventFlavor, String) {
     let external = scenario
         .components
         .iter()
-        .find(|c| matches!(c.kind, crate::registry::ComponentKind::External(_)));
+        .find(|c| matches!(c.kind.process(), crate::kinds::ProcessEntry::Program { .. }));
     match external {
         Some(c) => (
             transport::EventFlavor::Datagram,

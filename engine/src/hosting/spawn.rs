@@ -14,49 +14,35 @@ use std::process::{Child, Command, Stdio};
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 
-use crate::registry::ComponentKind;
+use crate::kinds::{ComponentKind, ProcessEntry};
 
-/// The command that hosts one component of kind `kind` under the name `instance`.
+/// The command that hosts one component of kind `kind` under the name `instance`: its
+/// own program, or the orchestrator's binary as `orchestrator component …` (shown by `ps`
+/// as its role: `plant`, `controller`, `source`).
 pub fn component_command(
-    kind: &ComponentKind,
+    kind: &dyn ComponentKind,
     instance: &str,
     role: cosim::Role,
     executable: &Path,
 ) -> Command {
-    match kind {
-        ComponentKind::External(external) => {
-            let (program, arguments) = external
-                .command
+    match kind.process() {
+        ProcessEntry::Program { command } => {
+            let (program, arguments) = command
                 .split_first()
                 .map_or(("", &[][..]), |(p, a)| (p.as_str(), a));
             let mut command = Command::new(program);
             command.args(arguments);
             command
         }
-        ComponentKind::Builtin(_) | ComponentKind::Fmu(_) | ComponentKind::Replay(_) => {
+        ProcessEntry::Own { arguments } => {
             let mut command = Command::new(executable);
             command
                 .arg0(role.as_str())
                 .arg("component")
                 .args(["--instance", instance])
                 .args(["--kind", kind.name()])
-                .args(fmu_arguments(kind));
+                .args(arguments);
             command
-        }
-    }
-}
-
-/// Where an FMU component's process finds the FMU the orchestrator unpacked.
-fn fmu_arguments(kind: &ComponentKind) -> Vec<std::ffi::OsString> {
-    match kind {
-        ComponentKind::Fmu(f) => vec![
-            "--fmu-dir".into(),
-            f.fmu.directory().into(),
-            "--fmu".into(),
-            f.source.clone().into(),
-        ],
-        ComponentKind::Builtin(_) | ComponentKind::External(_) | ComponentKind::Replay(_) => {
-            Vec::new()
         }
     }
 }
@@ -128,11 +114,6 @@ pub fn own_group_dying_with_parent(command: &mut Command) {
 }
 
 /// The program a component of `kind` runs, for messages.
-pub fn program_of(kind: &ComponentKind, executable: &Path) -> String {
-    match kind {
-        ComponentKind::External(external) => external.shown(),
-        ComponentKind::Builtin(_) | ComponentKind::Fmu(_) | ComponentKind::Replay(_) => {
-            executable.display().to_string()
-        }
-    }
+pub fn program_of(kind: &dyn ComponentKind, executable: &Path) -> String {
+    kind.process().shown(executable)
 }

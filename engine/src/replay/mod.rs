@@ -15,8 +15,7 @@
 //! ```
 //!
 //! Its model description depends on the config (which columns, their units), so, like an
-//! FMU's, it is a [`ComponentKind::Replay`](crate::registry::ComponentKind) variant built
-//! when the scenario is loaded — the file is read then, so that a malformed row is a config
+//! FMU's, its [`ComponentKind`] is made when the scenario is loaded — the file is read then, so that a malformed row is a config
 //! error with its file and line. A component process rebuilds the same kind from the
 //! parameters it is given (the file, the columns and the file's SHA-256, which must still
 //! match). [`rerun`] is `orchestrator replay`.
@@ -33,6 +32,8 @@ use cosim::{
 };
 
 use recording::Recording;
+
+use crate::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry};
 
 /// The kind's name in a config.
 pub const REPLAY_KIND: &str = "replay";
@@ -277,7 +278,7 @@ pub(crate) fn read_config(
     table: &crate::config::Table,
     entry: &crate::config::Entry,
     path: &str,
-) -> Option<crate::registry::ComponentKind> {
+) -> Option<Arc<dyn ComponentKind>> {
     use crate::config::{join, Node};
     let key = join(path, "file");
     let (file_path, file_origin) = cx.required_file(
@@ -338,12 +339,80 @@ pub(crate) fn read_config(
         return None;
     }
     match ReplayKind::new(&file_path, &time_column, pairs) {
-        Ok(kind) => Some(crate::registry::ComponentKind::Replay(kind)),
+        Ok(kind) => Some(Arc::new(kind)),
         Err(messages) => {
             for m in messages {
                 cx.error(file_origin, &key, m);
             }
             None
+        }
+    }
+}
+
+/// `kind = "replay"`: recorded columns played back, read when the scenario is loaded.
+pub struct ReplayKinds;
+
+impl KindProvider for ReplayKinds {
+    fn names(&self) -> Vec<String> {
+        vec![REPLAY_KIND.to_string()]
+    }
+
+    fn keys(&self) -> &[&'static str] {
+        KEYS
+    }
+
+    fn read(
+        &self,
+        _name: &str,
+        cx: &mut crate::config::Context,
+        table: &crate::config::Table,
+        entry: &crate::config::Entry,
+        path: &str,
+    ) -> Option<Arc<dyn ComponentKind>> {
+        read_config(cx, table, entry, path)
+    }
+
+    fn descriptions(&self) -> Vec<ModelDescription> {
+        vec![kind_description()]
+    }
+
+    /// Made again from its parameters: its outputs are the config's.
+    fn in_component_process(
+        &self,
+        _name: &str,
+        _arguments: &[std::ffi::OsString],
+        parameters: &Parameters,
+    ) -> Result<Arc<dyn ComponentKind>, KindError> {
+        ReplayKind::from_parameters(parameters)
+            .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+            .map_err(KindError)
+    }
+}
+
+impl ComponentKind for ReplayKind {
+    fn name(&self) -> &str {
+        REPLAY_KIND
+    }
+
+    fn label(&self) -> String {
+        ReplayKind::label(self)
+    }
+
+    fn description(&self) -> &ModelDescription {
+        ReplayKind::description(self)
+    }
+
+    fn checked_in_orchestrator(&self) -> bool {
+        true
+    }
+
+    fn instantiate(&self, _instance: &str) -> Box<dyn Component> {
+        ReplayKind::instantiate(self)
+    }
+
+    fn process(&self) -> ProcessEntry {
+        ProcessEntry::Own {
+            arguments: Vec::new(),
         }
     }
 }

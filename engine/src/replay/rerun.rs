@@ -28,8 +28,8 @@ use crate::config::{
 };
 use crate::execution::{LOG_FILE, SUMMARY_FILE};
 use crate::inputs_file::{self, InputRecord};
+use crate::kinds::{self, ComponentKind};
 use crate::master::plan::Plan;
-use crate::registry::{self, ComponentKind};
 
 /// The replay source's name in the re-run.
 const SOURCE: &str = "recorded";
@@ -140,17 +140,18 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         ));
     };
     let label = entry["kind"].as_str().unwrap_or_default();
-    let Some(kind) = registry::find(label) else {
-        return Err(format!(
-            "'{component}' is a {label}: only the bench's built-in kinds can be replayed"
-        ));
-    };
-    let kind = ComponentKind::Builtin(kind);
-    let description = kind.describe();
+    let refused =
+        || format!("'{component}' is a {label}: only the bench's built-in kinds can be replayed");
     let dir = run_dir.join("components");
     let params_path = dir.join(format!("{component}.params.toml"));
     let parameters = crate::params_file::from_table(&read_toml(&params_path)?)
         .map_err(|e| format!("{}: {e}", params_path.display()))?;
+    // The kind again from its name and parameters, as its component process made it.
+    let kind = kinds::find(label)
+        .and_then(|provider| provider.in_component_process(label, &[], &parameters).ok())
+        .filter(|kind| kind.checked_in_orchestrator() && kind.name() == label)
+        .ok_or_else(refused)?;
+    let description = kind.description().clone();
     let inputs_path = dir.join(format!("{component}.inputs.toml"));
     if matches!(
         data_file::check(&inputs_path),
@@ -212,8 +213,8 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
     };
     let mut specs = Vec::new();
     if let Some(source) = source_kind {
-        let kind = ComponentKind::Replay(source);
-        let description = kind.describe();
+        let kind: std::sync::Arc<dyn ComponentKind> = std::sync::Arc::new(source);
+        let description = kind.description().clone();
         specs.push(ComponentSpec {
             name: source_name,
             parameters: description.default_parameters(),

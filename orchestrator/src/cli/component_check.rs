@@ -99,9 +99,11 @@ pub fn check_component(args: &CheckComponentArgs) -> i32 {
         "check-component: '{}', {} ({})",
         spec.name,
         spec.kind.label(),
-        match &spec.kind {
-            engine::registry::ComponentKind::External(e) => e.shown(),
-            _ => format!("{} component", executable_name(&options.executable)),
+        match spec.kind.process() {
+            engine::kinds::ProcessEntry::Program { command } =>
+                engine::kinds::shown_command(&command),
+            engine::kinds::ProcessEntry::Own { .. } =>
+                format!("{} component", executable_name(&options.executable)),
         }
     );
     let outcomes = conformance::check(&spec, &options);

@@ -129,11 +129,8 @@ pub fn main() -> i32 {
         cli.command,
         Some(Command::Component { .. } | Command::BenchWorker { .. })
     );
-    let problems = if hidden {
-        Vec::new()
-    } else {
-        engine::registry::problems()
-    };
+    let problems = crate::kinds::register_all();
+    let problems = if hidden { Vec::new() } else { problems };
     if !problems.is_empty() {
         for p in &problems {
             eprintln!("error: {p}");

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use engine::config::RunFlags;
 use engine::execution::{self, Ending, RunOptions};
-use engine::registry::{self, ComponentKind};
+use engine::kinds;
 use engine::run_dir::Existing;
 use engine::signals;
 
@@ -203,11 +203,10 @@ pub fn check(args: &CheckArgs) -> i32 {
 
 pub fn describe(kind: Option<&str>, json: bool) -> i32 {
     let Some(name) = kind else {
-        let mut all: Vec<cosim::ModelDescription> =
-            registry::all().iter().map(|k| (k.describe)()).collect();
-        all.push(engine::fmu::kind_description());
-        all.push(engine::external::kind_description());
-        all.push(engine::replay::kind_description());
+        let all: Vec<cosim::ModelDescription> = kinds::providers()
+            .iter()
+            .flat_map(|p| p.descriptions())
+            .collect();
         if json {
             let list: Vec<serde_json::Value> =
                 all.iter().map(|d| description_json(d, &[])).collect();
@@ -226,35 +225,28 @@ pub fn describe(kind: Option<&str>, json: bool) -> i32 {
             print_description(d, unsupported);
         }
     };
-    let kind = if name == engine::fmu::FMU_KIND {
-        show(&engine::fmu::kind_description(), &[]);
+    if let Some(description) = kinds::description(name) {
+        show(&description, &[]);
         return 0;
-    } else if name == engine::external::EXTERNAL_KIND {
-        show(&engine::external::kind_description(), &[]);
-        return 0;
-    } else if name == engine::replay::REPLAY_KIND {
-        show(&engine::replay::kind_description(), &[]);
-        return 0;
-    } else if name.ends_with(".fmu") || std::path::Path::new(name).is_file() {
-        match engine::fmu::FmuKind::unpack(std::path::Path::new(name)) {
-            Ok(fmu) => ComponentKind::Fmu(fmu),
-            Err(e) => {
-                eprintln!("error: {name}: {e}");
-                return EXIT_CONFIG;
-            }
+    }
+    // Something a provider can describe that is no kind's name: an FMU's file.
+    match kinds::providers().iter().find_map(|p| p.describe(name)) {
+        Some(Ok(kind)) => {
+            show(kind.description(), kind.unsupported());
+            0
         }
-    } else {
-        let Some(k) = registry::find(name) else {
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            EXIT_CONFIG
+        }
+        None => {
             eprintln!(
-                "error: unknown kind '{name}'; known kinds: {}, fmu (or a path to an .fmu), external (describe --external -- COMMAND), replay",
-                registry::names().join(", ")
+                "error: unknown kind '{name}'; known kinds: {} (fmu: or a path to an .fmu; external: describe --external -- COMMAND)",
+                kinds::names().join(", ")
             );
-            return EXIT_CONFIG;
-        };
-        ComponentKind::Builtin(k)
-    };
-    show(&kind.describe(), kind.unsupported());
-    0
+            EXIT_CONFIG
+        }
+    }
 }
 
 /// `describe --units`: the closed list of units, with the config key suffixes that carry

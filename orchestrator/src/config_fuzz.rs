@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use super::document::Document;
-use super::Scenario;
+use engine::config::document::Document;
+use engine::config::Scenario;
 
 /// xorshift64: deterministic, so a failure is reproducible from its iteration number.
 struct Rng(u64);
@@ -159,6 +159,7 @@ fn mutate(rng: &mut Rng, text: &str) -> String {
 }
 
 fn shipped_configs() -> Vec<(PathBuf, String)> {
+    let _ = crate::kinds::register_all();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     let mut found: Vec<(PathBuf, String)> = std::fs::read_dir(&dir)
         .expect("configs/")
