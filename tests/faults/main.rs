@@ -2,7 +2,7 @@
 //! files: what happens when a component dies, hangs or lies, when the orchestrator is
 //! killed or interrupted, when the disk fills, when another local process meddles, and
 //! under load, and what `clean` may remove of it all. Each case checks the guarantee the
-//! README states for it.
+//! documents state for it (docs/FAULTS.md).
 //!
 //! The cases that need a private mount namespace (a full disk, a hostile `/dev/shm`) run
 //! the orchestrator under `unshare -r -m`, so that they never touch the machine's own

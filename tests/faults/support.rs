@@ -137,7 +137,7 @@ pub fn log_rows(out: &Path) -> usize {
     std::fs::read(out.join("log.csv")).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
 }
 
-/// A failed run as the README promises it: exit 1 naming the component, every row of
+/// A failed run as docs/FAULTS.md promises it: exit 1 naming the component, every row of
 /// the log whole and in steps of `h`, the summary agreeing, no process and no shared
 /// memory left behind.
 pub fn assert_clean_failure(ended: &Ended, orchestrator_pid: u32, named: &str, h: f64) {

@@ -46,7 +46,7 @@ impl WakeMethod {
     }
 }
 
-/// The method paced runs use: chosen from the measurement in the README ("Real time"):
+/// The method paced runs use: chosen from the measurement in docs/REALTIME.md ("Measured"):
 /// on the 2-core VM an absolute nanosleep wakes about 55 µs late at p50 (the timer slack
 /// and the VM's timer path), nanosleep + spin within a microsecond or two.
 pub const DEFAULT_WAKE: WakeMethod = WakeMethod::NanosleepSpin;
