@@ -14,6 +14,9 @@
 //! * `docs/PROTOCOL.md` gives the sample layouts byte by byte: its tables (after
 //!   `<!-- layout NAME size=… align=… type=… -->`) must equal the Rust layouts of
 //!   `transport::samples` field by field, and it names the protocol version.
+//! * `README.md` links every page of `docs/` it hands the reader on to, and keeps the test
+//!   command `.ci/run` runs; every relative link of the README and of `docs/` names a file
+//!   that exists and, after `#`, a heading of it (GitHub's anchors).
 //! * Nothing points outside the repository (`../shared`).
 //!
 //! Only `describe` is run: the test takes milliseconds.
@@ -348,19 +351,177 @@ fn scenarios_md_names_every_config_and_only_configs_that_exist() {
     );
 }
 
+/// The pages of `docs/` the README hands the reader on to.
+const PAGES: &[&str] = &[
+    MODELS,
+    SCENARIOS,
+    PROTOCOL,
+    "docs/CLI.md",
+    "docs/CONFIG.md",
+    "docs/COMPONENTS.md",
+    "docs/RESULTS.md",
+    "docs/STUDIES.md",
+    "docs/HOSTING.md",
+    "docs/REALTIME.md",
+    "docs/FAULTS.md",
+];
+
 #[test]
 fn the_documents_live_in_the_repository() {
     let readme = read("README.md");
-    for link in ["docs/MODELS.md", "docs/SCENARIOS.md", PROTOCOL] {
-        assert!(readme.contains(link), "README.md does not link {link}");
+    for link in PAGES {
+        assert!(
+            readme.contains(&format!("]({link}")),
+            "README.md does not link {link}"
+        );
     }
-    for file in ["README.md", MODELS, SCENARIOS, PROTOCOL] {
+    let mut documents = vec!["README.md".to_string()];
+    documents.extend(markdown_files_in("docs"));
+    for file in PAGES {
+        assert!(
+            documents.iter().any(|d| d == file),
+            "{file} is not in docs/"
+        );
+    }
+    for file in &documents {
         let text = read(file);
         assert!(
             !text.contains("../shared") && !text.contains("/work/"),
             "{file} points outside the repository"
         );
     }
+}
+
+/// The test command `.ci/run` runs is the one the README gives a newcomer.
+#[test]
+fn readme_gives_the_test_command_ci_runs() {
+    let ci = read(".ci/run");
+    let command = ci
+        .lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("cargo test"))
+        .expect(".ci/run runs cargo test");
+    let readme = read("README.md");
+    assert!(
+        readme.lines().any(|l| l.trim() == command),
+        "README.md does not give the test command .ci/run runs, '{command}', on a line of its own"
+    );
+}
+
+/// The `.md` files of a folder of the repository, as relative paths, sorted.
+fn markdown_files_in(dir: &str) -> Vec<String> {
+    let root = repo();
+    files_under(&root, &root.join(dir))
+        .iter()
+        .map(|p| p.to_string_lossy().replace('\\', "/"))
+        .filter(|p| p.ends_with(".md"))
+        .collect()
+}
+
+/// The anchors GitHub gives the headings of a Markdown text: lower case, letters, digits,
+/// `-` and `_` kept, spaces made `-`, the rest dropped; a repeated one gets `-1`, `-2`, ….
+/// Lines in fenced code blocks are not headings.
+fn anchors(text: &str) -> Vec<String> {
+    let mut found: Vec<String> = Vec::new();
+    let mut seen: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced || !line.starts_with('#') {
+            continue;
+        }
+        let title = line.trim_start_matches('#');
+        if !title.starts_with(' ') {
+            continue;
+        }
+        let slug: String = title
+            .trim()
+            .to_lowercase()
+            .chars()
+            .filter_map(|c| match c {
+                ' ' => Some('-'),
+                c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+                _ => None,
+            })
+            .collect();
+        let repeats = seen.entry(slug.clone()).or_insert(0);
+        found.push(if *repeats == 0 {
+            slug
+        } else {
+            format!("{slug}-{repeats}")
+        });
+        *repeats += 1;
+    }
+    found
+}
+
+/// The targets of the inline links `[text](target)` of a Markdown text, outside code.
+fn link_targets(text: &str) -> Vec<String> {
+    let mut targets = Vec::new();
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced {
+            continue;
+        }
+        for (i, _) in line.match_indices("](") {
+            let rest = &line[i + 2..];
+            if let Some(end) = rest.find(')') {
+                targets.push(rest[..end].to_string());
+            }
+        }
+    }
+    targets
+}
+
+#[test]
+fn every_relative_link_names_a_file_and_heading_that_exist() {
+    let mut documents = vec!["README.md".to_string()];
+    documents.extend(markdown_files_in("docs"));
+    let mut problems = Vec::new();
+    for file in &documents {
+        let text = read(file);
+        let folder = Path::new(file).parent().unwrap_or(Path::new(""));
+        for target in link_targets(&text) {
+            if target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            let (path, anchor) = match target.split_once('#') {
+                Some((path, anchor)) => (path, Some(anchor)),
+                None => (target.as_str(), None),
+            };
+            let linked = if path.is_empty() {
+                PathBuf::from(file)
+            } else {
+                folder.join(path)
+            };
+            let full = repo().join(&linked);
+            if !full.exists() {
+                problems.push(format!("{file}: ({target}): no such file"));
+                continue;
+            }
+            if let Some(anchor) = anchor {
+                let linked_text = std::fs::read_to_string(&full).unwrap_or_default();
+                if !anchors(&linked_text).iter().any(|a| a == anchor) {
+                    problems.push(format!(
+                        "{file}: ({target}): {} has no heading with anchor '#{anchor}'",
+                        linked.display()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "broken links:\n{}",
+        problems.join("\n")
+    );
 }
 
 /// One field of a layout as `docs/PROTOCOL.md` gives it.
