@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 use common::Bounded;
 use common::{orchestrator, repo, scratch, Log};
 use cosim::{Causality, StepTiming};
-use engine::config::{ComponentSpec, InputSource, Scenario};
+use scenario::{ComponentSpec, InputSource, Scenario};
 
 /// A step that binary floating point holds exactly (2^-10 s): with it, FMPy's
 /// communication points `t_0 + k·h` and steps `t_{k+1} − t_k` are the bench's `t_k` and
@@ -116,7 +116,7 @@ fn toml_number(x: f64) -> String {
 /// The `--set` settings that give an FMU exactly the component's configuration.
 fn settings_of(spec: &ComponentSpec) -> Vec<String> {
     let mut settings = Vec::new();
-    for (name, value) in engine::params_file::to_table(&spec.parameters) {
+    for (name, value) in scenario::params_file::to_table(&spec.parameters) {
         let is_parameter = spec
             .description
             .variable(&name)
@@ -760,7 +760,7 @@ fn register_builtin_kinds() {
     ONCE.call_once(|| {
         let mut models = plant::kinds();
         models.extend(controllers::kinds());
-        let builtin = engine::kinds::builtin::BuiltinKinds::new(models);
-        engine::kinds::register(std::sync::Arc::new(builtin));
+        let builtin = scenario::kinds::builtin::BuiltinKinds::new(models);
+        scenario::kinds::register(std::sync::Arc::new(builtin));
     });
 }

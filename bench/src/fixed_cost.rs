@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use engine::observers::latency::LatencyRecorder;
-use engine::phases::Phases;
+use hosting::latency::LatencyRecorder;
+use hosting::phases::Phases;
 
 use crate::BenchError;
 
@@ -49,7 +49,7 @@ pub fn run(options: &FixedCostOptions) -> Result<(), BenchError> {
     let mut processes = Figures::new("run as processes (defaults)");
     let result = (|| {
         for round in 0..options.runs.max(1) {
-            if engine::signals::interrupted() {
+            if hosting::signals::interrupted() {
                 break;
             }
             let started = Instant::now();

@@ -21,9 +21,9 @@ pub mod worker;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use ::scenario::Scenario;
 use candidates::Candidate;
-use engine::config::Scenario;
-use engine::observers::latency::{LatencyRecorder, Percentiles};
+use hosting::latency::{LatencyRecorder, Percentiles};
 use scenario::{Hosting, Measured};
 
 /// What to measure.
@@ -45,7 +45,7 @@ pub struct BenchOptions {
 #[derive(Debug)]
 pub enum BenchError {
     /// A scenario to measure is wrong.
-    Config(engine::config::ConfigErrors),
+    Config(::scenario::ConfigErrors),
     /// A variant failed to run.
     Variant { name: String, message: String },
     /// The scratch folder cannot be written.
@@ -67,7 +67,7 @@ impl std::error::Error for BenchError {}
 /// Measures and prints the tables.
 pub fn run(options: &BenchOptions) -> Result<(), BenchError> {
     transport::quiet_iceoryx_logging();
-    let usable = engine::config::usable_cpus();
+    let usable = ::scenario::usable_cpus();
     let one_cpu = nix::sched::sched_getcpu()
         .ok()
         .filter(|c| usable.contains(c))
@@ -203,7 +203,7 @@ fn measure_config(
 /// The candidate the defaults amount to, for their floor: the scenario's own events and
 /// wait, on one CPU as the automatic placement chooses.
 fn default_candidate(scenario: &Scenario) -> Candidate {
-    let usable = engine::config::usable_cpus();
+    let usable = ::scenario::usable_cpus();
     let cpu = nix::sched::sched_getcpu()
         .ok()
         .filter(|c| usable.contains(c))
@@ -213,9 +213,9 @@ fn default_candidate(scenario: &Scenario) -> Candidate {
         events: scenario.run.events,
         wait: scenario.run.wait,
         cpus: match &scenario.run.cpus {
-            engine::config::CpuPlacement::Any => candidates::Cpus::Any,
-            engine::config::CpuPlacement::Cpus(c) => candidates::Cpus::One(c[0]),
-            engine::config::CpuPlacement::Auto => candidates::Cpus::One(cpu),
+            ::scenario::CpuPlacement::Any => candidates::Cpus::Any,
+            ::scenario::CpuPlacement::Cpus(c) => candidates::Cpus::One(c[0]),
+            ::scenario::CpuPlacement::Auto => candidates::Cpus::One(cpu),
         },
     }
 }
@@ -228,7 +228,7 @@ fn print_integrity_cost(scenario: &Scenario, defaults: Option<&Measured>) {
         .iter()
         .map(|c| c.description.outputs().count())
         .collect();
-    let wiring = engine::hosting::processes::wiring_of(scenario);
+    let wiring = hosting::processes::wiring_of(scenario);
     let crcs_per_step: usize = wiring.components.iter().map(|c| c.readers.len() + 2).sum();
     let header = transport::samples::OutputHeader::default();
     let values: Vec<Vec<f64>> = widths.iter().map(|&w| vec![0.25; w]).collect();

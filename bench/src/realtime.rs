@@ -2,7 +2,7 @@
 //! measured, never asserted.
 //!
 //! * the **wake-up latency** of each way of waiting for a deadline
-//!   ([`engine::master::pacing::WakeMethod`]): a 1 kHz schedule of absolute deadlines, how
+//!   ([`master::pacing::WakeMethod`]): a 1 kHz schedule of absolute deadlines, how
 //!   late each wake-up is, at normal priority and under `SCHED_FIFO` where permitted;
 //! * a **soak**: the scenario (default `configs/hw4_s1.toml`) paced at real time for a
 //!   bounded time, once per `realtime_priority` asked (`off`, then `auto`), each as a
@@ -10,11 +10,11 @@
 
 use std::path::PathBuf;
 
-use engine::config::Scenario;
 use engine::execution::{self, Ending, RunOptions};
-use engine::master::pacing::{self, WakeMethod};
-use engine::observers::latency::LatencyRecorder;
-use engine::realtime;
+use hosting::latency::LatencyRecorder;
+use hosting::realtime;
+use master::pacing::{self, WakeMethod};
+use scenario::Scenario;
 
 use crate::BenchError;
 
@@ -76,7 +76,7 @@ fn print_wake_latency(samples: u64) {
         "{:<20} {:<14} {:>8} {:>8} {:>8} {:>8} {:>9}",
         "method", "scheduling", "p50", "p99", "p99.9", "max", "mean"
     );
-    let fifo = engine::config::DEFAULT_REALTIME_PRIORITY;
+    let fifo = scenario::DEFAULT_REALTIME_PRIORITY;
     let fifo_permitted = realtime::probe(fifo).is_ok();
     let rows = [WakeMethod::Sleep, WakeMethod::Nanosleep]
         .map(|m| (m, 0))
@@ -126,7 +126,7 @@ fn print_wake_latency(samples: u64) {
         );
     }
     println!(
-        "paced runs use {} {} (engine::master::pacing: DEFAULT_WAKE, SPIN_BUDGET_NS; at most a quarter of the step period)\n",
+        "paced runs use {} {} (master::pacing: DEFAULT_WAKE, SPIN_BUDGET_NS; at most a quarter of the step period)\n",
         pacing::DEFAULT_WAKE.as_str(),
         pacing::SPIN_BUDGET_NS / 1000
     );

@@ -4,9 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use engine::config::Scenario;
 use engine::execution::{self, Ending, RunOptions};
-use engine::observers::latency::LatencyRecorder;
+use hosting::latency::LatencyRecorder;
+use scenario::Scenario;
 
 use crate::candidates::Candidate;
 use crate::BenchError;

@@ -62,8 +62,7 @@ pub fn spawn(candidate: &Candidate, args: &[String]) -> std::io::Result<Child> {
         .args(["--wait", candidate.wait.as_str()])
         .stdin(Stdio::null())
         .stdout(Stdio::null());
-    let cpus =
-        engine::hosting::processes::cpu_set(&candidate.cpu_list()).map_err(std::io::Error::from)?;
+    let cpus = hosting::processes::cpu_set(&candidate.cpu_list()).map_err(std::io::Error::from)?;
     // SAFETY: only async-signal-safe calls between fork and exec.
     unsafe {
         command.pre_exec(move || {

@@ -7,20 +7,21 @@ use std::sync::{Arc, Mutex};
 
 use transport::{self, RunPrefix, TransportError};
 
-use crate::config::{CpuPlacement, Hosting, Scenario};
-use crate::hosting::in_process::{Call, Calls, InProcess};
-use crate::hosting::processes::{Launch, Processes};
-use crate::hosting::{Backend, Fault, Placement};
-use crate::master::pacing;
-use crate::master::{self, Outcome, StepObserver, Stop};
-use crate::observers::csv_log::CsvLog;
-use crate::observers::latency::LatencyRecorder;
-use crate::observers::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
-use crate::observers::timing::{SlackPercentiles, WorstStep, TIMING_FILE};
-use crate::phases::{self, Phases};
-use crate::realtime;
-use crate::verdicts::{RunEnd, VerdictObserver};
-use crate::{inputs_file, params_file, signals};
+use crate::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
+use hosting::in_process::{Call, Calls, InProcess};
+use hosting::latency::LatencyRecorder;
+use hosting::phases::{self, Phases};
+use hosting::processes::{Launch, Processes};
+use hosting::realtime;
+use hosting::signals;
+use hosting::{Backend, Fault, Placement};
+use master::pacing;
+use master::timing::{SlackPercentiles, WorstStep, TIMING_FILE};
+use master::{self, Outcome, StepObserver, Stop};
+use observers::csv_log::CsvLog;
+use observers::verdicts::{RunEnd, VerdictObserver};
+use scenario::{inputs_file, params_file};
+use scenario::{CpuPlacement, Hosting, Scenario};
 
 pub const LOG_FILE: &str = "log.csv";
 /// The MDF 4 copy of the log, with `[log] format = ["csv", "mf4"]`.
@@ -102,7 +103,7 @@ impl Ending {
                 if !faults.is_empty()
                     && faults
                         .iter()
-                        .all(|f| f.kind == crate::hosting::FaultKind::Unwritable) =>
+                        .all(|f| f.kind == hosting::FaultKind::Unwritable) =>
             {
                 Ending::ResultsLost
             }
@@ -232,7 +233,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     let processes = scenario.run.hosting == Hosting::Processes;
     let entered = priority.map(|p| realtime::Entered::new(p, processes));
     let privileges = entered.as_ref().map(|e| e.privileges.clone());
-    let component_realtime = crate::hosting::spawn::Realtime {
+    let component_realtime = hosting::spawn::Realtime {
         priority: privileges.as_ref().and_then(|p| p.component_priority),
         lock_memory: priority.is_some(),
     };
@@ -267,7 +268,9 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         Hosting::Processes => {
             phases::timed(&mut phases.sweep_s, || {
                 transport::sweep_dead_runs(process_exists, &signals::interrupted);
-                crate::fmu::sweep_dead_unpacks(process_exists);
+                for kind in scenario::kinds::providers() {
+                    kind.sweep_dead_runs(&process_exists);
+                }
             });
             let executable = std::env::current_exe().map_err(|e| TransportError::Setup {
                 detail: format!("cannot find the orchestrator executable: {e}"),
@@ -302,7 +305,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
                     &mut observers,
                     Err(vec![Fault {
                         component: "orchestrator".into(),
-                        kind: crate::hosting::FaultKind::Transport,
+                        kind: hosting::FaultKind::Transport,
                         detail: e.to_string(),
                     }]),
                     privileges.clone(),
@@ -319,7 +322,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     if scenario.log_mf4 && log_error.is_none() {
         // The MDF 4 copy, streamed from the CSV (which it does not change).
         let csv = run_dir.join(LOG_FILE);
-        if let Err(e) = crate::observers::mdf4::write_from_csv(&csv, &run_dir.join(MF4_FILE)) {
+        if let Err(e) = observers::mdf4::write_from_csv(&csv, &run_dir.join(MF4_FILE)) {
             log_error = Some(format!("cannot write the MDF 4 log: {e}"));
         }
     }
@@ -400,7 +403,7 @@ fn not_started(e: std::io::Error) -> Stop {
         time: 0.0,
         faults: vec![Fault {
             component: "orchestrator".into(),
-            kind: crate::hosting::FaultKind::Transport,
+            kind: hosting::FaultKind::Transport,
             detail: e.to_string(),
         }],
     }
@@ -446,7 +449,7 @@ fn resolve_cpus(scenario: &Scenario) -> (Vec<usize>, &'static str) {
             (Vec::new(), "the OS (one process)")
         }
         CpuPlacement::Auto => {
-            let usable = crate::config::usable_cpus();
+            let usable = scenario::usable_cpus();
             let here = nix::sched::sched_getcpu()
                 .ok()
                 .filter(|c| usable.contains(c));
@@ -512,7 +515,7 @@ fn host_and_run<B: Backend>(
 
 /// Pins the orchestrator's thread to `cpus`; the error says so.
 fn pin(cpus: &[usize]) -> std::io::Result<()> {
-    crate::hosting::processes::pin_current_thread(cpus).map_err(|e| {
+    hosting::processes::pin_current_thread(cpus).map_err(|e| {
         let e = std::io::Error::from(e);
         std::io::Error::new(
             e.kind(),
@@ -747,11 +750,11 @@ fn watch_calls(scenario: &Scenario, calls: &Calls, done: &AtomicBool, abandoned:
                 time,
                 faults: vec![Fault {
                     component: name.clone(),
-                    kind: crate::hosting::FaultKind::TimedOut,
+                    kind: hosting::FaultKind::TimedOut,
                     detail: format!(
                         "no answer to its {} within {} s (in-process: its call has not returned, and cannot be taken back; the run ends here)",
                         call.call.as_str(),
-                        crate::master::time_text(call.for_.as_secs_f64())
+                        master::time_text(call.for_.as_secs_f64())
                     ),
                 }],
             }

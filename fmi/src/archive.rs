@@ -380,7 +380,9 @@ impl<W: io::Write> io::Write for Interruptible<'_, W> {
         if self.since_check >= 1 << 20 {
             self.since_check = 0;
             if (self.stop)() {
-                return Err(io::Error::new(io::ErrorKind::Interrupted, "asked to stop"));
+                // Not `ErrorKind::Interrupted`: `io::copy` retries those, and the whole
+                // entry would be written before the stop is seen.
+                return Err(io::Error::other("asked to stop"));
             }
         }
         self.output.write(bytes)

@@ -70,8 +70,8 @@ pub(crate) fn register_builtin_kinds() {
     ONCE.call_once(|| {
         let mut models = plant::kinds();
         models.extend(controllers::kinds());
-        engine::kinds::register(std::sync::Arc::new(
-            engine::kinds::builtin::BuiltinKinds::new(models),
+        scenario::kinds::register(std::sync::Arc::new(
+            scenario::kinds::builtin::BuiltinKinds::new(models),
         ));
     });
 }

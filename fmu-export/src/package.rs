@@ -44,7 +44,7 @@ pub struct Fmu {
 }
 
 /// The communication step the description proposes: the bench's default.
-pub const DEFAULT_STEP_SIZE: f64 = engine::config::DEFAULT_STEP_SIZE;
+pub const DEFAULT_STEP_SIZE: f64 = scenario::DEFAULT_STEP_SIZE;
 
 /// Builds the FMU of component kind `kind` with `settings` (`name=value`, TOML syntax, as
 /// a config's `[components.<name>]` table takes them) around `library` (the bytes of
@@ -55,7 +55,7 @@ pub fn export(
     version: FmiVersion,
     library: &[u8],
 ) -> Result<Fmu, ExportError> {
-    let spec = engine::config::component_settings(kind, settings).map_err(ExportError::Settings)?;
+    let spec = scenario::component_settings(kind, settings).map_err(ExportError::Settings)?;
     let description = spec.description;
     // File parameters: the file goes into resources/<parameter>/<file name>, and the
     // settings name it there.

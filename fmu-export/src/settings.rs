@@ -41,7 +41,7 @@ impl Settings {
         );
         root.insert(
             "parameters".into(),
-            toml::Value::Table(engine::params_file::to_table(&self.parameters)),
+            toml::Value::Table(scenario::params_file::to_table(&self.parameters)),
         );
         let mut inputs = toml::Table::new();
         for (name, x) in &self.input_starts {
@@ -67,7 +67,7 @@ impl Settings {
                 .and_then(|v| v.as_table())
                 .ok_or_else(|| format!("[{key}] is missing"))
         };
-        let parameters = engine::params_file::from_table(table("parameters")?)?;
+        let parameters = scenario::params_file::from_table(table("parameters")?)?;
         let input_starts = table("inputs")?
             .iter()
             .map(|(name, v)| match v {

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use engine::config::document::Document;
-use engine::config::Scenario;
+use scenario::document::Document;
+use scenario::Scenario;
 
 /// xorshift64: deterministic, so a failure is reproducible from its iteration number.
 struct Rng(u64);

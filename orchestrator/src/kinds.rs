@@ -4,7 +4,7 @@
 
 use std::sync::{Arc, OnceLock};
 
-use engine::kinds::builtin::BuiltinKinds;
+use scenario::kinds::builtin::BuiltinKinds;
 
 /// The built-in models, as the bench compiles them.
 pub fn builtin() -> BuiltinKinds {
@@ -21,10 +21,10 @@ pub fn register_all() -> Vec<String> {
         .get_or_init(|| {
             let builtin = builtin();
             let problems = builtin.unit_problems();
-            engine::kinds::register(Arc::new(builtin));
-            engine::kinds::register(Arc::new(engine::fmu::FmuKinds));
-            engine::kinds::register(Arc::new(engine::external::ExternalKinds));
-            engine::kinds::register(Arc::new(engine::replay::ReplayKinds));
+            scenario::kinds::register(Arc::new(builtin));
+            scenario::kinds::register(Arc::new(kind_fmu::FmuKinds));
+            scenario::kinds::register(Arc::new(kind_external::ExternalKinds));
+            scenario::kinds::register(Arc::new(kind_replay::ReplayKinds));
             problems
         })
         .clone()
@@ -43,12 +43,12 @@ mod tests {
             builtin.unit_problems()
         );
         let _ = register_all();
-        let mut names = engine::kinds::names();
+        let mut names = scenario::kinds::names();
         let count = names.len();
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), count, "a kind name is taken twice");
-        for description in engine::kinds::providers()
+        for description in scenario::kinds::providers()
             .iter()
             .flat_map(|p| p.descriptions())
         {

@@ -19,6 +19,6 @@ fn main() {
     nix::sys::stat::umask(nix::sys::stat::Mode::from_bits_truncate(0o077));
     let code = cli::main();
     // Every scenario is dropped by now, and with it every FMU it unpacked.
-    engine::fmu::remove_own_unpacks();
+    kind_fmu::remove_own_unpacks();
     std::process::exit(code);
 }

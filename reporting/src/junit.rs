@@ -21,7 +21,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use engine::verdicts::Status;
+use observers::verdicts::Status;
 use studies::campaign::{CampaignResults, CaseResult, CaseStatus};
 
 /// Text safe inside an XML element or attribute (XML 1.0): the five special characters

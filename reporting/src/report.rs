@@ -26,7 +26,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use cosim::display::{convert, format_number, sheet_unit, sheet_value};
-use engine::config::{Document, Node, Scenario, Table};
+use scenario::{Document, Node, Scenario, Table};
 use studies::sweep::SweepOptions;
 
 use crate::plots::{Format, PlotRequest, Selection};
@@ -540,7 +540,7 @@ fn parameter_blocks(
     root: &Path,
     blocks: &mut Vec<Block>,
 ) -> Result<(), String> {
-    let unit_of = |c: &engine::config::ComponentSpec, name: &str| -> String {
+    let unit_of = |c: &scenario::ComponentSpec, name: &str| -> String {
         c.description
             .variables
             .iter()

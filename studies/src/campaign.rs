@@ -13,8 +13,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use engine::config::{ConfigErrors, Scenario};
-use engine::verdicts::{Outcome, Status};
+use observers::verdicts::{Outcome, Status};
+use scenario::{ConfigErrors, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::parallel;
@@ -64,7 +64,7 @@ pub struct Case {
     pub suite: String,
     pub config: PathBuf,
     /// The sweep variant, if the case is one.
-    variant: Option<engine::config::sweep::Variant>,
+    variant: Option<scenario::sweep::Variant>,
 }
 
 /// How a case ended.
@@ -280,7 +280,7 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
             errors.push(ConfigErrors(
                 problems
                     .into_iter()
-                    .map(|p| engine::config::ConfigError::new(None, "", p))
+                    .map(|p| scenario::ConfigError::new(None, "", p))
                     .collect(),
             ));
         }
@@ -370,7 +370,7 @@ fn resolve(
     let mut resolved: Vec<Option<ResolvedVariant>> = vec![None; cases.len()];
     let mut errors = Vec::new();
     for (suite, indices) in by_suite {
-        let variants: Vec<&engine::config::sweep::Variant> = indices
+        let variants: Vec<&scenario::sweep::Variant> = indices
             .iter()
             .filter_map(|&i| cases[i].variant.as_ref())
             .collect();

@@ -13,11 +13,11 @@ use serde::Serialize;
 
 use crate::equilibria::{self, Equilibrium};
 use crate::parallel;
-use engine::config::phase_plane::PhasePlaneSpec;
-use engine::config::{ConfigErrors, Scenario};
-use engine::hosting::in_process::InProcess;
-use engine::master::{self, StepObserver};
-use engine::observers::csv_log::push_number;
+use hosting::in_process::InProcess;
+use master::{self, StepObserver};
+use observers::csv_log::push_number;
+use scenario::phase_plane::PhasePlaneSpec;
+use scenario::{ConfigErrors, Scenario};
 
 pub const TRAJECTORIES_FILE: &str = "phase_plane.csv";
 pub const SUMMARY_FILE: &str = "phase_plane.json";
@@ -139,7 +139,7 @@ pub fn analyse(
         let f = [out[rate_b], out[rate_g]];
         (f[0].is_finite() && f[1].is_finite()).then_some(f)
     };
-    let newton_axis = |a: &engine::config::phase_plane::Axis| -> Vec<f64> {
+    let newton_axis = |a: &scenario::phase_plane::Axis| -> Vec<f64> {
         let n = spec.newton_grid.max(1);
         (0..n)
             .map(|i| {
@@ -245,7 +245,7 @@ pub fn planes_of(
     let mut planes = Vec::new();
     for variant in &scenario.sweep {
         if variant.scaled.is_some() {
-            return Err(ConfigErrors(vec![engine::config::ConfigError::new(
+            return Err(ConfigErrors(vec![scenario::ConfigError::new(
                 None,
                 "sweep.scale",
                 format!(

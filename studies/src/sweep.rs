@@ -8,9 +8,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use engine::config::sweep::{Measure, Variant};
-use engine::config::{ConfigErrors, Scenario};
-use engine::verdicts::{Outcome, Status};
+use observers::verdicts::{Outcome, Status};
+use scenario::sweep::{Measure, Variant};
+use scenario::{ConfigErrors, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::parallel;
@@ -144,10 +144,7 @@ pub fn measure(
         if options.in_process {
             command.arg("--in-process");
         }
-        engine::hosting::processes::die_with_parent(
-            &mut command,
-            nix::sys::signal::Signal::SIGTERM,
-        );
+        hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
         let shown = m.config.display();
         let output = command
             .output()
@@ -325,7 +322,7 @@ pub fn run_one(config: &Path, variant: &ResolvedVariant, options: &SweepOptions)
         .arg(&dir)
         .arg("-q");
     // SIGTERM: a variant's orchestrator then stops its own components in order.
-    engine::hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
+    hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
     for o in &variant.overrides {
         command.arg("--set").arg(o);
     }

@@ -89,7 +89,7 @@ fn run_realtime(args: &BenchArgs) -> i32 {
         overrides: args.overrides.clone(),
         out,
     };
-    engine::signals::install();
+    hosting::signals::install();
     report(::bench::realtime::run(&options))
 }
 

@@ -25,9 +25,9 @@ use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
-use engine::observers::summary::Reservation;
 use engine::owner::{pid_liveness, Liveness, Owner, PidState};
 use engine::run_dir::STUDY_FILE;
+use engine::summary::Reservation;
 
 use super::{EXIT_CONFIG, EXIT_IO};
 

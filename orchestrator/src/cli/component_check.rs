@@ -1,12 +1,12 @@
 //! `check-component`: the conformance check of a component process against
-//! docs/PROTOCOL.md (engine::conformance), for a program in any language or a built-in
+//! docs/PROTOCOL.md (kind_external::conformance), for a program in any language or a built-in
 //! kind, each step reported as passed or failed.
 
 use std::path::PathBuf;
 
-use engine::config::{ComponentSpec, Scenario};
-use engine::conformance::{self, CheckOptions};
-use engine::external::EXTERNAL_KIND;
+use kind_external::conformance::{self, CheckOptions};
+use kind_external::EXTERNAL_KIND;
+use scenario::{ComponentSpec, Scenario};
 
 use super::{EXIT_CONFIG, EXIT_FAILED};
 
@@ -51,7 +51,7 @@ fn spec_of(args: &CheckComponentArgs) -> Result<ComponentSpec, Vec<String>> {
             .ok_or_else(|| vec![format!("{} has no component '{name}'", path.display())]);
     }
     if let Some(kind) = &args.kind {
-        return engine::config::component_settings(kind, &args.settings);
+        return scenario::component_settings(kind, &args.settings);
     }
     if args.program.is_empty() {
         return Err(vec![
@@ -66,7 +66,7 @@ fn spec_of(args: &CheckComponentArgs) -> Result<ComponentSpec, Vec<String>> {
     );
     let mut settings = vec![format!("command={words}")];
     settings.extend(args.settings.iter().cloned());
-    engine::config::component_settings(EXTERNAL_KIND, &settings)
+    scenario::component_settings(EXTERNAL_KIND, &settings)
 }
 
 pub fn check_component(args: &CheckComponentArgs) -> i32 {
@@ -100,9 +100,9 @@ pub fn check_component(args: &CheckComponentArgs) -> i32 {
         spec.name,
         spec.kind.label(),
         match spec.kind.process() {
-            engine::kinds::ProcessEntry::Program { command } =>
-                engine::kinds::shown_command(&command),
-            engine::kinds::ProcessEntry::Own { .. } =>
+            scenario::kinds::ProcessEntry::Program { command } =>
+                scenario::kinds::shown_command(&command),
+            scenario::kinds::ProcessEntry::Own { .. } =>
                 format!("{} component", executable_name(&options.executable)),
         }
     );

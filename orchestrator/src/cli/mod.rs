@@ -20,7 +20,7 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 use clap::{CommandFactory, Parser, Subcommand};
-use engine::config::{RunFlags, Scenario};
+use scenario::{RunFlags, Scenario};
 
 pub const EXIT_FAILED: i32 = 1;
 pub const EXIT_CONFIG: i32 = 2;
@@ -138,7 +138,7 @@ pub fn main() -> i32 {
         return EXIT_CONFIG;
     }
     match cli.command {
-        Some(Command::Component { args }) => engine::hosting::component_process::main(&args),
+        Some(Command::Component { args }) => hosting::component_process::main(&args),
         Some(Command::BenchWorker { args }) => ::bench::worker::main(&args),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Check(args)) => run::check(&args),
@@ -162,7 +162,7 @@ pub fn main() -> i32 {
         Some(Command::Sweep(args)) => studies::sweep(&args),
         Some(Command::Test(args)) => testing::test(&args),
         Some(Command::Replay(args)) => {
-            engine::signals::install();
+            hosting::signals::install();
             replay::replay(&args)
         }
         Some(Command::Report(args)) => reporting::report(&args),

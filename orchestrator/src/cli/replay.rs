@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use engine::execution::{self, Ending, RunOptions, LOG_FILE};
-use engine::replay::rerun;
+use kind_replay::rerun;
 
 use super::{results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
 

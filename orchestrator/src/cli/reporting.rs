@@ -145,7 +145,7 @@ pub fn report(args: &ReportArgs) -> i32 {
         Ok(exe) => exe,
         Err(code) => return code,
     };
-    engine::signals::install();
+    hosting::signals::install();
     transport::quiet_iceoryx_logging();
     let options = ReportOptions {
         config: args.config.clone(),

@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
-use engine::config::RunFlags;
 use engine::execution::{self, Ending, RunOptions};
-use engine::kinds;
 use engine::run_dir::Existing;
-use engine::signals;
+use hosting::signals;
+use scenario::kinds;
+use scenario::RunFlags;
 
 use super::{load, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
 
@@ -132,7 +132,7 @@ pub fn run(args: &RunArgs) -> i32 {
         print!("{}", report.summary.text());
         print!(
             "{}",
-            engine::verdicts::outcome::table(&report.summary.verdicts)
+            observers::verdicts::outcome::table(&report.summary.verdicts)
         );
     }
     // What real-time privileges were not granted, and how to grant them: said once.
@@ -374,8 +374,8 @@ fn description_json(
 /// `describe KIND` shows a kind, then its fingerprint.
 pub fn describe_external(program: &[String], json: bool) -> i32 {
     let here = std::path::Path::new(".");
-    let command = engine::external::resolve_command(program, here);
-    match engine::external::ExternalKind::describe(&command) {
+    let command = kind_external::resolve_command(program, here);
+    match kind_external::ExternalKind::describe(&command) {
         Ok(kind) if json => {
             let mut shown = description_json(&kind.description, &[]);
             shown["fingerprint"] = format!("{:#018x}", kind.fingerprint).into();

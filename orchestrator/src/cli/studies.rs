@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use cosim::units::STANDARD_GRAVITY;
-use engine::config::RunFlags;
+use scenario::RunFlags;
 use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 

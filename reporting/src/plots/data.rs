@@ -426,7 +426,7 @@ pub fn variant_label(folder: &str, run_dir: &Path) -> String {
     let described_unit = |key: &str| -> Option<String> {
         let components = summary.as_ref()?.get("components")?.as_array()?;
         components.iter().find_map(|c| {
-            let description = engine::kinds::description(c.get("kind")?.as_str()?)?;
+            let description = scenario::kinds::description(c.get("kind")?.as_str()?)?;
             description
                 .variables
                 .iter()

@@ -14,7 +14,7 @@ use cosim::units::STANDARD_GRAVITY;
 use cosim::Value;
 use plant::bicycle::{BicycleParams, HandlingSpeed};
 
-use engine::config::{ComponentSpec, Scenario};
+use scenario::{ComponentSpec, Scenario};
 
 mod table;
 pub use table::{Cell, Column, Report, Row, Section, Table};

@@ -1,0 +1,119 @@
+//! How a component process is started, whatever runs in it: the orchestrator's own binary
+//! for a built-in kind or an FMU (`orchestrator component …`, shown as `plant`,
+//! `controller` or `source`), or an external component's program (`COMMAND --launch
+//! FILE`). Either way the process is told its launch file on its command line and in
+//! `SIMBENCH_LAUNCH`, has no stdin or stdout, writes its stderr to the file given, runs
+//! in a process group of its own (a terminal's Ctrl-C reaches only the orchestrator), on
+//! the CPUs given, and is killed by the kernel when the orchestrator dies.
+
+use std::fs::File;
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+use nix::sys::signal::Signal;
+use nix::unistd::Pid;
+
+use scenario::kinds::{ComponentKind, ProcessEntry};
+
+/// The command that hosts one component of kind `kind` under the name `instance`: its
+/// own program, or the orchestrator's binary as `orchestrator component …` (shown by `ps`
+/// as its role: `plant`, `controller`, `source`).
+pub fn component_command(
+    kind: &dyn ComponentKind,
+    instance: &str,
+    role: cosim::Role,
+    executable: &Path,
+) -> Command {
+    match kind.process() {
+        ProcessEntry::Program { command } => {
+            let (program, arguments) = command
+                .split_first()
+                .map_or(("", &[][..]), |(p, a)| (p.as_str(), a));
+            let mut command = Command::new(program);
+            command.args(arguments);
+            command
+        }
+        ProcessEntry::Own { arguments } => {
+            let mut command = Command::new(executable);
+            command
+                .arg0(role.as_str())
+                .arg("component")
+                .args(["--instance", instance])
+                .args(["--kind", kind.name()])
+                .args(arguments);
+            command
+        }
+    }
+}
+
+/// How a component process of a paced run is scheduled: its `SCHED_FIFO` priority, and
+/// whether it locks its memory (told by [`crate::realtime::MEMLOCK_ENV`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Realtime {
+    pub priority: Option<u8>,
+    pub lock_memory: bool,
+}
+
+/// Starts `command` as a component process told `launch`, its stderr into `stderr`,
+/// pinned to `cpus` if given, scheduled as `realtime` says.
+pub fn spawn(
+    mut command: Command,
+    launch: &Path,
+    stderr: File,
+    cpus: Option<nix::sched::CpuSet>,
+    realtime: Realtime,
+) -> std::io::Result<Child> {
+    let master = std::process::id();
+    command
+        .arg("--launch")
+        .arg(launch)
+        .env(transport::LAUNCH_ENV, launch)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr);
+    if realtime.lock_memory {
+        command.env(crate::realtime::MEMLOCK_ENV, "1");
+    }
+    // SAFETY: between fork and exec only async-signal-safe calls are made (setpgid,
+    // sched_setaffinity, sched_setscheduler, prctl, getppid, _exit), and the closure
+    // allocates nothing.
+    unsafe {
+        command.pre_exec(move || {
+            let _ = nix::unistd::setpgid(Pid::from_raw(0), Pid::from_raw(0));
+            if let Some(set) = &cpus {
+                nix::sched::sched_setaffinity(Pid::from_raw(0), set)
+                    .map_err(std::io::Error::from)?;
+            }
+            if let Some(priority) = realtime.priority {
+                // The orchestrator probed that it may; a refusal leaves normal scheduling.
+                let _ = crate::realtime::set_fifo(priority);
+            }
+            nix::sys::prctl::set_pdeathsig(Signal::SIGKILL).map_err(std::io::Error::from)?;
+            if nix::unistd::getppid().as_raw() as u32 != master {
+                // The orchestrator died before the death signal was armed.
+                nix::libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
+    command.spawn()
+}
+
+/// Has a helper process (an external component's `--describe`) run in a process group of
+/// its own, so that it and whatever it starts can be killed together, and be killed by
+/// the kernel when the thread that starts it ends.
+pub fn own_group_dying_with_parent(command: &mut Command) {
+    // SAFETY: setpgid and prctl are async-signal-safe; nothing is allocated.
+    unsafe {
+        command.pre_exec(|| {
+            let _ = nix::unistd::setpgid(Pid::from_raw(0), Pid::from_raw(0));
+            nix::sys::prctl::set_pdeathsig(Signal::SIGKILL).map_err(std::io::Error::from)
+        });
+    }
+}
+
+/// The program a component of `kind` runs, for messages.
+pub fn program_of(kind: &dyn ComponentKind, executable: &Path) -> String {
+    kind.process().shown(executable)
+}

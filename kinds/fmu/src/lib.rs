@@ -1,0 +1,264 @@
+//! FMI 2.0 and 3.0 Co-Simulation FMUs as components of a run (`kind = "fmu"`).
+//!
+//! The orchestrator unpacks an FMU once, when it loads the scenario, into a private
+//! temporary folder removed when the run ends (or, if the orchestrator is killed, by the
+//! next run's sweep of what dead runs left); its model description becomes the
+//! component's ([`description`]), checked like any built-in kind's. Under process hosting
+//! the FMU's library is loaded in the component's own process — an FMU that crashes ends
+//! that process, not the run's log — which opens the same unpacked folder; `--in-process`
+//! loads it in the orchestrator.
+
+pub mod component;
+pub mod description;
+pub mod units;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use scenario::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry};
+use scenario::{join, Context, Entry, Table};
+
+pub use component::FmuComponent;
+pub use description::{FmuDescription, FMU_KIND};
+
+/// The folder prefix of FMUs the orchestrator unpacked, `<temp>/simbench-fmu-<pid>-…`:
+/// what a killed orchestrator leaves is found by its pid.
+pub const UNPACK_PREFIX: &str = "simbench-fmu-";
+
+/// What `kind = "fmu"` takes before its FMU is known: the file. Its variables are then
+/// the FMU's own (`orchestrator describe PATH.fmu`).
+pub fn kind_description() -> cosim::ModelDescription {
+    cosim::ModelDescription {
+        kind: FMU_KIND.into(),
+        role: cosim::Role::Fmu,
+        timing: cosim::StepTiming::Continuous,
+        summary:
+            "an FMI 2.0 or 3.0 Co-Simulation FMU; its variables are the FMU's (describe PATH.fmu)"
+                .into(),
+        variables: vec![cosim::Variable::file(
+            "fmu",
+            "the .fmu file, relative to the config that names it",
+        )],
+    }
+}
+
+/// An FMU ready to be instantiated: unpacked, its description mapped.
+#[derive(Debug, Clone)]
+pub struct FmuKind {
+    pub fmu: fmi::Fmu,
+    /// The `.fmu` file.
+    pub source: PathBuf,
+    pub map: Arc<FmuDescription>,
+    /// How long unpacking it took (zero for a folder another process unpacked).
+    pub unpacked_in: std::time::Duration,
+}
+
+impl FmuKind {
+    /// Unpacks `path` into a folder of this orchestrator's and maps its description;
+    /// refuses what the bench cannot run, with the reason.
+    pub fn unpack(path: &Path) -> Result<FmuKind, String> {
+        let parent =
+            unpack_parent().map_err(|e| format!("cannot make a folder to unpack into: {e}"))?;
+        let options = fmi::UnpackOptions {
+            parent_directory: Some(parent),
+            interrupted: Some(hosting::signals::interrupted),
+            ..Default::default()
+        };
+        let started = std::time::Instant::now();
+        let fmu = fmi::Fmu::unpack_with(path, &options).map_err(|e| e.to_string())?;
+        Ok(FmuKind {
+            unpacked_in: started.elapsed(),
+            ..Self::from_fmu(fmu, path)
+        })
+    }
+
+    /// Opens the folder another process unpacked `source` into (a component process).
+    pub fn open_unpacked(directory: &Path, source: &Path) -> Result<FmuKind, String> {
+        let fmu = fmi::Fmu::open_unpacked(directory, source).map_err(|e| e.to_string())?;
+        Ok(Self::from_fmu(fmu, source))
+    }
+
+    fn from_fmu(fmu: fmi::Fmu, source: &Path) -> FmuKind {
+        let shown = source.file_name().map_or_else(
+            || source.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let map = Arc::new(description::map(fmu.description(), &shown));
+        FmuKind {
+            fmu,
+            source: source.to_path_buf(),
+            map,
+            unpacked_in: std::time::Duration::ZERO,
+        }
+    }
+
+    /// `FMU BouncingBall`, for messages and process listings.
+    pub fn label(&self) -> String {
+        format!("FMU {}", self.fmu.description().model_name)
+    }
+
+    pub fn instantiate(&self, instance: &str) -> Box<dyn cosim::Component> {
+        Box::new(FmuComponent::new(
+            self.fmu.clone(),
+            self.map.clone(),
+            instance,
+        ))
+    }
+}
+
+/// `<temp>/simbench-fmu-<pid>`, made private: where this orchestrator unpacks its FMUs.
+fn unpack_parent() -> std::io::Result<PathBuf> {
+    use std::os::unix::fs::DirBuilderExt;
+    let dir = std::env::temp_dir().join(format!("{UNPACK_PREFIX}{}", std::process::id()));
+    match std::fs::DirBuilder::new().mode(0o700).create(&dir) {
+        Ok(()) => Ok(dir),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(dir),
+        Err(e) => Err(e),
+    }
+}
+
+/// Removes the unpack folders of orchestrators that are gone (killed before they could
+/// remove theirs).
+pub fn sweep_dead_unpacks(is_alive: impl Fn(u32) -> bool) {
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for entry in entries.flatten().take(100_000) {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(UNPACK_PREFIX))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && !is_alive(pid) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// The key of an FMU component's file (`fmu = "models/X.fmu"`), relative to its config.
+const FMU_KEY: &str = "fmu";
+/// The arguments that tell a component process where its FMU was unpacked.
+const FMU_DIR_ARG: &str = "--fmu-dir";
+const FMU_ARG: &str = "--fmu";
+
+/// `kind = "fmu"`: Co-Simulation FMUs, each unpacked and described when the scenario is
+/// read, so that its variables are checked like any kind's.
+pub struct FmuKinds;
+
+impl KindProvider for FmuKinds {
+    fn sweep_dead_runs(&self, is_alive: &dyn Fn(u32) -> bool) {
+        sweep_dead_unpacks(is_alive);
+    }
+
+    fn names(&self) -> Vec<String> {
+        vec![FMU_KIND.to_string()]
+    }
+
+    fn keys(&self) -> &[&'static str] {
+        &[FMU_KEY]
+    }
+
+    fn read(
+        &self,
+        _name: &str,
+        cx: &mut Context,
+        table: &Table,
+        entry: &Entry,
+        path: &str,
+    ) -> Option<Arc<dyn ComponentKind>> {
+        let (fmu_path, origin) = cx.required_file(
+            table,
+            entry,
+            path,
+            FMU_KEY,
+            "a component of kind 'fmu' names its file: fmu = \"models/X.fmu\"",
+        )?;
+        match FmuKind::unpack(&fmu_path) {
+            Ok(kind) => Some(Arc::new(kind)),
+            Err(e) => {
+                cx.error(origin, &join(path, FMU_KEY), e);
+                None
+            }
+        }
+    }
+
+    fn descriptions(&self) -> Vec<cosim::ModelDescription> {
+        vec![kind_description()]
+    }
+
+    fn describe(&self, target: &str) -> Option<Result<Arc<dyn ComponentKind>, KindError>> {
+        let path = Path::new(target);
+        (target.ends_with(".fmu") || path.is_file()).then(|| {
+            FmuKind::unpack(path)
+                .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+                .map_err(|e| KindError(format!("{target}: {e}")))
+        })
+    }
+
+    fn in_component_process(
+        &self,
+        _name: &str,
+        arguments: &[OsString],
+        _parameters: &cosim::Parameters,
+    ) -> Result<Arc<dyn ComponentKind>, KindError> {
+        let value = |key: &str| {
+            arguments
+                .iter()
+                .position(|a| a == key)
+                .and_then(|i| arguments.get(i + 1))
+                .map(PathBuf::from)
+                .ok_or_else(|| KindError(format!("missing {key}")))
+        };
+        FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?)
+            .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+            .map_err(KindError)
+    }
+}
+
+impl ComponentKind for FmuKind {
+    fn name(&self) -> &str {
+        FMU_KIND
+    }
+
+    fn label(&self) -> String {
+        FmuKind::label(self)
+    }
+
+    fn description(&self) -> &cosim::ModelDescription {
+        &self.map.description
+    }
+
+    fn unsupported(&self) -> &[(String, String)] {
+        &self.map.unsupported
+    }
+
+    fn unpack_time(&self) -> std::time::Duration {
+        self.unpacked_in
+    }
+
+    fn instantiate(&self, instance: &str) -> Box<dyn cosim::Component> {
+        FmuKind::instantiate(self, instance)
+    }
+
+    fn process(&self) -> ProcessEntry {
+        ProcessEntry::Own {
+            arguments: vec![
+                FMU_DIR_ARG.into(),
+                self.fmu.directory().into(),
+                FMU_ARG.into(),
+                self.source.clone().into(),
+            ],
+        }
+    }
+}
+
+/// Removes this orchestrator's unpack folder once no FMU of it is in use.
+pub fn remove_own_unpacks() {
+    let dir = std::env::temp_dir().join(format!("{UNPACK_PREFIX}{}", std::process::id()));
+    let _ = std::fs::remove_dir(&dir);
+}

@@ -1,0 +1,394 @@
+//! `orchestrator replay RUN --component NAME`: re-runs one component of a finished run
+//! against what it was given, and compares its outputs with those recorded — a regression
+//! test for a change to that component.
+//!
+//! From the run folder it takes the component's kind (`summary.json`), its parameters
+//! (`components/<name>.params.toml`), what fed each of its inputs
+//! (`components/<name>.inputs.toml`) and the recorded signals (`log.csv`). The inputs are
+//! played by a replay source from the log's columns, so the log must hold every output
+//! that fed the component (the default `[log]`, every output, does); when it does not,
+//! nothing runs and the missing columns are named. The component's outputs that the log
+//! holds are compared cell by cell, as text: the log writes the shortest decimal that
+//! reads back to the same `f64`, so equal text is equal bits — the same build gives
+//! byte-identical columns, anything else the first step and signal that differ.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use cosim::data_file;
+use cosim::Causality;
+use transport::{EventFlavor, WaitStrategy};
+
+use super::recording::split_header;
+use super::ReplayKind;
+use engine::execution::{LOG_FILE, SUMMARY_FILE};
+use scenario::inputs_file::{self, InputRecord};
+use scenario::kinds::{self, ComponentKind};
+use scenario::plan::Plan;
+use scenario::{
+    ComponentSpec, CpuPlacement, Hosting, InputSource, NonFinitePolicy, RunSettings, Scenario,
+    Signal,
+};
+
+/// The replay source's name in the re-run.
+const SOURCE: &str = "recorded";
+
+/// A re-run prepared from a run folder.
+#[derive(Debug, Clone)]
+pub struct Rerun {
+    /// The scenario: the replay source and the component.
+    pub scenario: Scenario,
+    /// The recorded log.
+    pub recorded_log: PathBuf,
+    /// The component's outputs compared (`controller.M_z`, …), as the log names them.
+    pub compared: Vec<String>,
+    /// Its outputs the log does not hold (not compared).
+    pub not_logged: Vec<String>,
+}
+
+/// The first cell where the re-run differs from the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    /// The row (the step `k`, from 0).
+    pub step: u64,
+    /// The time as recorded.
+    pub time: String,
+    pub signal: String,
+    pub recorded: String,
+    pub replayed: String,
+}
+
+impl std::fmt::Display for Difference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "first difference at step {} (t = {} s): {} recorded {}, replayed {}",
+            self.step, self.time, self.signal, self.recorded, self.replayed
+        )
+    }
+}
+
+/// The largest summary or TOML record of a run folder read [bytes]. The folder is the
+/// user's to name: each file is checked for what it is (never a FIFO or a device), read
+/// bounded, and none of it is quoted in an error.
+const MAX_RUN_FILE_BYTES: u64 = 16 << 20;
+/// The longest header line of a log read [bytes].
+const MAX_HEADER_BYTES: u64 = 1 << 20;
+
+fn read_json(path: &Path) -> Result<serde_json::Value, String> {
+    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+    // serde_json's messages say where, never what the text holds.
+    serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", path.display()))
+}
+
+/// A TOML record of a run folder; an error gives the line and what is expected, not the
+/// line's text (which the parser's own message would quote).
+fn read_toml(path: &Path) -> Result<toml::Table, String> {
+    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+    toml::from_str(&text).map_err(|e| {
+        let start = e.span().map_or(0, |s| s.start.min(text.len()));
+        let line = text.as_bytes()[..start]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        format!(
+            "{}:{line}: not a record of the bench's (invalid TOML: {})",
+            path.display(),
+            e.message().lines().next().unwrap_or_default()
+        )
+    })
+}
+
+/// The column names of a log's header (without units).
+fn header(path: &Path) -> Result<Vec<String>, String> {
+    let (file, _) = data_file::open(path).map_err(|e| e.to_string())?;
+    let mut line = String::new();
+    BufReader::new(file)
+        .take(MAX_HEADER_BYTES)
+        .read_line(&mut line)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    if !data_file::is_header_of_names(line.trim_end_matches('\n')) {
+        return Err(format!(
+            "{}:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)",
+            path.display()
+        ));
+    }
+    Ok(line
+        .trim_end()
+        .split(',')
+        .map(|c| split_header(c).0)
+        .collect())
+}
+
+/// Prepares the re-run of `component` of the run in `run_dir`.
+pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
+    let summary = read_json(&run_dir.join(SUMMARY_FILE))?;
+    let components = summary["components"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    let Some(entry) = components.iter().find(|c| c["name"] == component) else {
+        let names: Vec<&str> = components
+            .iter()
+            .filter_map(|c| c["name"].as_str())
+            .collect();
+        return Err(format!(
+            "the run has no component '{component}' (it has: {})",
+            names.join(", ")
+        ));
+    };
+    let label = entry["kind"].as_str().unwrap_or_default();
+    let refused =
+        || format!("'{component}' is a {label}: only the bench's built-in kinds can be replayed");
+    let dir = run_dir.join("components");
+    let params_path = dir.join(format!("{component}.params.toml"));
+    let parameters = scenario::params_file::from_table(&read_toml(&params_path)?)
+        .map_err(|e| format!("{}: {e}", params_path.display()))?;
+    // The kind again from its name and parameters, as its component process made it.
+    let kind = kinds::find(label)
+        .and_then(|provider| provider.in_component_process(label, &[], &parameters).ok())
+        .filter(|kind| kind.checked_in_orchestrator() && kind.name() == label)
+        .ok_or_else(refused)?;
+    let description = kind.description().clone();
+    let inputs_path = dir.join(format!("{component}.inputs.toml"));
+    if matches!(
+        data_file::check(&inputs_path),
+        Err(data_file::DataFileError::Missing { .. })
+    ) {
+        return Err(format!(
+            "{} is missing: the run did not record what fed '{component}' (runs record it since verdicts came in)",
+            inputs_path.display()
+        ));
+    }
+    let records = inputs_file::from_table(&read_toml(&inputs_path)?)
+        .map_err(|e| format!("{}: {e}", inputs_path.display()))?;
+    let recorded_log = run_dir.join(LOG_FILE);
+    let columns = header(&recorded_log)?;
+    // Every connected input's source must be a column of the log.
+    let mut sources: Vec<String> = Vec::new();
+    let mut missing = Vec::new();
+    for (input, record) in &records {
+        if let InputRecord::Connected { from, .. } = record {
+            if !columns.contains(from) {
+                missing.push(format!("{from} (feeds {component}.{input})"));
+            } else if !sources.contains(from) {
+                sources.push(from.clone());
+            }
+        }
+    }
+    if !missing.is_empty() {
+        return Err(format!(
+            "the log of {} does not hold what fed '{component}': {}; run it again with these outputs in its [log] (the default logs every output)",
+            run_dir.display(),
+            missing.join(", ")
+        ));
+    }
+    let (compared, not_logged): (Vec<String>, Vec<String>) = description
+        .outputs()
+        .map(|v| format!("{component}.{}", v.name))
+        .partition(|name| columns.contains(name));
+    if compared.is_empty() {
+        return Err(format!(
+            "the log of {} holds none of '{component}''s outputs: nothing to compare",
+            run_dir.display()
+        ));
+    }
+    // The source: one output per source column (`plant.beta` as `plant_beta`).
+    let source_name = if component == SOURCE {
+        format!("{SOURCE}_log")
+    } else {
+        SOURCE.to_string()
+    };
+    let outputs: Vec<(String, String)> = sources
+        .iter()
+        .map(|c| (c.replace(['.', '-'], "_"), c.clone()))
+        .collect();
+    let source_kind = if outputs.is_empty() {
+        None
+    } else {
+        let time = columns.first().cloned().unwrap_or_else(|| "time".into());
+        Some(ReplayKind::new(&recorded_log, &time, outputs.clone()).map_err(|e| e.join("\n"))?)
+    };
+    let mut specs = Vec::new();
+    if let Some(source) = source_kind {
+        let kind: std::sync::Arc<dyn ComponentKind> = std::sync::Arc::new(source);
+        let description = kind.description().clone();
+        specs.push(ComponentSpec {
+            name: source_name,
+            parameters: description.default_parameters(),
+            inputs: Vec::new(),
+            input_starts: Vec::new(),
+            calculated: Vec::new(),
+            description,
+            kind,
+        });
+    }
+    let index = specs.len();
+    let mut inputs = Vec::new();
+    let mut input_starts = Vec::new();
+    for v in description.inputs() {
+        let record = records.iter().find(|(n, _)| *n == v.name).map(|(_, r)| r);
+        match record {
+            Some(InputRecord::Connected { from, start }) => {
+                let output = sources.iter().position(|s| s == from).unwrap_or(0);
+                inputs.push(InputSource::Connected {
+                    component: 0,
+                    output,
+                });
+                input_starts.push(*start);
+            }
+            Some(InputRecord::Fixed(x)) => {
+                inputs.push(InputSource::Fixed(*x));
+                input_starts.push(*x);
+            }
+            None => {
+                return Err(format!(
+                    "{} does not say what fed input '{}'",
+                    inputs_path.display(),
+                    v.name
+                ))
+            }
+        }
+    }
+    let mut instance = kind.instantiate(component);
+    instance
+        .set_parameters(&parameters)
+        .map_err(|e| format!("'{component}' refuses its recorded parameters: {e}"))?;
+    specs.push(ComponentSpec {
+        name: component.to_string(),
+        calculated: instance.calculated_parameters(),
+        kind,
+        description: description.clone(),
+        parameters,
+        inputs,
+        input_starts,
+    });
+    let timings: Vec<_> = specs.iter().map(|s| s.description.timing).collect();
+    let wiring: Vec<_> = specs.iter().map(|s| s.inputs.clone()).collect();
+    let plan = Plan::new(&timings, &wiring).map_err(|_| "the re-run has a loop".to_string())?;
+    let logged = description
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .enumerate()
+        .filter(|(_, v)| compared.contains(&format!("{component}.{}", v.name)))
+        .map(|(output, v)| Signal {
+            component: index,
+            output,
+            name: format!("{component}.{}", v.name),
+            unit: v.unit.clone(),
+        })
+        .collect();
+    let start_time = summary["start_time_s"].as_f64().unwrap_or(0.0);
+    let step_size = summary["step_size_s"]
+        .as_f64()
+        .filter(|h| *h > 0.0)
+        .ok_or("the summary has no step size")?;
+    let rows = summary["rows_logged"].as_u64().unwrap_or(0);
+    if rows < 2 {
+        return Err(format!("the run logged {rows} rows: nothing to replay"));
+    }
+    let run = RunSettings {
+        start_time,
+        step_size,
+        steps: rows - 1,
+        step_timeout: Duration::from_secs_f64(scenario::DEFAULT_STEP_TIMEOUT),
+        startup_timeout: Duration::from_secs_f64(scenario::DEFAULT_STARTUP_TIMEOUT),
+        hosting: Hosting::InProcess,
+        wait: WaitStrategy::Blocking,
+        events: EventFlavor::default(),
+        cpus: CpuPlacement::Auto,
+        on_non_finite: NonFinitePolicy::Continue,
+        pacing: None,
+    };
+    let scenario_name = summary["scenario"].as_str().unwrap_or("run");
+    let scenario = Scenario {
+        name: format!("{scenario_name}-replay-{component}"),
+        path: run_dir.to_path_buf(),
+        config_hash: String::new(),
+        run,
+        components: specs,
+        plan,
+        logged,
+        phase_plane: None,
+        sweep: Vec::new(),
+        verdicts: Vec::new(),
+        log_mf4: false,
+        load_time: std::time::Duration::ZERO,
+    };
+    Ok(Rerun {
+        scenario,
+        recorded_log,
+        compared,
+        not_logged,
+    })
+}
+
+/// Compares the `signals` of two logs cell by cell (and their times), streaming: the first
+/// difference, or `None` when every compared cell is the same text.
+pub fn compare(
+    recorded: &Path,
+    replayed: &Path,
+    signals: &[String],
+) -> Result<Option<Difference>, String> {
+    let open = |p: &Path| {
+        data_file::open(p)
+            .map(|(file, _)| BufReader::new(file))
+            .map_err(|e| e.to_string())
+    };
+    let (mut a, mut b) = (open(recorded)?.lines(), open(replayed)?.lines());
+    let read =
+        |line: Option<std::io::Result<String>>, p: &Path| -> Result<Option<String>, String> {
+            line.transpose()
+                .map_err(|e| format!("{}: cannot read: {e}", p.display()))
+        };
+    let header_a = read(a.next(), recorded)?.unwrap_or_default();
+    let header_b = read(b.next(), replayed)?.unwrap_or_default();
+    let names = |h: &str| -> Vec<String> { h.split(',').map(|c| split_header(c).0).collect() };
+    let (names_a, names_b) = (names(&header_a), names(&header_b));
+    let mut pairs = vec![(0usize, 0usize, "time".to_string())];
+    for s in signals {
+        let ia = names_a.iter().position(|n| n == s);
+        let ib = names_b.iter().position(|n| n == s);
+        match (ia, ib) {
+            (Some(ia), Some(ib)) => pairs.push((ia, ib, s.clone())),
+            _ => return Err(format!("{s} is not in both logs")),
+        }
+    }
+    let mut step = 0u64;
+    loop {
+        let (ra, rb) = (read(a.next(), recorded)?, read(b.next(), replayed)?);
+        match (ra, rb) {
+            (None, None) => return Ok(None),
+            (Some(ra), Some(rb)) => {
+                let ca: Vec<&str> = ra.split(',').collect();
+                let cb: Vec<&str> = rb.split(',').collect();
+                for (ia, ib, name) in &pairs {
+                    let (x, y) = (ca.get(*ia).copied(), cb.get(*ib).copied());
+                    if x != y {
+                        return Ok(Some(Difference {
+                            step,
+                            time: ca.first().copied().unwrap_or("?").to_string(),
+                            signal: name.clone(),
+                            recorded: x.unwrap_or("(none)").to_string(),
+                            replayed: y.unwrap_or("(none)").to_string(),
+                        }));
+                    }
+                }
+            }
+            (ra, _) => {
+                let which = if ra.is_some() { "recording" } else { "replay" };
+                return Ok(Some(Difference {
+                    step,
+                    time: "?".into(),
+                    signal: "rows".into(),
+                    recorded: format!("the {which} goes on"),
+                    replayed: format!("the other ends after {step} rows"),
+                }));
+            }
+        }
+        step += 1;
+    }
+}

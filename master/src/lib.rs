@@ -1,0 +1,373 @@
+pub mod pacing;
+pub mod timing;
+
+use std::time::{Duration, Instant};
+
+pub use crate::timing::PacingRecord;
+use hosting::latency::LatencyRecorder;
+use hosting::{Backend, Fault, FaultKind, StepRequest};
+use scenario::{NonFinitePolicy, Overrun, Scenario};
+
+/// Sees the signals of every step, in order. An observer that cannot go on (its file
+/// cannot be written) stops the run.
+pub trait StepObserver {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String>;
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// Components failed; every failure of the step is listed.
+    Failed {
+        step: Option<u64>,
+        time: f64,
+        faults: Vec<Fault>,
+    },
+    /// A signal asked the orchestrator to stop: at a step, or (no step) while the run
+    /// was starting.
+    Interrupted { step: Option<u64>, time: f64 },
+    /// An observer (the log) could not take the step.
+    Observer { step: u64, time: f64, error: String },
+    /// The run's files could not be written before it started (a full disk).
+    Unwritable { error: String },
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Failed { step, time, faults } => {
+                match step {
+                    Some(k) => write!(f, "at step {k} (t = {} s): ", time_text(*time))?,
+                    None => write!(f, "at initialisation (t = {} s): ", time_text(*time))?,
+                }
+                let texts: Vec<String> = faults.iter().map(|x| x.to_string()).collect();
+                f.write_str(&texts.join("; "))
+            }
+            Stop::Interrupted {
+                step: Some(step),
+                time,
+            } => {
+                write!(f, "interrupted at step {step} (t = {} s)", time_text(*time))
+            }
+            Stop::Interrupted { step: None, .. } => f.write_str("interrupted while starting"),
+            Stop::Observer { step, time, error } => {
+                write!(f, "at step {step} (t = {} s): {error}", time_text(*time))
+            }
+            Stop::Unwritable { error } => write!(f, "before the start: {error}"),
+        }
+    }
+}
+
+impl Stop {
+    /// Why a run that did not get to its first step stopped: a signal that came while it
+    /// started (`interrupted`, or a fault that says so) is an interruption, like one
+    /// during the steps, whatever else it made fail.
+    pub fn from_start_up(t0: f64, faults: Vec<Fault>, interrupted: bool) -> Stop {
+        if interrupted || faults.iter().any(|f| f.kind == FaultKind::Interrupted) {
+            Stop::Interrupted {
+                step: None,
+                time: t0,
+            }
+        } else {
+            Stop::Failed {
+                step: None,
+                time: t0,
+                faults,
+            }
+        }
+    }
+}
+
+/// A step time as a person reads it: the shortest decimal that is the time rounded to
+/// a nanosecond (`6.882`, not `6.882000000000001`).
+pub fn time_text(t: f64) -> String {
+    let rounded = (t * 1e9).round() / 1e9;
+    format!("{rounded}")
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// Log rows written: steps whose every signal is known.
+    pub rows: u64,
+    /// Exchange time of each completed step (both stages, all components).
+    pub step_latency: LatencyRecorder,
+    pub wall_time: Duration,
+    pub stop: Option<Stop>,
+    /// Outputs that were NaN or infinite (under `on_non_finite = "continue"`).
+    pub non_finite: Vec<NonFinite>,
+    /// Real-time pacing figures, if the run was paced.
+    pub pacing: Option<PacingRecord>,
+    /// Every output at the last logged instant.
+    pub final_outputs: Vec<Vec<f64>>,
+}
+
+impl Outcome {
+    /// Nothing run yet; `stop` says why, if the run ends here.
+    pub fn new(stop: Option<Stop>) -> Outcome {
+        Outcome {
+            rows: 0,
+            step_latency: LatencyRecorder::new(),
+            wall_time: Duration::ZERO,
+            stop,
+            non_finite: Vec::new(),
+            pacing: None,
+            final_outputs: Vec::new(),
+        }
+    }
+}
+
+/// The first time an output was not finite, and how often it was.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NonFinite {
+    pub signal: String,
+    pub first_step: Option<u64>,
+    pub first_time: f64,
+    pub first_value: String,
+    pub count: u64,
+}
+
+/// Runs the scenario to its end, or to the first failure or interruption.
+pub fn run(
+    scenario: &Scenario,
+    backend: &mut dyn Backend,
+    observer: &mut dyn StepObserver,
+    interrupted: &dyn Fn() -> bool,
+) -> Outcome {
+    let started = Instant::now();
+    let mut master = Master::new(scenario);
+    let mut outcome = Outcome {
+        pacing: scenario.run.pacing.map(|_| PacingRecord::default()),
+        ..Outcome::new(None)
+    };
+    let t0 = scenario.run.start_time;
+    let h = scenario.run.step_size;
+    let all: Vec<usize> = (0..scenario.components.len()).collect();
+    let initialised = backend
+        .initialize(t0, h, &mut master.outputs)
+        .and_then(|()| master.check_finite(&all, None, t0, false));
+    if let Err(faults) = initialised {
+        outcome.stop = Some(Stop::from_start_up(t0, faults, interrupted()));
+        outcome.wall_time = started.elapsed();
+        outcome.non_finite = master.non_finite;
+        return outcome;
+    }
+    let mut pacer = scenario
+        .run
+        .pacing
+        .map(|p| pacing::Pacer::new(&scenario.run, p));
+    let last = scenario.run.steps;
+    for k in 0..=last {
+        let t = scenario.run.time(k);
+        let mut start_jitter_ns = 0;
+        if let Some(pacer) = &mut pacer {
+            match pacer.start(t, interrupted) {
+                Some(late) => start_jitter_ns = late,
+                None => {
+                    outcome.stop = Some(Stop::Interrupted {
+                        step: Some(k),
+                        time: t,
+                    });
+                    break;
+                }
+            }
+        }
+        let request = StepRequest {
+            step: k,
+            time: t,
+            step_size: h,
+            continuous: k < last,
+        };
+        let stage_start = Instant::now();
+        let stepped = backend.step(&request, &mut master.outputs, &mut master.next);
+        let exchange = stage_start.elapsed();
+        if let Some(stop) = master.finish_step(scenario, k, t, stepped, observer, &mut outcome) {
+            outcome.stop = Some(stop);
+            break;
+        }
+        if k == last {
+            outcome.final_outputs = master.outputs.clone();
+            break;
+        }
+        outcome.step_latency.record(exchange);
+        if let (Some(pacer), Some(record)) = (&mut pacer, &mut outcome.pacing) {
+            let offset = pacer.offset_of(t);
+            let timing = pacer.finish(k, scenario.run.time(k + 1), start_jitter_ns, exchange);
+            record.record(offset, timing);
+            record.slipped = Duration::from_nanos(pacer.slipped_ns());
+            if timing.slack_ns < 0 && pacer.overrun() == Overrun::Abort {
+                let late = timing.slack_ns.unsigned_abs() as f64 / 1e3;
+                outcome.stop = Some(Stop::Failed {
+                    step: Some(k),
+                    time: t,
+                    faults: vec![Fault {
+                        component: "orchestrator".into(),
+                        kind: FaultKind::Deadline,
+                        detail: format!(
+                            "step {k} ended {late:.1} us after its real-time deadline (overrun = \"abort\")"
+                        ),
+                    }],
+                });
+                break;
+            }
+        }
+        if interrupted() {
+            outcome.stop = Some(Stop::Interrupted {
+                step: Some(k),
+                time: t,
+            });
+            break;
+        }
+    }
+    outcome.wall_time = started.elapsed();
+    outcome.non_finite = master.non_finite;
+    outcome
+}
+
+/// The signals of the current instant, and the continuous components' next ones.
+struct Master<'a> {
+    scenario: &'a Scenario,
+    outputs: Vec<Vec<f64>>,
+    next: Vec<Vec<f64>>,
+    non_finite: Vec<NonFinite>,
+}
+
+impl<'a> Master<'a> {
+    fn new(scenario: &'a Scenario) -> Self {
+        let zeros: Vec<Vec<f64>> = scenario
+            .components
+            .iter()
+            .map(|c| vec![0.0; c.description.outputs().count()])
+            .collect();
+        Master {
+            scenario,
+            next: zeros.clone(),
+            outputs: zeros,
+            non_finite: Vec::new(),
+        }
+    }
+
+    /// After the backend ran step `k`: checks the discrete outputs level by level, logs
+    /// the row of `t_k`, checks the continuous outputs of `t_{k+1}` and makes them
+    /// current. A failure of the continuous stage still logs the row of `t_k`, whose
+    /// values are all known. Returns why the run stops, if it does.
+    fn finish_step(
+        &mut self,
+        scenario: &Scenario,
+        k: u64,
+        t: f64,
+        stepped: Result<(), Vec<Fault>>,
+        observer: &mut dyn StepObserver,
+        outcome: &mut Outcome,
+    ) -> Option<Stop> {
+        let failed = |faults| Stop::Failed {
+            step: Some(k),
+            time: t,
+            faults,
+        };
+        let continuous_only = |faults: &[Fault]| {
+            !faults.is_empty()
+                && faults.iter().all(|f| {
+                    scenario
+                        .components
+                        .iter()
+                        .find(|c| c.name == f.component)
+                        .is_some_and(|c| c.description.timing == cosim::StepTiming::Continuous)
+                })
+        };
+        if let Err(faults) = &stepped {
+            if faults.iter().any(|f| f.kind == FaultKind::Interrupted) {
+                return Some(Stop::Interrupted {
+                    step: Some(k),
+                    time: t,
+                });
+            }
+            if !continuous_only(faults) {
+                return Some(failed(faults.clone()));
+            }
+        }
+        for level in &scenario.plan.discrete_levels {
+            if let Err(faults) = self.check_finite(level, Some(k), t, false) {
+                return Some(failed(faults));
+            }
+        }
+        if let Err(error) = observer.observe(k, t, &self.outputs) {
+            return Some(Stop::Observer {
+                step: k,
+                time: t,
+                error,
+            });
+        }
+        outcome.rows += 1;
+        if let Err(faults) = stepped {
+            return Some(failed(faults));
+        }
+        if k == scenario.run.steps {
+            return None;
+        }
+        let continuous = &scenario.plan.continuous;
+        if let Err(faults) =
+            self.check_finite(continuous, Some(k + 1), scenario.run.time(k + 1), true)
+        {
+            return Some(failed(faults));
+        }
+        for &c in continuous {
+            std::mem::swap(&mut self.outputs[c], &mut self.next[c]);
+        }
+        None
+    }
+
+    /// Checks the outputs a group just produced (in `next` for the continuous stage): a
+    /// NaN or infinity stops the run naming the signal, or is recorded and let through,
+    /// as the config says.
+    fn check_finite(
+        &mut self,
+        group: &[usize],
+        step: Option<u64>,
+        time: f64,
+        in_next: bool,
+    ) -> Result<(), Vec<Fault>> {
+        let mut faults = Vec::new();
+        for &c in group {
+            let values = if in_next {
+                &self.next[c]
+            } else {
+                &self.outputs[c]
+            };
+            for (i, &x) in values.iter().enumerate() {
+                if x.is_finite() {
+                    continue;
+                }
+                let spec = &self.scenario.components[c];
+                let name = spec
+                    .description
+                    .outputs()
+                    .nth(i)
+                    .map_or("?", |v| v.name.as_str());
+                let signal = format!("{}.{name}", spec.name);
+                match self.non_finite.iter_mut().find(|e| e.signal == signal) {
+                    Some(event) => event.count += 1,
+                    None => self.non_finite.push(NonFinite {
+                        signal: signal.clone(),
+                        first_step: step,
+                        first_time: time,
+                        first_value: x.to_string(),
+                        count: 1,
+                    }),
+                }
+                if self.scenario.run.on_non_finite == NonFinitePolicy::Stop {
+                    faults.push(Fault {
+                        component: spec.name.clone(),
+                        kind: FaultKind::Failed,
+                        detail: format!("output {signal} is {x}"),
+                    });
+                }
+            }
+        }
+        if faults.is_empty() {
+            Ok(())
+        } else {
+            Err(faults)
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! Verdicts: the criteria a scenario declares on its signals (`[verdicts.<name>]`), and
+//! whether a run meets them.
+//!
+//! * a verdict resolved against the scenario is `scenario::verdicts::spec`;
+//! * [`evaluate`] is the observer that evaluates them as the run goes, in bounded memory,
+//!   from what the master observes (not from the log: a verdict's signal need not be
+//!   logged);
+//! * [`outcome`] is what they give: pass, fail, not evaluated (the run stopped before the
+//!   data a verdict needs) or measured (no bounds), with the value and a message, as
+//!   `summary.json` holds them.
+
+pub mod evaluate;
+pub mod outcome;
+
+pub use evaluate::{RunEnd, VerdictObserver};
+pub use outcome::{any_failed, Outcome, Status};
+pub use scenario::verdicts::spec::VerdictSpec;

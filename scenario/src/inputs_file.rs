@@ -1,0 +1,152 @@
+//! What fed each input of a component in a run, as `components/<name>.inputs.toml` in
+//! the run folder: the output it was connected to (and its start value), or the constant
+//! it held. With the component's parameters (`<name>.params.toml`) and the log, it is what
+//! `orchestrator replay` re-runs the component from.
+//!
+//! ```toml
+//! [beta]
+//! from = "plant.beta"   # connected: the output that fed it
+//! start = 0.3           # its value at t_0, before the first exchange (SI)
+//!
+//! [mu]
+//! value = 0.85          # not connected: held at this value (SI)
+//! ```
+
+use std::path::Path;
+
+use crate::model::Scenario;
+use crate::plan::InputSource;
+
+/// Where one input's value came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InputRecord {
+    /// Connected to `from` (`plant.beta`), starting at `start`.
+    Connected { from: String, start: f64 },
+    /// Held at a value.
+    Fixed(f64),
+}
+
+/// The inputs of component `index` of `scenario`, in description order.
+pub fn records(scenario: &Scenario, index: usize) -> Vec<(String, InputRecord)> {
+    let Some(spec) = scenario.components.get(index) else {
+        return Vec::new();
+    };
+    spec.description
+        .inputs()
+        .zip(&spec.inputs)
+        .zip(&spec.input_starts)
+        .map(|((v, source), &start)| {
+            let record = match *source {
+                InputSource::Connected { component, output } => {
+                    let from = scenario.components.get(component).map_or_else(
+                        || "?".to_string(),
+                        |c| {
+                            let name = c
+                                .description
+                                .outputs()
+                                .nth(output)
+                                .map_or("?", |o| o.name.as_str());
+                            format!("{}.{name}", c.name)
+                        },
+                    );
+                    InputRecord::Connected { from, start }
+                }
+                InputSource::Fixed(x) => InputRecord::Fixed(x),
+            };
+            (v.name.clone(), record)
+        })
+        .collect()
+}
+
+pub fn to_string(records: &[(String, InputRecord)]) -> String {
+    let mut table = toml::Table::new();
+    for (name, record) in records {
+        let mut entry = toml::Table::new();
+        match record {
+            InputRecord::Connected { from, start } => {
+                entry.insert("from".into(), toml::Value::String(from.clone()));
+                entry.insert("start".into(), toml::Value::Float(*start));
+            }
+            InputRecord::Fixed(x) => {
+                entry.insert("value".into(), toml::Value::Float(*x));
+            }
+        }
+        table.insert(name.clone(), toml::Value::Table(entry));
+    }
+    toml::to_string(&table).unwrap_or_default()
+}
+
+/// Writes the records of every component of `scenario` into `dir`.
+pub fn write_all(scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
+    let named = |path: &Path, e: std::io::Error| {
+        std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
+    };
+    std::fs::create_dir_all(dir).map_err(|e| named(dir, e))?;
+    for (i, c) in scenario.components.iter().enumerate() {
+        let text = to_string(&records(scenario, i));
+        let path = dir.join(format!("{}.inputs.toml", c.name));
+        std::fs::write(&path, text).map_err(|e| named(&path, e))?;
+    }
+    Ok(())
+}
+
+/// The records of a file written by [`write_all`], parsed as TOML (the reader bounds the
+/// file and words its errors: `orchestrator replay` reads it from any folder).
+pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, String> {
+    let number = |v: Option<&toml::Value>, what: &str, name: &str| -> Result<f64, String> {
+        match v {
+            Some(toml::Value::Float(x)) => Ok(*x),
+            Some(toml::Value::Integer(i)) => Ok(*i as f64),
+            _ => Err(format!("input '{name}': '{what}' is not a number")),
+        }
+    };
+    table
+        .iter()
+        .map(|(name, value)| {
+            let Some(entry) = value.as_table() else {
+                return Err(format!("input '{name}' is not a table"));
+            };
+            let record = match entry.get("from") {
+                Some(toml::Value::String(from)) => InputRecord::Connected {
+                    from: from.clone(),
+                    start: number(entry.get("start"), "start", name)?,
+                },
+                Some(_) => return Err(format!("input '{name}': 'from' is not a string")),
+                None => InputRecord::Fixed(number(entry.get("value"), "value", name)?),
+            };
+            Ok((name.clone(), record))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_read_back_bit_for_bit() {
+        let records = vec![
+            (
+                "beta".to_string(),
+                InputRecord::Connected {
+                    from: "plant.beta".into(),
+                    start: 0.1 + 0.2,
+                },
+            ),
+            ("mu".to_string(), InputRecord::Fixed(f64::NAN)),
+            ("delta_f".to_string(), InputRecord::Fixed(-1.0 / 3.0)),
+        ];
+        let text = to_string(&records);
+        let dir = std::env::temp_dir().join(format!("inputs-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.inputs.toml");
+        std::fs::write(&path, &text).unwrap();
+        let table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let back = from_table(&table).unwrap();
+        assert_eq!(back.len(), 3);
+        assert_eq!(back[0], records[0]);
+        assert!(matches!(back[1].1, InputRecord::Fixed(x) if x.is_nan()));
+        assert_eq!(back[2], records[2]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

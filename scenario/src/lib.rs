@@ -1,0 +1,29 @@
+//! Scenario configs: loading (TOML with `extends`), validation against the component
+//! descriptions, and the resolved [`Scenario`] the master runs.
+//!
+//! Validation reports every mistake it finds, each with file, line, column and key,
+//! before anything is started.
+
+mod components;
+mod context;
+pub mod document;
+pub mod error;
+pub mod inputs_file;
+pub mod kinds;
+mod load;
+mod model;
+pub mod params_file;
+pub mod phase_plane;
+pub mod plan;
+mod run_settings;
+pub mod sweep;
+pub mod verdicts;
+mod wiring;
+
+pub use context::{join, listed, Context};
+pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table};
+pub use error::{ConfigError, ConfigErrors};
+pub use load::{component_settings, RunFlags};
+pub use model::*;
+pub use plan::InputSource;
+pub use run_settings::usable_cpus;

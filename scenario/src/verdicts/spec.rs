@@ -1,0 +1,334 @@
+//! What a verdict is, once its config table is read and resolved against the scenario's
+//! components: the quantity it samples, the check it makes, its window and its bounds,
+//! every number in SI.
+
+/// The most samples one verdict keeps (a moving average, a rate window, a settling
+/// window to the final value): 2²² samples, 32 MiB.
+pub const MAX_BUFFERED_SAMPLES: usize = 1 << 22;
+
+/// Where a sampled value comes from at each step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Source {
+    /// Output `output` of component `component` (as the master observes it).
+    Output { component: usize, output: usize },
+    /// A constant of the run: a parameter, a calculated parameter, an unconnected input.
+    Constant(f64),
+}
+
+impl Source {
+    pub fn value(&self, outputs: &[Vec<f64>]) -> f64 {
+        match *self {
+            Source::Output { component, output } => outputs
+                .get(component)
+                .and_then(|values| values.get(output))
+                .copied()
+                .unwrap_or(f64::NAN),
+            Source::Constant(x) => x,
+        }
+    }
+}
+
+/// A signal a verdict samples: `source`, minus `reference` when there is one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantity {
+    /// As the config names it: `plant.beta`, or `plant.v - driver.v_set`.
+    pub name: String,
+    pub source: Source,
+    pub reference: Option<Source>,
+    /// SI unit.
+    pub unit: String,
+}
+
+impl Quantity {
+    pub fn value(&self, outputs: &[Vec<f64>]) -> f64 {
+        let x = self.source.value(outputs);
+        match &self.reference {
+            Some(r) => x - r.value(outputs),
+            None => x,
+        }
+    }
+}
+
+/// The first time a quantity reaches a level (from whichever side it starts).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    pub quantity: Quantity,
+    pub level: f64,
+    /// `plant.a_y reaches 0.3 g`, for messages.
+    pub text: String,
+}
+
+/// Only the samples where `quantity` is within `[min, max]` count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    pub quantity: Quantity,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Condition {
+    pub fn holds(&self, outputs: &[Vec<f64>]) -> bool {
+        let x = self.quantity.value(outputs);
+        self.min.is_none_or(|m| x >= m) && self.max.is_none_or(|m| x <= m)
+    }
+}
+
+/// The value a settling time or an overshoot is measured against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    Value(f64),
+    /// The signal's value at the end of the window.
+    Final,
+}
+
+/// The half-width of a settling band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tolerance {
+    /// In the signal's unit.
+    Absolute(f64),
+    /// A fraction of |target|.
+    Relative(f64),
+}
+
+impl Tolerance {
+    pub fn around(&self, target: f64) -> f64 {
+        match *self {
+            Tolerance::Absolute(x) => x,
+            Tolerance::Relative(f) => f * target.abs(),
+        }
+    }
+}
+
+/// Which way a rate is limited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    Rising,
+    Falling,
+    Both,
+}
+
+/// What a verdict computes from its samples (its statistic), and what that needs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Check {
+    /// The smallest value; `average` samples form a moving average first (1: none).
+    Min {
+        average: usize,
+    },
+    Max {
+        average: usize,
+    },
+    /// The largest magnitude.
+    AbsMax {
+        average: usize,
+    },
+    /// The value at the last step of the run.
+    Final,
+    /// The value at `time`, linear between the steps around it.
+    At {
+        time: f64,
+    },
+    /// Every sample stays in `[lower, upper]`; the statistic is the largest excursion.
+    Within {
+        lower: f64,
+        upper: f64,
+    },
+    /// Time from the window's start after which the signal stays within the band.
+    SettlingTime {
+        target: Target,
+        tolerance: Tolerance,
+    },
+    /// How far the signal goes past the target, in % of the step to it.
+    Overshoot {
+        target: Target,
+    },
+    /// Changes of value (`level` None) or crossings of `level`.
+    Count {
+        level: Option<f64>,
+    },
+    /// The largest rate of change averaged over `samples` steps, in `direction`.
+    Rate {
+        samples: usize,
+        direction: Direction,
+    },
+    /// The smallest `quantity / speed` (while the speed is positive).
+    TimeGap {
+        speed: Source,
+    },
+    /// The smallest `quantity / (speed − lead_speed)` (while closing in).
+    TimeToCollision {
+        speed: Source,
+        lead_speed: Source,
+    },
+    /// The events happen, in this order; the statistic is the time from the first to the
+    /// last.
+    Sequence {
+        events: Vec<Event>,
+    },
+    /// The value when the event happens (between the steps around it).
+    AtEvent {
+        event: Event,
+    },
+    /// The value at `at` in % of the largest magnitude over `[peak_from, peak_until]`
+    /// (signed: a value opposite to the peak is negative).
+    RatioToPeak {
+        at: f64,
+        peak_from: f64,
+        peak_until: f64,
+    },
+}
+
+impl Check {
+    /// The check's name as a config writes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Check::Min { .. } => "min",
+            Check::Max { .. } => "max",
+            Check::AbsMax { .. } => "abs_max",
+            Check::Final => "final",
+            Check::At { .. } => "at",
+            Check::Within { .. } => "within",
+            Check::SettlingTime { .. } => "settling_time",
+            Check::Overshoot { .. } => "overshoot",
+            Check::Count { .. } => "count",
+            Check::Rate { .. } => "rate",
+            Check::TimeGap { .. } => "time_gap",
+            Check::TimeToCollision { .. } => "time_to_collision",
+            Check::Sequence { .. } => "sequence",
+            Check::AtEvent { .. } => "at_event",
+            Check::RatioToPeak { .. } => "ratio_to_peak",
+        }
+    }
+}
+
+/// How a value is shown: `symbol` and `si = shown · factor`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplayUnit {
+    pub symbol: String,
+    pub factor: f64,
+}
+
+impl DisplayUnit {
+    pub fn si(unit: &str) -> Self {
+        DisplayUnit {
+            symbol: unit.to_string(),
+            factor: 1.0,
+        }
+    }
+
+    /// `16.26 deg`; a dimensionless value without a unit.
+    pub fn show(&self, si: f64) -> String {
+        if self.symbol == "1" {
+            number(si / self.factor)
+        } else {
+            format!("{} {}", number(si / self.factor), self.symbol)
+        }
+    }
+}
+
+impl DisplayUnit {
+    /// `in [-1, 1] km/h`.
+    pub fn band(&self, lower: f64, upper: f64) -> String {
+        let unit = if self.symbol == "1" {
+            String::new()
+        } else {
+            format!(" {}", self.symbol)
+        };
+        format!(
+            "in [{}, {}]{unit}",
+            number(lower / self.factor),
+            number(upper / self.factor)
+        )
+    }
+}
+
+/// A number as a table shows it: four significant digits.
+pub fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs();
+    if !(1e-3..1e6).contains(&magnitude) {
+        return format!("{x:.3e}");
+    }
+    let digits = (3 - magnitude.log10().floor() as i32).max(0) as usize;
+    let text = format!("{x:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// One verdict of a scenario, ready to evaluate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerdictSpec {
+    /// The key of its table: `[verdicts.<name>]`.
+    pub name: String,
+    pub description: Option<String>,
+    pub check: Check,
+    /// What is sampled (every check but `sequence`).
+    pub quantity: Option<Quantity>,
+    /// Window start and end [s]; `None`: the run's start, the run's end.
+    pub from: Option<f64>,
+    pub until: Option<f64>,
+    /// Only the samples where this holds count.
+    pub when: Option<Condition>,
+    /// Bounds of the statistic, SI; neither: a measurement, shown and never failing.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// The statistic's SI unit.
+    pub unit: String,
+    /// How the statistic and its bounds are shown.
+    pub display: DisplayUnit,
+    /// The run's step [s] (windows of `n` steps are `n·h` long).
+    pub step_size: f64,
+}
+
+impl VerdictSpec {
+    /// The last time whose sample the verdict needs, `None` for the run's end.
+    pub fn needs_until(&self) -> Option<f64> {
+        match &self.check {
+            Check::Final => None,
+            Check::At { time } => Some(*time),
+            Check::RatioToPeak { at, peak_until, .. } => Some(at.max(*peak_until)),
+            Check::SettlingTime {
+                target: Target::Final,
+                ..
+            } => self.until,
+            _ => self.until,
+        }
+    }
+
+    /// `≤ 10 deg`, `≥ 0.8 s`, `in [−1, 1] km/h`, or empty for a measurement.
+    pub fn limit_text(&self) -> String {
+        let show = |x: f64| self.display.show(x);
+        match (&self.check, self.min, self.max) {
+            (Check::Within { lower, upper }, _, _) => self.display.band(*lower, *upper),
+            (_, Some(lo), Some(hi)) => self.display.band(lo, hi),
+            (_, Some(lo), None) => format!(">= {}", show(lo)),
+            (_, None, Some(hi)) => format!("<= {}", show(hi)),
+            (_, None, None) => String::new(),
+        }
+    }
+
+    /// Whether the statistic has a bound (else the verdict is a measurement).
+    pub fn is_bounded(&self) -> bool {
+        self.min.is_some() || self.max.is_some() || matches!(self.check, Check::Within { .. })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_have_four_significant_digits() {
+        assert_eq!(number(16.2635845), "16.26");
+        assert_eq!(number(0.30008), "0.3001");
+        assert_eq!(number(10.0), "10");
+        assert_eq!(number(-3.0705), "-3.071");
+        assert_eq!(number(10000.0), "10000");
+        assert_eq!(number(2.5e-5), "2.500e-5");
+        assert_eq!(number(0.0), "0");
+    }
+}

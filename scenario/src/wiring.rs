@@ -1,0 +1,354 @@
+//! `connections = ["driver.delta_f -> plant.delta_f", …]` and the `[log]` selection.
+
+use std::collections::HashSet;
+
+use cosim::Causality;
+
+use crate::components::Resolved;
+use crate::context::{join, listed, Context};
+use crate::document::{Entry, Item, Node};
+use crate::model::Signal;
+use crate::plan::InputSource;
+
+pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
+    let items: &[Item] = match entry.map(|e| &e.item) {
+        None => &[],
+        Some(Item {
+            node: Node::Array(items),
+            ..
+        }) => items,
+        Some(other) => {
+            let message = format!(
+                "must be an array of \"a.out -> b.in\" strings, not {}",
+                other.node.kind()
+            );
+            cx.error(other.origin, "connections", message);
+            &[]
+        }
+    };
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("connections[{i}]");
+        let Some(text) = cx.string(item, &key) else {
+            continue;
+        };
+        let Some((from, to)) = text.split_once("->") else {
+            cx.error(
+                item.origin,
+                &key,
+                format!("'{text}' is not of the form \"component.output -> component.input\""),
+            );
+            continue;
+        };
+        let from = endpoint(cx, components, item, &key, from.trim(), Causality::Output);
+        let to = endpoint(cx, components, item, &key, to.trim(), Causality::Input);
+        let (Some((fc, fv)), Some((tc, tv))) = (from, to) else {
+            continue;
+        };
+        let out = components[fc]
+            .spec
+            .description
+            .outputs()
+            .nth(fv)
+            .expect("output")
+            .clone();
+        let inp = components[tc]
+            .spec
+            .description
+            .inputs()
+            .nth(tv)
+            .expect("input")
+            .clone();
+        if out.unit != inp.unit {
+            let message = format!(
+                "unit mismatch: {}.{} is in {}, {}.{} in {}",
+                components[fc].spec.name,
+                out.name,
+                out.unit,
+                components[tc].spec.name,
+                inp.name,
+                inp.unit
+            );
+            cx.error(item.origin, &key, message);
+            continue;
+        }
+        if components[tc].input_connected[tv] {
+            let message = format!(
+                "input {}.{} is connected twice",
+                components[tc].spec.name, inp.name
+            );
+            cx.error(item.origin, &key, message);
+            continue;
+        }
+        components[tc].input_connected[tv] = true;
+        components[tc].spec.inputs[tv] = InputSource::Connected {
+            component: fc,
+            output: fv,
+        };
+    }
+    for c in components.iter() {
+        for (i, v) in c.spec.description.inputs().enumerate() {
+            if !c.input_connected[i] && !c.input_has_value[i] {
+                let message = format!(
+                    "input {}.{} [{}] ({}) is not connected; connect it or give it a value under [components.{}.start]",
+                    c.spec.name, v.name, v.unit, v.description, c.spec.name
+                );
+                let key = join("components", &c.spec.name);
+                cx.error(c.origin, &key, message);
+            }
+        }
+    }
+}
+
+/// Resolves `component.variable` and checks its causality; returns (component, index
+/// among that causality).
+fn endpoint(
+    cx: &mut Context,
+    components: &[Resolved],
+    item: &Item,
+    key: &str,
+    text: &str,
+    wanted: Causality,
+) -> Option<(usize, usize)> {
+    let Some((component, variable)) = text.split_once('.') else {
+        cx.error(
+            item.origin,
+            key,
+            format!("'{text}' is not of the form component.variable"),
+        );
+        return None;
+    };
+    let Some(c) = cx.component(component) else {
+        let message = format!(
+            "unknown component '{component}' (components: {})",
+            listed(components.iter().map(|c| c.spec.name.as_str()))
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    };
+    let description = &components[c].spec.description;
+    let Some(var) = description.variable(variable) else {
+        let unsupported = components[c].spec.kind.unsupported();
+        if let Some((_, why)) = unsupported.iter().find(|(n, _)| n == variable) {
+            let message = format!("{component}.{variable} cannot be connected: {why}");
+            cx.error(item.origin, key, message);
+            return None;
+        }
+        let names: Vec<_> = description
+            .with_causality(wanted)
+            .map(|v| v.name.as_str())
+            .collect();
+        let message = format!(
+            "unknown variable '{variable}' of component '{component}' ({} {}s: {})",
+            description.kind,
+            wanted.as_str(),
+            names.join(", ")
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    };
+    if var.causality != wanted {
+        let side = if wanted == Causality::Output {
+            "from"
+        } else {
+            "to"
+        };
+        let message = format!(
+            "causality mismatch: {component}.{variable} is {}, but a connection goes {side} {}",
+            var.causality.with_article(),
+            wanted.with_article()
+        );
+        cx.error(item.origin, key, message);
+        return None;
+    }
+    let index = match wanted {
+        Causality::Output => description.output_index(variable),
+        _ => description.input_index(variable),
+    };
+    index.map(|i| (c, i))
+}
+
+/// The formats a log is written in.
+pub const LOG_FORMATS: &[&str] = &["csv", "mf4"];
+
+/// `[log] format = ["csv", "mf4"]`: whether an MDF 4 copy of the log is wanted (the CSV
+/// is always written).
+pub fn log_formats(cx: &mut Context, entry: Option<&Entry>) -> bool {
+    let Some(Node::Table(table)) = entry.map(|e| &e.item.node) else {
+        return false;
+    };
+    match table.get("format") {
+        Some(format) => format_list(cx, &format.item),
+        None => false,
+    }
+}
+
+/// The value of `[log] format`: whether it asks for MDF 4.
+pub fn format_list(cx: &mut Context, item: &Item) -> bool {
+    let Node::Array(items) = &item.node else {
+        let message = format!(
+            "must be an array of formats ({}), not {}",
+            LOG_FORMATS.join(", "),
+            item.node.kind()
+        );
+        cx.error(item.origin, "log.format", message);
+        return false;
+    };
+    let mut mf4 = false;
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("log.format[{i}]");
+        if let Some(s) = cx.string(item, &key) {
+            match s {
+                "csv" => {}
+                "mf4" => mf4 = true,
+                other => {
+                    let message = format!(
+                        "unknown log format '{other}'; expected one of: {}",
+                        LOG_FORMATS.join(", ")
+                    );
+                    cx.error(item.origin, &key, message);
+                }
+            }
+        }
+    }
+    mf4
+}
+
+/// `[log] signals = ["plant.*", "driver.delta_f"]`; by default every output.
+pub fn logged_signals(
+    cx: &mut Context,
+    entry: Option<&Entry>,
+    components: &[Resolved],
+) -> Vec<Signal> {
+    let mut patterns: Vec<(String, Option<&Item>)> = vec![("*.*".to_string(), None)];
+    if let Some(entry) = entry {
+        if let Some(table) = cx.table(entry, "log") {
+            cx.check_keys(table, "log", &["signals", "format"]);
+            if let Some(signals) = table.get("signals") {
+                match &signals.item.node {
+                    Node::Array(items) => {
+                        patterns.clear();
+                        for (i, item) in items.iter().enumerate() {
+                            if let Some(s) = cx.string(item, &format!("log.signals[{i}]")) {
+                                patterns.push((s.to_string(), Some(item)));
+                            }
+                        }
+                    }
+                    other => {
+                        let message = format!(
+                            "must be an array of \"component.output\" patterns, not {}",
+                            other.kind()
+                        );
+                        cx.error(signals.item.origin, "log.signals", message);
+                    }
+                }
+            }
+        }
+    }
+    let mut selected: Vec<Signal> = Vec::new();
+    // Linear in the patterns: each output is taken once (a set, not a scan of those taken),
+    // a pattern seen before adds nothing, and a component named without `*` is looked up.
+    let mut taken: HashSet<(usize, usize)> = HashSet::new();
+    let mut seen: HashSet<&str> = HashSet::new();
+    for (i, (pattern, item)) in patterns.iter().enumerate() {
+        if !seen.insert(pattern.as_str()) {
+            continue;
+        }
+        let (cp, vp) = pattern.split_once('.').unwrap_or((pattern.as_str(), "*"));
+        let candidates: Vec<usize> = if cp.contains('*') {
+            (0..components.len())
+                .filter(|&ci| glob(cp, &components[ci].spec.name))
+                .collect()
+        } else {
+            cx.component(cp).into_iter().collect()
+        };
+        let mut matched = false;
+        for ci in candidates {
+            let c = &components[ci];
+            for (oi, v) in c.spec.description.outputs().enumerate() {
+                if glob(vp, &v.name) {
+                    matched = true;
+                    if taken.insert((ci, oi)) {
+                        selected.push(Signal {
+                            component: ci,
+                            output: oi,
+                            name: format!("{}.{}", c.spec.name, v.name),
+                            unit: v.unit.clone(),
+                        });
+                    }
+                }
+            }
+        }
+        if let (false, Some(item)) = (matched, item) {
+            cx.error(
+                item.origin,
+                &format!("log.signals[{i}]"),
+                format!("'{pattern}' matches no output"),
+            );
+        }
+    }
+    selected
+}
+
+/// `*` matches any run of characters; everything else matches itself. In time linear in
+/// the product of the lengths (backtracking to the last `*` only), never exponential in
+/// the number of stars.
+fn glob(pattern: &str, text: &str) -> bool {
+    // Bytes: '*' is ASCII, and a UTF-8 character never matches inside another.
+    let (p, t) = (pattern.as_bytes(), text.as_bytes());
+    let (mut pi, mut ti) = (0, 0);
+    // The last star seen and the text position it is tried from.
+    let mut star: Option<(usize, usize)> = None;
+    while ti < t.len() {
+        match p.get(pi) {
+            Some(b'*') => {
+                star = Some((pi, ti));
+                pi += 1;
+            }
+            Some(&c) if c == t[ti] => {
+                pi += 1;
+                ti += 1;
+            }
+            _ => match star {
+                Some((sp, st)) => {
+                    star = Some((sp, st + 1));
+                    pi = sp + 1;
+                    ti = st + 1;
+                }
+                None => return false,
+            },
+        }
+    }
+    p[pi..].iter().all(|&c| c == b'*')
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob;
+
+    #[test]
+    fn globbing() {
+        assert!(glob("*", "beta"));
+        assert!(glob("plant", "plant"));
+        assert!(glob("delta_*", "delta_f"));
+        assert!(glob("*_dot", "beta_dot"));
+        assert!(!glob("delta_*", "beta"));
+        assert!(glob("a*b*c", "aXbYc"));
+        assert!(glob("**", ""));
+        assert!(glob("a*", "a"));
+        assert!(!glob("a*b", "a"));
+        assert!(glob("*ab", "aab"));
+        assert!(glob("*é*", "aébc"));
+        assert!(!glob("x", "xy"));
+    }
+
+    /// Many stars against a long name: backtracking to every star was exponential.
+    #[test]
+    fn globbing_is_not_exponential() {
+        let text = "a".repeat(4096);
+        let pattern = "*a".repeat(100) + "b";
+        let started = std::time::Instant::now();
+        assert!(!glob(&pattern, &text));
+        assert!(glob(&("*a".repeat(100) + "*"), &text));
+        assert!(started.elapsed() < std::time::Duration::from_secs(2));
+    }
+}
