@@ -7,29 +7,8 @@
 //! time (an FMU, a component in another language) implements it directly.
 
 use crate::description::ModelDescription;
+pub use crate::error::ComponentError;
 use crate::values::Parameters;
-
-/// A failure inside a component, reported with the component's name by the host.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ComponentError {
-    pub message: String,
-}
-
-impl ComponentError {
-    pub fn new(message: impl Into<String>) -> Self {
-        ComponentError {
-            message: message.into(),
-        }
-    }
-}
-
-impl std::fmt::Display for ComponentError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for ComponentError {}
 
 /// A simulation component (plant, controller or source).
 pub trait Component: Send {

@@ -13,10 +13,12 @@ pub mod component;
 pub mod data_file;
 pub mod description;
 pub mod display;
+pub mod error;
 pub mod typed;
 pub mod units;
 pub mod values;
 
-pub use component::{Component, ComponentError, Kind};
+pub use component::{Component, Kind};
 pub use description::{Causality, ModelDescription, Role, StepTiming, Variable, VariableType};
+pub use error::ComponentError;
 pub use values::{Parameters, Table, Value};

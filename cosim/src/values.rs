@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::component::ComponentError;
+use crate::error::ComponentError;
 
 /// Rows of numbers (a profile, a map). Every row has the same number of columns.
 pub type Table = Vec<Vec<f64>>;

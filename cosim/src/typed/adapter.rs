@@ -1,8 +1,10 @@
 //! [`Adapter`]: a typed [`Model`] as the dynamic [`Component`] the hosts and the transport
 //! call. It keeps the `f64` slices at the edge: the model sees its own structs only.
+//! [`kind`] registers a model as a [`Kind`] whose components are adapters.
 
-use crate::component::{Component, ComponentError};
-use crate::typed::model::Model;
+use crate::component::{Component, Kind};
+use crate::error::ComponentError;
+use crate::typed::model::{describe, Model};
 use crate::typed::ports::{PortValue, Ports};
 use crate::values::Parameters;
 
@@ -95,6 +97,19 @@ impl<M: Model> Component for Adapter<M> {
         let model = self.configured()?;
         model.step(t, h, M::Inputs::read(inputs))?.write(outputs);
         Ok(())
+    }
+}
+
+fn instantiate<M: Model>() -> Box<dyn Component> {
+    Box::new(Adapter::<M>::default())
+}
+
+/// The kind of `M`, to register in a crate's `kinds()`.
+pub const fn kind<M: Model>() -> Kind {
+    Kind {
+        name: M::NAME,
+        describe: describe::<M>,
+        instantiate: instantiate::<M>,
     }
 }
 

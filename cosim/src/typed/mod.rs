@@ -9,8 +9,9 @@
 //! * [`ports`]: inputs, outputs and calculated parameters, [`crate::ports!`]; structs of
 //!   `f64` whose field order is the wire order.
 //! * [`choice`]: the words of a choice parameter as an enum, [`crate::choice!`].
-//! * [`model`]: the [`Model`] trait and the [`crate::Kind`] of a model.
-//! * [`adapter`]: [`Adapter`], the component on top of a model.
+//! * [`model`]: the [`Model`] trait and its description.
+//! * [`adapter`]: [`Adapter`], the component on top of a model, and the [`crate::Kind`]
+//!   of a model.
 //!
 //! The dynamic [`crate::Component`] stays the base: a component whose variables are known
 //! only at run time (an FMU, a component in another language) implements it directly.
@@ -21,8 +22,8 @@ pub mod model;
 pub mod params;
 pub mod ports;
 
-pub use adapter::Adapter;
+pub use adapter::{kind, Adapter};
 pub use choice::Choice;
-pub use model::{describe, kind, Model};
+pub use model::{describe, Model};
 pub use params::{Param, ParameterSet};
 pub use ports::{Port, PortValue, Ports};

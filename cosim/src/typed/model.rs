@@ -1,10 +1,9 @@
 //! The typed model: what a built-in plant, controller or source implements. Its
-//! parameters, inputs and outputs are Rust types; [`describe`] lists their variables and
-//! [`kind`] registers it, hosted through [`crate::typed::Adapter`].
+//! parameters, inputs and outputs are Rust types; [`describe`] lists their variables.
+//! [`crate::typed::kind`] registers it, hosted through [`crate::typed::Adapter`].
 
-use crate::component::{Component, ComponentError, Kind};
 use crate::description::{ModelDescription, Role, StepTiming};
-use crate::typed::adapter::Adapter;
+use crate::error::ComponentError;
 use crate::typed::params::ParameterSet;
 use crate::typed::ports::Ports;
 use crate::values::Parameters;
@@ -71,18 +70,5 @@ pub fn describe<M: Model>() -> ModelDescription {
         timing: M::TIMING,
         summary: M::SUMMARY.into(),
         variables,
-    }
-}
-
-fn instantiate<M: Model>() -> Box<dyn Component> {
-    Box::new(Adapter::<M>::default())
-}
-
-/// The kind of `M`, to register in a crate's `kinds()`.
-pub const fn kind<M: Model>() -> Kind {
-    Kind {
-        name: M::NAME,
-        describe: describe::<M>,
-        instantiate: instantiate::<M>,
     }
 }

@@ -6,8 +6,8 @@
 
 use std::path::PathBuf;
 
-use crate::component::ComponentError;
 use crate::description::{Variable, VariableType};
+use crate::error::ComponentError;
 use crate::typed::choice::Choice;
 use crate::typed::ports::Ports;
 use crate::values::{Parameters, Table, Value};
