@@ -35,15 +35,63 @@ impl BaseUnit {
     }
 }
 
+/// Why a unit symbol does not parse; `at` is the byte offset in the symbol. The message
+/// names the symbol only for text after a complete unit, as it always has.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum UnitError {
+    /// Text after a complete unit.
+    UnexpectedText { symbol: String, at: usize },
+    /// `^` not followed by a whole number.
+    BadPower {
+        symbol: String,
+        power: String,
+        at: usize,
+    },
+    /// A `(` without its `)`.
+    MissingParenthesis { symbol: String, at: usize },
+    /// A name that is none of the base units the bench's symbols are made of.
+    UnknownName {
+        symbol: String,
+        name: String,
+        at: usize,
+    },
+}
+
+impl std::fmt::Display for UnitError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UnitError::UnexpectedText { symbol, at } => {
+                write!(f, "unit '{symbol}': unexpected text at {at}")
+            }
+            UnitError::BadPower { power, at, .. } => {
+                write!(f, "bad power '{power}' at {at}")
+            }
+            UnitError::MissingParenthesis { at, .. } => {
+                write!(f, "missing ')' at {at}")
+            }
+            UnitError::UnknownName { name, at, .. } => {
+                write!(f, "unknown unit name '{name}' at {at}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for UnitError {}
+
 /// Parses a unit symbol: names joined by `*` and `/`, with `^n` powers and parentheses.
-pub fn parse(symbol: &str) -> Result<BaseUnit, String> {
+pub fn parse(symbol: &str) -> Result<BaseUnit, UnitError> {
     let mut parser = Parser {
+        symbol,
         text: symbol.as_bytes(),
         at: 0,
     };
     let unit = parser.product()?;
     if parser.at != parser.text.len() {
-        return Err(format!("unit '{symbol}': unexpected text at {}", parser.at));
+        return Err(UnitError::UnexpectedText {
+            symbol: symbol.to_string(),
+            at: parser.at,
+        });
     }
     Ok(unit)
 }
@@ -72,6 +120,7 @@ fn named(name: &str) -> Option<BaseUnit> {
 }
 
 struct Parser<'a> {
+    symbol: &'a str,
     text: &'a [u8],
     at: usize,
 }
@@ -82,7 +131,7 @@ impl Parser<'_> {
     }
 
     /// `power (('*' | '/') power)*`
-    fn product(&mut self) -> Result<BaseUnit, String> {
+    fn product(&mut self) -> Result<BaseUnit, UnitError> {
         let mut unit = self.power()?;
         while let Some(op @ (b'*' | b'/')) = self.peek() {
             self.at += 1;
@@ -93,7 +142,7 @@ impl Parser<'_> {
     }
 
     /// `atom ('^' integer)?`
-    fn power(&mut self) -> Result<BaseUnit, String> {
+    fn power(&mut self) -> Result<BaseUnit, UnitError> {
         let unit = self.atom()?;
         if self.peek() != Some(b'^') {
             return Ok(unit);
@@ -107,19 +156,24 @@ impl Parser<'_> {
             self.at += 1;
         }
         let text = std::str::from_utf8(&self.text[start..self.at]).unwrap_or("");
-        let n: i32 = text
-            .parse()
-            .map_err(|_| format!("bad power '{text}' at {start}"))?;
+        let n: i32 = text.parse().map_err(|_| UnitError::BadPower {
+            symbol: self.symbol.to_string(),
+            power: text.to_string(),
+            at: start,
+        })?;
         Ok(BaseUnit::ONE.times(unit, n))
     }
 
     /// A name, or a parenthesised product.
-    fn atom(&mut self) -> Result<BaseUnit, String> {
+    fn atom(&mut self) -> Result<BaseUnit, UnitError> {
         if self.peek() == Some(b'(') {
             self.at += 1;
             let unit = self.product()?;
             if self.peek() != Some(b')') {
-                return Err(format!("missing ')' at {}", self.at));
+                return Err(UnitError::MissingParenthesis {
+                    symbol: self.symbol.to_string(),
+                    at: self.at,
+                });
             }
             self.at += 1;
             return Ok(unit);
@@ -132,7 +186,11 @@ impl Parser<'_> {
             self.at += 1;
         }
         let name = std::str::from_utf8(&self.text[start..self.at]).unwrap_or("");
-        named(name).ok_or_else(|| format!("unknown unit name '{name}' at {start}"))
+        named(name).ok_or_else(|| UnitError::UnknownName {
+            symbol: self.symbol.to_string(),
+            name: name.to_string(),
+            at: start,
+        })
     }
 }
 
@@ -160,7 +218,13 @@ mod tests {
             (gain.exponents, gain.factor),
             ([0, -1, 2, 0, 0, 0, 0, 0], 0.01)
         );
-        assert!(parse("furlong").is_err());
-        assert!(parse("m/(s").is_err());
+        assert_eq!(
+            parse("furlong").unwrap_err().to_string(),
+            "unknown unit name 'furlong' at 0"
+        );
+        assert!(matches!(
+            parse("m/(s"),
+            Err(UnitError::MissingParenthesis { at: 4, .. })
+        ));
     }
 }

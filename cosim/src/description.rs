@@ -296,6 +296,47 @@ impl Role {
     }
 }
 
+/// A unit a variable declares that the bench does not accept
+/// ([`ModelDescription::unit_issues`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct UnitProblem {
+    /// The component kind.
+    pub kind: String,
+    pub variable: String,
+    /// The table column (from 1) whose unit it is; `None` for the variable's own unit.
+    pub column: Option<usize>,
+    pub unit: String,
+    /// The SI unit to declare instead; `None` for a unit the bench does not know.
+    pub si: Option<&'static str>,
+}
+
+impl std::fmt::Display for UnitProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let UnitProblem {
+            kind,
+            variable,
+            column,
+            unit,
+            si,
+        } = self;
+        write!(f, "component kind '{kind}': variable '{variable}'")?;
+        if let Some(column) = column {
+            write!(f, " (column {column})")?;
+        }
+        match si {
+            None => write!(
+                f,
+                ": unit '{unit}' is not a unit the bench knows (they are listed by `orchestrator describe --units`)"
+            ),
+            Some(si) => write!(
+                f,
+                ": unit '{unit}' is not SI; declare '{si}' (a config may still give {unit})"
+            ),
+        }
+    }
+}
+
 /// Everything the orchestrator needs to know about a component kind before running it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
@@ -307,39 +348,42 @@ pub struct ModelDescription {
 }
 
 impl ModelDescription {
-    /// What is wrong with the units the variables declare, one message each: every unit
-    /// comes from the closed list [`crate::units::UNITS`], and a variable declares an SI
-    /// one (a row that is its own SI unit; configs may still give the others).
-    pub fn unit_problems(&self) -> Vec<String> {
+    /// What is wrong with the units the variables declare: every unit comes from the
+    /// closed list [`crate::units::UNITS`], and a variable declares an SI one (a row that
+    /// is its own SI unit; configs may still give the others).
+    pub fn unit_issues(&self) -> Vec<UnitProblem> {
         let mut problems = Vec::new();
         for v in &self.variables {
-            let mut declared = vec![(v.unit.as_str(), String::new())];
+            let mut declared = vec![(v.unit.as_str(), None)];
             if let VariableType::Table(columns) = &v.ty {
                 declared.extend(
                     columns
                         .iter()
                         .enumerate()
-                        .map(|(i, u)| (u.as_str(), format!(" (column {})", i + 1))),
+                        .map(|(i, u)| (u.as_str(), Some(i + 1))),
                 );
             }
             for (unit, column) in declared {
-                let problem = match crate::units::find(unit) {
-                    None => format!(
-                        "unit '{unit}' is not a unit the bench knows (they are listed by `orchestrator describe --units`)"
-                    ),
-                    Some(u) if u.si != u.symbol => format!(
-                        "unit '{unit}' is not SI; declare '{}' (a config may still give {unit})",
-                        u.si
-                    ),
+                let si = match crate::units::find(unit) {
+                    None => None,
+                    Some(u) if u.si != u.symbol => Some(u.si),
                     Some(_) => continue,
                 };
-                problems.push(format!(
-                    "component kind '{}': variable '{}'{column}: {problem}",
-                    self.kind, v.name
-                ));
+                problems.push(UnitProblem {
+                    kind: self.kind.clone(),
+                    variable: v.name.clone(),
+                    column,
+                    unit: unit.to_string(),
+                    si,
+                });
             }
         }
         problems
+    }
+
+    /// [`ModelDescription::unit_issues`] as messages, one each.
+    pub fn unit_problems(&self) -> Vec<String> {
+        self.unit_issues().iter().map(ToString::to_string).collect()
     }
 
     pub fn variable(&self, name: &str) -> Option<&Variable> {

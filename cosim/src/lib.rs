@@ -19,6 +19,8 @@ pub mod units;
 pub mod values;
 
 pub use component::{Component, Kind};
-pub use description::{Causality, ModelDescription, Role, StepTiming, Variable, VariableType};
+pub use description::{
+    Causality, ModelDescription, Role, StepTiming, UnitProblem, Variable, VariableType,
+};
 pub use error::ComponentError;
 pub use values::{Parameters, Table, Value};

@@ -158,7 +158,7 @@ fn unit_definitions(out: &mut String, variables: &[FmiVariable]) -> Result<(), S
         .collect();
     out.push_str("  <UnitDefinitions>\n");
     for unit in used {
-        let base = units::parse(unit)?;
+        let base = units::parse(unit).map_err(|e| e.to_string())?;
         out.push_str(&format!(
             "    <Unit{}>\n",
             Attributes::new().add("name", unit).0
