@@ -20,8 +20,6 @@ use zip::ZipArchive;
 use crate::binary::Binary;
 use crate::description::{utf8, FmiVersion, ModelDescription};
 use crate::error::FmuError;
-use crate::instance::Instance;
-use crate::logger::LogMessage;
 
 /// Limits and place of unpacking.
 #[derive(Debug, Clone)]
@@ -52,7 +50,8 @@ impl Default for UnpackOptions {
 }
 
 /// An unpacked FMU. Cheap to clone (the clones share the folder and the loaded binary);
-/// the folder is removed when the last clone and the last [`Instance`] are gone.
+/// the folder is removed when the last clone and the last [`crate::Instance`] are gone.
+/// [`Fmu::instantiate`] is defined with the instance.
 #[derive(Clone)]
 pub struct Fmu {
     inner: Arc<Unpacked>,
@@ -243,15 +242,6 @@ impl Fmu {
     /// The shared library for this platform.
     pub fn binary_path(&self) -> &Path {
         &self.inner.binary_path
-    }
-
-    /// Instantiates the FMU; see [`Instance::new`].
-    pub fn instantiate(
-        &self,
-        instance_name: &str,
-        logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
-    ) -> Result<Instance, FmuError> {
-        Instance::new(self, instance_name, logger)
     }
 
     /// The loaded binary, loading it at the first call.

@@ -131,29 +131,3 @@ fn open(_path: &Path) -> Result<Library, FmuError> {
         platform: std::env::consts::OS.to_string(),
     })
 }
-
-/// The function `name` of `library`, if it exports it.
-///
-/// # Safety
-/// `T` must be the function's real type.
-pub(crate) unsafe fn optional<T: Copy>(library: &Library, name: &str) -> Option<T> {
-    // SAFETY: the caller guarantees the type; the value is a plain function pointer that
-    // stays valid as long as the library is loaded, which `Binary` ensures.
-    unsafe { library.get::<T>(name.as_bytes()).ok().map(|symbol| *symbol) }
-}
-
-/// The function `name` of `library`, which the standard requires it to export.
-///
-/// # Safety
-/// `T` must be the function's real type.
-pub(crate) unsafe fn required<T: Copy>(
-    library: &Library,
-    path: &Path,
-    name: &'static str,
-) -> Result<T, FmuError> {
-    // SAFETY: as for `optional`, whose contract the caller takes on.
-    unsafe { optional(library, name) }.ok_or(FmuError::MissingFunction {
-        library: path.to_path_buf(),
-        function: name,
-    })
-}

@@ -7,7 +7,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
-use crate::description::VariableType;
+use crate::attributes::VariableType;
 use crate::state::InstanceState;
 
 /// The status an FMI function returned (`fmi2Status` / `fmi3Status`).

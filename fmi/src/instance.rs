@@ -63,6 +63,17 @@ pub struct StepOutcome {
     pub last_successful_time: f64,
 }
 
+impl Fmu {
+    /// Instantiates the FMU; see [`Instance::new`].
+    pub fn instantiate(
+        &self,
+        instance_name: &str,
+        logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
+    ) -> Result<Instance, FmuError> {
+        Instance::new(self, instance_name, logger)
+    }
+}
+
 /// What the FMU holds pointers to: it must outlive `freeInstance`.
 struct Callbacks {
     log: Box<LogContext>,

@@ -65,6 +65,7 @@
 //! `<Alias>` names; platforms other than linux x86_64; FMI 1.0.
 
 mod archive;
+mod attributes;
 mod binary;
 mod description;
 mod error;
@@ -73,6 +74,7 @@ mod fmi3;
 mod instance;
 mod logger;
 mod state;
+mod symbols;
 mod value;
 
 pub use archive::{Fmu, UnpackOptions};

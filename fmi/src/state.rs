@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use crate::description::{Causality, Initial, Variability, Variable};
+use crate::attributes::{Causality, Initial, Variability};
 
 /// Where an instance is in the standard's state machine (FMI 2 Co-Simulation and FMI 3
 /// Co-Simulation without event mode, which here are the same).
@@ -59,14 +59,20 @@ pub(crate) const WRITABLE: &[InstanceState] = &[
     InstanceState::StepMode,
 ];
 
-/// Whether `variable` may be set in `state`, or why not (FMI 2 section 4.2.4, FMI 3
-/// section 4.2: before initialisation those with initial exact or approx, during it those
-/// with initial exact, while stepping tunable parameters; inputs always).
-pub(crate) fn settable(variable: &Variable, state: InstanceState) -> Result<(), &'static str> {
-    if variable.variability == Variability::Constant {
+/// Whether a variable of these attributes may be set in `state`, or why not (FMI 2
+/// section 4.2.4, FMI 3 section 4.2: before initialisation those with initial exact or
+/// approx, during it those with initial exact, while stepping tunable parameters; inputs
+/// always).
+pub(crate) fn settable(
+    causality: Causality,
+    variability: Variability,
+    initial: Option<Initial>,
+    state: InstanceState,
+) -> Result<(), &'static str> {
+    if variability == Variability::Constant {
         return Err("it is a constant");
     }
-    match variable.causality {
+    match causality {
         Causality::Independent => return Err("it is the independent variable"),
         Causality::StructuralParameter => {
             return Err(
@@ -75,25 +81,25 @@ pub(crate) fn settable(variable: &Variable, state: InstanceState) -> Result<(), 
         }
         _ => {}
     }
-    let is_input = variable.causality == Causality::Input;
+    let is_input = causality == Causality::Input;
     match state {
         InstanceState::Instantiated => {
-            if is_input || matches!(variable.initial, Some(Initial::Exact | Initial::Approx)) {
+            if is_input || matches!(initial, Some(Initial::Exact | Initial::Approx)) {
                 Ok(())
             } else {
                 Err("before initialisation only inputs and variables with initial exact or approx can be set")
             }
         }
         InstanceState::InitializationMode => {
-            if is_input || variable.initial == Some(Initial::Exact) {
+            if is_input || initial == Some(Initial::Exact) {
                 Ok(())
             } else {
                 Err("in initialisation mode only inputs and variables with initial exact can be set")
             }
         }
         InstanceState::StepMode => {
-            let tunable_parameter = variable.causality == Causality::Parameter
-                && variable.variability == Variability::Tunable;
+            let tunable_parameter =
+                causality == Causality::Parameter && variability == Variability::Tunable;
             if is_input || tunable_parameter {
                 Ok(())
             } else {

@@ -415,7 +415,13 @@ impl Instance {
         if !WRITABLE.contains(&self.state) {
             return Ok(());
         }
-        settable(variable, self.state).map_err(|reason| FmuError::NotSettable {
+        settable(
+            variable.causality,
+            variable.variability,
+            variable.initial,
+            self.state,
+        )
+        .map_err(|reason| FmuError::NotSettable {
             variable: variable.name.clone(),
             state: self.state,
             reason: reason.to_string(),
