@@ -12,18 +12,56 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
-use transport::{EventFlavor, RunPrefix, Spell, WaitStrategy};
+use transport::{EventFlavor, RunPrefix, Spell, TransportError, WaitStrategy};
 
 use crate::candidates::Candidate;
-use crate::worker;
+use crate::process;
 
 /// The value that tells a worker to stop.
 pub const STOP: u64 = u64::MAX;
 
-type Error = String;
+/// Why the floor chain could not be built or run.
+#[derive(Debug)]
+pub enum ChainError {
+    /// The run's prefix or a node cannot be made.
+    Transport(TransportError),
+    /// An iceoryx2 call failed: what was being made or done, and iceoryx2's error.
+    Ipc { what: &'static str, detail: String },
+    /// A worker cannot be started.
+    Spawn(std::io::Error),
+    /// The warm-up got no answer from the chain.
+    NoAnswer,
+    /// A timed wait for the previous stage ran out.
+    Timeout,
+}
 
-fn failed(what: &str, e: impl std::fmt::Debug) -> Error {
-    format!("{what}: {e:?}")
+impl std::fmt::Display for ChainError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ChainError::Transport(e) => e.fmt(f),
+            ChainError::Ipc { what, detail } => write!(f, "{what}: {detail}"),
+            ChainError::Spawn(e) => write!(f, "cannot start a worker: {e}"),
+            ChainError::NoAnswer => f.write_str("no worker answered"),
+            ChainError::Timeout => f.write_str("no hand-off within the timeout"),
+        }
+    }
+}
+
+impl std::error::Error for ChainError {}
+
+impl From<TransportError> for ChainError {
+    fn from(e: TransportError) -> Self {
+        ChainError::Transport(e)
+    }
+}
+
+type Error = ChainError;
+
+fn failed(what: &'static str, e: impl std::fmt::Debug) -> Error {
+    ChainError::Ipc {
+        what,
+        detail: format!("{e:?}"),
+    }
 }
 
 /// The ends of one link of the chain: what a process reads and whom it wakes.
@@ -38,9 +76,7 @@ struct Link<S: Service> {
 /// Stage `i` of the chain: 0 is the master, 1..=n the workers. Process `i` reads
 /// `chain/<i>` and writes `chain/<i+1 mod n+1>`.
 fn link<S: Service>(prefix: &RunPrefix, i: usize, n: usize) -> Result<Link<S>, Error> {
-    let node = prefix
-        .node::<S>(&format!("chain{i}"))
-        .map_err(|e| e.to_string())?;
+    let node = prefix.node::<S>(&format!("chain{i}"))?;
     let next = (i + 1) % (n + 1);
     let name = |stage: usize, what: &str| -> Result<ServiceName, Error> {
         ServiceName::new(&format!("chain/{stage}/{what}")).map_err(|e| failed("name", e))
@@ -105,7 +141,7 @@ impl<S: Service> Link<S> {
                 return Ok(*sample.payload());
             }
             if deadline.is_some_and(|d| Instant::now() >= d) {
-                return Err("no hand-off within the timeout".into());
+                return Err(ChainError::Timeout);
             }
             if spell.polls() {
                 std::thread::yield_now();
@@ -165,7 +201,7 @@ fn measure_as<S: Service>(
     steps: u64,
     candidate: &Candidate,
 ) -> Result<Vec<Duration>, Error> {
-    let prefix = RunPrefix::create(std::process::id()).map_err(|e| e.to_string())?;
+    let prefix = RunPrefix::create(std::process::id())?;
     // The master's link first: the services exist before any worker opens them.
     let master = link::<S>(&prefix, 0, n)?;
     let mut children = Vec::new();
@@ -180,17 +216,17 @@ fn measure_as<S: Service>(
             "--count".to_string(),
             n.to_string(),
         ];
-        match worker::spawn(candidate, &args) {
+        match process::spawn(candidate, &args) {
             Ok(child) => children.push(child),
             Err(e) => {
-                worker::reap(children);
+                process::reap(children);
                 transport::remove_run_files(&prefix);
-                return Err(format!("cannot start a worker: {e}"));
+                return Err(ChainError::Spawn(e));
             }
         }
     }
     // Until every worker is connected the first value may be lost: warm up with retries.
-    let mut result = Err("no worker answered".to_string());
+    let mut result = Err(ChainError::NoAnswer);
     for _ in 0..50 {
         if master.send(0, candidate.wait).is_err() {
             break;
@@ -214,7 +250,7 @@ fn measure_as<S: Service>(
         Ok(samples)
     });
     let _ = master.send(STOP, candidate.wait);
-    worker::reap(children);
+    process::reap(children);
     drop(master);
     transport::remove_run_files(&prefix);
     measured

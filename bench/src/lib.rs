@@ -14,6 +14,7 @@
 pub mod candidates;
 pub mod chain;
 pub mod fixed_cost;
+pub mod process;
 pub mod realtime;
 pub mod scenario;
 pub mod worker;
@@ -62,7 +63,14 @@ impl std::fmt::Display for BenchError {
     }
 }
 
-impl std::error::Error for BenchError {}
+impl std::error::Error for BenchError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            BenchError::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 /// Measures and prints the tables.
 pub fn run(options: &BenchOptions) -> Result<(), BenchError> {
@@ -144,9 +152,9 @@ fn measure_config(
                     options.steps.min(scenario.run.steps),
                     &floor_candidates[i],
                 )
-                .map_err(|message| BenchError::Variant {
+                .map_err(|e| BenchError::Variant {
                     name: format!("floor chain of {length} ({})", floor_candidates[i].label()),
-                    message,
+                    message: e.to_string(),
                 })?;
                 for s in samples {
                     floors[i].record(s);

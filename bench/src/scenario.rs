@@ -52,7 +52,7 @@ fn scratch(round: usize) -> PathBuf {
     std::env::temp_dir().join(format!(
         "simbench-bench-{}-{round}-{}",
         std::process::id(),
-        crate::worker::nonce()
+        crate::process::nonce()
     ))
 }
 
