@@ -58,37 +58,71 @@ pub struct AliveCounter {
 
 impl AliveCounter {
     /// Accepts `alive` if it is the next count; otherwise says what happened.
-    pub fn accept(&mut self, alive: u64) -> Result<(), String> {
+    pub fn accept(&mut self, alive: u64) -> Result<(), IntegrityError> {
         let expected = self.last.wrapping_add(1);
         if alive == expected {
             self.last = alive;
             return Ok(());
         }
         Err(if alive <= self.last {
-            format!(
-                "alive counter {alive} repeats or goes back (last {})",
-                self.last
-            )
+            IntegrityError::AliveRepeated {
+                alive,
+                last: self.last,
+            }
         } else {
-            format!(
-                "alive counter jumped from {} to {alive}: {} sample(s) lost",
-                self.last,
-                alive - expected
-            )
+            IntegrityError::AliveJumped {
+                last: self.last,
+                alive,
+                lost: alive - expected,
+            }
         })
     }
 }
 
 /// Checks a received CRC against the one computed; the error says both.
-pub fn check_crc(received: u32, computed: u32) -> Result<(), String> {
+pub fn check_crc(received: u32, computed: u32) -> Result<(), IntegrityError> {
     if received == computed {
         Ok(())
     } else {
-        Err(format!(
-            "CRC {received:#010x} does not match the content ({computed:#010x}): the sample was altered after it was written"
-        ))
+        Err(IntegrityError::Crc { received, computed })
     }
 }
+
+/// Why a sample fails its end-to-end check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IntegrityError {
+    /// The CRC carried is not the CRC of the content.
+    Crc { received: u32, computed: u32 },
+    /// The alive counter did not move forward.
+    AliveRepeated { alive: u64, last: u64 },
+    /// The alive counter skipped `lost` samples.
+    AliveJumped { last: u64, alive: u64, lost: u64 },
+    /// The header counts more values than the sample holds.
+    Count { counted: usize, held: usize },
+}
+
+impl std::fmt::Display for IntegrityError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IntegrityError::Crc { received, computed } => write!(
+                f,
+                "CRC {received:#010x} does not match the content ({computed:#010x}): the sample was altered after it was written"
+            ),
+            IntegrityError::AliveRepeated { alive, last } => {
+                write!(f, "alive counter {alive} repeats or goes back (last {last})")
+            }
+            IntegrityError::AliveJumped { last, alive, lost } => write!(
+                f,
+                "alive counter jumped from {last} to {alive}: {lost} sample(s) lost"
+            ),
+            IntegrityError::Count { counted, held } => {
+                write!(f, "header counts {counted} values, the sample holds {held}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for IntegrityError {}
 
 #[cfg(test)]
 mod tests {
@@ -134,10 +168,14 @@ mod tests {
         let mut counter = AliveCounter::default();
         assert!(counter.accept(1).is_ok());
         assert!(counter.accept(2).is_ok());
-        let lost = counter.accept(5).unwrap_err();
+        let lost = counter.accept(5).unwrap_err().to_string();
         assert!(lost.contains("2 sample(s) lost"), "{lost}");
         let mut counter = AliveCounter::default();
         counter.accept(1).unwrap();
-        assert!(counter.accept(1).unwrap_err().contains("repeats"));
+        assert!(counter
+            .accept(1)
+            .unwrap_err()
+            .to_string()
+            .contains("repeats"));
     }
 }

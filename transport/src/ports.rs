@@ -9,7 +9,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
 
 use crate::error::{port_detail, TransportError};
-use crate::integrity::{self, AliveCounter};
+use crate::integrity::{self, AliveCounter, IntegrityError};
 use crate::samples::{
     encode_message, Clock, Op, OutputHeader, Stage, StatusKind, StatusReport, MAX_MESSAGE_BYTES,
 };
@@ -124,7 +124,7 @@ impl<S: Service> OutputReader<S> {
         };
         let header = *sample.user_header();
         let payload = sample.payload();
-        let integrity = |detail: String| TransportError::Integrity {
+        let integrity = |detail: IntegrityError| TransportError::Integrity {
             service: self.service.clone(),
             detail: format!("sample for instant {}: {detail}", header.instant),
         };
@@ -134,10 +134,10 @@ impl<S: Service> OutputReader<S> {
         };
         let count = header.count as usize;
         if count > payload.len() {
-            return Err(integrity(format!(
-                "header counts {count} values, the sample holds {}",
-                payload.len()
-            )));
+            return Err(integrity(IntegrityError::Count {
+                counted: count,
+                held: payload.len(),
+            }));
         }
         let carried = &payload[..count];
         // Copy first, then check the copy: what is checked is what is used, whatever
@@ -276,7 +276,7 @@ impl<S: Service> ClockReader<S> {
             return Ok(None);
         };
         let clock = *sample.payload();
-        let integrity = |detail: String| TransportError::Integrity {
+        let integrity = |detail: IntegrityError| TransportError::Integrity {
             service: service(),
             detail: format!("tick for step {}: {detail}", clock.step),
         };
@@ -377,9 +377,9 @@ impl<S: Service> StatusReader<S> {
             return Ok(None);
         };
         let report = *sample.payload();
-        let integrity = |detail: String| TransportError::Integrity {
+        let integrity = |detail: IntegrityError| TransportError::Integrity {
             service: self.service.clone(),
-            detail,
+            detail: detail.to_string(),
         };
         integrity::check_crc(report.crc, integrity::status_crc(&report)).map_err(integrity)?;
         self.alive.accept(report.alive).map_err(integrity)?;
