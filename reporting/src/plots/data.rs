@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value as Json;
 
-use super::PlotError;
+use super::error::PlotError;
 use studies::phase_plane::{SUMMARY_FILE as PHASE_SUMMARY, TRAJECTORIES_FILE};
 
 pub const LOG_FILE: &str = "log.csv";

@@ -11,8 +11,8 @@ use std::path::Path;
 use serde_json::json;
 
 use super::data::{PhasePlane, RunLog};
+use super::error::PlotError;
 use super::figure::{color, Dash, Figure, Marker, Panel, Series, Style};
-use super::PlotError;
 use cosim::display::convert;
 
 /// What a figure set reads.

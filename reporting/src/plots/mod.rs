@@ -12,6 +12,7 @@
 //! `runs/plots/<date-time>-<pid>/`.
 
 pub mod data;
+pub mod error;
 pub mod figure;
 pub mod homework;
 
@@ -19,37 +20,9 @@ use std::path::{Path, PathBuf};
 
 use cosim::display::{convert, degrees_of};
 use data::RunLog;
+pub use error::PlotError;
 pub use figure::Format;
 use figure::{color, Figure, Panel, Series};
-
-/// Why no figure was made: bad input (exit code 2) or a file that cannot be written (3).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlotError {
-    pub output: bool,
-    pub message: String,
-}
-
-impl PlotError {
-    pub fn input(message: impl Into<String>) -> Self {
-        PlotError {
-            output: false,
-            message: message.into(),
-        }
-    }
-
-    pub fn output(message: impl Into<String>) -> Self {
-        PlotError {
-            output: true,
-            message: message.into(),
-        }
-    }
-}
-
-impl std::fmt::Display for PlotError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
 
 pub fn format_seconds(s: f64) -> String {
     cosim::display::format_number(s)
