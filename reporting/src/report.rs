@@ -26,10 +26,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use cosim::display::{convert, format_number, sheet_unit, sheet_value};
-use engine::config::{Document, Node, Scenario, Table};
-use studies::sweep::SweepOptions;
+use engine::config::{ConfigError, ConfigErrors, Document, Node, Scenario, Table};
+use studies::phase_plane::PhasePlaneError;
+use studies::sweep::{SweepError, SweepOptions};
 
-use crate::plots::{Format, PlotRequest, Selection};
+use crate::plots::{Format, PlotError, PlotRequest, Selection};
 
 /// How to make a report page.
 #[derive(Debug, Clone)]
@@ -46,7 +47,7 @@ pub struct ReportOptions {
 #[derive(Debug)]
 pub enum ReportError {
     /// The report config is wrong.
-    Config(String),
+    Config(SpecError),
     /// Sections could not be run or drawn: the page was written with them marked.
     Sections {
         page: PathBuf,
@@ -63,7 +64,7 @@ pub enum ReportError {
 impl std::fmt::Display for ReportError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            ReportError::Config(message) => f.write_str(message),
+            ReportError::Config(e) => e.fmt(f),
             ReportError::Sections { page, failed } => {
                 for (i, (title, message)) in failed.iter().enumerate() {
                     if i > 0 {
@@ -86,6 +87,95 @@ impl std::fmt::Display for ReportError {
 }
 
 impl std::error::Error for ReportError {}
+
+/// Why the report config cannot be read.
+#[derive(Debug)]
+pub enum SpecError {
+    /// The file cannot be read or parsed, or a key of it is wrong (file, line, column,
+    /// key).
+    Config(ConfigError),
+    /// The file has no `[report]` table.
+    NoReportTable { path: PathBuf },
+    /// `[report]` names no homework.
+    NoHomework { path: PathBuf },
+    /// A file the config names does not exist.
+    MissingFile { path: PathBuf },
+}
+
+impl std::fmt::Display for SpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SpecError::Config(e) => e.fmt(f),
+            SpecError::NoReportTable { path } => {
+                write!(
+                    f,
+                    "{}: a report config has a [report] table",
+                    path.display()
+                )
+            }
+            SpecError::NoHomework { path } => {
+                write!(f, "{}: [report] needs homework = \"hw1\"…", path.display())
+            }
+            SpecError::MissingFile { path } => {
+                write!(f, "file '{}' does not exist", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+/// Why a section of the page could not be made; its message goes on the page.
+#[derive(Debug)]
+pub enum SectionError {
+    /// The section's scenario config (or a phase plane's) is wrong.
+    Config(ConfigErrors),
+    Sweep(SweepError),
+    /// A variant of the sweep did not complete.
+    Variant {
+        variant: String,
+        error: String,
+    },
+    PhasePlane(PhasePlaneError),
+    /// The run could not be started or its files written.
+    Run(std::io::Error),
+    /// The run ended with an error.
+    RunFailed(String),
+    /// The figures or a run's log.
+    Plot(PlotError),
+    /// A file or folder of the runs cannot be read.
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A run's parameter file is not TOML.
+    Parameters {
+        path: PathBuf,
+        source: toml::de::Error,
+    },
+}
+
+impl std::fmt::Display for SectionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SectionError::Config(e) => e.fmt(f),
+            SectionError::Sweep(e) => e.fmt(f),
+            SectionError::Variant { variant, error } => {
+                write!(f, "variant '{variant}' failed: {error}")
+            }
+            SectionError::PhasePlane(e) => e.fmt(f),
+            SectionError::Run(e) => e.fmt(f),
+            SectionError::RunFailed(error) => write!(f, "the run failed: {error}"),
+            SectionError::Plot(e) => e.fmt(f),
+            SectionError::Read { path, source } => write!(f, "{}: {source}", path.display()),
+            SectionError::Parameters { path, source } => {
+                write!(f, "{}: {source}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for SectionError {}
 
 struct Section {
     title: String,
@@ -209,8 +299,8 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
         };
         match render_section(section, &dir, &context) {
             Ok(more) => blocks.extend(more),
-            Err((mut partial, message)) => {
-                let message = without_machine_paths(&message, &spec.root);
+            Err((mut partial, error)) => {
+                let message = without_machine_paths(&error.to_string(), &spec.root);
                 if partial.is_empty() {
                     partial.push(Block::Heading(2, section.title.clone()));
                 }
@@ -245,11 +335,12 @@ struct Context<'a> {
     font: &'a Path,
 }
 
-fn read_spec(path: &Path) -> Result<ReportSpec, String> {
-    let document = Document::load(path).map_err(|e| e.to_string())?;
+fn read_spec(path: &Path) -> Result<ReportSpec, SpecError> {
+    let document = Document::load(path).map_err(SpecError::Config)?;
     let sources = &document.sources;
-    let error = |origin, key: &str, message: &str| sources.error(origin, key, message).to_string();
-    let strict = |t: &Table, prefix: &str, allowed: &[&str]| -> Result<(), String> {
+    let error =
+        |origin, key: &str, message: &str| SpecError::Config(sources.error(origin, key, message));
+    let strict = |t: &Table, prefix: &str, allowed: &[&str]| -> Result<(), SpecError> {
         for e in &t.entries {
             if !allowed.contains(&e.key.as_str()) {
                 return Err(error(
@@ -265,15 +356,14 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
     let table = match document.root.get("report").map(|e| &e.item.node) {
         Some(Node::Table(t)) => t,
         _ => {
-            return Err(format!(
-                "{}: a report config has a [report] table",
-                path.display()
-            ))
+            return Err(SpecError::NoReportTable {
+                path: path.to_path_buf(),
+            })
         }
     };
     strict(table, "report.", REPORT_KEYS)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let text = |t: &Table, prefix: &str, key: &str| -> Result<Option<String>, String> {
+    let text = |t: &Table, prefix: &str, key: &str| -> Result<Option<String>, SpecError> {
         match t.get(key) {
             None => Ok(None),
             Some(e) => match &e.item.node {
@@ -286,7 +376,7 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
             },
         }
     };
-    let file = |t: &Table, prefix: &str, key: &str| -> Result<Option<PathBuf>, String> {
+    let file = |t: &Table, prefix: &str, key: &str| -> Result<Option<PathBuf>, SpecError> {
         let Some(name) = text(t, prefix, key)? else {
             return Ok(None);
         };
@@ -294,10 +384,13 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
         if p.is_file() {
             return Ok(Some(p));
         }
-        let message = format!("file '{}' does not exist", p.display());
         Err(match t.get(key) {
-            Some(e) => error(e.item.origin, &format!("{prefix}{key}"), &message),
-            None => message,
+            Some(e) => error(
+                e.item.origin,
+                &format!("{prefix}{key}"),
+                &format!("file '{}' does not exist", p.display()),
+            ),
+            None => SpecError::MissingFile { path: p },
         })
     };
     let mut sections = Vec::new();
@@ -356,8 +449,9 @@ fn read_spec(path: &Path) -> Result<ReportSpec, String> {
     }
     Ok(ReportSpec {
         title: text(table, "report.", "title")?.unwrap_or_else(|| "Report".into()),
-        homework: text(table, "report.", "homework")?
-            .ok_or_else(|| format!("{}: [report] needs homework = \"hw1\"…", path.display()))?,
+        homework: text(table, "report.", "homework")?.ok_or_else(|| SpecError::NoHomework {
+            path: path.to_path_buf(),
+        })?,
         analyze: file(table, "report.", "analyze")?,
         notes: text(table, "report.", "notes")?,
         sections,
@@ -370,11 +464,11 @@ fn render_section(
     section: &Section,
     dir: &Path,
     context: &Context,
-) -> Result<Vec<Block>, (Vec<Block>, String)> {
+) -> Result<Vec<Block>, (Vec<Block>, SectionError)> {
     let mut blocks = vec![Block::Heading(2, section.title.clone())];
     match section_body(section, dir, context, &mut blocks) {
         Ok(()) => Ok(blocks),
-        Err(message) => Err((blocks, message)),
+        Err(e) => Err((blocks, e)),
     }
 }
 
@@ -383,7 +477,7 @@ fn section_body(
     dir: &Path,
     context: &Context,
     blocks: &mut Vec<Block>,
-) -> Result<(), String> {
+) -> Result<(), SectionError> {
     let options = context.options;
     let root = &context.spec.root;
     let page_dir = &options.out;
@@ -391,7 +485,7 @@ fn section_body(
     if let Some(notes) = &section.notes {
         blocks.push(Block::Text(notes.clone()));
     }
-    let scenario = Scenario::load(&section.config).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&section.config).map_err(SectionError::Config)?;
     blocks.push(Block::Text(format!(
         "Config `{config}` ({}).",
         scenario.name
@@ -408,13 +502,12 @@ fn section_body(
             in_process: false,
         };
         let outcomes = studies::sweep::run(&section.config, &scenario, &sweep, |_| {})
-            .map_err(|e| e.to_string())?;
+            .map_err(SectionError::Sweep)?;
         if let Some(failed) = outcomes.iter().find(|o| !o.completed()) {
-            return Err(format!(
-                "variant '{}' failed: {}",
-                failed.variant,
-                failed.error.as_deref().unwrap_or("")
-            ));
+            return Err(SectionError::Variant {
+                variant: failed.variant.clone(),
+                error: failed.error.clone().unwrap_or_default(),
+            });
         }
         runs = outcomes
             .into_iter()
@@ -423,9 +516,9 @@ fn section_body(
         plot_inputs = runs.iter().map(|(_, d)| d.clone()).collect();
     } else if scenario.phase_plane.is_some() {
         let planes = studies::phase_plane::planes_of(&section.config, &scenario)
-            .map_err(|e| e.to_string())?;
+            .map_err(SectionError::Config)?;
         let reports =
-            studies::phase_plane::analyse_planes(&planes, dir).map_err(|e| e.to_string())?;
+            studies::phase_plane::analyse_planes(&planes, dir).map_err(SectionError::PhasePlane)?;
         let text: String = reports.iter().map(|r| r.text()).collect();
         blocks.push(Block::Pre(without_machine_paths(text.trim_end(), root)));
         runs = Vec::new();
@@ -438,9 +531,9 @@ fn section_body(
                 ..Default::default()
             },
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(SectionError::Run)?;
         if let Some(error) = &run.summary.error {
-            return Err(format!("the run failed: {error}"));
+            return Err(SectionError::RunFailed(error.clone()));
         }
         runs = vec![(scenario.name.clone(), dir.to_path_buf())];
         plot_inputs = runs.iter().map(|(_, d)| d.clone()).collect();
@@ -455,9 +548,12 @@ fn section_body(
         font_file: Some(context.font.to_path_buf()),
         si: false,
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(SectionError::Plot)?;
     let mut images: Vec<PathBuf> = std::fs::read_dir(&plots)
-        .map_err(|e| format!("{}: {e}", plots.display()))?
+        .map_err(|source| SectionError::Read {
+            path: plots.clone(),
+            source,
+        })?
         .flatten()
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|x| x == "png"))
@@ -474,12 +570,12 @@ fn section_body(
     if !runs.is_empty() && !section.numbers.is_empty() {
         let logs = runs
             .iter()
-            .map(|(_, d)| crate::plots::data::RunLog::load(d).map_err(|e| e.to_string()))
+            .map(|(_, d)| crate::plots::data::RunLog::load(d).map_err(SectionError::Plot))
             .collect::<Result<Vec<_>, _>>()?;
         let mut header = vec!["run".to_string()];
         let first = &logs[0];
         for n in &section.numbers {
-            let column = first.find(n).map_err(|e| e.to_string())?;
+            let column = first.find(n).map_err(SectionError::Plot)?;
             let si = &first.columns[column].unit;
             let unit = convert(si, sheet_unit(si)).1;
             let unit = if unit.is_empty() || unit == "1" {
@@ -497,7 +593,7 @@ fn section_body(
         for ((name, _), log) in runs.iter().zip(&logs) {
             let mut row = vec![name.clone()];
             for n in &section.numbers {
-                let column = log.find(n).map_err(|e| e.to_string())?;
+                let column = log.find(n).map_err(SectionError::Plot)?;
                 let values = &log.data[column];
                 let (min, max) = values
                     .iter()
@@ -539,7 +635,7 @@ fn parameter_blocks(
     runs: &[(String, PathBuf)],
     root: &Path,
     blocks: &mut Vec<Block>,
-) -> Result<(), String> {
+) -> Result<(), SectionError> {
     let unit_of = |c: &engine::config::ComponentSpec, name: &str| -> String {
         c.description
             .variables
@@ -556,11 +652,14 @@ fn parameter_blocks(
             let path = dir
                 .join("components")
                 .join(format!("{}.params.toml", c.name));
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let table: toml::Table = text
-                .parse()
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+            let text = std::fs::read_to_string(&path).map_err(|source| SectionError::Read {
+                path: path.clone(),
+                source,
+            })?;
+            let table: toml::Table = text.parse().map_err(|source| SectionError::Parameters {
+                path: path.clone(),
+                source,
+            })?;
             per_run.push(
                 table
                     .iter()

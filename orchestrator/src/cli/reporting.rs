@@ -75,7 +75,7 @@ impl PlotArgs {
         let formats = self
             .format
             .iter()
-            .map(|f| Format::parse(f))
+            .map(|f| Format::parse(f).map_err(|e| e.to_string()))
             .collect::<Result<Vec<_>, _>>()?;
         let selection = match &self.homework {
             Some(name) => Selection::Homework(name.clone()),

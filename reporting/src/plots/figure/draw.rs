@@ -40,6 +40,30 @@ fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
 
+/// Why a figure could not be drawn.
+#[derive(Debug)]
+pub enum DrawError {
+    /// plotters failed on its backend (whose error type depends on the backend): its
+    /// message.
+    Plotters(String),
+    /// The PNG file cannot be created.
+    File(std::io::Error),
+    /// The PNG cannot be encoded.
+    Encode(image::ImageError),
+}
+
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DrawError::Plotters(message) => f.write_str(message),
+            DrawError::File(e) => e.fmt(f),
+            DrawError::Encode(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for DrawError {}
+
 /// How many times larger a PNG is drawn before it is scaled down: plotters' bitmap
 /// backend blends only some edges (thin lines, polygon spans, glyphs), not the grid, axes,
 /// ticks, dashes' ends or markers' outlines; the averaging of each 2 x 2 block of pixels
@@ -52,7 +76,7 @@ pub(super) fn draw_png(
     figure: &Figure,
     path: &Path,
     k: u32,
-) -> Result<Vec<Option<LegendBox>>, String> {
+) -> Result<Vec<Option<LegendBox>>, DrawError> {
     let (w, h) = figure.size;
     let (big_w, big_h) = (w * k, h * k);
     let mut big = vec![255u8; (big_w * big_h * 3) as usize];
@@ -80,14 +104,14 @@ pub(super) fn draw_png(
     // Best compression with adaptive filters: the blended edges make more colours.
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder as _;
-    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let file = std::fs::File::create(path).map_err(DrawError::File)?;
     PngEncoder::new_with_quality(
         std::io::BufWriter::new(file),
         CompressionType::Best,
         FilterType::Adaptive,
     )
     .write_image(&small, w, h, image::ColorType::Rgb8)
-    .map_err(|e| e.to_string())?;
+    .map_err(DrawError::Encode)?;
     Ok(boxes)
 }
 
@@ -98,8 +122,8 @@ pub(super) fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     raster: bool,
     k: u32,
-) -> Result<Vec<Option<LegendBox>>, String> {
-    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> Result<Vec<Option<LegendBox>>, DrawError> {
+    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError::Plotters(e.to_string());
     root.fill(&WHITE).map_err(text)?;
     // plotters places the title's top at the area's edge, which clips the ascenders of
     // the bundled font: a few pixels of room above it.
@@ -131,8 +155,8 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     raster: bool,
     k: u32,
-) -> Result<Option<LegendBox>, String> {
-    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> Result<Option<LegendBox>, DrawError> {
+    let text = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError::Plotters(e.to_string());
     let title = match &panel.note {
         Some(note) => format!("{} ({note})", panel.title),
         None => panel.title.clone(),

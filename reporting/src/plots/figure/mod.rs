@@ -17,7 +17,7 @@ mod model;
 mod output;
 mod sidecar;
 
-pub use draw::SUPERSAMPLING;
+pub use draw::{DrawError, SUPERSAMPLING};
 pub use font::{relative_url, write_font_file, FONT_FILE};
 pub use geometry::{arrowhead, clip, split_at_turns, thin, LegendBox};
 pub use model::{

@@ -3,6 +3,8 @@
 
 use serde_json::Value as Json;
 
+use crate::plots::error::PlotError;
+
 /// A figure's default size [px]: readable on a laptop screen.
 pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
 
@@ -236,11 +238,13 @@ impl Format {
         }
     }
 
-    pub fn parse(s: &str) -> Result<Format, String> {
+    pub fn parse(s: &str) -> Result<Format, PlotError> {
         match s.trim().to_ascii_lowercase().as_str() {
             "png" => Ok(Format::Png),
             "svg" => Ok(Format::Svg),
-            other => Err(format!("unknown format '{other}'; expected png or svg")),
+            other => Err(PlotError::input(format!(
+                "unknown format '{other}'; expected png or svg"
+            ))),
         }
     }
 }
