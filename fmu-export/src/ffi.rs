@@ -6,7 +6,38 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
-use crate::instance::Instance;
+use crate::instance::{Instance, InstanceError};
+
+/// Why a call of a C API fails; logged to the importer as `function: message` (the
+/// text handed over at the C boundary is this error's message).
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum CallError {
+    #[error("{0}")]
+    Instance(#[from] InstanceError),
+    /// A pointer the importer passed is NULL.
+    #[error("{0} is NULL")]
+    Null(&'static str),
+    #[error(
+        "{n_values} values for {n_value_references} value references (this FMU has scalars only)"
+    )]
+    Counts {
+        n_value_references: usize,
+        n_values: usize,
+    },
+    /// `what`: the type, with its article ("an Integer").
+    #[error("value reference {value_reference} is not {what}")]
+    NotOfType {
+        value_reference: u32,
+        what: &'static str,
+    },
+    #[error("{0}")]
+    Range(#[from] std::num::TryFromIntError),
+    #[error("this FMU supports Co-Simulation only, not Model Exchange")]
+    ModelExchange,
+    /// A function of the standard this FMU does not support, and why.
+    #[error("not supported by this FMU ({0})")]
+    Unsupported(&'static str),
+}
 
 /// Where an instance's messages go: the importer's logger callback of its FMI version.
 pub(crate) trait StatusLog {
@@ -28,7 +59,7 @@ pub(crate) fn with_instance<L: StatusLog>(
     ptr: *mut c_void,
     function: &str,
     error: c_int,
-    body: impl FnOnce(&mut Exported<L>) -> Result<c_int, String>,
+    body: impl FnOnce(&mut Exported<L>) -> Result<c_int, CallError>,
 ) -> c_int {
     if !is_live(ptr) {
         return error;
@@ -41,7 +72,7 @@ pub(crate) fn with_instance<L: StatusLog>(
     let outcome = catch_unwind(AssertUnwindSafe(|| body(&mut *fmu)));
     let message = match outcome {
         Ok(Ok(status)) => return status,
-        Ok(Err(message)) => message,
+        Ok(Err(e)) => e.to_string(),
         Err(panic) => format!("panicked: {}", panic_text(panic.as_ref())),
     };
     fmu.instance.fail();
@@ -97,12 +128,16 @@ pub(crate) fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
 /// # Safety
 /// If `ptr` is not null it must point to `n` initialised elements that stay valid and
 /// unchanged for `'a` (the FMI standard's contract for the arrays an importer passes).
-pub(crate) unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn slice<'a, T>(
+    ptr: *const T,
+    n: usize,
+    what: &'static str,
+) -> Result<&'a [T], CallError> {
     if n == 0 {
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(format!("{what} is NULL"));
+        return Err(CallError::Null(what));
     }
     // SAFETY: not null, and by this function's contract valid for n elements.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -116,13 +151,13 @@ pub(crate) unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result
 pub(crate) unsafe fn slice_mut<'a, T>(
     ptr: *mut T,
     n: usize,
-    what: &str,
-) -> Result<&'a mut [T], String> {
+    what: &'static str,
+) -> Result<&'a mut [T], CallError> {
     if n == 0 {
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(format!("{what} is NULL"));
+        return Err(CallError::Null(what));
     }
     // SAFETY: not null, and by this function's contract valid and unaliased.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -132,9 +167,9 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 ///
 /// # Safety
 /// If `ptr` is not null it must point to a NUL-terminated string valid for the call.
-pub(crate) unsafe fn text(ptr: *const c_char, what: &str) -> Result<String, String> {
+pub(crate) unsafe fn text(ptr: *const c_char, what: &'static str) -> Result<String, CallError> {
     if ptr.is_null() {
-        return Err(format!("{what} is NULL"));
+        return Err(CallError::Null(what));
     }
     // SAFETY: not null, and NUL-terminated by this function's contract.
     let s = unsafe { CStr::from_ptr(ptr) };

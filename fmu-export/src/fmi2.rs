@@ -20,7 +20,7 @@
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CString};
 
-use crate::ffi::{self, c_message, guarded, slice, slice_mut, text};
+use crate::ffi::{self, c_message, guarded, slice, slice_mut, text, CallError};
 use crate::instance::{path_from_uri, Fixed, Instance, State};
 use crate::FmiVersion;
 
@@ -110,7 +110,7 @@ impl ffi::StatusLog for Logger {
 fn with_instance(
     c: Fmi2Component,
     function: &str,
-    body: impl FnOnce(&mut Fmi2) -> Result<Fmi2Status, String>,
+    body: impl FnOnce(&mut Fmi2) -> Result<Fmi2Status, CallError>,
 ) -> Fmi2Status {
     ffi::with_instance(c, function, FMI2_ERROR, body)
 }
@@ -163,10 +163,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
             name: c_message(name.as_deref().unwrap_or("?")),
             debug: logging_on != 0,
         };
-        let made = (|| -> Result<Fmi2, String> {
+        let made = (|| -> Result<Fmi2, CallError> {
             name?;
             if fmu_type != FMI2_COSIMULATION {
-                return Err("this FMU supports Co-Simulation only, not Model Exchange".into());
+                return Err(CallError::ModelExchange);
             }
             // SAFETY: NUL-terminated strings or NULL, per the standard.
             let guid = unsafe { text(fmu_guid, "fmuGUID") }?;
@@ -323,8 +323,13 @@ pub unsafe extern "C" fn fmi2GetInteger(
         let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         for (r, x) in vr.iter().zip(value.iter_mut()) {
             *x = match fmu.instance.get_fixed(*r)? {
-                Fixed::Integer(i) => c_int::try_from(i).map_err(|e| e.to_string())?,
-                _ => return Err(format!("value reference {r} is not an Integer")),
+                Fixed::Integer(i) => c_int::try_from(i)?,
+                _ => {
+                    return Err(CallError::NotOfType {
+                        value_reference: *r,
+                        what: "an Integer",
+                    })
+                }
             };
         }
         Ok(FMI2_OK)
@@ -344,7 +349,12 @@ pub unsafe extern "C" fn fmi2GetBoolean(
         for (r, x) in vr.iter().zip(value.iter_mut()) {
             *x = match fmu.instance.get_fixed(*r)? {
                 Fixed::Boolean(b) => Fmi2Boolean::from(b),
-                _ => return Err(format!("value reference {r} is not a Boolean")),
+                _ => {
+                    return Err(CallError::NotOfType {
+                        value_reference: *r,
+                        what: "a Boolean",
+                    })
+                }
             };
         }
         Ok(FMI2_OK)
@@ -367,7 +377,10 @@ pub unsafe extern "C" fn fmi2GetString(
                 .iter()
                 .find(|(v, _)| v == r)
                 .map(|(_, s)| s.as_ptr())
-                .ok_or_else(|| format!("value reference {r} is not a String"))?;
+                .ok_or(CallError::NotOfType {
+                    value_reference: *r,
+                    what: "a String",
+                })?;
         }
         Ok(FMI2_OK)
     })
@@ -386,7 +399,7 @@ macro_rules! refuse_set {
                 // SAFETY: the importer passes nvr value references.
                 let vr = unsafe { slice(vr, nvr, "vr")? };
                 match vr.first() {
-                    Some(r) => Err(fmu.instance.refuse_set(*r)),
+                    Some(r) => Err(fmu.instance.refuse_set(*r).into()),
                     None => Ok(FMI2_OK),
                 }
             })
@@ -469,7 +482,7 @@ macro_rules! unsupported {
         pub unsafe extern "C" fn $name(c: Fmi2Component, $($arg: $ty),*) -> Fmi2Status {
             $(let _ = $arg;)*
             with_instance(c, stringify!($name), |_| {
-                Err("not supported by this FMU (Co-Simulation, fixed parameters, no FMU state)".into())
+                Err(CallError::Unsupported("Co-Simulation, fixed parameters, no FMU state"))
             })
         }
     )*};

@@ -21,7 +21,7 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::path::PathBuf;
 
-use crate::ffi::{self, c_message, guarded, slice, slice_mut, text};
+use crate::ffi::{self, c_message, guarded, slice, slice_mut, text, CallError};
 use crate::instance::{Fixed, Instance};
 use crate::FmiVersion;
 
@@ -89,19 +89,20 @@ impl ffi::StatusLog for Logger {
 fn with_instance(
     instance: Fmi3Instance,
     function: &str,
-    body: impl FnOnce(&mut Fmi3) -> Result<Fmi3Status, String>,
+    body: impl FnOnce(&mut Fmi3) -> Result<Fmi3Status, CallError>,
 ) -> Fmi3Status {
     ffi::with_instance(instance, function, FMI3_ERROR, body)
 }
 
 /// The arrays of a getter or setter: as many values as value references (no arrays).
-fn check_counts(n_value_references: usize, n_values: usize) -> Result<(), String> {
+fn check_counts(n_value_references: usize, n_values: usize) -> Result<(), CallError> {
     if n_value_references == n_values {
         Ok(())
     } else {
-        Err(format!(
-            "{n_values} values for {n_value_references} value references (this FMU has scalars only)"
-        ))
+        Err(CallError::Counts {
+            n_value_references,
+            n_values,
+        })
     }
 }
 
@@ -115,7 +116,7 @@ unsafe fn get_arrays<'a, T>(
     n_value_references: usize,
     values: *mut T,
     n_values: usize,
-) -> Result<(&'a [Fmi3ValueReference], &'a mut [T]), String> {
+) -> Result<(&'a [Fmi3ValueReference], &'a mut [T]), CallError> {
     check_counts(n_value_references, n_values)?;
     // SAFETY: by this function's contract.
     unsafe {
@@ -165,7 +166,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             environment: instance_environment,
             debug: logging_on,
         };
-        let made = (|| -> Result<Fmi3, String> {
+        let made = (|| -> Result<Fmi3, CallError> {
             // SAFETY: NUL-terminated strings or NULL, per the standard.
             unsafe { text(instance_name, "instanceName") }?;
             // SAFETY: as above.
@@ -403,7 +404,12 @@ pub unsafe extern "C" fn fmi3GetInt64(
         for (r, x) in vr.iter().zip(values.iter_mut()) {
             *x = match fmu.instance.get_fixed(*r)? {
                 Fixed::Integer(i) => i,
-                _ => return Err(format!("value reference {r} is not an Int64")),
+                _ => {
+                    return Err(CallError::NotOfType {
+                        value_reference: *r,
+                        what: "an Int64",
+                    })
+                }
             };
         }
         Ok(FMI3_OK)
@@ -425,7 +431,12 @@ pub unsafe extern "C" fn fmi3GetBoolean(
         for (r, x) in vr.iter().zip(values.iter_mut()) {
             *x = match fmu.instance.get_fixed(*r)? {
                 Fixed::Boolean(b) => b,
-                _ => return Err(format!("value reference {r} is not a Boolean")),
+                _ => {
+                    return Err(CallError::NotOfType {
+                        value_reference: *r,
+                        what: "a Boolean",
+                    })
+                }
             };
         }
         Ok(FMI3_OK)
@@ -450,7 +461,10 @@ pub unsafe extern "C" fn fmi3GetString(
                 .iter()
                 .find(|(v, _)| v == r)
                 .map(|(_, s)| s.as_ptr())
-                .ok_or_else(|| format!("value reference {r} is not a String"))?;
+                .ok_or(CallError::NotOfType {
+                    value_reference: *r,
+                    what: "a String",
+                })?;
         }
         Ok(FMI3_OK)
     })
@@ -471,7 +485,7 @@ macro_rules! refuse_set {
                 // SAFETY: the importer passes the value references.
                 let vr = unsafe { slice(value_references, n_value_references, "valueReferences")? };
                 match vr.first() {
-                    Some(r) => Err(fmu.instance.refuse_set(*r)),
+                    Some(r) => Err(fmu.instance.refuse_set(*r).into()),
                     None => Ok(FMI3_OK),
                 }
             })
@@ -501,7 +515,7 @@ macro_rules! unsupported {
         pub unsafe extern "C" fn $name(instance: Fmi3Instance, $($arg: $ty),*) -> Fmi3Status {
             $(let _ = $arg;)*
             with_instance(instance, stringify!($name), |_| {
-                Err("not supported by this FMU (Co-Simulation without event mode, scalars, fixed parameters, no FMU state)".into())
+                Err(CallError::Unsupported("Co-Simulation without event mode, scalars, fixed parameters, no FMU state"))
             })
         }
     )*};

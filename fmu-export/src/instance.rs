@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 
 use cosim::{Component, Kind, ModelDescription, Parameters, Value, VariableType};
 
-use crate::layout::{self, Binding, FmiValue, FmiVariable};
-use crate::settings::{self, Settings, SETTINGS_FILE};
+use cosim::ComponentError;
+
+use crate::layout::{self, Binding, FmiValue, FmiVariable, LayoutError};
+use crate::settings::{self, Settings, SettingsError, SETTINGS_FILE};
 use crate::FmiVersion;
 
 /// Where an instance is in its life (FMI Co-Simulation, without event mode).
@@ -19,6 +21,96 @@ pub enum State {
     Terminated,
     /// A call failed; only getters, reset and free are left.
     Error,
+}
+
+/// Why an instance cannot be made, or refuses a call; its message is what the C APIs
+/// log.
+#[derive(Debug, thiserror::Error)]
+pub enum InstanceError {
+    #[error("cannot read the FMU's settings {}: {source}", path.display())]
+    ReadSettings {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the FMU's settings {} are broken: {source}", path.display())]
+    BrokenSettings {
+        path: PathBuf,
+        source: SettingsError,
+    },
+    #[error("the FMU's description has token {given}, its resources {expected}: the files do not belong together")]
+    Token { given: String, expected: String },
+    #[error("this library has no component kind '{kind}': export the FMU again with this build")]
+    UnknownKind { kind: String },
+    #[error("the FMU was exported for another model description of '{kind}' (fingerprint {exported}, this library's {ours}): export it again with this build")]
+    Fingerprint {
+        kind: String,
+        exported: String,
+        ours: String,
+    },
+    #[error("{0}")]
+    Layout(#[from] LayoutError),
+    #[error("no variable has value reference {0}")]
+    UnknownValueReference(u32),
+    #[error("the start time can be set only once instantiated, not in {0:?}")]
+    StartTimeState(State),
+    #[error("the start time must be finite, got {0}")]
+    StartTime(f64),
+    #[error("cannot enter initialisation mode in {0:?}")]
+    EnterInitialization(State),
+    #[error("cannot exit initialisation mode in {0:?}")]
+    ExitInitialization(State),
+    #[error("cannot step in {0:?}: initialise first")]
+    StepState(State),
+    #[error("cannot step from t = {t} by h = {h}")]
+    Step { t: f64, h: f64 },
+    #[error("cannot terminate in {0:?}")]
+    TerminateState(State),
+    #[error("{kind} refuses its parameters: {source}")]
+    Parameters {
+        kind: &'static str,
+        source: ComponentError,
+    },
+    #[error("{kind} cannot initialise: {source}")]
+    Initialize {
+        kind: &'static str,
+        source: ComponentError,
+    },
+    #[error("{kind} failed at t = {t} s: {source}")]
+    DoStep {
+        kind: &'static str,
+        t: f64,
+        source: ComponentError,
+    },
+    #[error("{kind} cannot terminate: {source}")]
+    Terminate {
+        kind: &'static str,
+        source: ComponentError,
+    },
+    #[error("'{variable}' ({causality}) cannot be set")]
+    NotSettable {
+        variable: String,
+        causality: &'static str,
+    },
+    #[error("'{variable}' ({causality}) cannot be set in {state:?}{}", if *state == State::Step { ": parameters and start values are fixed once initialised" } else { "" })]
+    NotSettableNow {
+        variable: String,
+        causality: &'static str,
+        state: State,
+    },
+    #[error("'{0}' is not a real")]
+    NotReal(String),
+    #[error("'{0}' is a real")]
+    Real(String),
+    #[error("'{0}' is fixed at export (orchestrator export-fmu --set {0}=…)")]
+    FixedAtExport(String),
+    #[error("'{0}' is not of this type")]
+    OtherType(String),
+    #[error("resource location '{0}' is not a local file: URI")]
+    NotLocalUri(String),
+    #[error("resource location '{0}' has a bad %-escape")]
+    BadEscape(String),
+    #[error("resource location '{0}' is not UTF-8")]
+    NotUtf8(String),
 }
 
 pub struct Instance {
@@ -48,31 +140,41 @@ pub enum Fixed<'a> {
 impl Instance {
     /// An instance of the FMU whose resources are in `resources`, checked against the
     /// `token` (guid / instantiation token) the importer read from its description.
-    pub fn new(resources: &Path, token: &str, version: FmiVersion) -> Result<Instance, String> {
+    pub fn new(
+        resources: &Path,
+        token: &str,
+        version: FmiVersion,
+    ) -> Result<Instance, InstanceError> {
         let path = resources.join(SETTINGS_FILE);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read the FMU's settings {}: {e}", path.display()))?;
-        let settings = Settings::from_toml(&text)
-            .map_err(|e| format!("the FMU's settings {} are broken: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|source| InstanceError::ReadSettings {
+                path: path.clone(),
+                source,
+            })?;
+        let settings =
+            Settings::from_toml(&text).map_err(|source| InstanceError::BrokenSettings {
+                path: path.clone(),
+                source,
+            })?;
         let expected = settings::token(version, &text);
         if token != expected {
-            return Err(format!(
-                "the FMU's description has token {token}, its resources {expected}: the files do not belong together"
-            ));
+            return Err(InstanceError::Token {
+                given: token.to_string(),
+                expected,
+            });
         }
-        let kind = engine::registry::find(&settings.kind).ok_or_else(|| {
-            format!(
-                "this library has no component kind '{}': export the FMU again with this build",
-                settings.kind
-            )
-        })?;
+        let kind =
+            engine::registry::find(&settings.kind).ok_or_else(|| InstanceError::UnknownKind {
+                kind: settings.kind.clone(),
+            })?;
         let description = (kind.describe)();
         let fingerprint = settings::fingerprint(&description);
         if fingerprint != settings.fingerprint {
-            return Err(format!(
-                "the FMU was exported for another model description of '{}' (fingerprint {}, this library's {fingerprint}): export it again with this build",
-                settings.kind, settings.fingerprint
-            ));
+            return Err(InstanceError::Fingerprint {
+                kind: settings.kind.clone(),
+                exported: settings.fingerprint.clone(),
+                ours: fingerprint,
+            });
         }
         let variables = layout::variables(&description, &settings)?;
         let mut exported = settings.parameters.clone();
@@ -151,10 +253,10 @@ impl Instance {
         self.state = State::Error;
     }
 
-    fn variable(&self, vr: u32) -> Result<&FmiVariable, String> {
+    fn variable(&self, vr: u32) -> Result<&FmiVariable, InstanceError> {
         self.variables
             .get(vr as usize)
-            .ok_or_else(|| format!("no variable has value reference {vr}"))
+            .ok_or(InstanceError::UnknownValueReference(vr))
     }
 
     fn before_initialization_ends(&self) -> bool {
@@ -162,27 +264,21 @@ impl Instance {
     }
 
     /// `fmi2SetupExperiment` (FMI 2), or the start time of `fmi3EnterInitializationMode`.
-    pub fn setup(&mut self, start_time: f64) -> Result<(), String> {
+    pub fn setup(&mut self, start_time: f64) -> Result<(), InstanceError> {
         if self.state != State::Instantiated {
-            return Err(format!(
-                "the start time can be set only once instantiated, not in {:?}",
-                self.state
-            ));
+            return Err(InstanceError::StartTimeState(self.state));
         }
         if !start_time.is_finite() {
-            return Err(format!("the start time must be finite, got {start_time}"));
+            return Err(InstanceError::StartTime(start_time));
         }
         self.start_time = start_time;
         self.time = start_time;
         Ok(())
     }
 
-    pub fn enter_initialization(&mut self) -> Result<(), String> {
+    pub fn enter_initialization(&mut self) -> Result<(), InstanceError> {
         if self.state != State::Instantiated {
-            return Err(format!(
-                "cannot enter initialisation mode in {:?}",
-                self.state
-            ));
+            return Err(InstanceError::EnterInitialization(self.state));
         }
         self.state = State::Initialization;
         Ok(())
@@ -216,17 +312,17 @@ impl Instance {
 
     /// Configures the component with the parameters as set, and initialises it at the
     /// start time with the inputs as set: the outputs at `t_0`.
-    pub fn exit_initialization(&mut self) -> Result<(), String> {
+    pub fn exit_initialization(&mut self) -> Result<(), InstanceError> {
         if self.state != State::Initialization {
-            return Err(format!(
-                "cannot exit initialisation mode in {:?}",
-                self.state
-            ));
+            return Err(InstanceError::ExitInitialization(self.state));
         }
         let parameters = self.parameters();
         self.component
             .set_parameters(&parameters)
-            .map_err(|e| format!("{} refuses its parameters: {e}", self.kind.name))?;
+            .map_err(|source| InstanceError::Parameters {
+                kind: self.kind.name,
+                source,
+            })?;
         let calculated = self.component.calculated_parameters();
         self.store_calculated(&calculated);
         self.sync_ports();
@@ -235,7 +331,10 @@ impl Instance {
         self.outputs.iter_mut().for_each(|y| *y = 0.0);
         self.component
             .initialize(self.start_time, &self.inputs, &mut self.outputs)
-            .map_err(|e| format!("{} cannot initialise: {e}", self.kind.name))?;
+            .map_err(|source| InstanceError::Initialize {
+                kind: self.kind.name,
+                source,
+            })?;
         self.store_outputs();
         self.time = self.start_time;
         self.state = State::Step;
@@ -251,17 +350,21 @@ impl Instance {
     }
 
     /// One communication step: `do_step(t, h)` with the inputs as set.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), InstanceError> {
         if self.state != State::Step {
-            return Err(format!("cannot step in {:?}: initialise first", self.state));
+            return Err(InstanceError::StepState(self.state));
         }
         if !(t.is_finite() && h.is_finite() && h >= 0.0) {
-            return Err(format!("cannot step from t = {t} by h = {h}"));
+            return Err(InstanceError::Step { t, h });
         }
         self.sync_ports_inputs();
         self.component
             .do_step(t, h, &self.inputs, &mut self.outputs)
-            .map_err(|e| format!("{} failed at t = {t} s: {e}", self.kind.name))?;
+            .map_err(|source| InstanceError::DoStep {
+                kind: self.kind.name,
+                t,
+                source,
+            })?;
         self.store_outputs();
         self.time = t + h;
         Ok(())
@@ -275,14 +378,17 @@ impl Instance {
         }
     }
 
-    pub fn terminate(&mut self) -> Result<(), String> {
+    pub fn terminate(&mut self) -> Result<(), InstanceError> {
         if !matches!(self.state, State::Step | State::Initialization) {
-            return Err(format!("cannot terminate in {:?}", self.state));
+            return Err(InstanceError::TerminateState(self.state));
         }
         self.state = State::Terminated;
         self.component
             .terminate()
-            .map_err(|e| format!("{} cannot terminate: {e}", self.kind.name))
+            .map_err(|source| InstanceError::Terminate {
+                kind: self.kind.name,
+                source,
+            })
     }
 
     pub fn reset(&mut self) {
@@ -291,7 +397,7 @@ impl Instance {
 
     /// Sets a real: a parameter or a state start before initialisation ends, an input at
     /// any time before termination.
-    pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), String> {
+    pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), InstanceError> {
         let v = self.variable(vr)?;
         let settable = match v.binding {
             Binding::Input(_) => matches!(
@@ -302,25 +408,18 @@ impl Instance {
                 self.before_initialization_ends()
             }
             _ => {
-                return Err(format!(
-                    "'{}' ({}) cannot be set",
-                    v.name,
-                    v.causality.as_str()
-                ))
+                return Err(InstanceError::NotSettable {
+                    variable: v.name.clone(),
+                    causality: v.causality.as_str(),
+                })
             }
         };
         if !settable {
-            return Err(format!(
-                "'{}' ({}) cannot be set in {:?}{}",
-                v.name,
-                v.causality.as_str(),
-                self.state,
-                if self.state == State::Step {
-                    ": parameters and start values are fixed once initialised"
-                } else {
-                    ""
-                }
-            ));
+            return Err(InstanceError::NotSettableNow {
+                variable: v.name.clone(),
+                causality: v.causality.as_str(),
+                state: self.state,
+            });
         }
         self.values[vr as usize] = x;
         Ok(())
@@ -328,16 +427,19 @@ impl Instance {
 
     /// A real's current value. A calculated parameter is known once initialised; read
     /// during initialisation it is computed from the parameters as set so far.
-    pub fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, InstanceError> {
         let v = self.variable(vr)?;
         match &v.binding {
             Binding::Time => Ok(self.time),
-            Binding::Constant => Err(format!("'{}' is not a real", v.name)),
+            Binding::Constant => Err(InstanceError::NotReal(v.name.clone())),
             Binding::Calculated(_) if self.before_initialization_ends() => {
                 let mut probe = (self.kind.instantiate)();
-                probe
-                    .set_parameters(&self.parameters())
-                    .map_err(|e| format!("{} refuses its parameters: {e}", self.kind.name))?;
+                probe.set_parameters(&self.parameters()).map_err(|source| {
+                    InstanceError::Parameters {
+                        kind: self.kind.name,
+                        source,
+                    }
+                })?;
                 let calculated = probe.calculated_parameters();
                 self.store_calculated(&calculated);
                 Ok(self.values[vr as usize])
@@ -347,13 +449,13 @@ impl Instance {
     }
 
     /// The value of a constant (a non-real parameter fixed at export).
-    pub fn get_fixed(&self, vr: u32) -> Result<Fixed<'_>, String> {
+    pub fn get_fixed(&self, vr: u32) -> Result<Fixed<'_>, InstanceError> {
         let v = self.variable(vr)?;
         match &v.value {
             FmiValue::Integer(i) => Ok(Fixed::Integer(*i)),
             FmiValue::Boolean(b) => Ok(Fixed::Boolean(*b)),
             FmiValue::Text(s) => Ok(Fixed::Text(s)),
-            FmiValue::Real { .. } => Err(format!("'{}' is a real", v.name)),
+            FmiValue::Real { .. } => Err(InstanceError::Real(v.name.clone())),
         }
     }
 
@@ -369,13 +471,10 @@ impl Instance {
     }
 
     /// Why a setter of another type cannot set `vr`.
-    pub fn refuse_set(&self, vr: u32) -> String {
+    pub fn refuse_set(&self, vr: u32) -> InstanceError {
         match self.variable(vr) {
-            Ok(v) if v.binding == Binding::Constant => format!(
-                "'{}' is fixed at export (orchestrator export-fmu --set {}=…)",
-                v.name, v.name
-            ),
-            Ok(v) => format!("'{}' is not of this type", v.name),
+            Ok(v) if v.binding == Binding::Constant => InstanceError::FixedAtExport(v.name.clone()),
+            Ok(v) => InstanceError::OtherType(v.name.clone()),
             Err(e) => e,
         }
     }
@@ -387,7 +486,7 @@ impl Instance {
 
 /// A local path from an FMI 2 resource location: a `file:` URI (`file:///dir`,
 /// `file:/dir`, `file://localhost/dir`), percent-encoded.
-pub fn path_from_uri(uri: &str) -> Result<PathBuf, String> {
+pub fn path_from_uri(uri: &str) -> Result<PathBuf, InstanceError> {
     let rest = uri
         .strip_prefix("file://localhost/")
         .map(|r| format!("/{r}"))
@@ -397,7 +496,7 @@ pub fn path_from_uri(uri: &str) -> Result<PathBuf, String> {
                 .filter(|r| !r.starts_with('/'))
                 .map(|r| format!("/{r}"))
         })
-        .ok_or_else(|| format!("resource location '{uri}' is not a local file: URI"))?;
+        .ok_or_else(|| InstanceError::NotLocalUri(uri.to_string()))?;
     let bytes = rest.as_bytes();
     let mut decoded = Vec::with_capacity(bytes.len());
     let mut i = 0;
@@ -407,7 +506,7 @@ pub fn path_from_uri(uri: &str) -> Result<PathBuf, String> {
                 .get(i + 1..i + 3)
                 .and_then(|h| std::str::from_utf8(h).ok())
                 .and_then(|h| u8::from_str_radix(h, 16).ok())
-                .ok_or_else(|| format!("resource location '{uri}' has a bad %-escape"))?;
+                .ok_or_else(|| InstanceError::BadEscape(uri.to_string()))?;
             decoded.push(hex);
             i += 3;
         } else {
@@ -415,8 +514,7 @@ pub fn path_from_uri(uri: &str) -> Result<PathBuf, String> {
             i += 1;
         }
     }
-    let text = String::from_utf8(decoded)
-        .map_err(|_| format!("resource location '{uri}' is not UTF-8"))?;
+    let text = String::from_utf8(decoded).map_err(|_| InstanceError::NotUtf8(uri.to_string()))?;
     Ok(PathBuf::from(text))
 }
 

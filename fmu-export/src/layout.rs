@@ -123,7 +123,7 @@ pub struct FmiVariable {
 /// Text of a fixed value, as its constant shows it.
 pub fn value_text(value: &Value) -> String {
     match value {
-        Value::Real(x) => crate::xml::number(*x),
+        Value::Real(x) => crate::number::number(*x),
         Value::Integer(i) => i.to_string(),
         Value::Boolean(b) => b.to_string(),
         Value::Text(s) => s.clone(),
@@ -131,7 +131,8 @@ pub fn value_text(value: &Value) -> String {
             let rows: Vec<String> = rows
                 .iter()
                 .map(|row| {
-                    let cells: Vec<String> = row.iter().map(|x| crate::xml::number(*x)).collect();
+                    let cells: Vec<String> =
+                        row.iter().map(|x| crate::number::number(*x)).collect();
                     format!("[{}]", cells.join(", "))
                 })
                 .collect();
@@ -148,11 +149,26 @@ fn real_of(value: Option<&Value>) -> Option<f64> {
     }
 }
 
+/// Why the settings do not give every variable of the FMU what it needs.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LayoutError {
+    #[error("too many variables for FMI value references")]
+    TooManyVariables,
+    #[error("parameter '{parameter}' has no real value")]
+    NoRealValue { parameter: String },
+    #[error("parameter '{parameter}' has no value")]
+    NoValue { parameter: String },
+    #[error("input '{input}' has no start value")]
+    NoInputStart { input: String },
+    #[error("state '{state}' has no start value")]
+    NoStateStart { state: String },
+}
+
 /// The variables of an FMU of `description` with `settings`, value reference = index.
 pub fn variables(
     description: &ModelDescription,
     settings: &Settings,
-) -> Result<Vec<FmiVariable>, String> {
+) -> Result<Vec<FmiVariable>, LayoutError> {
     let mut out = vec![FmiVariable {
         name: "time".into(),
         value_reference: 0,
@@ -173,8 +189,8 @@ pub fn variables(
     let (mut input, mut output) = (0, 0);
     for v in &description.variables {
         let mut push = |causality, variability, initial, value, text: String, binding| {
-            let value_reference = u32::try_from(out.len())
-                .map_err(|_| "too many variables for FMI value references".to_string())?;
+            let value_reference =
+                u32::try_from(out.len()).map_err(|_| LayoutError::TooManyVariables)?;
             out.push(FmiVariable {
                 name: v.name.clone(),
                 value_reference,
@@ -185,7 +201,7 @@ pub fn variables(
                 description: text,
                 binding,
             });
-            Ok::<(), String>(())
+            Ok::<(), LayoutError>(())
         };
         let given = settings.parameters.get(&v.name);
         let unset = |x: f64| if x.is_nan() { " (NaN: not set)" } else { "" };
@@ -194,7 +210,11 @@ pub fn variables(
                 let x = match real_of(given) {
                     Some(x) => x,
                     None if v.optional => f64::NAN,
-                    None => return Err(format!("parameter '{}' has no real value", v.name)),
+                    None => {
+                        return Err(LayoutError::NoRealValue {
+                            parameter: v.name.clone(),
+                        })
+                    }
                 };
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
@@ -212,7 +232,9 @@ pub fn variables(
                 )?;
             }
             (Causality::Parameter, ty) => {
-                let value = given.ok_or_else(|| format!("parameter '{}' has no value", v.name))?;
+                let value = given.ok_or_else(|| LayoutError::NoValue {
+                    parameter: v.name.clone(),
+                })?;
                 let shown = value_text(value);
                 let fmi = match (ty, value) {
                     (VariableType::Integer, Value::Integer(i)) => FmiValue::Integer(*i),
@@ -257,7 +279,9 @@ pub fn variables(
                     .get(input)
                     .filter(|(name, _)| *name == v.name)
                     .map(|(_, x)| *x)
-                    .ok_or_else(|| format!("input '{}' has no start value", v.name))?;
+                    .ok_or_else(|| LayoutError::NoInputStart {
+                        input: v.name.clone(),
+                    })?;
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
                     start: Some(start),
@@ -275,10 +299,9 @@ pub fn variables(
             }
             (Causality::Output, _) => {
                 let start = if v.start_settable {
-                    Some(
-                        real_of(given)
-                            .ok_or_else(|| format!("state '{}' has no start value", v.name))?,
-                    )
+                    Some(real_of(given).ok_or_else(|| LayoutError::NoStateStart {
+                        state: v.name.clone(),
+                    })?)
                 } else {
                     None
                 };

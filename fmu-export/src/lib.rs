@@ -26,6 +26,7 @@ pub mod fmi2;
 pub mod fmi3;
 pub mod instance;
 pub mod layout;
+pub mod number;
 pub mod package;
 pub mod settings;
 pub mod units;

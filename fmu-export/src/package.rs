@@ -6,7 +6,7 @@
 //! copied into `resources/` and named relative to it).
 
 use std::io::{Cursor, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use cosim::{Causality, Value, VariableType};
 use zip::write::SimpleFileOptions;
@@ -21,14 +21,27 @@ pub enum ExportError {
     /// The kind or a setting is wrong (one message per mistake).
     Settings(Vec<String>),
     /// A file the FMU needs could not be read.
-    Input(String),
+    Input(InputError),
+}
+
+/// A file the FMU needs could not be read, or the FMU not zipped.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    #[error("cannot read '{}' (parameter {parameter}): {source}", path.display())]
+    Read {
+        path: PathBuf,
+        parameter: String,
+        source: std::io::Error,
+    },
+    #[error("cannot zip the FMU: {0}")]
+    Zip(zip::result::ZipError),
 }
 
 impl std::fmt::Display for ExportError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ExportError::Settings(errors) => f.write_str(&errors.join("\n")),
-            ExportError::Input(message) => f.write_str(message),
+            ExportError::Input(e) => e.fmt(f),
         }
     }
 }
@@ -69,12 +82,12 @@ pub fn export(
             continue;
         };
         let path = Path::new(&path);
-        let bytes = std::fs::read(path).map_err(|e| {
-            ExportError::Input(format!(
-                "cannot read '{}' (parameter {}): {e}",
-                path.display(),
-                v.name
-            ))
+        let bytes = std::fs::read(path).map_err(|source| {
+            ExportError::Input(InputError::Read {
+                path: path.to_path_buf(),
+                parameter: v.name.clone(),
+                source,
+            })
         })?;
         let file_name = path
             .file_name()
@@ -96,8 +109,8 @@ pub fn export(
     };
     let settings_text = fixed.to_toml();
     let token = settings::token(version, &settings_text);
-    let variables =
-        layout::variables(&description, &fixed).map_err(|e| ExportError::Settings(vec![e]))?;
+    let variables = layout::variables(&description, &fixed)
+        .map_err(|e| ExportError::Settings(vec![e.to_string()]))?;
     let generation_tool = format!(
         "simbench {} (orchestrator export-fmu)",
         env!("CARGO_PKG_VERSION")
@@ -110,7 +123,7 @@ pub fn export(
         step_size: DEFAULT_STEP_SIZE,
     };
     let model_description = xml::model_description(version, &description, &variables, &header)
-        .map_err(|e| ExportError::Settings(vec![e]))?;
+        .map_err(|e| ExportError::Settings(vec![e.to_string()]))?;
     let library_entry = format!("binaries/{}/{}.so", version.platform(), description.kind);
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
@@ -125,8 +138,7 @@ pub fn export(
     ];
     files.sort();
     entries.extend(files);
-    let bytes =
-        zip(&entries).map_err(|e| ExportError::Input(format!("cannot zip the FMU: {e}")))?;
+    let bytes = zip(&entries).map_err(|e| ExportError::Input(InputError::Zip(e)))?;
     Ok(Fmu {
         model_identifier: description.kind.clone(),
         model_description,

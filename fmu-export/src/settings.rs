@@ -54,26 +54,27 @@ impl Settings {
         format!("{HEADER}{body}")
     }
 
-    pub fn from_toml(text: &str) -> Result<Settings, String> {
-        let root: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
-        let word = |key: &str| -> Result<String, String> {
+    pub fn from_toml(text: &str) -> Result<Settings, SettingsError> {
+        let root: toml::Table = toml::from_str(text)?;
+        let word = |key: &'static str| -> Result<String, SettingsError> {
             root.get(key)
                 .and_then(|v| v.as_str())
                 .map(str::to_string)
-                .ok_or_else(|| format!("'{key}' is missing or not a string"))
+                .ok_or(SettingsError::NotAWord { key })
         };
-        let table = |key: &str| -> Result<&toml::Table, String> {
+        let table = |key: &'static str| -> Result<&toml::Table, SettingsError> {
             root.get(key)
                 .and_then(|v| v.as_table())
-                .ok_or_else(|| format!("[{key}] is missing"))
+                .ok_or(SettingsError::MissingTable { key })
         };
-        let parameters = engine::params_file::from_table(table("parameters")?)?;
+        let parameters = engine::params_file::from_table(table("parameters")?)
+            .map_err(SettingsError::Parameters)?;
         let input_starts = table("inputs")?
             .iter()
             .map(|(name, v)| match v {
                 toml::Value::Float(x) => Ok((name.clone(), *x)),
                 toml::Value::Integer(i) => Ok((name.clone(), *i as f64)),
-                _ => Err(format!("inputs.{name} is not a number")),
+                _ => Err(SettingsError::InputNotNumber { name: name.clone() }),
             })
             .collect::<Result<_, _>>()?;
         Ok(Settings {
@@ -83,6 +84,22 @@ impl Settings {
             input_starts,
         })
     }
+}
+
+/// Why the settings file of an FMU's resources cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    #[error("{0}")]
+    Toml(#[from] toml::de::Error),
+    #[error("'{key}' is missing or not a string")]
+    NotAWord { key: &'static str },
+    #[error("[{key}] is missing")]
+    MissingTable { key: &'static str },
+    /// The parameters table, as the engine reads a parameter file.
+    #[error("{0}")]
+    Parameters(String),
+    #[error("inputs.{name} is not a number")]
+    InputNotNumber { name: String },
 }
 
 /// The FMU's `guid` (FMI 2) or `instantiationToken` (FMI 3): a digest of the FMI

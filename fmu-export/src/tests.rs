@@ -95,6 +95,7 @@ fn an_instance_runs_the_lifecycle_and_refuses_calls_out_of_order() {
     assert!(fmu
         .set_real(k_lk, 1.0)
         .unwrap_err()
+        .to_string()
         .contains("fixed once initialised"));
     fmu.do_step(0.0, 0.001).unwrap();
     assert_eq!(
@@ -116,7 +117,7 @@ fn an_instance_runs_the_lifecycle_and_refuses_calls_out_of_order() {
     );
     fmu.set_real(vr(&fmu, "delta_max"), -1.0).unwrap();
     fmu.enter_initialization().unwrap();
-    let refused = fmu.exit_initialization().unwrap_err();
+    let refused = fmu.exit_initialization().unwrap_err().to_string();
     assert!(
         refused.contains("lane_keeping refuses its parameters"),
         "{refused}"

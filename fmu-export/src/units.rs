@@ -16,7 +16,7 @@ pub fn attributes(unit: &BaseUnit) -> Vec<(&'static str, String)> {
         .map(|(name, exponent)| (name, exponent.to_string()))
         .collect();
     if unit.factor != 1.0 {
-        out.push(("factor", crate::xml::number(unit.factor)));
+        out.push(("factor", crate::number::number(unit.factor)));
     }
     out
 }

@@ -6,18 +6,18 @@ use std::collections::BTreeSet;
 use cosim::ModelDescription;
 
 use crate::layout::{FmiCausality, FmiValue, FmiVariable};
+pub use crate::number::number;
 use crate::units;
 use crate::FmiVersion;
 
-/// A number as `xs:double` writes it, shortest round-trip (`NaN`, `INF`, `-INF`).
-pub fn number(x: f64) -> String {
-    if x.is_nan() {
-        "NaN".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "INF" } else { "-INF" }.into()
-    } else {
-        format!("{x:?}")
-    }
+/// Why a variable cannot be written into the description.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum XmlError {
+    /// A unit symbol that is not made of the base units.
+    #[error("{0}")]
+    Unit(#[from] cosim::base_units::UnitError),
+    #[error("'{variable}' = {value} does not fit an FMI 2 Integer")]
+    NotAnFmi2Integer { variable: String, value: i64 },
 }
 
 /// Escapes text for an attribute value; control characters other than tab and newline
@@ -78,7 +78,7 @@ pub fn model_description(
     description: &ModelDescription,
     variables: &[FmiVariable],
     header: &Header,
-) -> Result<String, String> {
+) -> Result<String, XmlError> {
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let token_attribute = match version {
         FmiVersion::V2 => "guid",
@@ -148,7 +148,7 @@ pub fn model_description(
     Ok(out)
 }
 
-fn unit_definitions(out: &mut String, variables: &[FmiVariable]) -> Result<(), String> {
+fn unit_definitions(out: &mut String, variables: &[FmiVariable]) -> Result<(), XmlError> {
     let used: BTreeSet<&str> = variables
         .iter()
         .filter_map(|v| match &v.value {
@@ -158,7 +158,7 @@ fn unit_definitions(out: &mut String, variables: &[FmiVariable]) -> Result<(), S
         .collect();
     out.push_str("  <UnitDefinitions>\n");
     for unit in used {
-        let base = units::parse(unit).map_err(|e| e.to_string())?;
+        let base = units::parse(unit)?;
         out.push_str(&format!(
             "    <Unit{}>\n",
             Attributes::new().add("name", unit).0
@@ -194,7 +194,7 @@ fn common(v: &FmiVariable) -> Attributes {
         )
 }
 
-fn variable_v2(out: &mut String, v: &FmiVariable) -> Result<(), String> {
+fn variable_v2(out: &mut String, v: &FmiVariable) -> Result<(), XmlError> {
     let a = common(v);
     let (element, typed) = match &v.value {
         FmiValue::Real { unit, start } => (
@@ -206,8 +206,10 @@ fn variable_v2(out: &mut String, v: &FmiVariable) -> Result<(), String> {
             ),
         ),
         FmiValue::Integer(i) => {
-            let i = i32::try_from(*i)
-                .map_err(|_| format!("'{}' = {i} does not fit an FMI 2 Integer", v.name))?;
+            let i = i32::try_from(*i).map_err(|_| XmlError::NotAnFmi2Integer {
+                variable: v.name.clone(),
+                value: *i,
+            })?;
             ("Integer", Attributes::new().add("start", &i.to_string()))
         }
         FmiValue::Boolean(b) => ("Boolean", Attributes::new().add("start", &b.to_string())),
