@@ -297,9 +297,10 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
             options,
             font: &font,
         };
-        match render_section(section, &dir, &context) {
-            Ok(more) => blocks.extend(more),
-            Err((mut partial, error)) => {
+        let (mut partial, outcome) = render_section(section, &dir, &context);
+        match outcome {
+            Ok(()) => blocks.extend(partial),
+            Err(error) => {
                 let message = without_machine_paths(&error.to_string(), &spec.root);
                 if partial.is_empty() {
                     partial.push(Block::Heading(2, section.title.clone()));
@@ -459,17 +460,15 @@ fn read_spec(path: &Path) -> Result<ReportSpec, SpecError> {
     })
 }
 
-/// The blocks of one section; on failure, the blocks made so far and the error.
+/// The blocks of one section (on failure, those made so far), and its error if it failed.
 fn render_section(
     section: &Section,
     dir: &Path,
     context: &Context,
-) -> Result<Vec<Block>, (Vec<Block>, SectionError)> {
+) -> (Vec<Block>, Result<(), SectionError>) {
     let mut blocks = vec![Block::Heading(2, section.title.clone())];
-    match section_body(section, dir, context, &mut blocks) {
-        Ok(()) => Ok(blocks),
-        Err(e) => Err((blocks, e)),
-    }
+    let outcome = section_body(section, dir, context, &mut blocks);
+    (blocks, outcome)
 }
 
 fn section_body(
