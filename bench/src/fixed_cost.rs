@@ -110,7 +110,7 @@ fn run_once(
         .map_err(BenchError::Io)?;
     let took = started.elapsed();
     // A completed run, or one whose verdicts failed (4): either ran every step.
-    if !matches!(output.status.code(), Some(0) | Some(4)) {
+    if !engine::variant_process::completed(output.status.code()) {
         return Err(variant(
             name,
             format!(
@@ -120,13 +120,9 @@ fn run_once(
             ),
         ));
     }
-    let text = std::fs::read_to_string(out.join(engine::execution::SUMMARY_FILE))
-        .map_err(BenchError::Io)?;
-    let summary: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| variant(name, format!("summary.json: {e}")))?;
-    let phases = serde_json::from_value(summary["phases"].clone())
-        .map_err(|e| variant(name, format!("summary.json phases: {e}")))?;
-    Ok((took, phases))
+    let summary = engine::observers::summary::Summary::of_run(out)
+        .map_err(|e| variant(name, e.to_string()))?;
+    Ok((took, summary.phases))
 }
 
 /// One phase's seconds, read from a run's phases.

@@ -16,16 +16,12 @@ use crate::master::{self, Outcome, StepObserver, Stop};
 use crate::observers::csv_log::CsvLog;
 use crate::observers::latency::LatencyRecorder;
 use crate::observers::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
-use crate::observers::timing::{SlackPercentiles, WorstStep, TIMING_FILE};
+use crate::observers::timing::{SlackPercentiles, WorstStep};
 use crate::phases::{self, Phases};
 use crate::realtime;
+use crate::run_dir::{COMPONENTS_FOLDER, LOG_FILE, MF4_FILE, SUMMARY_FILE, TIMING_FILE};
 use crate::verdicts::{RunEnd, VerdictObserver};
 use crate::{inputs_file, params_file, signals};
-
-pub const LOG_FILE: &str = "log.csv";
-/// The MDF 4 copy of the log, with `[log] format = ["csv", "mf4"]`.
-pub const MF4_FILE: &str = "log.mf4";
-pub const SUMMARY_FILE: &str = "summary.json";
 
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -111,14 +107,105 @@ impl Ending {
     }
 
     /// The process's exit code for a run that ended so (a completed run whose verdicts
-    /// failed gets 4 from the caller, which judges them).
+    /// failed gets [`exit::VERDICT`] from the caller, which judges them).
     pub fn exit_code(self) -> i32 {
         match self {
-            Ending::Completed => 0,
-            Ending::Failed => 1,
-            Ending::Interrupted(signal) => 128 + signal,
-            Ending::ResultsLost => 3,
+            Ending::Completed => exit::COMPLETED,
+            Ending::Failed => exit::FAILED,
+            Ending::Interrupted(signal) => exit::signalled(signal),
+            Ending::ResultsLost => exit::IO,
         }
+    }
+}
+
+/// The exit codes of the bench's commands, and of a variant's process
+/// ([`crate::variant_process`]).
+pub mod exit {
+    /// The run completed (and its verdicts passed).
+    pub const COMPLETED: i32 = 0;
+    /// It failed: a component failed, died or timed out.
+    pub const FAILED: i32 = 1;
+    /// The config or the command line is wrong: nothing was started.
+    pub const CONFIG: i32 = 2;
+    /// The results could not be written.
+    pub const IO: i32 = 3;
+    /// The run completed, but a verdict failed (or `test` found a failure, or a replay
+    /// differs): not a crashed run.
+    pub const VERDICT: i32 = 4;
+
+    /// Stopped by signal `signal` (130 for Ctrl-C, 143 for SIGTERM).
+    pub fn signalled(signal: i32) -> i32 {
+        128 + signal
+    }
+}
+
+/// Loads the scenario a run command runs, with the signal handlers installed first (a
+/// signal while it loads — an FMU can take seconds to unpack — ends the command as one
+/// during the run does). Every config error is printed; `Err` is the exit code.
+pub fn load_to_run(
+    config: &Path,
+    overrides: &[String],
+    flags: &crate::config::RunFlags,
+) -> Result<Scenario, i32> {
+    signals::install();
+    let scenario = Scenario::load_with_flags(config, overrides, flags)
+        .map_err(|errors| eprintln!("{errors}"))
+        .ok();
+    if let Some(signal) = signals::received() {
+        eprintln!("interrupted while reading the config: nothing was run");
+        return Err(exit::signalled(signal));
+    }
+    scenario.ok_or(exit::CONFIG)
+}
+
+/// What a run command tells of a run [`execute`] ended — its summary and verdicts unless
+/// `quiet`, then the real-time privileges not granted, its error, the verdicts failed and
+/// its folder — and its exit code.
+pub fn conclude(report: std::io::Result<RunReport>, quiet: bool) -> i32 {
+    let report = match report {
+        Ok(r) => r,
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            eprintln!("error: --out {e}");
+            return exit::CONFIG;
+        }
+        Err(e) => {
+            eprintln!("error: cannot write the results: {e}");
+            return exit::IO;
+        }
+    };
+    if !quiet {
+        print!("{}", report.summary.text());
+        print!(
+            "{}",
+            crate::verdicts::outcome::table(&report.summary.verdicts)
+        );
+    }
+    // What real-time privileges were not granted, and how to grant them: said once.
+    for note in report
+        .summary
+        .realtime
+        .iter()
+        .flat_map(|r| &r.privileges.not_granted)
+    {
+        eprintln!("warning: {note}");
+    }
+    if let Some(error) = &report.summary.error {
+        eprintln!("error: {error}");
+    }
+    let failed: Vec<&str> = report
+        .summary
+        .verdicts
+        .iter()
+        .filter(|v| v.failed())
+        .map(|v| v.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        eprintln!("verdicts failed: {}", failed.join(", "));
+    }
+    println!("results: {}", report.run_dir.display());
+    match report.ending {
+        Ending::Completed if !failed.is_empty() => exit::VERDICT,
+        ending => ending.exit_code(),
     }
 }
 
@@ -174,7 +261,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         }
     }
     let started = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged).and_then(|log| {
-        inputs_file::write_all(scenario, &run_dir.join("components"))?;
+        inputs_file::write_all(scenario, &run_dir.join(COMPONENTS_FOLDER))?;
         if scenario.run.hosting == Hosting::InProcess {
             write_parameter_records(scenario, &run_dir)?;
         }
@@ -526,10 +613,10 @@ fn write_parameter_records(scenario: &Scenario, run_dir: &Path) -> std::io::Resu
         let shown = path.display().to_string();
         move |e: std::io::Error| std::io::Error::new(e.kind(), format!("{shown}: {e}"))
     };
-    let dir = run_dir.join("components");
+    let dir = run_dir.join(COMPONENTS_FOLDER);
     std::fs::create_dir_all(&dir).map_err(named(&dir))?;
     for c in &scenario.components {
-        let path = dir.join(format!("{}.params.toml", c.name));
+        let path = dir.join(crate::run_dir::params_file_name(&c.name));
         params_file::write(&path, &c.parameters).map_err(named(&path))?;
     }
     Ok(())
@@ -549,14 +636,15 @@ fn summarize(
         scenario: scenario.name.clone(),
         config_file: scenario.path.display().to_string(),
         config_hash: scenario.config_hash.clone(),
-        hosting: scenario.run.hosting.as_str(),
+        hosting: scenario.run.hosting.as_str().into(),
         status: match stop {
             None => "completed",
             Some(Stop::Failed { .. })
             | Some(Stop::Observer { .. })
             | Some(Stop::Unwritable { .. }) => "failed",
             Some(Stop::Interrupted { .. }) => "interrupted",
-        },
+        }
+        .into(),
         error: stop.map(|s| s.to_string()),
         start_time_s: scenario.run.start_time,
         step_size_s: scenario.run.step_size,
@@ -567,11 +655,11 @@ fn summarize(
         real_time_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
         step_latency: outcome.step_latency.percentiles(),
         step_latency_histogram: outcome.step_latency.histogram(),
-        wait: placement.wait,
-        events: placement.events,
+        wait: placement.wait.into(),
+        events: placement.events.into(),
         events_chosen_by: placement.events_chosen_by.clone(),
         cpus: placement.cpus.clone(),
-        cpus_chosen_by: placement.cpus_chosen_by,
+        cpus_chosen_by: placement.cpus_chosen_by.into(),
         non_finite: outcome.non_finite.clone(),
         realtime: outcome
             .pacing
@@ -579,7 +667,7 @@ fn summarize(
             .zip(scenario.run.pacing)
             .map(|(record, pacing)| RealtimeSummary {
                 factor: pacing.factor,
-                overrun: pacing.overrun.as_str(),
+                overrun: pacing.overrun.as_str().into(),
                 deadline_misses: record.miss_count,
                 worst_miss_us: record.worst_miss.as_secs_f64() * 1e6,
                 first_misses: record
@@ -597,7 +685,7 @@ fn summarize(
                     .map(|w| WorstStep::of(w, scenario.run.time(w.step)))
                     .collect(),
                 slipped_us: record.slipped.as_secs_f64() * 1e6,
-                wake: pacing::DEFAULT_WAKE.as_str(),
+                wake: pacing::DEFAULT_WAKE.as_str().into(),
                 spin_us: pacing::spin_for(scenario.run.step_size / pacing.factor * 1e9) as f64
                     / 1e3,
                 privileges: hosted
@@ -606,7 +694,7 @@ fn summarize(
                     .unwrap_or_else(|| realtime::Privileges {
                         scheduler: "SCHED_OTHER".into(),
                         component_priority: None,
-                        memory_locked: "no",
+                        memory_locked: "no".into(),
                         not_granted: Vec::new(),
                     }),
                 requested_priority: pacing.priority.requested(scenario.run.wait),
@@ -620,7 +708,7 @@ fn summarize(
             .map(|(i, c)| ComponentSummary {
                 name: c.name.clone(),
                 kind: c.kind.label(),
-                role: c.description.role.as_str(),
+                role: c.description.role.as_str().into(),
                 pid: hosted.pids.get(i).copied().flatten(),
                 final_outputs: outcome
                     .final_outputs

@@ -83,7 +83,7 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| named(dir, e))?;
     for (i, c) in scenario.components.iter().enumerate() {
         let text = to_string(&records(scenario, i));
-        let path = dir.join(format!("{}.inputs.toml", c.name));
+        let path = dir.join(crate::run_dir::inputs_file_name(&c.name));
         std::fs::write(&path, text).map_err(|e| named(&path, e))?;
     }
     Ok(())

@@ -12,7 +12,8 @@
 //!   real-time privileges Linux permits;
 //! * [`external`] hosts programs in other languages as components, and [`conformance`]
 //!   checks any component process against the wire protocol;
-//! * [`replay`] plays a recorded log back as a component and re-runs one against it.
+//! * [`replay`] plays a recorded log back as a component and re-runs one against it;
+//! * [`variant_process`] runs a study's variant in a process of its own.
 
 pub mod config;
 pub mod conformance;
@@ -32,4 +33,5 @@ pub mod realtime;
 pub mod replay;
 pub mod run_dir;
 pub mod signals;
+pub mod variant_process;
 pub mod verdicts;

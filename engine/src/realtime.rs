@@ -17,7 +17,7 @@
 use nix::libc;
 use nix::sys::mman::{mlockall, munlockall, MlockAllFlags};
 use nix::sys::resource::{getrlimit, Resource};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Set in a component process's environment when it should lock its memory (the
 /// orchestrator sets its scheduling before `exec`; memory locks do not survive `exec`).
@@ -28,14 +28,14 @@ pub const MEMLOCK_ENV: &str = "SIMBENCH_MEMLOCK";
 const PREFAULT_STACK_BYTES: usize = 512 << 10;
 
 /// What a process of the run was granted, for the summary and the terminal.
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Privileges {
     /// `SCHED_FIFO 40`, or `SCHED_OTHER` when not asked or not granted.
     pub scheduler: String,
     /// The priority the components were started with (none: normal scheduling).
     pub component_priority: Option<u8>,
     /// `current and future`, `current`, or `no`.
-    pub memory_locked: &'static str,
+    pub memory_locked: String,
     /// What was not granted and how to grant it (empty: everything asked was granted).
     pub not_granted: Vec<String>,
 }
@@ -245,7 +245,7 @@ pub fn enter(priority: u8, components: bool) -> Privileges {
     Privileges {
         scheduler,
         component_priority: (granted && components).then(|| component_priority(priority)),
-        memory_locked,
+        memory_locked: memory_locked.to_string(),
         not_granted,
     }
 }

@@ -17,8 +17,87 @@ use serde::{Deserialize, Serialize};
 
 use crate::owner::Owner;
 
+/// The log of a run: one row per step, every logged signal.
+pub const LOG_FILE: &str = "log.csv";
+/// The MDF 4 copy of the log, with `[log] format = ["csv", "mf4"]`.
+pub const MF4_FILE: &str = "log.mf4";
+/// The run's summary ([`crate::observers::summary::Summary`]), reserved when it starts.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// The per-second series of a paced run's timing.
+pub const TIMING_FILE: &str = "timing.csv";
+/// The folder of what each component was given: [`params_file_name`],
+/// [`inputs_file_name`] and [`launch_file_name`] of each.
+pub const COMPONENTS_FOLDER: &str = "components";
+
 /// The marker of a study's folder (see the module's description).
 pub const STUDY_FILE: &str = "study.json";
+/// What a sweep writes at its end: every variant's outcome.
+pub const SWEEP_FILE: &str = "sweep.json";
+/// The subfolder of a sweep's folder where its measuring scenarios run.
+pub const MEASURES_FOLDER: &str = "measures";
+/// What a test campaign (or a shard of one) writes at its end.
+pub const RESULTS_FILE: &str = "results.json";
+/// What a phase plane writes at its end.
+pub const PHASE_PLANE_FILE: &str = "phase_plane.json";
+/// The pages a report writes at its end.
+pub const REPORT_MD_FILE: &str = "report.md";
+pub const REPORT_HTML_FILE: &str = "report.html";
+/// The figures of a study (or of the runs plotted).
+pub const PLOTS_FOLDER: &str = "plots";
+
+/// `<component>.params.toml` in [`COMPONENTS_FOLDER`]: the parameters it was given.
+pub fn params_file_name(component: &str) -> String {
+    format!("{component}.params.toml")
+}
+
+/// `<component>.inputs.toml` in [`COMPONENTS_FOLDER`]: what fed each of its inputs.
+pub fn inputs_file_name(component: &str) -> String {
+    format!("{component}.inputs.toml")
+}
+
+/// `<component>.launch.toml` in [`COMPONENTS_FOLDER`]: what its process was told.
+pub fn launch_file_name(component: &str) -> String {
+    format!("{component}.launch.toml")
+}
+
+/// A run folder's file could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFolderError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Never quoting the file: its line and column only.
+    #[error("{}: not a run's summary ({} at line {}, column {})", path.display(), what(source), source.line(), source.column())]
+    Malformed {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    /// JSON, but no run's summary: it names no status.
+    #[error("{}: not a run's summary (it names no status)", path.display())]
+    NoStatus { path: PathBuf },
+}
+
+/// What kind of mistake a JSON file holds, without quoting it.
+fn what(e: &serde_json::Error) -> &'static str {
+    match e.classify() {
+        serde_json::error::Category::Data => "a field missing or of another type",
+        serde_json::error::Category::Io => "unreadable",
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof => "not JSON",
+    }
+}
+
+impl RunFolderError {
+    /// The file it is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            RunFolderError::Read { path, .. }
+            | RunFolderError::Malformed { path, .. }
+            | RunFolderError::NoStatus { path } => path,
+        }
+    }
+}
 
 /// What [`STUDY_FILE`] holds.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

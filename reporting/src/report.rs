@@ -27,6 +27,8 @@ use std::path::{Path, PathBuf};
 
 use cosim::display::{convert, format_number, sheet_unit, sheet_value};
 use engine::config::{Document, Node, Scenario, Table};
+use engine::observers::summary::Summary;
+use engine::run_dir;
 use studies::sweep::SweepOptions;
 
 use crate::plots::{Format, PlotRequest, Selection};
@@ -38,8 +40,6 @@ pub struct ReportOptions {
     pub config: PathBuf,
     /// Folder for the page, its figures and its runs.
     pub out: PathBuf,
-    /// The `orchestrator` executable that runs each sweep variant.
-    pub executable: PathBuf,
 }
 
 /// Why a page could not be made.
@@ -180,7 +180,10 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
         blocks.push(Block::Heading(2, title.into()));
         let analysis = Scenario::load(config)
             .map_err(|e| e.to_string())
-            .and_then(|scenario| studies::steady_state::analyse(&scenario, &Default::default()));
+            .and_then(|scenario| {
+                studies::steady_state::analyse(&scenario, &Default::default())
+                    .map_err(|e| e.to_string())
+            });
         match analysis {
             Ok(analysis) => {
                 let text = analysis.text().replace(
@@ -229,7 +232,7 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
         path: out.clone(),
         source,
     })?;
-    let page = out.join("report.html");
+    let page = out.join(run_dir::REPORT_HTML_FILE);
     if failed.is_empty() {
         Ok(page)
     } else {
@@ -399,10 +402,9 @@ fn section_body(
     // The runs: each variant of a sweep, a phase plane, or the one run.
     let runs: Vec<(String, PathBuf)>;
     let plot_inputs: Vec<PathBuf>;
-    let plots = dir.join("plots");
+    let plots = dir.join(run_dir::PLOTS_FOLDER);
     if !scenario.sweep.is_empty() {
         let sweep = SweepOptions {
-            executable: options.executable.clone(),
             jobs: studies::parallel::default_jobs(),
             out: dir.to_path_buf(),
             in_process: false,
@@ -554,8 +556,8 @@ fn parameter_blocks(
         let mut per_run: Vec<Vec<(String, String)>> = Vec::new();
         for (_, dir) in runs {
             let path = dir
-                .join("components")
-                .join(format!("{}.params.toml", c.name));
+                .join(run_dir::COMPONENTS_FOLDER)
+                .join(run_dir::params_file_name(&c.name));
             let text =
                 std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
             let table: toml::Table = text
@@ -624,14 +626,12 @@ fn parameter_blocks(
     // Calculated parameters: (component.name, unit) → value per run.
     let mut calculated: Vec<(String, String, Vec<Option<f64>>)> = Vec::new();
     for (r, (_, dir)) in runs.iter().enumerate() {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default(),
-        )
-        .unwrap_or_default();
-        for c in s["components"].as_array().into_iter().flatten() {
-            let component = c["name"].as_str().unwrap_or("?");
+        // A run without a readable summary shows no calculated parameters.
+        let components = Summary::of_run(dir).map_or_else(|_| Vec::new(), |s| s.components);
+        for c in &components {
+            let component = c.name.as_str();
             let spec = scenario.components.iter().find(|s| s.name == component);
-            for (k, v) in c["calculated_parameters"].as_object().into_iter().flatten() {
+            for (k, v) in &c.calculated_parameters {
                 let name = format!("{component}.{k}");
                 let index = match calculated.iter().position(|(n, _, _)| *n == name) {
                     Some(i) => i,
@@ -641,7 +641,7 @@ fn parameter_blocks(
                         calculated.len() - 1
                     }
                 };
-                calculated[index].2[r] = v.as_f64();
+                calculated[index].2[r] = Some(*v).filter(|v| v.is_finite());
             }
         }
     }
@@ -742,8 +742,8 @@ fn write_page(title: &str, blocks: &[Block], dir: &Path) -> std::io::Result<()> 
         }
     }
     html.push_str("</body></html>\n");
-    std::fs::write(dir.join("report.md"), md)?;
-    std::fs::write(dir.join("report.html"), html)
+    std::fs::write(dir.join(run_dir::REPORT_MD_FILE), md)?;
+    std::fs::write(dir.join(run_dir::REPORT_HTML_FILE), html)
 }
 
 /// Text as HTML: escaped, with Markdown's `code` spans as `<code>`.

@@ -1,6 +1,6 @@
 //! A test campaign: many scenarios (and every variant of their sweeps), each a test case
-//! judged by its verdicts, run in parallel within the cores, each as a child
-//! `orchestrator run` (the sweep's machinery) in a folder of its own.
+//! judged by its verdicts, run in parallel within the cores, each in a process of its own
+//! (the sweep's machinery) in a folder of its own.
 //!
 //! A campaign larger than one machine is cut into shards: shard `I/N` takes the cases
 //! whose place in the campaign's cases, sorted by name (`config` or `config/variant`), is
@@ -14,14 +14,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use engine::config::{ConfigErrors, Scenario};
+use engine::execution::exit;
+use engine::observers::summary::Summary;
+use engine::run_dir::{MEASURES_FOLDER, RESULTS_FILE};
 use engine::verdicts::{Outcome, Status};
 use serde::{Deserialize, Serialize};
 
 use crate::parallel;
-use crate::sweep::{self, ResolvedVariant, SweepError, SweepOptions};
+use crate::sweep::{self, MeasureError, ResolvedVariant, SweepOptions};
 
-/// The results file a campaign (or a shard of one) writes into its folder.
-pub const RESULTS_FILE: &str = "results.json";
+/// A `--shard` that is not `I/N` with `1 ≤ I ≤ N`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("--shard '{0}' is not I/N with 1 <= I <= N (e.g. 2/4)")]
+pub struct ShardError(pub String);
 
 /// `I/N`: the `index`-th (from 1) of `count` slices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -32,8 +37,8 @@ pub struct Shard {
 
 impl Shard {
     /// Reads `I/N` with `1 ≤ I ≤ N`.
-    pub fn parse(text: &str) -> Result<Shard, String> {
-        let wrong = || format!("--shard '{text}' is not I/N with 1 <= I <= N (e.g. 2/4)");
+    pub fn parse(text: &str) -> Result<Shard, ShardError> {
+        let wrong = || ShardError(text.to_string());
         let (i, n) = text.split_once('/').ok_or_else(wrong)?;
         let index: usize = i.trim().parse().map_err(|_| wrong())?;
         let count: usize = n.trim().parse().map_err(|_| wrong())?;
@@ -131,11 +136,11 @@ impl CampaignResults {
     /// did not complete.
     pub fn exit_code(&self) -> i32 {
         if self.count(CaseStatus::Error) > 0 {
-            1
+            exit::FAILED
         } else if self.count(CaseStatus::Failed) > 0 {
-            sweep::EXIT_VERDICT
+            exit::VERDICT
         } else {
-            0
+            exit::COMPLETED
         }
     }
 
@@ -214,36 +219,80 @@ fn first_line(text: &str) -> &str {
 }
 
 /// Why a campaign could not run.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
     /// Configs (or variants) that are wrong: nothing was run.
+    #[error("{}", shown_all(.0))]
     Config(Vec<ConfigErrors>),
-    /// Two configs of one name, or none at all.
-    Cases(String),
-    Sweep(SweepError),
+    /// Two configs of one name.
+    #[error(
+        "two configs are named '{name}': {} and {} (a case is named after its config's file name)",
+        first.display(),
+        second.display()
+    )]
+    SameName {
+        name: String,
+        first: PathBuf,
+        second: PathBuf,
+    },
+    #[error("no configs to test")]
+    NoCases,
+    /// A scaled variant's measurement did not give its value.
+    #[error(transparent)]
+    Measure(#[from] MeasureError),
+    #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
 }
 
-impl std::fmt::Display for CampaignError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            CampaignError::Config(errors) => {
-                let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
-                f.write_str(&texts.join("\n"))
-            }
-            CampaignError::Cases(message) => f.write_str(message),
-            CampaignError::Sweep(e) => write!(f, "{e}"),
-            CampaignError::Io { path, source } => {
-                write!(f, "cannot write {}: {source}", path.display())
-            }
-        }
-    }
+fn shown_all(errors: &[ConfigErrors]) -> String {
+    let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    texts.join("\n")
 }
 
-impl std::error::Error for CampaignError {}
+/// Why the results of a campaign's folder could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: not a campaign's results: {source}", path.display())]
+    Malformed {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+}
+
+/// Why shards' results could not be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    #[error("no results to merge")]
+    Nothing,
+    #[error(
+        "{} is of another campaign (other configs) than {}",
+        dir.display(),
+        first.display()
+    )]
+    OtherCampaign { dir: PathBuf, first: PathBuf },
+    #[error("{} is shard {shard}, the others are of {count}", dir.display())]
+    OtherCount {
+        dir: PathBuf,
+        shard: Shard,
+        count: usize,
+    },
+    #[error("shard {shard} is given twice ({})", dir.display())]
+    Twice { shard: Shard, dir: PathBuf },
+    #[error("shards missing: {}", .0.join(", "))]
+    Missing(Vec<String>),
+    #[error("the shards hold {held} cases, the campaign has {campaign}")]
+    Cases { held: usize, campaign: usize },
+}
 
 /// Every case of `configs`, sorted by name, each config validated (and every variant of
 /// its sweep that does not need a measurement: the others are validated once measured).
@@ -260,12 +309,11 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
             }
         };
         if let Some(other) = suites.insert(scenario.name.clone(), path.clone()) {
-            return Err(CampaignError::Cases(format!(
-                "two configs are named '{}': {} and {} (a case is named after its config's file name)",
-                scenario.name,
-                other.display(),
-                path.display()
-            )));
+            return Err(CampaignError::SameName {
+                name: scenario.name.clone(),
+                first: other,
+                second: path.clone(),
+            });
         }
         if scenario.sweep.is_empty() {
             cases.push(Case {
@@ -280,7 +328,7 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
             errors.push(ConfigErrors(
                 problems
                     .into_iter()
-                    .map(|p| engine::config::ConfigError::new(None, "", p))
+                    .map(|p| engine::config::ConfigError::new(None, "", p.to_string()))
                     .collect(),
             ));
         }
@@ -302,7 +350,7 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
         return Err(CampaignError::Config(errors));
     }
     if cases.is_empty() {
-        return Err(CampaignError::Cases("no configs to test".into()));
+        return Err(CampaignError::NoCases);
     }
     cases.sort_by(|a, b| a.name.cmp(&b.name));
     Ok(cases)
@@ -311,8 +359,6 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
 /// How to run a campaign.
 #[derive(Debug, Clone)]
 pub struct CampaignOptions {
-    /// The `orchestrator` executable that runs each case.
-    pub executable: PathBuf,
     pub jobs: usize,
     /// The campaign's folder: `<suite>/` (a config) or `<suite>/<variant>/` per case, and
     /// `results.json`.
@@ -377,13 +423,10 @@ fn resolve(
         let sweep_options = sweep_options(options, suite);
         let measured = sweep::measure(
             &variants,
-            &sweep_options.out.join(sweep::MEASURES_FOLDER),
+            &sweep_options.out.join(MEASURES_FOLDER),
             &sweep_options,
-        )
-        .map_err(CampaignError::Sweep)?;
-        let mut variant_results = sweep::resolve(&variants, &measured)
-            .map_err(CampaignError::Sweep)?
-            .into_iter();
+        )?;
+        let mut variant_results = sweep::resolve(&variants, &measured)?.into_iter();
         for &i in &indices {
             let c = &cases[i];
             let r = match &c.variant {
@@ -423,7 +466,6 @@ fn resolve(
 /// plain config's `<out>/<suite>`.
 fn sweep_options(options: &CampaignOptions, suite: &str) -> SweepOptions {
     SweepOptions {
-        executable: options.executable.clone(),
         jobs: 1,
         out: options.out.join(suite),
         in_process: options.in_process,
@@ -441,22 +483,18 @@ fn run_case(case: &Case, variant: &ResolvedVariant, options: &CampaignOptions) -
     let started = Instant::now();
     let outcome = sweep::run_one(&case.config, variant, &sweep_options);
     let time_s = started.elapsed().as_secs_f64();
-    let summary = std::fs::read_to_string(outcome.run_dir.join(engine::execution::SUMMARY_FILE))
-        .ok()
-        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok());
-    let verdicts: Vec<Outcome> = summary
-        .as_ref()
-        .and_then(|s| serde_json::from_value(s.get("verdicts")?.clone()).ok())
-        .unwrap_or_default();
+    // A run that did not get to write its summary has no verdicts.
+    let verdicts: Vec<Outcome> =
+        Summary::of_run(&outcome.run_dir).map_or_else(|_| Vec::new(), |s| s.verdicts);
     let status = match outcome.exit_code {
-        Some(0)
+        Some(exit::COMPLETED)
             if !verdicts.is_empty()
                 && verdicts.iter().all(|v| v.status == Status::NotEvaluated) =>
         {
             CaseStatus::Skipped
         }
-        Some(0) => CaseStatus::Passed,
-        Some(sweep::EXIT_VERDICT) => CaseStatus::Failed,
+        Some(exit::COMPLETED) => CaseStatus::Passed,
+        Some(exit::VERDICT) => CaseStatus::Failed,
         _ => CaseStatus::Error,
     };
     let error = match status {
@@ -496,46 +534,50 @@ fn write_results(results: &CampaignResults, dir: &Path) -> Result<(), CampaignEr
 }
 
 /// Reads the `results.json` of a campaign folder.
-pub fn read_results(dir: &Path) -> Result<CampaignResults, String> {
+pub fn read_results(dir: &Path) -> Result<CampaignResults, ResultsError> {
     let path = dir.join(RESULTS_FILE);
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    serde_json::from_str(&text)
-        .map_err(|e| format!("{}: not a campaign's results: {e}", path.display()))
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(source) => return Err(ResultsError::Read { path, source }),
+    };
+    serde_json::from_str(&text).map_err(|source| ResultsError::Malformed { path, source })
 }
 
 /// Joins the results of a campaign's shards (their folders, in any order) into the
 /// results of the whole campaign: every case once, sorted by name, each run folder
 /// relative to where the shard's folder is. Refuses shards of different campaigns, a
 /// shard given twice, and a campaign with shards missing.
-pub fn merge(dirs: &[PathBuf]) -> Result<CampaignResults, String> {
+pub fn merge(dirs: &[PathBuf]) -> Result<CampaignResults, MergeError> {
     let mut parts = Vec::new();
     for dir in dirs {
         parts.push((dir, read_results(dir)?));
     }
     let Some((_, first)) = parts.first() else {
-        return Err("no results to merge".into());
+        return Err(MergeError::Nothing);
     };
     let campaign = first.campaign_cases.clone();
     let count = first.shard.map_or(1, |s| s.count);
     let mut seen_shards = Vec::new();
     for (dir, part) in &parts {
         if part.campaign_cases != campaign {
-            return Err(format!(
-                "{} is of another campaign (other configs) than {}",
-                dir.display(),
-                parts[0].0.display()
-            ));
+            return Err(MergeError::OtherCampaign {
+                dir: dir.to_path_buf(),
+                first: parts[0].0.to_path_buf(),
+            });
         }
         let shard = part.shard.unwrap_or(Shard { index: 1, count: 1 });
         if shard.count != count {
-            return Err(format!(
-                "{} is shard {shard}, the others are of {count}",
-                dir.display()
-            ));
+            return Err(MergeError::OtherCount {
+                dir: dir.to_path_buf(),
+                shard,
+                count,
+            });
         }
         if seen_shards.contains(&shard.index) {
-            return Err(format!("shard {shard} is given twice ({})", dir.display()));
+            return Err(MergeError::Twice {
+                shard,
+                dir: dir.to_path_buf(),
+            });
         }
         seen_shards.push(shard.index);
     }
@@ -544,7 +586,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<CampaignResults, String> {
         .map(|i| format!("{i}/{count}"))
         .collect();
     if !missing.is_empty() {
-        return Err(format!("shards missing: {}", missing.join(", ")));
+        return Err(MergeError::Missing(missing));
     }
     let mut cases: Vec<CaseResult> = Vec::new();
     for (dir, part) in parts {
@@ -556,11 +598,10 @@ pub fn merge(dirs: &[PathBuf]) -> Result<CampaignResults, String> {
     cases.sort_by(|a, b| a.name.cmp(&b.name));
     let names: Vec<String> = cases.iter().map(|c| c.name.clone()).collect();
     if names != campaign {
-        return Err(format!(
-            "the shards hold {} cases, the campaign has {}",
-            names.len(),
-            campaign.len()
-        ));
+        return Err(MergeError::Cases {
+            held: names.len(),
+            campaign: campaign.len(),
+        });
     }
     Ok(CampaignResults {
         shard: None,

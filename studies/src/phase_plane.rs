@@ -20,7 +20,6 @@ use engine::master::{self, StepObserver};
 use engine::observers::csv_log::push_number;
 
 pub const TRAJECTORIES_FILE: &str = "phase_plane.csv";
-pub const SUMMARY_FILE: &str = "phase_plane.json";
 
 /// One trajectory's recorded points: `[t, β, β̇, γ, γ̇]`.
 struct Trajectory {
@@ -200,7 +199,7 @@ pub fn analyse(
         starts,
     };
     let text = serde_json::to_string_pretty(&report).map_err(std::io::Error::other)?;
-    std::fs::write(out_dir.join(SUMMARY_FILE), text + "\n")?;
+    std::fs::write(out_dir.join(engine::run_dir::PHASE_PLANE_FILE), text + "\n")?;
     Ok(report)
 }
 

@@ -1,16 +1,18 @@
-//! A sweep: every variant of a config's `[sweep]`, each a run of its own — a child
-//! `orchestrator run` with the variant's `--set` overrides, so that a variant's log is
-//! exactly what running it alone gives, and a variant that crashes takes nothing else
-//! down — in parallel up to the number of cores. A scaled sweep (`[sweep.scale]`) first
+//! A sweep: every variant of a config's `[sweep]`, each a run of its own — a process of
+//! its own with the variant's overrides ([`engine::variant_process`]), so that a
+//! variant's log is exactly what running it alone gives, and a variant that crashes takes
+//! nothing else down — in parallel up to the number of cores. A scaled sweep (`[sweep.scale]`) first
 //! runs the scenario that measures what its multiples are of.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use engine::config::sweep::{Measure, Variant};
 use engine::config::{ConfigErrors, Scenario};
-use engine::verdicts::{Outcome, Status};
+use engine::observers::summary::Summary;
+use engine::run_dir::{RunFolderError, MEASURES_FOLDER, SWEEP_FILE};
+use engine::variant_process::{self, VariantRequest};
+use engine::verdicts::Status;
 use serde::{Deserialize, Serialize};
 
 use crate::parallel;
@@ -18,8 +20,6 @@ use crate::parallel;
 /// How to run a sweep.
 #[derive(Debug, Clone)]
 pub struct SweepOptions {
-    /// The `orchestrator` executable that runs each variant.
-    pub executable: PathBuf,
     /// Runs at once.
     pub jobs: usize,
     /// The folder that gets one run folder per variant.
@@ -38,18 +38,15 @@ pub struct VariantOutcome {
     pub error: Option<String>,
 }
 
-/// The exit code of a run that completed but failed a verdict.
-pub const EXIT_VERDICT: i32 = 4;
-
 impl VariantOutcome {
     /// The run completed and its verdicts passed.
     pub fn succeeded(&self) -> bool {
-        self.exit_code == Some(0)
+        self.exit_code == Some(engine::execution::exit::COMPLETED)
     }
 
     /// The run completed (its verdicts may have failed): its results are whole.
     pub fn completed(&self) -> bool {
-        matches!(self.exit_code, Some(0) | Some(EXIT_VERDICT))
+        variant_process::completed(self.exit_code)
     }
 }
 
@@ -72,37 +69,106 @@ pub struct Measured {
 }
 
 /// Why a sweep could not run.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The config has no `[sweep]`.
+    #[error("{}: no [sweep] variants", .0.display())]
     NoVariants(PathBuf),
     /// Variants whose config is wrong (every variant is validated before any runs).
+    #[error("{}", shown_all(.0))]
     InvalidVariants(Vec<ConfigErrors>),
+    #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
     /// The scenario a scaled sweep measures with did not give its value.
-    Measure(String),
+    #[error(transparent)]
+    Measure(#[from] MeasureError),
 }
 
-impl std::fmt::Display for SweepError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SweepError::NoVariants(path) => write!(f, "{}: no [sweep] variants", path.display()),
-            SweepError::InvalidVariants(errors) => {
-                let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
-                f.write_str(&texts.join("\n"))
-            }
-            SweepError::Io { path, source } => {
-                write!(f, "cannot write {}: {source}", path.display())
-            }
-            SweepError::Measure(message) => f.write_str(message),
-        }
+fn shown_all(errors: &[ConfigErrors]) -> String {
+    let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    texts.join("\n")
+}
+
+/// Why a measuring scenario did not give its value.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    #[error("cannot run {}: {source}", config.display())]
+    Run {
+        config: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{} gave no summary ({}): {stderr}", config.display(), why(source))]
+    NoSummary {
+        config: PathBuf,
+        source: RunFolderError,
+        stderr: String,
+    },
+    #[error("{} has no verdict '{verdict}' (it has: {})", config.display(), has.join(", "))]
+    NoVerdict {
+        config: PathBuf,
+        verdict: String,
+        has: Vec<String>,
+    },
+    #[error("{}: verdict '{verdict}' gave no value ({status}: {message})", config.display())]
+    NoValue {
+        config: PathBuf,
+        verdict: String,
+        status: &'static str,
+        message: String,
+    },
+    #[error("variant '{variant}': not measured")]
+    NotMeasured { variant: String },
+    #[error("variant '{variant}': {verdict} is in {unit}, but '{key}' in {scaled_unit}")]
+    Unit {
+        variant: String,
+        verdict: String,
+        unit: String,
+        key: String,
+        scaled_unit: String,
+    },
+}
+
+/// Why a summary could not be read, as a parenthesis after the config's name.
+fn why(e: &RunFolderError) -> String {
+    match e {
+        RunFolderError::Read { source, .. } => source.to_string(),
+        other => other.to_string(),
     }
 }
 
-impl std::error::Error for SweepError {}
+/// What is wrong with a measurement a scaled sweep needs ([`check_measures`]).
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureProblem {
+    #[error("sweep.scale.of: {} is not a valid config:\n{errors}", config.display())]
+    InvalidConfig {
+        config: PathBuf,
+        errors: ConfigErrors,
+    },
+    #[error(
+        "sweep.scale.of: {} has no verdict '{verdict}' (it has: {})",
+        config.display(),
+        has.join(", ")
+    )]
+    NoVerdict {
+        config: PathBuf,
+        verdict: String,
+        has: Vec<String>,
+    },
+    #[error(
+        "sweep.scale.of: verdict '{verdict}' of {} is in {unit}, but '{key}' in {scaled_unit}",
+        config.display()
+    )]
+    Unit {
+        config: PathBuf,
+        verdict: String,
+        unit: String,
+        key: String,
+        scaled_unit: String,
+    },
+}
 
 /// The default folder of a sweep's results: `runs/<scenario>/sweep-<date-time>-<pid>/`.
 pub fn default_folder(scenario: &Scenario) -> std::io::Result<PathBuf> {
@@ -114,13 +180,13 @@ pub fn default_folder(scenario: &Scenario) -> std::io::Result<PathBuf> {
     Ok(std::fs::rename(&dir, &renamed).map_or(dir, |()| renamed))
 }
 
-/// The measurements the scaled variants among `variants` need, each run once (as a child
-/// `orchestrator run` into `<measures>/<config>/`), by measure.
+/// The measurements the scaled variants among `variants` need, each run once (as a
+/// variant of its own, into `<measures>/<config>/`), by measure.
 pub fn measure(
     variants: &[&Variant],
     measures: &Path,
     options: &SweepOptions,
-) -> Result<BTreeMap<Measure, Measured>, SweepError> {
+) -> Result<BTreeMap<Measure, Measured>, MeasureError> {
     let mut needed: Vec<&Measure> = variants
         .iter()
         .filter_map(|v| v.scaled.as_ref().map(|s| &s.measure))
@@ -134,52 +200,39 @@ pub fn measure(
             .file_stem()
             .map_or_else(|| "measure".into(), |s| s.to_string_lossy().into_owned());
         let dir = measures.join(&stem);
-        let mut command = Command::new(&options.executable);
-        command
-            .arg("run")
-            .arg(&m.config)
-            .arg("--out")
-            .arg(&dir)
-            .arg("-q");
-        if options.in_process {
-            command.arg("--in-process");
-        }
-        engine::hosting::processes::die_with_parent(
-            &mut command,
-            nix::sys::signal::Signal::SIGTERM,
-        );
-        let shown = m.config.display();
-        let output = command
-            .output()
-            .map_err(|e| SweepError::Measure(format!("cannot run {shown}: {e}")))?;
-        let summary =
-            std::fs::read_to_string(dir.join(engine::execution::SUMMARY_FILE)).map_err(|e| {
-                SweepError::Measure(format!(
-                    "{shown} gave no summary ({e}): {}",
-                    String::from_utf8_lossy(&output.stderr).trim()
-                ))
-            })?;
-        let verdicts: Vec<Outcome> = serde_json::from_str::<serde_json::Value>(&summary)
-            .ok()
-            .and_then(|v| serde_json::from_value(v.get("verdicts")?.clone()).ok())
-            .unwrap_or_default();
+        let request = VariantRequest {
+            config: m.config.clone(),
+            overrides: Vec::new(),
+            out: dir.clone(),
+            in_process: options.in_process,
+        };
+        let config = || m.config.clone();
+        let output = variant_process::run(&request).map_err(|source| MeasureError::Run {
+            config: config(),
+            source,
+        })?;
+        let summary = Summary::of_run(&dir).map_err(|source| MeasureError::NoSummary {
+            config: config(),
+            source,
+            stderr: String::from_utf8_lossy(&output.stderr).trim().to_string(),
+        })?;
+        let verdicts = summary.verdicts;
         let Some(v) = verdicts.iter().find(|v| v.name == m.verdict) else {
-            let names: Vec<&str> = verdicts.iter().map(|v| v.name.as_str()).collect();
-            return Err(SweepError::Measure(format!(
-                "{shown} has no verdict '{}' (it has: {})",
-                m.verdict,
-                names.join(", ")
-            )));
+            return Err(MeasureError::NoVerdict {
+                config: config(),
+                verdict: m.verdict.clone(),
+                has: verdicts.iter().map(|v| v.name.clone()).collect(),
+            });
         };
         let value = match (v.status, v.value) {
             (Status::Measured | Status::Pass, Some(x)) if x.is_finite() => x,
             _ => {
-                return Err(SweepError::Measure(format!(
-                    "{shown}: verdict '{}' gave no value ({}: {})",
-                    m.verdict,
-                    v.status.as_str(),
-                    v.message
-                )))
+                return Err(MeasureError::NoValue {
+                    config: config(),
+                    verdict: m.verdict.clone(),
+                    status: v.status.as_str(),
+                    message: v.message.clone(),
+                })
             }
         };
         found.insert(
@@ -199,7 +252,7 @@ pub fn measure(
 /// Checks, without running anything, that every measurement the scaled variants of
 /// `scenario` need exists: its config loads and has the verdict, in the unit of the
 /// parameter it scales. One message per problem.
-pub fn check_measures(scenario: &Scenario) -> Result<(), Vec<String>> {
+pub fn check_measures(scenario: &Scenario) -> Result<(), Vec<MeasureProblem>> {
     let mut problems = Vec::new();
     let mut checked: Vec<&Measure> = Vec::new();
     for v in &scenario.sweep {
@@ -208,24 +261,22 @@ pub fn check_measures(scenario: &Scenario) -> Result<(), Vec<String>> {
             continue;
         }
         checked.push(&s.measure);
-        let shown = s.measure.config.display();
+        let config = s.measure.config.clone();
         match Scenario::load(&s.measure.config) {
-            Err(e) => problems.push(format!(
-                "sweep.scale.of: {shown} is not a valid config:\n{e}"
-            )),
+            Err(errors) => problems.push(MeasureProblem::InvalidConfig { config, errors }),
             Ok(other) => match other.verdicts.iter().find(|x| x.name == s.measure.verdict) {
-                None => {
-                    let names: Vec<&str> = other.verdicts.iter().map(|x| x.name.as_str()).collect();
-                    problems.push(format!(
-                        "sweep.scale.of: {shown} has no verdict '{}' (it has: {})",
-                        s.measure.verdict,
-                        names.join(", ")
-                    ));
-                }
-                Some(x) if x.unit != s.unit => problems.push(format!(
-                    "sweep.scale.of: verdict '{}' of {shown} is in {}, but '{}' in {}",
-                    x.name, x.unit, s.key, s.unit
-                )),
+                None => problems.push(MeasureProblem::NoVerdict {
+                    config,
+                    verdict: s.measure.verdict.clone(),
+                    has: other.verdicts.iter().map(|x| x.name.clone()).collect(),
+                }),
+                Some(x) if x.unit != s.unit => problems.push(MeasureProblem::Unit {
+                    config,
+                    verdict: x.name.clone(),
+                    unit: x.unit.clone(),
+                    key: s.key.clone(),
+                    scaled_unit: s.unit.clone(),
+                }),
                 Some(_) => {}
             },
         }
@@ -242,21 +293,26 @@ pub fn check_measures(scenario: &Scenario) -> Result<(), Vec<String>> {
 pub fn resolve(
     variants: &[&Variant],
     measured: &BTreeMap<Measure, Measured>,
-) -> Result<Vec<ResolvedVariant>, SweepError> {
+) -> Result<Vec<ResolvedVariant>, MeasureError> {
     variants
         .iter()
         .map(|v| {
             let value = match &v.scaled {
                 None => None,
                 Some(s) => {
-                    let m = measured.get(&s.measure).ok_or_else(|| {
-                        SweepError::Measure(format!("variant '{}': not measured", v.name))
-                    })?;
+                    let m = measured
+                        .get(&s.measure)
+                        .ok_or_else(|| MeasureError::NotMeasured {
+                            variant: v.name.clone(),
+                        })?;
                     if m.unit != s.unit {
-                        return Err(SweepError::Measure(format!(
-                            "variant '{}': {} is in {}, but '{}' in {}",
-                            v.name, m.verdict, m.unit, s.key, s.unit
-                        )));
+                        return Err(MeasureError::Unit {
+                            variant: v.name.clone(),
+                            verdict: m.verdict.clone(),
+                            unit: m.unit.clone(),
+                            key: s.key.clone(),
+                            scaled_unit: s.unit.clone(),
+                        });
                     }
                     Some(m.value)
                 }
@@ -305,38 +361,25 @@ pub fn run(
         |i| run_one(config, &variants[i], options),
         |i| done(&variants[i].name),
     );
-    let summary = options.out.join("sweep.json");
+    let summary = options.out.join(SWEEP_FILE);
     let text = serde_json::to_string_pretty(&outcomes).unwrap_or_default();
     std::fs::write(&summary, text + "\n").map_err(io(&summary))?;
     Ok(outcomes)
 }
 
-/// The subfolder of a sweep's folder where its measuring scenarios run.
-pub const MEASURES_FOLDER: &str = "measures";
-
-/// Runs one variant as a child `orchestrator run` into `options.out/<variant>`.
+/// Runs one variant, in a process of its own, into `options.out/<variant>`.
 pub fn run_one(config: &Path, variant: &ResolvedVariant, options: &SweepOptions) -> VariantOutcome {
     let dir = options.out.join(&variant.name);
-    let mut command = Command::new(&options.executable);
-    command
-        .arg("run")
-        .arg(config)
-        .arg("--out")
-        .arg(&dir)
-        .arg("-q");
-    // SIGTERM: a variant's orchestrator then stops its own components in order.
-    engine::hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
-    for o in &variant.overrides {
-        command.arg("--set").arg(o);
-    }
-    if options.in_process {
-        command.arg("--in-process");
-    }
-    let output = command.output();
-    let (exit_code, error) = match output {
+    let request = VariantRequest {
+        config: config.to_path_buf(),
+        overrides: variant.overrides.clone(),
+        out: dir.clone(),
+        in_process: options.in_process,
+    };
+    let (exit_code, error) = match variant_process::run(&request) {
         Ok(o) => {
             let stderr = String::from_utf8_lossy(&o.stderr).trim().to_string();
-            let completed = matches!(o.status.code(), Some(0) | Some(EXIT_VERDICT));
+            let completed = variant_process::completed(o.status.code());
             (o.status.code(), (!completed).then_some(stderr))
         }
         Err(e) => (None, Some(e.to_string())),

@@ -118,7 +118,7 @@ impl Outcome {
 }
 
 /// The first time an output was not finite, and how often it was.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NonFinite {
     pub signal: String,
     pub first_step: Option<u64>,

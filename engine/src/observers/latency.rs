@@ -5,10 +5,10 @@
 use std::time::Duration;
 
 use hdrhistogram::Histogram as Hdr;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Percentiles of a set of durations, in microseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Percentiles {
     pub count: u64,
     pub p50_us: f64,
@@ -22,7 +22,7 @@ pub struct Percentiles {
 
 /// Counts per power-of-two bucket of microseconds: bucket `i` holds `[2^(i-1), 2^i)` µs
 /// (bucket 0: below 1 µs).
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Histogram {
     /// `(upper bound [µs], count)` for every bucket up to the largest sample's.
     pub buckets: Vec<(f64, u64)>,

@@ -1,4 +1,7 @@
 //! The run summary: `summary.json` in the run folder, and the same figures printed.
+//! What the bench writes it reads back as a [`Summary`] too ([`Summary::read`]): a
+//! summary of an older bench (without the fields added since) or of a crashed run (a few
+//! fields only) reads with those fields empty.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -6,27 +9,31 @@ use std::io::Write;
 use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::latency::{Histogram, Percentiles};
 use super::timing::{SlackPercentiles, WorstStep};
 use crate::master::NonFinite;
 use crate::owner::Owner;
 use crate::realtime::Privileges;
+use crate::run_dir::RunFolderError;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ComponentSummary {
     pub name: String,
     pub kind: String,
-    pub role: &'static str,
+    pub role: String,
     /// Process id under process hosting.
     pub pid: Option<u32>,
     /// Time each of its lifecycle calls took (`do_step`), measured where it runs.
     pub compute_time: Percentiles,
     pub compute_time_histogram: Histogram,
     /// Design results and other calculated parameters, SI.
+    #[serde(deserialize_with = "non_finite_as_null")]
     pub calculated_parameters: BTreeMap<String, f64>,
     /// Every output at the end of a completed run (counters such as clamped inputs too).
+    #[serde(deserialize_with = "non_finite_as_null")]
     pub final_outputs: BTreeMap<String, f64>,
     /// The SI unit of each calculated parameter and output, for the printed summary
     /// (`summary.json` keeps the SI numbers and leaves these out).
@@ -34,11 +41,12 @@ pub struct ComponentSummary {
     pub units: BTreeMap<String, String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct RealtimeSummary {
     /// Simulated seconds per wall-clock second the run was paced to.
     pub factor: f64,
-    pub overrun: &'static str,
+    pub overrun: String,
     /// Steps that ended after their wall-clock deadline.
     pub deadline_misses: u64,
     pub worst_miss_us: f64,
@@ -56,7 +64,7 @@ pub struct RealtimeSummary {
     /// Wall time given up by `overrun = "skip"` re-basing the schedule [µs].
     pub slipped_us: f64,
     /// How the master waited for each step's time, and how long it spun at most [µs].
-    pub wake: &'static str,
+    pub wake: String,
     pub spin_us: f64,
     /// The `SCHED_FIFO` priority the run asked for (none: `off`, or a polling wait).
     pub requested_priority: Option<u8>,
@@ -67,15 +75,16 @@ pub struct RealtimeSummary {
     pub timing_rows_dropped: u64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Summary {
     pub scenario: String,
     pub config_file: String,
     /// SHA-256 over the config file and every base it extends.
     pub config_hash: String,
-    pub hosting: &'static str,
+    pub hosting: String,
     /// `completed`, `failed` or `interrupted`.
-    pub status: &'static str,
+    pub status: String,
     pub error: Option<String>,
     pub start_time_s: f64,
     pub step_size_s: f64,
@@ -90,14 +99,14 @@ pub struct Summary {
     pub step_latency: Percentiles,
     pub step_latency_histogram: Histogram,
     /// How the processes waited: `blocking`, `yield` or `spin` (empty in-process).
-    pub wait: &'static str,
+    pub wait: String,
     /// What carried their notifications: `semaphore` or `datagram` (empty in-process).
-    pub events: &'static str,
+    pub events: String,
     /// Why: `the config`, or the external component that needs datagram events.
     pub events_chosen_by: String,
     /// CPUs the run was pinned to (empty: not pinned), and why.
     pub cpus: Vec<usize>,
-    pub cpus_chosen_by: &'static str,
+    pub cpus_chosen_by: String,
     /// Outputs that were NaN or infinite.
     pub non_finite: Vec<NonFinite>,
     /// Real-time pacing, if the run was paced.
@@ -108,6 +117,50 @@ pub struct Summary {
     pub verdicts: Vec<crate::verdicts::Outcome>,
     /// The wall time of each phase of the run.
     pub phases: crate::phases::Phases,
+}
+
+/// A map of numbers as `serde_json` writes it: a NaN or an infinity is written `null`,
+/// read back as NaN.
+fn non_finite_as_null<'de, D: Deserializer<'de>>(
+    deserializer: D,
+) -> Result<BTreeMap<String, f64>, D::Error> {
+    let values: BTreeMap<String, Option<f64>> = Deserialize::deserialize(deserializer)?;
+    Ok(values
+        .into_iter()
+        .map(|(k, v)| (k, v.unwrap_or(f64::NAN)))
+        .collect())
+}
+
+impl Summary {
+    /// Reads the `summary.json` at `path`. A reservation (a run still going, or killed)
+    /// reads as a summary of status `running` with its scenario only.
+    pub fn read(path: &Path) -> Result<Summary, RunFolderError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RunFolderError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Summary::parse(&text, path)
+    }
+
+    /// The summary `text` (read from `path`) holds: a run's summary names its status.
+    pub fn parse(text: &str, path: &Path) -> Result<Summary, RunFolderError> {
+        let summary: Summary =
+            serde_json::from_str(text).map_err(|source| RunFolderError::Malformed {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        if summary.status.is_empty() {
+            return Err(RunFolderError::NoStatus {
+                path: path.to_path_buf(),
+            });
+        }
+        Ok(summary)
+    }
+
+    /// The summary in run folder `dir` ([`crate::run_dir::SUMMARY_FILE`]).
+    pub fn of_run(dir: &Path) -> Result<Summary, RunFolderError> {
+        Summary::read(&dir.join(crate::run_dir::SUMMARY_FILE))
+    }
 }
 
 /// `summary.json`, reserved when the run starts so that a disk that fills during the run

@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Duration;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::latency::LatencyRecorder;
 
@@ -22,8 +22,6 @@ const ROW_NS: u64 = 1_000_000_000;
 /// The most rows `timing.csv` gets: 36 hours of one-second rows (a few MB). Later
 /// seconds are counted, not kept.
 pub const MAX_TIMING_ROWS: usize = 1 << 17;
-
-pub const TIMING_FILE: &str = "timing.csv";
 
 /// One step's timing [ns]: how late it started, how long its exchange took, and the slack
 /// left before its deadline (negative: missed by that much).
@@ -170,7 +168,7 @@ impl Row {
 
 /// The lower tail of the slack [µs]: the slack at least 50 %, 90 %, 99 %, 99.9 % and
 /// 99.99 % of the steps had, and the least (0 when a deadline was missed).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct SlackPercentiles {
     pub count: u64,
     pub p50_us: f64,
@@ -202,7 +200,7 @@ impl SlackPercentiles {
 }
 
 /// One of the worst steps, for the summary.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WorstStep {
     pub step: u64,
     /// Its simulated start time [s].

@@ -26,10 +26,13 @@ use crate::config::{
     ComponentSpec, CpuPlacement, Hosting, InputSource, NonFinitePolicy, RunSettings, Scenario,
     Signal,
 };
-use crate::execution::{LOG_FILE, SUMMARY_FILE};
 use crate::inputs_file::{self, InputRecord};
 use crate::kinds::{self, ComponentKind};
 use crate::master::plan::Plan;
+use crate::observers::summary::Summary;
+use crate::run_dir::{
+    inputs_file_name, params_file_name, COMPONENTS_FOLDER, LOG_FILE, SUMMARY_FILE,
+};
 
 /// The replay source's name in the re-run.
 const SOURCE: &str = "recorded";
@@ -76,12 +79,6 @@ const MAX_RUN_FILE_BYTES: u64 = 16 << 20;
 /// The longest header line of a log read [bytes].
 const MAX_HEADER_BYTES: u64 = 1 << 20;
 
-fn read_json(path: &Path) -> Result<serde_json::Value, String> {
-    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
-    // serde_json's messages say where, never what the text holds.
-    serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", path.display()))
-}
-
 /// A TOML record of a run folder; an error gives the line and what is expected, not the
 /// line's text (which the parser's own message would quote).
 fn read_toml(path: &Path) -> Result<toml::Table, String> {
@@ -124,26 +121,23 @@ fn header(path: &Path) -> Result<Vec<String>, String> {
 
 /// Prepares the re-run of `component` of the run in `run_dir`.
 pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
-    let summary = read_json(&run_dir.join(SUMMARY_FILE))?;
-    let components = summary["components"]
-        .as_array()
-        .cloned()
-        .unwrap_or_default();
-    let Some(entry) = components.iter().find(|c| c["name"] == component) else {
-        let names: Vec<&str> = components
-            .iter()
-            .filter_map(|c| c["name"].as_str())
-            .collect();
+    let summary_path = run_dir.join(SUMMARY_FILE);
+    let text =
+        data_file::read_text(&summary_path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+    let summary = Summary::parse(&text, &summary_path).map_err(|e| e.to_string())?;
+    let components = &summary.components;
+    let Some(entry) = components.iter().find(|c| c.name == component) else {
+        let names: Vec<&str> = components.iter().map(|c| c.name.as_str()).collect();
         return Err(format!(
             "the run has no component '{component}' (it has: {})",
             names.join(", ")
         ));
     };
-    let label = entry["kind"].as_str().unwrap_or_default();
+    let label = entry.kind.as_str();
     let refused =
         || format!("'{component}' is a {label}: only the bench's built-in kinds can be replayed");
-    let dir = run_dir.join("components");
-    let params_path = dir.join(format!("{component}.params.toml"));
+    let dir = run_dir.join(COMPONENTS_FOLDER);
+    let params_path = dir.join(params_file_name(component));
     let parameters = crate::params_file::from_table(&read_toml(&params_path)?)
         .map_err(|e| format!("{}: {e}", params_path.display()))?;
     // The kind again from its name and parameters, as its component process made it.
@@ -152,7 +146,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         .filter(|kind| kind.checked_in_orchestrator() && kind.name() == label)
         .ok_or_else(refused)?;
     let description = kind.description().clone();
-    let inputs_path = dir.join(format!("{component}.inputs.toml"));
+    let inputs_path = dir.join(inputs_file_name(component));
     if matches!(
         data_file::check(&inputs_path),
         Err(data_file::DataFileError::Missing { .. })
@@ -281,12 +275,11 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
             unit: v.unit.clone(),
         })
         .collect();
-    let start_time = summary["start_time_s"].as_f64().unwrap_or(0.0);
-    let step_size = summary["step_size_s"]
-        .as_f64()
+    let start_time = summary.start_time_s;
+    let step_size = Some(summary.step_size_s)
         .filter(|h| *h > 0.0)
         .ok_or("the summary has no step size")?;
-    let rows = summary["rows_logged"].as_u64().unwrap_or(0);
+    let rows = summary.rows_logged;
     if rows < 2 {
         return Err(format!("the run logged {rows} rows: nothing to replay"));
     }
@@ -303,7 +296,9 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         on_non_finite: NonFinitePolicy::Continue,
         pacing: None,
     };
-    let scenario_name = summary["scenario"].as_str().unwrap_or("run");
+    let scenario_name = Some(summary.scenario.as_str())
+        .filter(|s| !s.is_empty())
+        .unwrap_or("run");
     let scenario = Scenario {
         name: format!("{scenario_name}-replay-{component}"),
         path: run_dir.to_path_buf(),

@@ -26,8 +26,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
 use engine::observers::summary::Reservation;
+use engine::observers::summary::Summary;
 use engine::owner::{pid_liveness, Liveness, Owner, PidState};
-use engine::run_dir::STUDY_FILE;
+use engine::run_dir::{
+    MEASURES_FOLDER, PHASE_PLANE_FILE, PLOTS_FOLDER, REPORT_HTML_FILE, REPORT_MD_FILE,
+    RESULTS_FILE, STUDY_FILE, SUMMARY_FILE, SWEEP_FILE,
+};
 
 use super::{EXIT_CONFIG, EXIT_IO};
 
@@ -40,13 +44,13 @@ const STALE_AFTER: Duration = Duration::from_secs(24 * 3600);
 
 /// The files a finished run or study leaves at its top; the newest of them dates it.
 const MARKERS: &[&str] = &[
-    "summary.json",
+    SUMMARY_FILE,
     STUDY_FILE,
-    "sweep.json",
-    "phase_plane.json",
-    "results.json",
-    "report.md",
-    "report.html",
+    SWEEP_FILE,
+    PHASE_PLANE_FILE,
+    RESULTS_FILE,
+    REPORT_MD_FILE,
+    REPORT_HTML_FILE,
 ];
 
 /// A `summary.json` (or other marker) larger than this is not one the bench wrote.
@@ -310,7 +314,7 @@ fn looks_like_a_study(dir: &Path) -> bool {
     entries.flatten().any(|entry| {
         let name = entry.file_name().to_string_lossy().into_owned();
         entry.file_type().is_ok_and(|t| t.is_dir())
-            && (["plots", "fonts", "measures"].contains(&name.as_str())
+            && ([PLOTS_FOLDER, "fonts", MEASURES_FOLDER].contains(&name.as_str())
                 || name.starts_with("section-")
                 // A sweep's variant: `v_x_kph=30`.
                 || name.contains('='))
@@ -374,14 +378,9 @@ struct Identified {
 fn identify(dir: &Path) -> Option<Identified> {
     if marker_text(dir, STUDY_FILE).is_some() {
         let study = engine::run_dir::read_study(dir);
-        let done = [
-            "sweep.json",
-            "phase_plane.json",
-            "results.json",
-            "report.html",
-        ]
-        .iter()
-        .any(|m| dir.join(m).is_file());
+        let done = [SWEEP_FILE, PHASE_PLANE_FILE, RESULTS_FILE, REPORT_HTML_FILE]
+            .iter()
+            .any(|m| dir.join(m).is_file());
         return Some(match study {
             Some(s) => Identified {
                 kind: s.study,
@@ -400,7 +399,7 @@ fn identify(dir: &Path) -> Option<Identified> {
             },
         });
     }
-    if let Some(text) = marker_text(dir, "summary.json") {
+    if let Some(text) = marker_text(dir, SUMMARY_FILE) {
         if let Some(reservation) = Reservation::parse(&text) {
             return Some(Identified {
                 kind: "run".into(),
@@ -409,14 +408,10 @@ fn identify(dir: &Path) -> Option<Identified> {
                 finished: false,
             });
         }
-        let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
-        summary.get("status")?.as_str()?;
+        let summary = Summary::parse(&text, &dir.join(SUMMARY_FILE)).ok()?;
         return Some(Identified {
             kind: "run".into(),
-            scenario: summary
-                .get("scenario")
-                .and_then(|s| s.as_str())
-                .map(str::to_string),
+            scenario: Some(summary.scenario).filter(|s| !s.is_empty()),
             owner: None,
             finished: true,
         });
@@ -433,18 +428,18 @@ fn identify(dir: &Path) -> Option<Identified> {
             finished: true,
         })
     };
-    if marker_text(dir, "report.md").is_some_and(|md| md.contains("orchestrator report"))
-        && dir.join("report.html").is_file()
+    if marker_text(dir, REPORT_MD_FILE).is_some_and(|md| md.contains("orchestrator report"))
+        && dir.join(REPORT_HTML_FILE).is_file()
     {
         return finished("report");
     }
-    if json("sweep.json").is_some_and(|v| v.is_array()) {
+    if json(SWEEP_FILE).is_some_and(|v| v.is_array()) {
         return finished("sweep");
     }
-    if json("results.json").is_some_and(|v| v.get("cases").is_some_and(|c| c.is_array())) {
+    if json(RESULTS_FILE).is_some_and(|v| v.get("cases").is_some_and(|c| c.is_array())) {
         return finished("test");
     }
-    if json("phase_plane.json").is_some_and(|v| v.get("equilibria").is_some()) {
+    if json(PHASE_PLANE_FILE).is_some_and(|v| v.get("equilibria").is_some()) {
         return finished("phase-plane");
     }
     None
@@ -574,8 +569,8 @@ impl Walk {
                 continue;
             }
             self.bytes += meta.len();
-            if meta.is_file() && entry.file_name() == "summary.json" && self.live_inside.is_none() {
-                let owner = marker_text(dir, "summary.json")
+            if meta.is_file() && entry.file_name() == SUMMARY_FILE && self.live_inside.is_none() {
+                let owner = marker_text(dir, SUMMARY_FILE)
                     .and_then(|t| Reservation::parse(&t))
                     .and_then(|r| r.owner);
                 if let Some(owner) = owner.filter(|o| o.liveness() != Liveness::Dead) {

@@ -22,12 +22,9 @@ use std::path::{Path, PathBuf};
 use clap::{CommandFactory, Parser, Subcommand};
 use engine::config::{RunFlags, Scenario};
 
-pub const EXIT_FAILED: i32 = 1;
-pub const EXIT_CONFIG: i32 = 2;
-pub const EXIT_IO: i32 = 3;
-/// The run completed, but a verdict failed (or `test` found a failure, or a replay
-/// differs): not a crashed run.
-pub const EXIT_VERDICT: i32 = 4;
+pub use engine::execution::exit::{
+    CONFIG as EXIT_CONFIG, FAILED as EXIT_FAILED, IO as EXIT_IO, VERDICT as EXIT_VERDICT,
+};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -111,6 +108,12 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<OsString>,
     },
+    /// Run one variant of a sweep or a test campaign (started by the study itself).
+    #[command(hide = true)]
+    Variant {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<OsString>,
+    },
     /// A worker of the bench's transport baselines (started by the bench itself).
     #[command(hide = true)]
     BenchWorker {
@@ -139,6 +142,7 @@ pub fn main() -> i32 {
     }
     match cli.command {
         Some(Command::Component { args }) => engine::hosting::component_process::main(&args),
+        Some(Command::Variant { args }) => engine::variant_process::serve(&args),
         Some(Command::BenchWorker { args }) => ::bench::worker::main(&args),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Check(args)) => run::check(&args),
@@ -289,7 +293,7 @@ fn mark_study(dir: &Path, study: &str, scenario: &str) -> Result<(), i32> {
     })
 }
 
-/// The running `orchestrator`, which studies re-execute for their child runs.
+/// The running `orchestrator`, which `check-component` starts a built-in kind from.
 fn this_executable() -> Result<PathBuf, i32> {
     std::env::current_exe().map_err(|e| {
         eprintln!("error: cannot find the orchestrator executable: {e}");

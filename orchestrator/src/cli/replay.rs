@@ -3,8 +3,9 @@
 
 use std::path::PathBuf;
 
-use engine::execution::{self, Ending, RunOptions, LOG_FILE};
+use engine::execution::{self, Ending, RunOptions};
 use engine::replay::rerun;
+use engine::run_dir::LOG_FILE;
 
 use super::{results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use reporting::plots::{self, Format, PlotRequest, Selection, SignalOptions};
 use reporting::report::{self, ReportError, ReportOptions};
 
-use super::{mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
+use super::{mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {
@@ -141,16 +141,11 @@ pub fn report(args: &ReportArgs) -> i32 {
     if let Err(code) = mark_study(&out, "report", &stem) {
         return code;
     }
-    let executable = match this_executable() {
-        Ok(exe) => exe,
-        Err(code) => return code,
-    };
     engine::signals::install();
     transport::quiet_iceoryx_logging();
     let options = ReportOptions {
         config: args.config.clone(),
         out: out.clone(),
-        executable,
     };
     match report::run(&options) {
         Ok(page) => {

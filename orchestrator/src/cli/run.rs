@@ -3,12 +3,11 @@
 use std::path::PathBuf;
 
 use engine::config::RunFlags;
-use engine::execution::{self, Ending, RunOptions};
+use engine::execution::{self, RunOptions};
 use engine::kinds;
 use engine::run_dir::Existing;
-use engine::signals;
 
-use super::{load, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
+use super::{load, EXIT_CONFIG};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
@@ -84,16 +83,9 @@ pub fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    // Before the config is read: a signal while it loads (an FMU can take seconds to
-    // unpack) ends the command as one during the run does, with 128 + its number.
-    signals::install();
-    let scenario = load(path, &args.overrides, &args.flags());
-    if let Some(signal) = signals::received() {
-        eprintln!("interrupted while reading the config: nothing was run");
-        return 128 + signal;
-    }
-    let Some(scenario) = scenario else {
-        return EXIT_CONFIG;
+    let scenario = match execution::load_to_run(path, &args.overrides, &args.flags()) {
+        Ok(s) => s,
+        Err(code) => return code,
     };
     transport::quiet_iceoryx_logging();
     // On a terminal only (not in CI, not piped, not with --quiet), like the sweep's.
@@ -117,54 +109,7 @@ pub fn run(args: &RunArgs) -> i32 {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    let report = match report {
-        Ok(r) => r,
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            eprintln!("error: --out {e}");
-            return EXIT_CONFIG;
-        }
-        Err(e) => {
-            eprintln!("error: cannot write the results: {e}");
-            return EXIT_IO;
-        }
-    };
-    if !args.quiet {
-        print!("{}", report.summary.text());
-        print!(
-            "{}",
-            engine::verdicts::outcome::table(&report.summary.verdicts)
-        );
-    }
-    // What real-time privileges were not granted, and how to grant them: said once.
-    for note in report
-        .summary
-        .realtime
-        .iter()
-        .flat_map(|r| &r.privileges.not_granted)
-    {
-        eprintln!("warning: {note}");
-    }
-    if let Some(error) = &report.summary.error {
-        eprintln!("error: {error}");
-    }
-    let failed: Vec<&str> = report
-        .summary
-        .verdicts
-        .iter()
-        .filter(|v| v.failed())
-        .map(|v| v.name.as_str())
-        .collect();
-    if !failed.is_empty() {
-        eprintln!("verdicts failed: {}", failed.join(", "));
-    }
-    println!("results: {}", report.run_dir.display());
-    match report.ending {
-        Ending::Completed if !failed.is_empty() => EXIT_VERDICT,
-        Ending::Completed => 0,
-        Ending::Failed => EXIT_FAILED,
-        Ending::Interrupted(signal) => 128 + signal,
-        Ending::ResultsLost => EXIT_IO,
-    }
+    execution::conclude(report, args.quiet)
 }
 
 pub fn check(args: &CheckArgs) -> i32 {

@@ -8,10 +8,7 @@ use engine::config::RunFlags;
 use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 
-use super::{
-    load, mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_FAILED, EXIT_IO,
-    EXIT_VERDICT,
-};
+use super::{load, mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const KPH: f64 = 1.0 / 3.6;
@@ -124,12 +121,7 @@ pub fn sweep(args: &SweepArgs) -> i32 {
     if let Err(code) = mark_study(&out, "sweep", &scenario.name) {
         return code;
     }
-    let executable = match this_executable() {
-        Ok(exe) => exe,
-        Err(code) => return code,
-    };
     let options = SweepOptions {
-        executable,
         jobs: args.jobs.unwrap_or_else(studies::parallel::default_jobs),
         out: out.clone(),
         in_process: args.in_process,
@@ -158,7 +150,7 @@ pub fn sweep(args: &SweepArgs) -> i32 {
     for o in &outcomes {
         let status = match o.exit_code {
             Some(0) => "ok",
-            Some(sweeps::EXIT_VERDICT) => "verdicts failed",
+            Some(EXIT_VERDICT) => "verdicts failed",
             _ => "FAILED",
         };
         println!("{:<24} {status:<7} {}", o.variant, o.run_dir.display());

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use studies::campaign::{self, CampaignError, CampaignOptions, CampaignResults, Shard};
 
-use super::{mark_study, results_folder, this_executable, EXIT_CONFIG, EXIT_IO};
+use super::{mark_study, results_folder, EXIT_CONFIG, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -75,10 +75,6 @@ fn run(args: &TestArgs) -> i32 {
             return EXIT_CONFIG;
         }
     };
-    let executable = match this_executable() {
-        Ok(exe) => exe,
-        Err(code) => return code,
-    };
     let out = match results_folder(args.out.as_deref(), "test", args.force) {
         Ok(dir) => dir,
         Err(code) => return code,
@@ -87,7 +83,6 @@ fn run(args: &TestArgs) -> i32 {
         return code;
     }
     let options = CampaignOptions {
-        executable,
         jobs: args.jobs.unwrap_or_else(studies::parallel::default_jobs),
         out: out.clone(),
         in_process: args.in_process,
@@ -109,7 +104,7 @@ fn run(args: &TestArgs) -> i32 {
             eprintln!("error: cannot write {}: {source}", path.display());
             return EXIT_IO;
         }
-        Err(e @ CampaignError::Sweep(_)) => {
+        Err(e @ CampaignError::Measure(_)) => {
             eprintln!("error: {e}");
             return super::EXIT_FAILED;
         }

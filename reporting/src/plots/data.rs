@@ -5,13 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
+use engine::observers::summary::Summary;
+use engine::run_dir::{LOG_FILE, PHASE_PLANE_FILE as PHASE_SUMMARY, SUMMARY_FILE};
 use serde_json::Value as Json;
 
 use super::PlotError;
-use studies::phase_plane::{SUMMARY_FILE as PHASE_SUMMARY, TRAJECTORIES_FILE};
-
-pub const LOG_FILE: &str = "log.csv";
-pub const RUN_SUMMARY_FILE: &str = "summary.json";
+use studies::phase_plane::TRAJECTORIES_FILE;
 
 /// A column of a log: `component.variable` (or `time`) and its unit as written.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,7 +31,7 @@ pub struct RunLog {
     pub columns: Vec<Column>,
     /// One vector per column, all of the same length.
     pub data: Vec<Vec<f64>>,
-    pub summary: Option<Json>,
+    pub summary: Option<Summary>,
 }
 
 fn read_text(path: &Path) -> Result<String, PlotError> {
@@ -72,20 +71,16 @@ impl RunLog {
         }
         let text = read_text(&file)?;
         let (columns, data) = parse_csv(&file, &text)?;
-        let summary_path = dir.join(RUN_SUMMARY_FILE);
+        let summary_path = dir.join(SUMMARY_FILE);
         let summary = if summary_path.exists() {
-            let text = read_text(&summary_path)?;
-            Some(serde_json::from_str::<Json>(&text).map_err(|e| {
-                PlotError::input(format!("{}: not JSON: {e}", summary_path.display()))
-            })?)
+            Some(Summary::read(&summary_path).map_err(|e| PlotError::input(e.to_string()))?)
         } else {
             None
         };
         let scenario = summary
             .as_ref()
-            .and_then(|s| s.get("scenario"))
-            .and_then(Json::as_str)
-            .map(str::to_string)
+            .map(|s| s.scenario.clone())
+            .filter(|s| !s.is_empty())
             .or_else(|| {
                 let named = if path.is_dir() { path } else { &file };
                 named.file_stem().map(|s| s.to_string_lossy().into_owned())
@@ -160,13 +155,13 @@ impl RunLog {
     pub fn calculated(&self, component: &str, name: &str) -> Option<f64> {
         self.summary
             .as_ref()?
-            .get("components")?
-            .as_array()?
+            .components
             .iter()
-            .find(|c| c.get("name").and_then(Json::as_str) == Some(component))?
-            .get("calculated_parameters")?
-            .get(name)?
-            .as_f64()
+            .find(|c| c.name == component)?
+            .calculated_parameters
+            .get(name)
+            .copied()
+            .filter(|v| v.is_finite())
     }
 }
 
@@ -420,13 +415,10 @@ pub fn variant_label(folder: &str, run_dir: &Path) -> String {
     if !folder.contains('=') {
         return folder.to_string();
     }
-    let summary: Option<Json> = std::fs::read_to_string(run_dir.join(RUN_SUMMARY_FILE))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
+    let summary = Summary::of_run(run_dir).ok();
     let described_unit = |key: &str| -> Option<String> {
-        let components = summary.as_ref()?.get("components")?.as_array()?;
-        components.iter().find_map(|c| {
-            let description = engine::kinds::description(c.get("kind")?.as_str()?)?;
+        summary.as_ref()?.components.iter().find_map(|c| {
+            let description = engine::kinds::description(&c.kind)?;
             description
                 .variables
                 .iter()

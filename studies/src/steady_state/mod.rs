@@ -74,15 +74,38 @@ struct Vehicle {
     designed: Vec<(&'static str, &'static str, f64, f64)>,
 }
 
-fn vehicle_of(scenario: &Scenario, spec: &ComponentSpec) -> Result<Vehicle, String> {
-    let mut params = BicycleParams::from_parameters(&spec.parameters).map_err(|e| {
-        format!(
-            "{}: component '{}' (kind {}) has no single-track vehicle parameters: {e}",
-            scenario.path.display(),
-            spec.name,
-            spec.kind.name()
-        )
-    })?;
+/// Why a scenario could not be analysed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    #[error("{}: no component '{component}'; the scenario has: {}", config.display(), has.join(", "))]
+    NoComponent {
+        config: std::path::PathBuf,
+        component: String,
+        has: Vec<String>,
+    },
+    #[error(
+        "{}: component '{component}' (kind {kind}) has no single-track vehicle parameters: {why}",
+        config.display()
+    )]
+    NoVehicle {
+        config: std::path::PathBuf,
+        component: String,
+        kind: String,
+        why: String,
+    },
+    /// An option out of its range (`--radius must be > 0 m, got -1`).
+    #[error("{0}")]
+    Option(String),
+}
+
+fn vehicle_of(scenario: &Scenario, spec: &ComponentSpec) -> Result<Vehicle, AnalysisError> {
+    let mut params =
+        BicycleParams::from_parameters(&spec.parameters).map_err(|e| AnalysisError::NoVehicle {
+            config: scenario.path.clone(),
+            component: spec.name.clone(),
+            kind: spec.kind.name().to_string(),
+            why: e.to_string(),
+        })?;
     let calculated = |name: &str| {
         spec.calculated
             .iter()
@@ -114,31 +137,26 @@ fn real_parameter(spec: &ComponentSpec, name: &str) -> Option<f64> {
     }
 }
 
-fn check(condition: bool, message: impl FnOnce() -> String) -> Result<(), String> {
+fn check(condition: bool, message: impl FnOnce() -> String) -> Result<(), AnalysisError> {
     if condition {
         Ok(())
     } else {
-        Err(message())
+        Err(AnalysisError::Option(message()))
     }
 }
 
-pub fn analyse(scenario: &Scenario, options: &Options) -> Result<Report, String> {
+pub fn analyse(scenario: &Scenario, options: &Options) -> Result<Report, AnalysisError> {
     let path = scenario.path.display().to_string();
     let Some(spec) = scenario
         .components
         .iter()
         .find(|c| c.name == options.component)
     else {
-        let names: Vec<_> = scenario
-            .components
-            .iter()
-            .map(|c| c.name.as_str())
-            .collect();
-        return Err(format!(
-            "{path}: no component '{}'; the scenario has: {}",
-            options.component,
-            names.join(", ")
-        ));
+        return Err(AnalysisError::NoComponent {
+            config: scenario.path.clone(),
+            component: options.component.clone(),
+            has: scenario.components.iter().map(|c| c.name.clone()).collect(),
+        });
     };
     let vehicle = vehicle_of(scenario, spec)?;
     let car = vehicle.params;
