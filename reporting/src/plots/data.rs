@@ -31,7 +31,8 @@ pub struct RunLog {
     pub columns: Vec<Column>,
     /// One vector per column, all of the same length.
     pub data: Vec<Vec<f64>>,
-    pub summary: Option<Summary>,
+    /// Boxed: a summary is large beside the rest.
+    pub summary: Option<Box<Summary>>,
 }
 
 fn read_text(path: &Path) -> Result<String, PlotError> {
@@ -73,7 +74,9 @@ impl RunLog {
         let (columns, data) = parse_csv(&file, &text)?;
         let summary_path = dir.join(SUMMARY_FILE);
         let summary = if summary_path.exists() {
-            Some(Summary::read(&summary_path).map_err(|e| PlotError::input(e.to_string()))?)
+            let summary =
+                Summary::read(&summary_path).map_err(|e| PlotError::input(e.to_string()))?;
+            Some(Box::new(summary))
         } else {
             None
         };
