@@ -222,7 +222,7 @@ fn first_line(text: &str) -> &str {
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
     /// Configs (or variants) that are wrong: nothing was run.
-    #[error("{}", shown_all(.0))]
+    #[error("{}", sweep::shown_all(.0))]
     Config(Vec<ConfigErrors>),
     /// Two configs of one name.
     #[error(
@@ -245,11 +245,6 @@ pub enum CampaignError {
         path: PathBuf,
         source: std::io::Error,
     },
-}
-
-fn shown_all(errors: &[ConfigErrors]) -> String {
-    let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
-    texts.join("\n")
 }
 
 /// Why the results of a campaign's folder could not be read.

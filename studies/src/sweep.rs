@@ -87,7 +87,8 @@ pub enum SweepError {
     Measure(#[from] MeasureError),
 }
 
-fn shown_all(errors: &[ConfigErrors]) -> String {
+/// Config errors, one after the other.
+pub(crate) fn shown_all(errors: &[ConfigErrors]) -> String {
     let texts: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
     texts.join("\n")
 }
