@@ -12,3 +12,4 @@ pub mod execution;
 pub mod owner;
 pub mod run_dir;
 pub mod summary;
+pub mod variant_process;

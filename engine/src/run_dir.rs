@@ -17,8 +17,46 @@ use serde::{Deserialize, Serialize};
 
 use crate::owner::Owner;
 
-/// The marker of a study's folder (see the module's description).
-pub const STUDY_FILE: &str = "study.json";
+pub use scenario::run_folder::*;
+
+/// A run folder's file could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFolderError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Never quoting the file: its line and column only.
+    #[error("{}: not a run's summary ({} at line {}, column {})", path.display(), what(source), source.line(), source.column())]
+    Malformed {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    /// JSON, but no run's summary: it names no status.
+    #[error("{}: not a run's summary (it names no status)", path.display())]
+    NoStatus { path: PathBuf },
+}
+
+/// What kind of mistake a JSON file holds, without quoting it.
+fn what(e: &serde_json::Error) -> &'static str {
+    match e.classify() {
+        serde_json::error::Category::Data => "a field missing or of another type",
+        serde_json::error::Category::Io => "unreadable",
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof => "not JSON",
+    }
+}
+
+impl RunFolderError {
+    /// The file it is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            RunFolderError::Read { path, .. }
+            | RunFolderError::Malformed { path, .. }
+            | RunFolderError::NoStatus { path } => path,
+        }
+    }
+}
 
 /// What [`STUDY_FILE`] holds.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

@@ -38,7 +38,7 @@ use super::watchdog::{Watchdog, TICK};
 use super::{Backend, Fault, FaultKind, Placement, StepRequest};
 use crate::latency::LatencyRecorder;
 use crate::phases::{timed, Phases};
-use scenario::params_file;
+use scenario::{params_file, run_folder};
 use scenario::{InputSource, Scenario};
 
 /// How long components get to terminate cleanly before they are killed.
@@ -164,7 +164,7 @@ impl Processes {
             + scenario.run.step_timeout * 2
             + paced_step
             + Duration::from_secs(5);
-        let dir = launch.run_dir.join("components");
+        let dir = launch.run_dir.join(run_folder::COMPONENTS_FOLDER);
         let mut processes = Vec::new();
         for (index, spec) in scenario.components.iter().enumerate() {
             let told = Told {
@@ -716,8 +716,8 @@ fn start_one(
             format!("cannot write {}: {e}", path.display()),
         )
     };
-    let params_path = told.dir.join(format!("{}.params.toml", spec.name));
-    let launch_path = told.dir.join(format!("{}.launch.toml", spec.name));
+    let params_path = told.dir.join(run_folder::params_file_name(&spec.name));
+    let launch_path = told.dir.join(run_folder::launch_file_name(&spec.name));
     let stderr_path = told.dir.join(format!("{}.stderr.log", spec.name));
     std::fs::create_dir_all(told.dir)
         .and_then(|()| params_file::write(&params_path, &spec.parameters))

@@ -15,6 +15,7 @@ mod model;
 pub mod params_file;
 pub mod phase_plane;
 pub mod plan;
+pub mod run_folder;
 mod run_settings;
 pub mod sweep;
 pub mod verdicts;
