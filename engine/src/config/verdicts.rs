@@ -17,10 +17,9 @@ use cosim::{Causality, Value, VariableType};
 
 use super::components::Resolved;
 use super::{join, Context, Entry, InputSource, Item, Node, Origin, RunSettings, Table};
-use crate::verdicts::evaluate::MAX_BUFFERED_SAMPLES;
 use crate::verdicts::spec::{
     Check, Condition, Direction, DisplayUnit, Event, Quantity, Source, Target, Tolerance,
-    VerdictSpec,
+    VerdictSpec, MAX_BUFFERED_SAMPLES,
 };
 
 const ROOT: &str = "verdicts";

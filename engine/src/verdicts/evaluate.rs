@@ -8,12 +8,8 @@
 use std::collections::VecDeque;
 
 use super::outcome::{Outcome, Status};
-use super::spec::{Check, Direction, Event, Quantity, Target, VerdictSpec};
+use super::spec::{Check, Direction, Event, Quantity, Target, VerdictSpec, MAX_BUFFERED_SAMPLES};
 use crate::master::{time_text, StepObserver};
-
-/// The most samples one verdict keeps (a moving average, a rate window, a settling
-/// window to the final value): 2²² samples, 32 MiB.
-pub const MAX_BUFFERED_SAMPLES: usize = 1 << 22;
 
 /// Times within this of each other are the same instant (`t_k = t_0 + k·h` is a rounded
 /// product).

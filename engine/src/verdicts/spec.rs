@@ -2,6 +2,10 @@
 //! components: the quantity it samples, the check it makes, its window and its bounds,
 //! every number in SI.
 
+/// The most samples one verdict keeps (a moving average, a rate window, a settling
+/// window to the final value): 2²² samples, 32 MiB.
+pub const MAX_BUFFERED_SAMPLES: usize = 1 << 22;
+
 /// Where a sampled value comes from at each step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Source {
