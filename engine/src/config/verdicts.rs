@@ -17,174 +17,27 @@ use cosim::{Causality, Value, VariableType};
 
 use super::components::Resolved;
 use super::{join, Context, Entry, InputSource, Item, Node, Origin, RunSettings, Table};
+use crate::verdicts::checks::{self, CheckTable, KINDS};
 use crate::verdicts::spec::{
-    Check, Condition, Direction, DisplayUnit, Event, Quantity, Source, Target, Tolerance,
-    VerdictSpec, MAX_BUFFERED_SAMPLES,
+    Condition, DisplayUnit, Event, Quantity, Source, Tolerance, VerdictSpec, MAX_BUFFERED_SAMPLES,
 };
 
 const ROOT: &str = "verdicts";
 
-/// Every check, with the keys it takes besides `check`, `description`, `enabled` and
-/// `unit`. Keys in [`QUANTITIES`] may carry a unit suffix (`max_deg`, `from_s`).
-const CHECKS: &[(&str, &[&str])] = &[
-    (
-        "min",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "average",
-            "when",
-            "min",
-            "max",
-        ],
-    ),
-    (
-        "max",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "average",
-            "when",
-            "min",
-            "max",
-        ],
-    ),
-    (
-        "abs_max",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "average",
-            "when",
-            "min",
-            "max",
-        ],
-    ),
-    ("final", &["signal", "reference", "min", "max"]),
-    ("at", &["signal", "reference", "at", "min", "max"]),
-    (
-        "within",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "when",
-            "lower",
-            "upper",
-            "target",
-            "tolerance",
-        ],
-    ),
-    (
-        "settling_time",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "target",
-            "tolerance",
-            "min",
-            "max",
-        ],
-    ),
-    (
-        "overshoot",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "target",
-            "min",
-            "max",
-        ],
-    ),
-    ("count", &["signal", "from", "until", "level", "min", "max"]),
-    (
-        "rate",
-        &[
-            "signal",
-            "reference",
-            "from",
-            "until",
-            "window",
-            "direction",
-            "min",
-            "max",
-        ],
-    ),
-    (
-        "time_gap",
-        &["signal", "speed", "from", "until", "when", "min", "max"],
-    ),
-    (
-        "time_to_collision",
-        &[
-            "signal",
-            "speed",
-            "lead_speed",
-            "from",
-            "until",
-            "when",
-            "min",
-            "max",
-        ],
-    ),
-    ("sequence", &["events", "from", "until", "min", "max"]),
-    (
-        "at_event",
-        &[
-            "signal",
-            "reference",
-            "event",
-            "from",
-            "until",
-            "min",
-            "max",
-        ],
-    ),
-    (
-        "ratio_to_peak",
-        &[
-            "signal",
-            "reference",
-            "at",
-            "peak_from",
-            "peak_until",
-            "min",
-            "max",
-        ],
-    ),
-];
-
+/// Keys every verdict takes besides its check's ([`checks::CheckKind::keys`]). Keys that
+/// are numbers with a unit may carry a unit suffix (`max_deg`, `from_s`): see
+/// [`is_quantity`].
 const COMMON: &[&str] = &["check", "description", "enabled", "unit"];
 
-/// Keys whose value is a number with a unit (and so may have a unit suffix).
-const QUANTITIES: &[&str] = &[
-    "min",
-    "max",
-    "lower",
-    "upper",
-    "target",
-    "tolerance",
-    "level",
-    "from",
-    "until",
-    "at",
-    "peak_from",
-    "peak_until",
-    "average",
-    "window",
-    "by",
-];
+/// The keys whose value is a number with a unit (and so may have a unit suffix) that
+/// this reader reads itself: the bounds, the window, an event's level, a time's offset.
+/// A check names its own ([`checks::CheckKind::quantities`]).
+const QUANTITIES: &[&str] = &["min", "max", "level", "from", "until", "by"];
+
+/// Whether key `name` is a number with a unit, for any table.
+fn is_quantity(name: &str) -> bool {
+    QUANTITIES.contains(&name) || KINDS.iter().any(|k| k.quantities().contains(&name))
+}
 
 /// A key as written, split into its name and the unit its suffix gives.
 struct Key<'t> {
@@ -224,7 +77,7 @@ impl<'t> Keys<'t> {
                         let base = entry.key.strip_suffix(suffix)?;
                         allowed
                             .iter()
-                            .find(|a| **a == base && QUANTITIES.contains(a))
+                            .find(|a| **a == base && is_quantity(a))
                             .map(|a| (*a, Some(*unit)))
                     })
                 });
@@ -722,19 +575,6 @@ fn condition(
     })
 }
 
-/// `rad` → `rad/s`, `m/s^2` → `m/s^3`, `1` → `1/s`.
-fn per_second(unit: &str) -> String {
-    if unit == "1" {
-        "1/s".into()
-    } else if let Some(base) = unit.strip_suffix("/s^2") {
-        format!("{base}/s^3")
-    } else if let Some(base) = unit.strip_suffix("/s") {
-        format!("{base}/s^2")
-    } else {
-        format!("{unit}/s")
-    }
-}
-
 fn valid_name(name: &str) -> bool {
     !name.is_empty()
         && name.len() <= 64
@@ -789,7 +629,7 @@ fn read_verdict(
     components: &[Resolved],
     run: Option<&RunSettings>,
 ) -> Option<(VerdictSpec, bool)> {
-    let names: Vec<&str> = CHECKS.iter().map(|(n, _)| *n).collect();
+    let names: Vec<&str> = KINDS.iter().map(|k| k.name()).collect();
     let Some(check_entry) = table.get("check") else {
         cx.error(
             origin,
@@ -800,7 +640,7 @@ fn read_verdict(
     };
     let check_key = join(path, "check");
     let check_name = cx.string(&check_entry.item, &check_key)?;
-    let Some((check_name, allowed)) = CHECKS.iter().find(|(n, _)| *n == check_name) else {
+    let Some(kind) = checks::kind(check_name) else {
         cx.error(
             check_entry.item.origin,
             &check_key,
@@ -808,6 +648,7 @@ fn read_verdict(
         );
         return None;
     };
+    let (check_name, allowed) = (kind.name(), kind.keys());
     let mut all: Vec<&'static str> = COMMON.to_vec();
     all.extend_from_slice(allowed);
     let keys = Keys::read(cx, table, origin, path, &all, components);
@@ -824,14 +665,12 @@ fn read_verdict(
         },
     };
     let run = run?;
-    let run_end = run.time(run.steps);
 
-    let is_sequence = *check_name == "sequence";
-    let signal = if is_sequence {
-        None
-    } else {
+    let signal = if allowed.contains(&"signal") {
         let with_reference = allowed.contains(&"reference");
         Some(quantity(cx, components, &keys, "signal", with_reference)?)
+    } else {
+        None
     };
     let signal_unit = signal.as_ref().map_or("s".to_string(), |q| q.unit.clone());
     let signal_name = signal.as_ref().map_or(String::new(), |q| q.name.clone());
@@ -841,13 +680,7 @@ fn read_verdict(
     let until = time(cx, components, &keys, "until");
     for (t, name) in [(from, "from"), (until, "until")] {
         if let Some(t) = t {
-            if t < run.start_time - 1e-9 {
-                cx.error(
-                    keys.origin(name),
-                    &keys.key(name),
-                    format!("{t} s is before the run's start ({} s)", run.start_time),
-                );
-            }
+            not_before_start(cx, &keys, run, name, t);
         }
     }
     if let (Some(f), Some(u)) = (from, until) {
@@ -865,26 +698,16 @@ fn read_verdict(
     };
 
     // The statistic's unit, and the check.
-    let stat_unit: String = match *check_name {
-        "settling_time" | "time_gap" | "time_to_collision" | "sequence" => "s".into(),
-        "overshoot" | "ratio_to_peak" => "%".into(),
-        "count" => "1".into(),
-        "rate" => per_second(&signal_unit),
-        _ => signal_unit.clone(),
-    };
-    // Units the config wrote, for showing the statistic in them.
-    let mut written: Option<&'static str> = None;
-    let mut note = |u: Option<&'static str>| {
-        if written.is_none() {
-            written = u;
-        }
-    };
+    let stat_unit = kind.unit(&signal_unit);
     let what = format!("the {check_name} of {signal_name}");
     let min = keys.quantity(cx, "min", &stat_unit, &what);
     let max = keys.quantity(cx, "max", &stat_unit, &what);
-    note(min.and_then(|m| m.1));
-    note(max.and_then(|m| m.1));
-    let (min, max) = (min.map(|m| m.0), max.map(|m| m.0));
+    let (min, max, written) = (
+        min.map(|m| m.0),
+        max.map(|m| m.0),
+        // Units the config wrote, for showing the statistic in them.
+        min.and_then(|m| m.1).or(max.and_then(|m| m.1)),
+    );
     if let (Some(lo), Some(hi)) = (min, max) {
         if lo > hi {
             cx.error(
@@ -894,245 +717,20 @@ fn read_verdict(
             );
         }
     }
-    let in_signal =
-        |cx: &mut Context, name: &str| keys.quantity(cx, name, &signal_unit, &signal_name);
-    let check = match *check_name {
-        "min" | "max" | "abs_max" => {
-            let average = if keys.has("average") {
-                let n = steps(cx, &keys, "average", run)?;
-                if n > 1 && when.is_some() {
-                    cx.error(
-                        keys.origin("when"),
-                        &keys.key("when"),
-                        "a moving average and a condition do not go together (the average needs consecutive samples)",
-                    );
-                }
-                n
-            } else {
-                1
-            };
-            match *check_name {
-                "min" => Check::Min { average },
-                "max" => Check::Max { average },
-                _ => Check::AbsMax { average },
-            }
-        }
-        "final" => Check::Final,
-        "at" => {
-            let Some(at) = time(cx, components, &keys, "at") else {
-                if !keys.has("at") {
-                    cx.error(origin, path, "'at' is missing: the time of the value [s]");
-                }
-                return None;
-            };
-            Check::At { time: at }
-        }
-        "within" => {
-            let band = match (
-                in_signal(cx, "lower"),
-                in_signal(cx, "upper"),
-                in_signal(cx, "target"),
-                keys.has("tolerance"),
-            ) {
-                (lower, upper, None, false) if lower.is_some() || upper.is_some() => {
-                    note(lower.and_then(|l| l.1));
-                    note(upper.and_then(|u| u.1));
-                    Some((
-                        lower.map_or(f64::NEG_INFINITY, |l| l.0),
-                        upper.map_or(f64::INFINITY, |u| u.0),
-                    ))
-                }
-                (None, None, Some((target, given)), true) => {
-                    note(given);
-                    let tol = tolerance(cx, &keys, &signal_unit, &signal_name)?;
-                    let half = tol.around(target);
-                    Some((target - half, target + half))
-                }
-                _ => {
-                    cx.error(
-                        origin,
-                        path,
-                        "'within' takes a band: lower and/or upper, or target and tolerance",
-                    );
-                    None
-                }
-            };
-            let (lower, upper) = band?;
-            if lower > upper {
-                cx.error(origin, path, "the band is empty: lower > upper");
-            }
-            Check::Within { lower, upper }
-        }
-        "settling_time" => {
-            let target = match in_signal(cx, "target") {
-                Some((v, _)) => Target::Value(v),
-                None => Target::Final,
-            };
-            if !keys.has("tolerance") {
-                cx.error(
-                    origin,
-                    path,
-                    "'tolerance' is missing: the half-width of the band (in the signal's unit, or in % of the target)",
-                );
-                return None;
-            }
-            let tolerance = tolerance(cx, &keys, &signal_unit, &signal_name)?;
-            if target == Target::Final {
-                let start = from.unwrap_or(run.start_time);
-                let end = until.unwrap_or(run_end);
-                let samples = (end - start) / run.step_size;
-                if samples > MAX_BUFFERED_SAMPLES as f64 {
-                    cx.error(
-                        origin,
-                        path,
-                        format!(
-                            "settling to the final value keeps the window's samples: {samples:.0} is more than {MAX_BUFFERED_SAMPLES}; give a target or a shorter window"
-                        ),
-                    );
-                }
-            }
-            Check::SettlingTime { target, tolerance }
-        }
-        "overshoot" => Check::Overshoot {
-            target: match in_signal(cx, "target") {
-                Some((v, _)) => Target::Value(v),
-                None => Target::Final,
-            },
-        },
-        "count" => Check::Count {
-            level: in_signal(cx, "level").map(|l| l.0),
-        },
-        "rate" => {
-            let samples = if keys.has("window") {
-                steps(cx, &keys, "window", run)?
-            } else {
-                1
-            };
-            let direction = match keys.string(cx, "direction") {
-                None if !keys.has("direction") => Direction::Both,
-                Some("both") => Direction::Both,
-                Some("rising") => Direction::Rising,
-                Some("falling") => Direction::Falling,
-                Some(other) => {
-                    cx.error(
-                        keys.origin("direction"),
-                        &keys.key("direction"),
-                        format!("'{other}' is not one of: rising, falling, both"),
-                    );
-                    return None;
-                }
-                None => return None,
-            };
-            Check::Rate { samples, direction }
-        }
-        "time_gap" | "time_to_collision" => {
-            if signal_unit != "m" {
-                cx.error(
-                    keys.origin("signal"),
-                    &keys.key("signal"),
-                    format!("{signal_name} is in {signal_unit}; a {check_name} divides a clearance in m by a speed"),
-                );
-            }
-            let v = speed(cx, components, &keys, "speed")?;
-            if *check_name == "time_gap" {
-                Check::TimeGap { speed: v }
-            } else {
-                let lead = speed(cx, components, &keys, "lead_speed")?;
-                Check::TimeToCollision {
-                    speed: v,
-                    lead_speed: lead,
-                }
-            }
-        }
-        "sequence" => {
-            let Some(k) = keys.get("events") else {
-                cx.error(
-                    origin,
-                    path,
-                    "'events' is missing: events = [{ signal = \"a.b\", level = 1 }, …], at least two, in the order they must happen",
-                );
-                return None;
-            };
-            let key = keys.key("events");
-            let items = match &k.entry.item.node {
-                Node::Array(items) if items.len() >= 2 => items,
-                _ => {
-                    cx.error(
-                        k.entry.item.origin,
-                        &key,
-                        "must be an array of at least two events, in the order they must happen",
-                    );
-                    return None;
-                }
-            };
-            let events: Vec<Option<Event>> = items
-                .iter()
-                .enumerate()
-                .map(|(i, item)| event(cx, components, item, &format!("{key}[{i}]")))
-                .collect();
-            Check::Sequence {
-                events: events.into_iter().collect::<Option<Vec<_>>>()?,
-            }
-        }
-        "at_event" => {
-            let Some(k) = keys.get("event") else {
-                cx.error(
-                    origin,
-                    path,
-                    "'event' is missing: event = { signal = \"component.variable\", level = <number> }",
-                );
-                return None;
-            };
-            Check::AtEvent {
-                event: event(cx, components, &k.entry.item, &keys.key("event"))?,
-            }
-        }
-        "ratio_to_peak" => {
-            let (Some(at), Some(peak_from)) = (
-                time(cx, components, &keys, "at"),
-                time(cx, components, &keys, "peak_from"),
-            ) else {
-                if !keys.has("at") || !keys.has("peak_from") {
-                    cx.error(
-                        origin,
-                        path,
-                        "'ratio_to_peak' needs at (the time of the value) and peak_from (where the peak is sought from)",
-                    );
-                }
-                return None;
-            };
-            let peak_until = match keys.get("peak_until") {
-                Some(_) => time(cx, components, &keys, "peak_until")?,
-                None => at,
-            };
-            if peak_from >= peak_until {
-                cx.error(
-                    keys.origin("peak_from"),
-                    &keys.key("peak_from"),
-                    format!("the peak window must end after it starts ({peak_from} s to {peak_until} s)"),
-                );
-            }
-            Check::RatioToPeak {
-                at,
-                peak_from,
-                peak_until,
-            }
-        }
-        _ => return None,
+    let mut reading = Reading {
+        cx,
+        keys: &keys,
+        components,
+        run,
+        origin,
+        path,
+        signal: signal.as_ref(),
+        from,
+        until,
+        written,
     };
-    for (t, name) in match &check {
-        Check::At { time } => vec![(*time, "at")],
-        Check::RatioToPeak { at, peak_from, .. } => vec![(*at, "at"), (*peak_from, "peak_from")],
-        _ => Vec::new(),
-    } {
-        if t < run.start_time - 1e-9 {
-            cx.error(
-                keys.origin(name),
-                &keys.key(name),
-                format!("{t} s is before the run's start ({} s)", run.start_time),
-            );
-        }
-    }
+    let check = kind.read(&mut reading)?;
+    let written = reading.written;
 
     // How the value is shown: the `unit` asked for, else the unit a bound was written in,
     // else the unit the sheets read it in (deg/s for a yaw rate), else SI.
@@ -1189,6 +787,126 @@ fn read_verdict(
         step_size: run.step_size,
     };
     Some((spec, enabled))
+}
+
+/// Reports a time before the run's start.
+fn not_before_start(cx: &mut Context, keys: &Keys, run: &RunSettings, name: &str, t: f64) {
+    if t < run.start_time - 1e-9 {
+        cx.error(
+            keys.origin(name),
+            &keys.key(name),
+            format!("{t} s is before the run's start ({} s)", run.start_time),
+        );
+    }
+}
+
+/// A verdict's table as its check reads it, once the keys every verdict takes are read.
+struct Reading<'r, 's, 't> {
+    cx: &'r mut Context<'s>,
+    keys: &'r Keys<'t>,
+    components: &'r [Resolved],
+    run: &'r RunSettings,
+    /// The table's.
+    origin: Origin,
+    path: &'r str,
+    signal: Option<&'r Quantity>,
+    from: Option<f64>,
+    until: Option<f64>,
+    /// The unit the statistic is shown in, unless `unit` says.
+    written: Option<&'static str>,
+}
+
+impl CheckTable for Reading<'_, '_, '_> {
+    fn has(&self, key: &str) -> bool {
+        self.keys.has(key)
+    }
+
+    fn error(&mut self, message: &str) {
+        self.cx.error(self.origin, self.path, message);
+    }
+
+    fn key_error(&mut self, key: &str, message: &str) {
+        self.cx
+            .error(self.keys.origin(key), &self.keys.key(key), message);
+    }
+
+    fn string(&mut self, key: &str) -> Option<String> {
+        self.keys.string(self.cx, key).map(str::to_string)
+    }
+
+    fn in_signal_unit(&mut self, key: &str) -> Option<(f64, Option<&'static str>)> {
+        let (name, unit) = self.signal();
+        let (name, unit) = (name.to_string(), unit.to_string());
+        self.keys.quantity(self.cx, key, &unit, &name)
+    }
+
+    fn note_unit(&mut self, unit: Option<&'static str>) {
+        if self.written.is_none() {
+            self.written = unit;
+        }
+    }
+
+    fn time(&mut self, key: &str) -> Option<f64> {
+        time(self.cx, self.components, self.keys, key)
+    }
+
+    fn steps(&mut self, key: &str) -> Option<usize> {
+        steps(self.cx, self.keys, key, self.run)
+    }
+
+    fn tolerance(&mut self) -> Option<Tolerance> {
+        let (name, unit) = self.signal();
+        let (name, unit) = (name.to_string(), unit.to_string());
+        tolerance(self.cx, self.keys, &unit, &name)
+    }
+
+    fn speed(&mut self, key: &str) -> Option<Source> {
+        speed(self.cx, self.components, self.keys, key)
+    }
+
+    fn array_len(&self, key: &str) -> Option<usize> {
+        match &self.keys.get(key)?.entry.item.node {
+            Node::Array(items) => Some(items.len()),
+            _ => None,
+        }
+    }
+
+    fn event(&mut self, key: &str, index: Option<usize>) -> Option<Event> {
+        let item = &self.keys.get(key)?.entry.item;
+        let path = self.keys.key(key);
+        match index {
+            None => event(self.cx, self.components, item, &path),
+            Some(i) => match &item.node {
+                Node::Array(items) => event(
+                    self.cx,
+                    self.components,
+                    items.get(i)?,
+                    &format!("{path}[{i}]"),
+                ),
+                _ => None,
+            },
+        }
+    }
+
+    fn not_before_start(&mut self, key: &str, time: f64) {
+        not_before_start(self.cx, self.keys, self.run, key, time);
+    }
+
+    fn window(&self) -> (f64, f64) {
+        (
+            self.from.unwrap_or(self.run.start_time),
+            self.until.unwrap_or(self.run.time(self.run.steps)),
+        )
+    }
+
+    fn step_size(&self) -> f64 {
+        self.run.step_size
+    }
+
+    fn signal(&self) -> (&str, &str) {
+        self.signal
+            .map_or(("", "s"), |q| (q.name.as_str(), q.unit.as_str()))
+    }
 }
 
 /// `tolerance` in the signal's unit, or in % of the target (`tolerance_percent = 2`).

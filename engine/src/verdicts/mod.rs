@@ -2,6 +2,8 @@
 //! whether a run meets them.
 //!
 //! * [`spec`] is a verdict resolved against the scenario (read by `config::verdicts`);
+//! * [`checks`] are the checks a verdict makes, one type each behind a trait: its keys,
+//!   how its table is read, what it computes from its samples and what it says;
 //! * [`evaluate`] is the observer that evaluates them as the run goes, in bounded memory,
 //!   from what the master observes (not from the log: a verdict's signal need not be
 //!   logged);
@@ -9,6 +11,7 @@
 //!   data a verdict needs) or measured (no bounds), with the value and a message, as
 //!   `summary.json` holds them.
 
+pub mod checks;
 pub mod evaluate;
 pub mod outcome;
 pub mod spec;

@@ -1,6 +1,8 @@
 //! What a verdict is, once its config table is read and resolved against the scenario's
 //! components: the quantity it samples, the check it makes, its window and its bounds,
-//! every number in SI.
+//! every number in SI. What each check computes is in [`super::checks`].
+
+use super::checks::Check;
 
 /// The most samples one verdict keeps (a moving average, a rate window, a settling
 /// window to the final value): 2²² samples, 32 MiB.
@@ -99,107 +101,6 @@ impl Tolerance {
     }
 }
 
-/// Which way a rate is limited.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    Rising,
-    Falling,
-    Both,
-}
-
-/// What a verdict computes from its samples (its statistic), and what that needs.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Check {
-    /// The smallest value; `average` samples form a moving average first (1: none).
-    Min {
-        average: usize,
-    },
-    Max {
-        average: usize,
-    },
-    /// The largest magnitude.
-    AbsMax {
-        average: usize,
-    },
-    /// The value at the last step of the run.
-    Final,
-    /// The value at `time`, linear between the steps around it.
-    At {
-        time: f64,
-    },
-    /// Every sample stays in `[lower, upper]`; the statistic is the largest excursion.
-    Within {
-        lower: f64,
-        upper: f64,
-    },
-    /// Time from the window's start after which the signal stays within the band.
-    SettlingTime {
-        target: Target,
-        tolerance: Tolerance,
-    },
-    /// How far the signal goes past the target, in % of the step to it.
-    Overshoot {
-        target: Target,
-    },
-    /// Changes of value (`level` None) or crossings of `level`.
-    Count {
-        level: Option<f64>,
-    },
-    /// The largest rate of change averaged over `samples` steps, in `direction`.
-    Rate {
-        samples: usize,
-        direction: Direction,
-    },
-    /// The smallest `quantity / speed` (while the speed is positive).
-    TimeGap {
-        speed: Source,
-    },
-    /// The smallest `quantity / (speed − lead_speed)` (while closing in).
-    TimeToCollision {
-        speed: Source,
-        lead_speed: Source,
-    },
-    /// The events happen, in this order; the statistic is the time from the first to the
-    /// last.
-    Sequence {
-        events: Vec<Event>,
-    },
-    /// The value when the event happens (between the steps around it).
-    AtEvent {
-        event: Event,
-    },
-    /// The value at `at` in % of the largest magnitude over `[peak_from, peak_until]`
-    /// (signed: a value opposite to the peak is negative).
-    RatioToPeak {
-        at: f64,
-        peak_from: f64,
-        peak_until: f64,
-    },
-}
-
-impl Check {
-    /// The check's name as a config writes it.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Check::Min { .. } => "min",
-            Check::Max { .. } => "max",
-            Check::AbsMax { .. } => "abs_max",
-            Check::Final => "final",
-            Check::At { .. } => "at",
-            Check::Within { .. } => "within",
-            Check::SettlingTime { .. } => "settling_time",
-            Check::Overshoot { .. } => "overshoot",
-            Check::Count { .. } => "count",
-            Check::Rate { .. } => "rate",
-            Check::TimeGap { .. } => "time_gap",
-            Check::TimeToCollision { .. } => "time_to_collision",
-            Check::Sequence { .. } => "sequence",
-            Check::AtEvent { .. } => "at_event",
-            Check::RatioToPeak { .. } => "ratio_to_peak",
-        }
-    }
-}
-
 /// How a value is shown: `symbol` and `si = shown · factor`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DisplayUnit {
@@ -260,12 +161,12 @@ pub fn number(x: f64) -> String {
 }
 
 /// One verdict of a scenario, ready to evaluate.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct VerdictSpec {
     /// The key of its table: `[verdicts.<name>]`.
     pub name: String,
     pub description: Option<String>,
-    pub check: Check,
+    pub check: Box<dyn Check>,
     /// What is sampled (every check but `sequence`).
     pub quantity: Option<Quantity>,
     /// Window start and end [s]; `None`: the run's start, the run's end.
@@ -287,23 +188,14 @@ pub struct VerdictSpec {
 impl VerdictSpec {
     /// The last time whose sample the verdict needs, `None` for the run's end.
     pub fn needs_until(&self) -> Option<f64> {
-        match &self.check {
-            Check::Final => None,
-            Check::At { time } => Some(*time),
-            Check::RatioToPeak { at, peak_until, .. } => Some(at.max(*peak_until)),
-            Check::SettlingTime {
-                target: Target::Final,
-                ..
-            } => self.until,
-            _ => self.until,
-        }
+        self.check.needs_until(self.until)
     }
 
     /// `≤ 10 deg`, `≥ 0.8 s`, `in [−1, 1] km/h`, or empty for a measurement.
     pub fn limit_text(&self) -> String {
         let show = |x: f64| self.display.show(x);
-        match (&self.check, self.min, self.max) {
-            (Check::Within { lower, upper }, _, _) => self.display.band(*lower, *upper),
+        match (self.check.band(), self.min, self.max) {
+            (Some((lower, upper)), _, _) => self.display.band(lower, upper),
             (_, Some(lo), Some(hi)) => self.display.band(lo, hi),
             (_, Some(lo), None) => format!(">= {}", show(lo)),
             (_, None, Some(hi)) => format!("<= {}", show(hi)),
@@ -313,7 +205,7 @@ impl VerdictSpec {
 
     /// Whether the statistic has a bound (else the verdict is a measurement).
     pub fn is_bounded(&self) -> bool {
-        self.min.is_some() || self.max.is_some() || matches!(self.check, Check::Within { .. })
+        self.min.is_some() || self.max.is_some() || self.check.band().is_some()
     }
 }
 
