@@ -89,6 +89,13 @@ pub fn format_number(x: f64) -> String {
     }
 }
 
+/// A step time as a person reads it: the shortest decimal that is the time rounded to
+/// a nanosecond (`6.882`, not `6.882000000000001`).
+pub fn time_text(t: f64) -> String {
+    let rounded = (t * 1e9).round() / 1e9;
+    format!("{rounded}")
+}
+
 /// A number exactly as given, short: plain for ordinary magnitudes, exponent notation for
 /// very small or large ones (`1e-300`, not three hundred digits), for messages.
 pub fn exact(x: f64) -> String {

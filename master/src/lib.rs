@@ -78,12 +78,7 @@ impl Stop {
     }
 }
 
-/// A step time as a person reads it: the shortest decimal that is the time rounded to
-/// a nanosecond (`6.882`, not `6.882000000000001`).
-pub fn time_text(t: f64) -> String {
-    let rounded = (t * 1e9).round() / 1e9;
-    format!("{rounded}")
-}
+pub use cosim::display::time_text;
 
 /// What a run produced.
 #[derive(Debug, Clone)]

@@ -1,7 +1,9 @@
 //! Verdicts: the criteria a scenario declares on its signals (`[verdicts.<name>]`), and
 //! whether a run meets them.
 //!
-//! * a verdict resolved against the scenario is `scenario::verdicts::spec`;
+//! * a verdict resolved against the scenario is `scenario::verdicts::spec`, and the
+//!   checks it makes are `scenario::verdicts::checks`, one type each behind a trait: its
+//!   keys, how its table is read, what it computes from its samples and what it says;
 //! * [`evaluate`] is the observer that evaluates them as the run goes, in bounded memory,
 //!   from what the master observes (not from the log: a verdict's signal need not be
 //!   logged);
