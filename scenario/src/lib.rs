@@ -18,7 +18,8 @@ pub mod plan;
 pub mod run_folder;
 mod run_settings;
 pub mod sweep;
-pub mod verdicts;
+pub mod verdict;
+mod verdicts;
 mod wiring;
 
 pub use context::{join, listed, Context};

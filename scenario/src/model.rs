@@ -198,7 +198,7 @@ pub struct Scenario {
     /// The variants of `[sweep]`, if any.
     pub sweep: Vec<Variant>,
     /// The criteria of `[verdicts.<name>]` that are enabled.
-    pub verdicts: Vec<crate::verdicts::spec::VerdictSpec>,
+    pub verdicts: Vec<crate::verdict::VerdictSpec>,
     /// `[log] format = ["csv", "mf4"]`: an MDF 4 copy of the log, `log.mf4`, beside
     /// `log.csv` (which is always written).
     pub log_mf4: bool,

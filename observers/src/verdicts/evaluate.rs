@@ -5,15 +5,16 @@
 //! whose size the config check bounds ([`MAX_BUFFERED_SAMPLES`]). A run of 10⁸ steps costs
 //! the verdicts no more memory than one of 10³.
 //!
-//! What a check computes and says is its own (`scenario::verdicts::checks`); the observer keeps each
+//! What a check computes and says is its own (`scenario::verdict::checks`); the observer keeps each
 //! verdict's window and condition, and judges the statistic against the bounds.
 //!
-//! [`MAX_BUFFERED_SAMPLES`]: scenario::verdicts::spec::MAX_BUFFERED_SAMPLES
+//! [`MAX_BUFFERED_SAMPLES`]: scenario::verdict::spec::MAX_BUFFERED_SAMPLES
 
 use super::outcome::{Outcome, Status};
 use master::{time_text, StepObserver};
-use scenario::verdicts::checks::{time_tolerance, Found, Report, Sample, Statistic};
-use scenario::verdicts::spec::{DisplayUnit, Quantity, VerdictSpec};
+use scenario::verdict::checks::{time_tolerance, Found, Report, Sample, Statistic};
+use scenario::verdict::spec::{DisplayUnit, Quantity};
+use scenario::verdict::VerdictSpec;
 
 /// How the run ended, for the verdicts that need data it may not have produced.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,7 +194,9 @@ impl Running {
     fn found(&self, last: Option<f64>) -> Found {
         let spec = &self.spec;
         let report = Report {
-            spec,
+            display: &spec.display,
+            quantity: spec.quantity.as_ref(),
+            step_size: spec.step_size,
             name: spec
                 .quantity
                 .as_ref()
@@ -261,15 +264,15 @@ fn judge(spec: &VerdictSpec, value: f64) -> (Status, Option<String>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scenario::verdicts::checks::at::At;
-    use scenario::verdicts::checks::at_event::AtEvent;
-    use scenario::verdicts::checks::count::Count;
-    use scenario::verdicts::checks::extreme::{Extreme, Which};
-    use scenario::verdicts::checks::final_value::Final;
-    use scenario::verdicts::checks::rate::{Direction, Rate};
-    use scenario::verdicts::checks::settling_time::SettlingTime;
-    use scenario::verdicts::checks::Check;
-    use scenario::verdicts::spec::{Event, Source, Target, Tolerance};
+    use scenario::verdict::checks::at::At;
+    use scenario::verdict::checks::at_event::AtEvent;
+    use scenario::verdict::checks::count::Count;
+    use scenario::verdict::checks::extreme::{Extreme, Which};
+    use scenario::verdict::checks::final_value::Final;
+    use scenario::verdict::checks::rate::{Direction, Rate};
+    use scenario::verdict::checks::settling_time::SettlingTime;
+    use scenario::verdict::checks::Check;
+    use scenario::verdict::spec::{Event, Source, Target, Tolerance};
 
     const H: f64 = 0.01;
 

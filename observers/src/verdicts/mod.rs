@@ -1,8 +1,8 @@
 //! Verdicts: the criteria a scenario declares on its signals (`[verdicts.<name>]`), and
 //! whether a run meets them.
 //!
-//! * a verdict resolved against the scenario is `scenario::verdicts::spec`, and the
-//!   checks it makes are `scenario::verdicts::checks`, one type each behind a trait: its
+//! * a verdict resolved against the scenario is `scenario::verdict::spec`, and the
+//!   checks it makes are `scenario::verdict::checks`, one type each behind a trait: its
 //!   keys, how its table is read, what it computes from its samples and what it says;
 //! * [`evaluate`] is the observer that evaluates them as the run goes, in bounded memory,
 //!   from what the master observes (not from the log: a verdict's signal need not be
@@ -16,4 +16,4 @@ pub mod outcome;
 
 pub use evaluate::{RunEnd, VerdictObserver};
 pub use outcome::{any_failed, Outcome, Status};
-pub use scenario::verdicts::spec::VerdictSpec;
+pub use scenario::verdict::VerdictSpec;

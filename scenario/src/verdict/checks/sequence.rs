@@ -2,7 +2,7 @@
 //! last.
 
 use super::{at_time, Check, CheckKind, CheckTable, Found, Report, Sample, Statistic, Watch};
-use crate::verdicts::spec::Event;
+use crate::verdict::spec::Event;
 
 pub struct Kind;
 

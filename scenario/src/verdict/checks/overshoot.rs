@@ -2,7 +2,7 @@
 //! given), in % of the step to it.
 
 use super::{at_time, keep_max, keep_min, Check, CheckKind, CheckTable, Extreme, Found, Report, Sample, Statistic};
-use crate::verdicts::spec::Target;
+use crate::verdict::spec::Target;
 
 pub struct Kind;
 

@@ -2,7 +2,7 @@
 //! speed, or over the speed at which it closes in on a lead (`speed − lead_speed`).
 
 use super::{at_time, keep_min, Check, CheckKind, CheckTable, Extreme, Found, Report, Sample, Statistic};
-use crate::verdicts::spec::Source;
+use crate::verdict::spec::Source;
 
 /// `time_to_collision` when it has a lead, else `time_gap`.
 pub struct Kind {

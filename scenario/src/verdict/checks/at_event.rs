@@ -1,7 +1,7 @@
 //! `at_event`: the value when an event happens (between the steps around it).
 
 use super::{at_time, Check, CheckKind, CheckTable, Found, Report, Sample, Statistic, Watch};
-use crate::verdicts::spec::Event;
+use crate::verdict::spec::Event;
 
 pub struct Kind;
 

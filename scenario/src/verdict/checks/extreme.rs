@@ -8,7 +8,7 @@ use super::{
     Sample, Statistic,
 };
 use cosim::display::time_text;
-use crate::verdicts::spec::MAX_BUFFERED_SAMPLES;
+use crate::verdict::spec::MAX_BUFFERED_SAMPLES;
 
 /// Which extreme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,7 +132,7 @@ impl Statistic for State {
         let averaged = if self.check.average > 1 {
             format!(
                 " (moving average over {} s)",
-                time_text(self.check.average as f64 * r.spec.step_size)
+                time_text(self.check.average as f64 * r.step_size)
             )
         } else {
             String::new()

@@ -10,7 +10,7 @@
 
 use std::fmt::Debug;
 
-use crate::verdicts::spec::{number, Event, Source, Tolerance, VerdictSpec};
+use crate::verdict::spec::{number, DisplayUnit, Event, Quantity, Source, Tolerance};
 use cosim::display::time_text;
 
 /// Declares each check's file and registers its kinds, in the order errors list them.
@@ -94,7 +94,7 @@ pub trait CheckTable {
     /// A time [s]: a number, a constant of the run, or one with an offset.
     fn time(&mut self, key: &str) -> Option<f64>;
 
-    /// A duration as a whole number of steps, at most [`crate::verdicts::spec::MAX_BUFFERED_SAMPLES`].
+    /// A duration as a whole number of steps, at most [`crate::verdict::spec::MAX_BUFFERED_SAMPLES`].
     fn steps(&mut self, key: &str) -> Option<usize>;
 
     /// `tolerance`, in the signal's unit or in % of the target.
@@ -186,7 +186,12 @@ pub struct Sample<'a> {
 
 /// What a check's message is made of, besides its statistic.
 pub struct Report<'a> {
-    pub spec: &'a VerdictSpec,
+    /// How the statistic is shown (the verdict's display unit).
+    pub display: &'a DisplayUnit,
+    /// The sampled quantity (none without a signal).
+    pub quantity: Option<&'a Quantity>,
+    /// The run's step [s].
+    pub step_size: f64,
     /// The sampled quantity's name (empty without a signal).
     pub name: String,
     /// ` from 5 s to 10 s`, as far as the window was given or observed.
@@ -200,29 +205,25 @@ pub struct Report<'a> {
 impl Report<'_> {
     /// A value of the statistic as shown.
     pub fn show(&self, x: f64) -> String {
-        self.spec.display.show(x)
+        self.display.show(x)
     }
 
     /// A value of the signal as shown (in SI).
     pub fn signal_show(&self, x: f64) -> String {
-        match &self.spec.quantity {
-            Some(q) => crate::verdicts::spec::DisplayUnit::si(&q.unit).show(x),
+        match self.quantity {
+            Some(q) => DisplayUnit::si(&q.unit).show(x),
             None => self.show(x),
         }
     }
 
     /// The band `[lower, upper]` as shown, and a range of values.
     pub fn band(&self, lower: f64, upper: f64) -> String {
-        self.spec.display.band(lower, upper)
+        self.display.band(lower, upper)
     }
 
     /// `-1.2 to 3.4 m`.
     pub fn range(&self, lo: f64, hi: f64) -> String {
-        format!(
-            "{} to {}",
-            number(lo / self.spec.display.factor),
-            self.show(hi)
-        )
+        format!("{} to {}", number(lo / self.display.factor), self.show(hi))
     }
 }
 

@@ -3,7 +3,7 @@
 
 use super::{Check, CheckKind, CheckTable, Found, Report, Sample, Statistic};
 use cosim::display::time_text;
-use crate::verdicts::spec::{Target, Tolerance, MAX_BUFFERED_SAMPLES};
+use crate::verdict::spec::{Target, Tolerance, MAX_BUFFERED_SAMPLES};
 
 pub struct Kind;
 

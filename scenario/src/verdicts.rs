@@ -12,9 +12,6 @@
 //! Every signal, unit and time is resolved here, against the components and the run, so
 //! that a mistake is a config error with its file and line before anything runs.
 
-pub mod checks;
-pub mod spec;
-
 use cosim::units::{self, KEY_SUFFIXES};
 use cosim::{Causality, Value, VariableType};
 
@@ -23,10 +20,11 @@ use crate::context::{join, Context};
 use crate::document::{Entry, Item, Node, Origin, Table};
 use crate::model::RunSettings;
 use crate::plan::InputSource;
-use crate::verdicts::spec::{
-    Condition, DisplayUnit, Event, Quantity, Source, Tolerance, VerdictSpec, MAX_BUFFERED_SAMPLES,
+use crate::verdict::checks::{self, CheckTable, KINDS};
+use crate::verdict::spec::{
+    Condition, DisplayUnit, Event, Quantity, Source, Tolerance, MAX_BUFFERED_SAMPLES,
 };
-use checks::{CheckTable, KINDS};
+use crate::verdict::VerdictSpec;
 
 const ROOT: &str = "verdicts";
 

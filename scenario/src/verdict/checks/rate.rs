@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 
 use super::{at_time, keep_max, Check, CheckKind, CheckTable, Extreme, Found, Report, Sample, Statistic};
 use cosim::display::time_text;
-use crate::verdicts::spec::MAX_BUFFERED_SAMPLES;
+use crate::verdict::spec::MAX_BUFFERED_SAMPLES;
 
 pub struct Kind;
 
@@ -139,7 +139,7 @@ impl Statistic for State {
             Direction::Falling => "largest fall",
             Direction::Both => "largest rate of change",
         };
-        let over = time_text(samples as f64 * r.spec.step_size);
+        let over = time_text(samples as f64 * r.step_size);
         Found::value(
             e.value,
             Some(e.time),
