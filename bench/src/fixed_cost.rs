@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use hosting::latency::LatencyRecorder;
 use hosting::phases::Phases;
 
-use crate::BenchError;
+use crate::error::BenchError;
 
 /// What to measure.
 #[derive(Debug, Clone)]

@@ -13,11 +13,14 @@
 
 pub mod candidates;
 pub mod chain;
+mod error;
 pub mod fixed_cost;
 pub mod process;
 pub mod realtime;
 pub mod scenario;
 pub mod worker;
+
+pub use error::BenchError;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -40,36 +43,6 @@ pub struct BenchOptions {
     pub components: Vec<usize>,
     /// Only the defaults and the in-process baseline, not every candidate.
     pub quick: bool,
-}
-
-/// Why a benchmark stopped.
-#[derive(Debug)]
-pub enum BenchError {
-    /// A scenario to measure is wrong.
-    Config(::scenario::ConfigErrors),
-    /// A variant failed to run.
-    Variant { name: String, message: String },
-    /// The scratch folder cannot be written.
-    Io(std::io::Error),
-}
-
-impl std::fmt::Display for BenchError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            BenchError::Config(errors) => errors.fmt(f),
-            BenchError::Variant { name, message } => write!(f, "{name}: {message}"),
-            BenchError::Io(e) => write!(f, "cannot write the bench's scratch files: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for BenchError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            BenchError::Io(e) => Some(e),
-            _ => None,
-        }
-    }
 }
 
 /// Measures and prints the tables.

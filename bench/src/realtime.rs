@@ -16,7 +16,7 @@ use hosting::realtime;
 use master::pacing::{self, WakeMethod};
 use scenario::Scenario;
 
-use crate::BenchError;
+use crate::error::BenchError;
 
 /// What to measure.
 #[derive(Debug, Clone)]

@@ -9,7 +9,7 @@ use hosting::latency::LatencyRecorder;
 use scenario::Scenario;
 
 use crate::candidates::Candidate;
-use crate::BenchError;
+use crate::error::BenchError;
 
 /// How a measured run was hosted.
 #[derive(Debug, Clone)]

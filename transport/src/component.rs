@@ -26,9 +26,9 @@ use crate::ports::{
     StatusWriter, Waker, BUFFER, CLOCK, MASTER, OUT, STATUS, WAKE,
 };
 use crate::samples::{Clock, Op, OutputHeader, Stage, StatusKind, StatusReport};
+use crate::wait::EventFlavor;
 use crate::wait::{Spell, WaitStrategy};
 use crate::wiring::{InputWire, Timing};
-use crate::EventFlavor;
 
 /// Why the serve loop ended.
 #[derive(Debug, Clone, PartialEq, Eq)]

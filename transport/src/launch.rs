@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::TransportError;
+use crate::prefix::RunPrefix;
+use crate::wait::{EventFlavor, WaitStrategy};
 use crate::wiring::{ComponentWiring, Timing};
-use crate::{EventFlavor, RunPrefix, WaitStrategy};
 
 /// Name of the environment variable that holds the launch file's path.
 pub const LAUNCH_ENV: &str = "SIMBENCH_LAUNCH";

@@ -38,13 +38,7 @@ pub use launch::{Launch, ProducerInfo, LAUNCH_ENV};
 pub use master::{create_master, MasterExchange, MasterWaker};
 pub use ports::{OutputSample, Status, Woken};
 pub use prefix::{
-    files_of_run, leftover_prefixes, make_run_files_private, remove_run_files, sweep_dead_runs,
-    RunPrefix, PREFIX_START, ROOT_START, SHM_DIR,
+    files_of_run, leftover_prefixes, make_run_files_private, quiet_iceoryx_logging,
+    remove_run_files, sweep_dead_runs, RunPrefix, PREFIX_START, ROOT_START, SHM_DIR,
 };
 pub use wait::{EventFlavor, Spell, WaitStrategy, SPIN_BUDGET};
-
-/// Quiets iceoryx2's own logging to errors (it warns about a missing config file, which
-/// the bench does not use: every setting is made in code).
-pub fn quiet_iceoryx_logging() {
-    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
-}

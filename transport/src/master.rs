@@ -11,10 +11,11 @@ use crate::ports::{
     block_on, port_error, service_error, service_name, ClockWriter, OutputReader, OutputSample,
     Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT, STATUS, WAKE,
 };
+use crate::prefix::RunPrefix;
 use crate::samples::{Clock, Op, OutputHeader, StatusReport};
+use crate::wait::EventFlavor;
 use crate::wait::{Spell, WaitStrategy};
 use crate::wiring::Wiring;
-use crate::{EventFlavor, RunPrefix};
 
 /// What the master does with the transport, whatever carries its events.
 pub trait MasterExchange {

@@ -414,6 +414,12 @@ pub fn remove_run_files(run: &RunPrefix) {
     }
 }
 
+/// Quiets iceoryx2's own logging to errors (it warns about a missing config file, which
+/// the bench does not use: every setting is made in code).
+pub fn quiet_iceoryx_logging() {
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,9 +15,10 @@ use crate::master::{MasterExchange, MasterPorts};
 use crate::ports::{
     port_error, service_error, service_name, OutputSample, OutputWriter, Status, OUT,
 };
+use crate::prefix::RunPrefix;
 use crate::samples::{Op, OutputHeader, Stage};
+use crate::wait::{EventFlavor, WaitStrategy};
 use crate::wiring::Wiring;
-use crate::{EventFlavor, RunPrefix, WaitStrategy};
 
 /// What the conformance check does with the transport.
 pub trait Probe {

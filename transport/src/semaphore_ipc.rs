@@ -14,7 +14,7 @@
 //! `service::internal::ServiceInternal` trait; the crate is pinned to `=0.10.0` for that
 //! reason. Processes of one run must all use the same service type: components written
 //! against the public `ipc::Service` (the Python and C bindings) join runs whose events
-//! are datagrams (see [`crate::EventFlavor`]).
+//! are datagrams (see [`crate::wait::EventFlavor`]).
 
 use core::fmt::Debug;
 

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use ::bench::{BenchError, BenchOptions};
 
-use super::{EXIT_CONFIG, EXIT_FAILED};
+use super::common::{EXIT_CONFIG, EXIT_FAILED};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
@@ -74,11 +74,11 @@ fn run_realtime(args: &BenchArgs) -> i32 {
         .config
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_SOAK_CONFIG));
-    let out = match super::results_folder(args.out.as_deref(), "bench-realtime", false) {
+    let out = match super::common::results_folder(args.out.as_deref(), "bench-realtime", false) {
         Ok(dir) => dir,
         Err(code) => return code,
     };
-    if let Err(code) = super::mark_study(&out, "bench-realtime", "bench-realtime") {
+    if let Err(code) = super::common::mark_study(&out, "bench-realtime", "bench-realtime") {
         return code;
     }
     let options = ::bench::realtime::RealtimeOptions {
@@ -101,7 +101,7 @@ fn report(result: Result<(), BenchError>) -> i32 {
             match e {
                 BenchError::Config(_) => EXIT_CONFIG,
                 BenchError::Variant { .. } => EXIT_FAILED,
-                BenchError::Io(_) => super::EXIT_IO,
+                BenchError::Io(_) => super::common::EXIT_IO,
             }
         }
     }

@@ -33,7 +33,7 @@ use engine::run_dir::{
 use engine::summary::Reservation;
 use engine::summary::Summary;
 
-use super::{EXIT_CONFIG, EXIT_IO};
+use super::common::{EXIT_CONFIG, EXIT_IO};
 
 /// Removing more folders than this asks first (or needs `--yes`).
 const ASK_ABOVE: usize = 5;

@@ -8,7 +8,7 @@ use kind_external::conformance::{self, CheckOptions};
 use kind_external::EXTERNAL_KIND;
 use scenario::{ComponentSpec, Scenario};
 
-use super::{EXIT_CONFIG, EXIT_FAILED};
+use super::common::{EXIT_CONFIG, EXIT_FAILED};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct CheckComponentArgs {
@@ -83,7 +83,7 @@ pub fn check_component(args: &CheckComponentArgs) -> i32 {
             return EXIT_CONFIG;
         }
     };
-    let executable = match super::this_executable() {
+    let executable = match super::common::this_executable() {
         Ok(e) => e,
         Err(code) => return code,
     };

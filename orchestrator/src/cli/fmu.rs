@@ -7,7 +7,7 @@ use simbench_fmu::layout::{Binding, FmiCausality};
 use simbench_fmu::package::{self, ExportError};
 use simbench_fmu::{FmiVersion, LIBRARY_FILE};
 
-use super::{EXIT_CONFIG, EXIT_IO};
+use super::common::{EXIT_CONFIG, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ExportArgs {

@@ -8,6 +8,7 @@
 
 mod bench;
 mod clean;
+mod common;
 mod component_check;
 mod fmu;
 mod replay;
@@ -17,14 +18,11 @@ mod studies;
 mod testing;
 
 use std::ffi::OsString;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use clap::{CommandFactory, Parser, Subcommand};
-use scenario::{RunFlags, Scenario};
 
-pub use engine::execution::exit::{
-    CONFIG as EXIT_CONFIG, FAILED as EXIT_FAILED, IO as EXIT_IO, VERDICT as EXIT_VERDICT,
-};
+use common::EXIT_CONFIG;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -252,53 +250,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
         }
     }
     row[b.len()]
-}
-
-/// Loads and validates a scenario, printing every error.
-fn load(path: &Path, overrides: &[String], flags: &RunFlags) -> Option<Scenario> {
-    match Scenario::load_with_flags(path, overrides, flags) {
-        Ok(s) => Some(s),
-        Err(errors) => {
-            eprintln!("{errors}");
-            None
-        }
-    }
-}
-
-/// A results folder: the one given (refused if it holds files, unless `force` clears it),
-/// or a new one under `runs/` named after `scenario`.
-fn results_folder(out: Option<&Path>, scenario: &str, force: bool) -> Result<PathBuf, i32> {
-    let existing = if force {
-        engine::run_dir::Existing::Clear
-    } else {
-        engine::run_dir::Existing::Refuse
-    };
-    engine::run_dir::create_with(out, scenario, existing).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
-            eprintln!("error: --out {e}");
-            return EXIT_CONFIG;
-        }
-        let shown = out.map_or_else(|| format!("runs/{scenario}"), |p| p.display().to_string());
-        eprintln!("error: cannot create the results folder {shown}: {e}");
-        EXIT_IO
-    })
-}
-
-/// Marks a study's folder as one results folder with its runs (`study.json`), before
-/// any of them starts: `clean` then never takes them one by one.
-fn mark_study(dir: &Path, study: &str, scenario: &str) -> Result<(), i32> {
-    engine::run_dir::mark_study(dir, study, scenario).map_err(|e| {
-        eprintln!("error: cannot write the study's marker {e}");
-        EXIT_IO
-    })
-}
-
-/// The running `orchestrator`, which `check-component` starts a built-in kind from.
-fn this_executable() -> Result<PathBuf, i32> {
-    std::env::current_exe().map_err(|e| {
-        eprintln!("error: cannot find the orchestrator executable: {e}");
-        EXIT_IO
-    })
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use engine::execution::{self, Ending, RunOptions};
 use engine::run_dir::LOG_FILE;
 use kind_replay::rerun;
 
-use super::{results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
+use super::common::{results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReplayArgs {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use reporting::plots::{self, Format, PlotRequest, Selection, SignalOptions};
 use reporting::report::{self, ReportError, ReportOptions};
 
-use super::{mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
+use super::common::{mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {

@@ -7,7 +7,7 @@ use engine::run_dir::Existing;
 use scenario::kinds;
 use scenario::RunFlags;
 
-use super::{load, EXIT_CONFIG};
+use super::common::{load, EXIT_CONFIG};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {

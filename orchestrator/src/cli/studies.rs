@@ -8,7 +8,9 @@ use scenario::RunFlags;
 use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 
-use super::{load, mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT};
+use super::common::{
+    load, mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO, EXIT_VERDICT,
+};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const KPH: f64 = 1.0 / 3.6;

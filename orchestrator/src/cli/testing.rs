@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use studies::campaign::{self, CampaignError, CampaignOptions, CampaignResults, Shard};
 
-use super::{mark_study, results_folder, EXIT_CONFIG, EXIT_IO};
+use super::common::{mark_study, results_folder, EXIT_CONFIG, EXIT_IO};
 
 #[derive(Debug, Clone, clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -106,7 +106,7 @@ fn run(args: &TestArgs) -> i32 {
         }
         Err(e @ CampaignError::Measure(_)) => {
             eprintln!("error: {e}");
-            return super::EXIT_FAILED;
+            return super::common::EXIT_FAILED;
         }
         Err(e) => {
             eprintln!("{}", shown_error(&e));

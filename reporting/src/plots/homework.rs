@@ -437,7 +437,7 @@ pub fn phase_figure(pp: &PhasePlane, title_prefix: &str) -> Figure {
         format!(
             "{title_prefix} {}: {converged} of {total} starts converge in {} s",
             pp.label,
-            super::format_seconds(pp.horizon_s)
+            cosim::display::format_number(pp.horizon_s)
         ),
     );
     figure.columns = 2;
@@ -569,7 +569,7 @@ pub fn phase_figure(pp: &PhasePlane, title_prefix: &str) -> Figure {
             panel.note = Some(format!(
                 "none of the {} converges in {} s",
                 self::starts(total),
-                super::format_seconds(pp.horizon_s)
+                cosim::display::format_number(pp.horizon_s)
             ));
         }
         figure.panels.push(panel);

@@ -24,10 +24,6 @@ pub use error::PlotError;
 pub use figure::Format;
 use figure::{color, Figure, Panel, Series};
 
-pub fn format_seconds(s: f64) -> String {
-    cosim::display::format_number(s)
-}
-
 /// What to draw: chosen signals, or a homework sheet's figure set.
 #[derive(Debug, Clone)]
 pub enum Selection {
