@@ -18,7 +18,7 @@ use hosting::signals;
 use hosting::{Backend, Fault, Placement};
 use master::pacing;
 use master::timing::{SlackPercentiles, WorstStep};
-use master::{self, Outcome, StepObserver, Stop};
+use master::{self, ObserverError, Outcome, StepObserver, Stop};
 use observers::csv_log::CsvLog;
 use observers::verdicts::{RunEnd, VerdictObserver};
 use scenario::{inputs_file, params_file};
@@ -410,12 +410,16 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         // The MDF 4 copy, streamed from the CSV (which it does not change).
         let csv = run_dir.join(LOG_FILE);
         if let Err(e) = observers::mdf4::write_from_csv(&csv, &run_dir.join(MF4_FILE)) {
-            log_error = Some(format!("cannot write the MDF 4 log: {e}"));
+            log_error = Some(ObserverError::Mdf4 {
+                reason: e.to_string(),
+            });
         }
     }
     if let (Some(record), None) = (&outcome.pacing, &log_error) {
         if let Err(e) = record.write_series(&run_dir.join(TIMING_FILE)) {
-            log_error = Some(e.to_string());
+            log_error = Some(ObserverError::Timing {
+                reason: e.to_string(),
+            });
         }
     }
     phases.results_s = phases::seconds(results_started.elapsed());
@@ -446,7 +450,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
         // Told on the terminal with the run's own error, if it had one.
         summary.error = Some(match summary.error.take() {
             Some(error) => format!("{error}; then {why}"),
-            None => why,
+            None => why.to_string(),
         });
         if ending == Ending::Completed {
             ending = Ending::ResultsLost;
@@ -768,7 +772,7 @@ struct Observers {
 }
 
 impl StepObserver for Observers {
-    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError> {
         if let Some(ticker) = &mut self.progress {
             ticker.step(step);
         }
@@ -781,11 +785,11 @@ impl StepObserver for Observers {
 struct Locked<'a>(&'a Mutex<Option<Observers>>);
 
 impl StepObserver for Locked<'_> {
-    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError> {
         match lock(self.0).as_mut() {
             Some(observers) => observers.observe(step, time, outputs),
             // Taken by the watchdog, which ends the run: nothing more is logged.
-            None => Err("the run was ended by its watchdog".into()),
+            None => Err(ObserverError::EndedByWatchdog),
         }
     }
 }

@@ -1,6 +1,7 @@
 pub mod pacing;
 pub mod timing;
 
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 pub use crate::timing::PacingRecord;
@@ -11,7 +12,29 @@ use scenario::{NonFinitePolicy, Overrun, Scenario};
 /// Sees the signals of every step, in order. An observer that cannot go on (its file
 /// cannot be written) stops the run.
 pub trait StepObserver {
-    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String>;
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError>;
+}
+
+/// Why an observer could not go on, or the run's results could not be written: a file
+/// of the run (the log, its MDF 4 copy, the timing series) could not be written, or the
+/// run was ended under it. The reasons are the I/O errors' texts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObserverError {
+    /// The log's writer could not write a batch of rows.
+    #[error("cannot write the log {}: {reason}", file.display())]
+    Log { file: PathBuf, reason: String },
+    /// The log's writer thread panicked.
+    #[error("the writer of {} panicked", file.display())]
+    LogWriterPanicked { file: PathBuf },
+    /// The MDF 4 copy of the log could not be written.
+    #[error("cannot write the MDF 4 log: {reason}")]
+    Mdf4 { reason: String },
+    /// The timing series could not be written (the reason names the file).
+    #[error("{reason}")]
+    Timing { reason: String },
+    /// The watchdog took the observers: nothing more is logged.
+    #[error("the run was ended by its watchdog")]
+    EndedByWatchdog,
 }
 
 /// Why a run stopped early.
@@ -27,7 +50,11 @@ pub enum Stop {
     /// was starting.
     Interrupted { step: Option<u64>, time: f64 },
     /// An observer (the log) could not take the step.
-    Observer { step: u64, time: f64, error: String },
+    Observer {
+        step: u64,
+        time: f64,
+        error: ObserverError,
+    },
     /// The run's files could not be written before it started (a full disk).
     Unwritable { error: String },
 }

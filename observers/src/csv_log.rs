@@ -13,7 +13,7 @@ use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
-use master::StepObserver;
+use master::{ObserverError, StepObserver};
 use scenario::Signal;
 
 /// Rows handed to the writer at once.
@@ -36,17 +36,17 @@ pub struct CsvLog {
 #[derive(Debug, Default)]
 struct Failure {
     happened: AtomicBool,
-    message: Mutex<Option<String>>,
+    message: Mutex<Option<ObserverError>>,
 }
 
 impl Failure {
-    fn set(&self, message: String) {
+    fn set(&self, message: ObserverError) {
         let mut slot = self.message.lock().unwrap_or_else(|e| e.into_inner());
         slot.get_or_insert(message);
         self.happened.store(true, Ordering::Release);
     }
 
-    fn get(&self) -> Option<String> {
+    fn get(&self) -> Option<ObserverError> {
         if !self.happened.load(Ordering::Acquire) {
             return None;
         }
@@ -70,7 +70,7 @@ impl CsvLog {
         let width = signals.len() + 1;
         let failure = Arc::new(Failure::default());
         let (sender, receiver) = sync_channel::<Vec<f64>>(QUEUE_BATCHES);
-        let (written, shown) = (header.len() as u64, path.display().to_string());
+        let (written, log_file) = (header.len() as u64, path.to_path_buf());
         let writer_failure = failure.clone();
         let writer = std::thread::Builder::new()
             .name("csv-log".into())
@@ -84,7 +84,10 @@ impl CsvLog {
                 };
                 for batch in receiver {
                     if let Err(e) = out.write_batch(&batch, width) {
-                        writer_failure.set(format!("cannot write the log {shown}: {e}"));
+                        writer_failure.set(ObserverError::Log {
+                            file: log_file,
+                            reason: e.to_string(),
+                        });
                         break;
                     }
                 }
@@ -127,7 +130,7 @@ impl CsvLog {
 
     /// Writes what is queued and closes the file; returns the number of rows in it, and
     /// the writer's error if it had one (the rows before it are whole).
-    pub fn close(mut self) -> (u64, Option<String>) {
+    pub fn close(mut self) -> (u64, Option<ObserverError>) {
         let rows = self.finish();
         (rows, self.failure.get())
     }
@@ -137,8 +140,9 @@ impl CsvLog {
         drop(self.batches.take());
         match self.writer.take() {
             Some(writer) => writer.join().unwrap_or_else(|_| {
-                self.failure
-                    .set(format!("the writer of {} panicked", self.path.display()));
+                self.failure.set(ObserverError::LogWriterPanicked {
+                    file: self.path.clone(),
+                });
                 0
             }),
             None => 0,
@@ -153,7 +157,12 @@ impl Drop for CsvLog {
 }
 
 impl StepObserver for CsvLog {
-    fn observe(&mut self, _step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+    fn observe(
+        &mut self,
+        _step: u64,
+        time: f64,
+        outputs: &[Vec<f64>],
+    ) -> Result<(), ObserverError> {
         if let Some(message) = self.failure.get() {
             return Err(message);
         }

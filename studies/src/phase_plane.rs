@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::equilibria::{self, Equilibrium};
 use crate::parallel;
 use hosting::in_process::InProcess;
-use master::{self, StepObserver};
+use master::{self, ObserverError, StepObserver};
 use observers::csv_log::push_number;
 use scenario::phase_plane::PhasePlaneSpec;
 use scenario::{ConfigErrors, Scenario};
@@ -60,7 +60,7 @@ struct Recorder {
 }
 
 impl StepObserver for Recorder {
-    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError> {
         if step.is_multiple_of(self.every) || step == self.last {
             let o = &outputs[self.plant];
             let c = self.columns;

@@ -11,7 +11,7 @@
 //! [`MAX_BUFFERED_SAMPLES`]: scenario::verdicts::spec::MAX_BUFFERED_SAMPLES
 
 use super::outcome::{Outcome, Status};
-use master::{time_text, StepObserver};
+use master::{time_text, ObserverError, StepObserver};
 use scenario::verdicts::checks::{time_tolerance, Found, Report, Sample, Statistic};
 use scenario::verdicts::spec::{DisplayUnit, Quantity, VerdictSpec};
 
@@ -89,7 +89,12 @@ impl VerdictObserver {
 }
 
 impl StepObserver for VerdictObserver {
-    fn observe(&mut self, _step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), String> {
+    fn observe(
+        &mut self,
+        _step: u64,
+        time: f64,
+        outputs: &[Vec<f64>],
+    ) -> Result<(), ObserverError> {
         self.sample(time, outputs);
         Ok(())
     }
