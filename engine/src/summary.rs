@@ -263,18 +263,29 @@ impl SummaryFile {
     }
 
     /// Writes the summary over the reservation; on failure no half summary is left.
-    pub fn write(self, summary: &Summary) -> Result<(), String> {
+    pub fn write(self, summary: &Summary) -> Result<(), SummaryWriteError> {
         hosting::signals::disarm_crash_summary();
         let text = serde_json::to_string_pretty(summary).expect("a summary serializes") + "\n";
         let written = self
             .file
             .write_all_at(text.as_bytes(), 0)
             .and_then(|()| self.file.set_len(text.len() as u64));
-        written.map_err(|e| {
+        written.map_err(|source| {
             let _ = std::fs::remove_file(&self.path);
-            format!("cannot write the summary {}: {e}", self.path.display())
+            SummaryWriteError {
+                path: self.path.clone(),
+                source,
+            }
         })
     }
+}
+
+/// The summary could not be written over its reservation (which is removed).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write the summary {}: {source}", path.display())]
+pub struct SummaryWriteError {
+    pub path: PathBuf,
+    pub source: std::io::Error,
 }
 
 impl Drop for SummaryFile {
