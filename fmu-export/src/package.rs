@@ -68,7 +68,9 @@ pub fn export(
     version: FmiVersion,
     library: &[u8],
 ) -> Result<Fmu, ExportError> {
-    let spec = scenario::component_settings(kind, settings).map_err(ExportError::Settings)?;
+    let spec = scenario::component_settings(kind, settings).map_err(|errors| {
+        ExportError::Settings(errors.iter().map(ToString::to_string).collect())
+    })?;
     let description = spec.description;
     // File parameters: the file goes into resources/<parameter>/<file name>, and the
     // settings name it there.

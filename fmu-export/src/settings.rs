@@ -97,7 +97,7 @@ pub enum SettingsError {
     MissingTable { key: &'static str },
     /// The parameters table, as the engine reads a parameter file.
     #[error("{0}")]
-    Parameters(String),
+    Parameters(#[from] scenario::params_file::ParamsFileError),
     #[error("inputs.{name} is not a number")]
     InputNotNumber { name: String },
 }

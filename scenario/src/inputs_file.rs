@@ -90,28 +90,49 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
+/// A record of an inputs file that is not one [`write_all`] writes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputsFileError {
+    #[error("input '{input}' is not a table")]
+    NotATable { input: String },
+    #[error("input '{input}': '{key}' is not a number")]
+    NotANumber { input: String, key: &'static str },
+    #[error("input '{input}': 'from' is not a string")]
+    FromNotAString { input: String },
+}
+
 /// The records of a file written by [`write_all`], parsed as TOML (the reader bounds the
 /// file and words its errors: `orchestrator replay` reads it from any folder).
-pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, String> {
-    let number = |v: Option<&toml::Value>, what: &str, name: &str| -> Result<f64, String> {
-        match v {
-            Some(toml::Value::Float(x)) => Ok(*x),
-            Some(toml::Value::Integer(i)) => Ok(*i as f64),
-            _ => Err(format!("input '{name}': '{what}' is not a number")),
-        }
-    };
+pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, InputsFileError> {
+    let number =
+        |v: Option<&toml::Value>, what: &'static str, name: &str| -> Result<f64, InputsFileError> {
+            match v {
+                Some(toml::Value::Float(x)) => Ok(*x),
+                Some(toml::Value::Integer(i)) => Ok(*i as f64),
+                _ => Err(InputsFileError::NotANumber {
+                    input: name.to_string(),
+                    key: what,
+                }),
+            }
+        };
     table
         .iter()
         .map(|(name, value)| {
             let Some(entry) = value.as_table() else {
-                return Err(format!("input '{name}' is not a table"));
+                return Err(InputsFileError::NotATable {
+                    input: name.clone(),
+                });
             };
             let record = match entry.get("from") {
                 Some(toml::Value::String(from)) => InputRecord::Connected {
                     from: from.clone(),
                     start: number(entry.get("start"), "start", name)?,
                 },
-                Some(_) => return Err(format!("input '{name}': 'from' is not a string")),
+                Some(_) => {
+                    return Err(InputsFileError::FromNotAString {
+                        input: name.clone(),
+                    })
+                }
                 None => InputRecord::Fixed(number(entry.get("value"), "value", name)?),
             };
             Ok((name.clone(), record))

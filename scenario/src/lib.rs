@@ -24,7 +24,7 @@ mod wiring;
 pub use context::{join, listed, Context};
 pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table};
 pub use error::{ConfigError, ConfigErrors};
-pub use load::{component_settings, RunFlags};
+pub use load::{component_settings, RunFlags, SettingError};
 pub use model::*;
 pub use plan::InputSource;
 pub use run_settings::usable_cpus;

@@ -173,33 +173,39 @@ impl Scenario {
 /// converted to SI by the config's own rules and checked the same way, the component's
 /// dry set-up included. `orchestrator export-fmu` fixes an FMU's settings with it.
 ///
-/// Errors are one message per mistake, each naming the setting it is about.
-pub fn component_settings(kind: &str, settings: &[String]) -> Result<ComponentSpec, Vec<String>> {
+/// Errors are one per mistake, each naming the setting it is about.
+pub fn component_settings(
+    kind: &str,
+    settings: &[String],
+) -> Result<ComponentSpec, Vec<SettingError>> {
     if crate::kinds::find(kind).is_none() {
-        return Err(vec![format!(
-            "unknown component kind '{kind}'; known kinds: {}",
-            crate::kinds::names().join(", ")
-        )]);
+        return Err(vec![SettingError::UnknownKind {
+            kind: kind.to_string(),
+            known: crate::kinds::names(),
+        }]);
     }
     const NAME: &str = "component";
     let prefix = format!("components.{NAME}.");
-    let malformed: Vec<String> = settings
+    let malformed: Vec<SettingError> = settings
         .iter()
         .filter(|s| !s.contains('='))
-        .map(|s| format!("--set '{s}' is not of the form name=value"))
+        .map(|s| SettingError::Malformed { setting: s.clone() })
         .collect();
     if !malformed.is_empty() {
         return Err(malformed);
     }
-    let shown = |e: &ConfigError| -> String {
+    let shown = |e: &ConfigError| -> SettingError {
         let message = e.message.replace(&prefix, "");
         let index = e.location.as_ref().and_then(|at| {
             let file = at.file.to_string_lossy();
             file.strip_prefix("--set #")?.parse::<usize>().ok()
         });
         match index.and_then(|i| settings.get(i.wrapping_sub(1))) {
-            Some(text) => format!("--set {text}: {message}"),
-            None => message,
+            Some(text) => SettingError::Setting {
+                setting: text.clone(),
+                message,
+            },
+            None => SettingError::Config { message },
         }
     };
     let prepare = || -> Result<Document, ConfigError> {
@@ -221,10 +227,27 @@ pub fn component_settings(kind: &str, settings: &[String]) -> Result<ComponentSp
     }
     match components.pop() {
         Some(resolved) if components.is_empty() => Ok(resolved.spec),
-        _ => Err(vec![format!(
-            "settings of '{kind}' do not make one component"
-        )]),
+        _ => Err(vec![SettingError::NotOneComponent {
+            kind: kind.to_string(),
+        }]),
     }
+}
+
+/// One mistake in the settings given to [`component_settings`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingError {
+    #[error("unknown component kind '{kind}'; known kinds: {}", known.join(", "))]
+    UnknownKind { kind: String, known: Vec<String> },
+    #[error("--set '{setting}' is not of the form name=value")]
+    Malformed { setting: String },
+    /// The config's own error about one setting (its component's prefix left out).
+    #[error("--set {setting}: {message}")]
+    Setting { setting: String, message: String },
+    /// The config's own error, about no one setting.
+    #[error("{message}")]
+    Config { message: String },
+    #[error("settings of '{kind}' do not make one component")]
+    NotOneComponent { kind: String },
 }
 
 fn config_hash(sources: &Sources) -> String {

@@ -20,7 +20,27 @@ fn to_toml(value: &Value) -> toml::Value {
     }
 }
 
-fn from_toml(name: &str, value: &toml::Value) -> Result<Value, String> {
+/// A parameter file could not be read, or a value in it is not a parameter's.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFileError {
+    /// The file could not be read (the reader names it).
+    #[error("{source}")]
+    Read {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    /// The text is not TOML.
+    #[error("{0}")]
+    Toml(#[from] toml::de::Error),
+    #[error("'{name}': a table cell is not a number")]
+    CellNotNumber { name: String },
+    #[error("'{name}': a table row is not an array")]
+    RowNotArray { name: String },
+    #[error("'{name}' has an unsupported value")]
+    Unsupported { name: String },
+}
+
+fn from_toml(name: &str, value: &toml::Value) -> Result<Value, ParamsFileError> {
     Ok(match value {
         toml::Value::Float(x) => Value::Real(*x),
         toml::Value::Integer(i) => Value::Integer(*i),
@@ -32,15 +52,22 @@ fn from_toml(name: &str, value: &toml::Value) -> Result<Value, String> {
                     toml::Value::Array(cells) => cells
                         .iter()
                         .map(|c| {
-                            c.as_float()
-                                .ok_or_else(|| format!("'{name}': a table cell is not a number"))
+                            c.as_float().ok_or_else(|| ParamsFileError::CellNotNumber {
+                                name: name.to_string(),
+                            })
                         })
                         .collect(),
-                    _ => Err(format!("'{name}': a table row is not an array")),
+                    _ => Err(ParamsFileError::RowNotArray {
+                        name: name.to_string(),
+                    }),
                 })
                 .collect::<Result<_, _>>()?,
         ),
-        _ => return Err(format!("'{name}' has an unsupported value")),
+        _ => {
+            return Err(ParamsFileError::Unsupported {
+                name: name.to_string(),
+            })
+        }
     })
 }
 
@@ -61,13 +88,13 @@ pub fn write(path: &Path, parameters: &Parameters) -> std::io::Result<()> {
     std::fs::write(path, to_string(parameters))
 }
 
-pub fn from_str(text: &str) -> Result<Parameters, String> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+pub fn from_str(text: &str) -> Result<Parameters, ParamsFileError> {
+    let table: toml::Table = toml::from_str(text)?;
     from_table(&table)
 }
 
 /// Parameters from a TOML table written by [`to_table`].
-pub fn from_table(table: &toml::Table) -> Result<Parameters, String> {
+pub fn from_table(table: &toml::Table) -> Result<Parameters, ParamsFileError> {
     let mut parameters = Parameters::new();
     for (name, value) in table {
         parameters.set(name.clone(), from_toml(name, value)?);
@@ -75,8 +102,11 @@ pub fn from_table(table: &toml::Table) -> Result<Parameters, String> {
     Ok(parameters)
 }
 
-pub fn read(path: &Path) -> Result<Parameters, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+pub fn read(path: &Path) -> Result<Parameters, ParamsFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     from_str(&text)
 }
 

@@ -51,7 +51,7 @@ fn spec_of(args: &CheckComponentArgs) -> Result<ComponentSpec, Vec<String>> {
             .ok_or_else(|| vec![format!("{} has no component '{name}'", path.display())]);
     }
     if let Some(kind) = &args.kind {
-        return scenario::component_settings(kind, &args.settings);
+        return scenario::component_settings(kind, &args.settings).map_err(shown);
     }
     if args.program.is_empty() {
         return Err(vec![
@@ -66,7 +66,11 @@ fn spec_of(args: &CheckComponentArgs) -> Result<ComponentSpec, Vec<String>> {
     );
     let mut settings = vec![format!("command={words}")];
     settings.extend(args.settings.iter().cloned());
-    scenario::component_settings(EXTERNAL_KIND, &settings)
+    scenario::component_settings(EXTERNAL_KIND, &settings).map_err(shown)
+}
+
+fn shown(errors: Vec<scenario::SettingError>) -> Vec<String> {
+    errors.iter().map(ToString::to_string).collect()
 }
 
 pub fn check_component(args: &CheckComponentArgs) -> i32 {
