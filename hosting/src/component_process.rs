@@ -31,22 +31,31 @@ struct ComponentArgs {
     kind_arguments: Vec<OsString>,
 }
 
+/// What is wrong with the command line of `orchestrator component`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum ArgsError {
+    #[error("missing {key}")]
+    Missing { key: &'static str },
+    #[error("{key} is not UTF-8")]
+    NotUtf8 { key: &'static str },
+}
+
 /// The options of `orchestrator component` itself, each with a value.
 const OWN_OPTIONS: [&str; 3] = ["--instance", "--kind", "--launch"];
 
 impl ComponentArgs {
-    fn parse(args: &[OsString]) -> Result<Self, String> {
-        let value = |key: &str| -> Result<&OsString, String> {
+    fn parse(args: &[OsString]) -> Result<Self, ArgsError> {
+        let value = |key: &'static str| -> Result<&OsString, ArgsError> {
             args.iter()
                 .position(|a| a == key)
                 .and_then(|i| args.get(i + 1))
-                .ok_or_else(|| format!("missing {key}"))
+                .ok_or(ArgsError::Missing { key })
         };
-        let text = |key: &str| -> Result<String, String> {
+        let text = |key: &'static str| -> Result<String, ArgsError> {
             value(key)?
                 .to_str()
                 .map(str::to_string)
-                .ok_or_else(|| format!("{key} is not UTF-8"))
+                .ok_or(ArgsError::NotUtf8 { key })
         };
         let mut kind_arguments = Vec::new();
         let mut words = args.iter();

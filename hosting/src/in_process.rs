@@ -109,8 +109,8 @@ impl InProcess {
                 guarded(|| component.do_step(request.time, request.step_size, inputs, out));
             self.calls.end();
             self.compute[c].record(started.elapsed());
-            if let Err(message) = result {
-                faults.push(self.fault(c, message));
+            if let Err(e) = result {
+                faults.push(self.fault(c, e.to_string()));
             }
         }
         if faults.is_empty() {
@@ -171,12 +171,23 @@ impl InProcess {
 
 /// Runs a lifecycle call; a panicking component must not take the orchestrator down: it
 /// is a failure of that component, like a crash of its process.
-fn guarded(call: impl FnOnce() -> Result<(), cosim::ComponentError>) -> Result<(), String> {
+fn guarded(call: impl FnOnce() -> Result<(), cosim::ComponentError>) -> Result<(), CallError> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)) {
         Ok(Ok(())) => Ok(()),
-        Ok(Err(e)) => Err(e.message),
-        Err(panic) => Err(format!("panicked: {}", panic_text(&panic))),
+        Ok(Err(e)) => Err(CallError::Failed(e)),
+        Err(panic) => Err(CallError::Panicked(panic_text(&panic))),
     }
+}
+
+/// Why a lifecycle call of an in-process component failed.
+#[derive(Debug, thiserror::Error)]
+enum CallError {
+    /// The component reported an error: its message.
+    #[error("{}", .0.message)]
+    Failed(cosim::ComponentError),
+    /// The component panicked: the panic's text.
+    #[error("panicked: {0}")]
+    Panicked(String),
 }
 
 impl Backend for InProcess {
@@ -196,11 +207,11 @@ impl Backend for InProcess {
             self.calls.begin(c, Call::Initialize, 0);
             let result = guarded(|| component.initialize(t0, inputs, out));
             self.calls.end();
-            if let Err(message) = result {
+            if let Err(e) = result {
                 faults.push(Fault {
                     component: self.names[c].clone(),
                     kind: FaultKind::Failed,
-                    detail: message,
+                    detail: e.to_string(),
                 });
             }
         }

@@ -189,7 +189,7 @@ impl Processes {
             Ok(w) => w,
             Err(e) => {
                 kill_all(&mut processes);
-                return Err(master_fault(e));
+                return Err(master_fault(e.to_string()));
             }
         };
         let mut backend = Processes {

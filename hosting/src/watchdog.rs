@@ -28,6 +28,17 @@ pub struct Shared {
     child_ended: AtomicBool,
 }
 
+/// The watchdog could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum WatchdogError {
+    #[error("cannot start the watchdog thread: {0}")]
+    Thread(std::io::Error),
+    #[error("the watchdog cannot wake the master: {0}")]
+    Waker(transport::TransportError),
+    #[error("the watchdog thread ended at once")]
+    EndedAtOnce,
+}
+
 pub struct Watchdog {
     shared: Arc<Shared>,
     epoch: Instant,
@@ -37,7 +48,11 @@ pub struct Watchdog {
 impl Watchdog {
     /// Starts watching the processes `pids` of the run `prefix`; fails when the thread
     /// cannot start or cannot reach the master's wake event.
-    pub fn start(prefix: &RunPrefix, flavor: EventFlavor, pids: Vec<u32>) -> Result<Self, String> {
+    pub fn start(
+        prefix: &RunPrefix,
+        flavor: EventFlavor,
+        pids: Vec<u32>,
+    ) -> Result<Self, WatchdogError> {
         let shared = Arc::new(Shared::default());
         let epoch = Instant::now();
         let (s, run) = (shared.clone(), prefix.clone());
@@ -55,11 +70,11 @@ impl Watchdog {
                         watch(&s, &waker, &pids, epoch);
                     }
                     Err(e) => {
-                        let _ = ready.send(Err(e.to_string()));
+                        let _ = ready.send(Err(e));
                     }
                 }
             })
-            .map_err(|e| format!("cannot start the watchdog thread: {e}"))?;
+            .map_err(WatchdogError::Thread)?;
         let watchdog = Watchdog {
             shared,
             epoch,
@@ -67,8 +82,8 @@ impl Watchdog {
         };
         match started.recv() {
             Ok(Ok(())) => Ok(watchdog),
-            Ok(Err(e)) => Err(format!("the watchdog cannot wake the master: {e}")),
-            Err(_) => Err("the watchdog thread ended at once".into()),
+            Ok(Err(e)) => Err(WatchdogError::Waker(e)),
+            Err(_) => Err(WatchdogError::EndedAtOnce),
         }
     }
 
