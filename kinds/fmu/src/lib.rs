@@ -43,6 +43,16 @@ pub fn kind_description() -> cosim::ModelDescription {
     }
 }
 
+/// An FMU could not be made ready.
+#[derive(Debug, thiserror::Error)]
+pub enum FmuKindError {
+    #[error("cannot make a folder to unpack into: {0}")]
+    UnpackFolder(std::io::Error),
+    /// The FMU itself: unpacking, its model description, its folder.
+    #[error("{0}")]
+    Fmu(#[from] fmi::FmuError),
+}
+
 /// An FMU ready to be instantiated: unpacked, its description mapped.
 #[derive(Debug, Clone)]
 pub struct FmuKind {
@@ -57,16 +67,15 @@ pub struct FmuKind {
 impl FmuKind {
     /// Unpacks `path` into a folder of this orchestrator's and maps its description;
     /// refuses what the bench cannot run, with the reason.
-    pub fn unpack(path: &Path) -> Result<FmuKind, String> {
-        let parent =
-            unpack_parent().map_err(|e| format!("cannot make a folder to unpack into: {e}"))?;
+    pub fn unpack(path: &Path) -> Result<FmuKind, FmuKindError> {
+        let parent = unpack_parent().map_err(FmuKindError::UnpackFolder)?;
         let options = fmi::UnpackOptions {
             parent_directory: Some(parent),
             interrupted: Some(hosting::signals::interrupted),
             ..Default::default()
         };
         let started = std::time::Instant::now();
-        let fmu = fmi::Fmu::unpack_with(path, &options).map_err(|e| e.to_string())?;
+        let fmu = fmi::Fmu::unpack_with(path, &options)?;
         Ok(FmuKind {
             unpacked_in: started.elapsed(),
             ..Self::from_fmu(fmu, path)
@@ -74,8 +83,8 @@ impl FmuKind {
     }
 
     /// Opens the folder another process unpacked `source` into (a component process).
-    pub fn open_unpacked(directory: &Path, source: &Path) -> Result<FmuKind, String> {
-        let fmu = fmi::Fmu::open_unpacked(directory, source).map_err(|e| e.to_string())?;
+    pub fn open_unpacked(directory: &Path, source: &Path) -> Result<FmuKind, FmuKindError> {
+        let fmu = fmi::Fmu::open_unpacked(directory, source)?;
         Ok(Self::from_fmu(fmu, source))
     }
 
@@ -181,7 +190,7 @@ impl KindProvider for FmuKinds {
         match FmuKind::unpack(&fmu_path) {
             Ok(kind) => Some(Arc::new(kind)),
             Err(e) => {
-                cx.error(origin, &join(path, FMU_KEY), e);
+                cx.error(origin, &join(path, FMU_KEY), e.to_string());
                 None
             }
         }
@@ -216,7 +225,7 @@ impl KindProvider for FmuKinds {
         };
         FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?)
             .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
-            .map_err(KindError)
+            .map_err(|e| KindError(e.to_string()))
     }
 }
 
