@@ -54,7 +54,7 @@ pub fn read(
     match ExternalKind::describe(&words) {
         Ok(kind) => Some(Arc::new(kind)),
         Err(e) => {
-            cx.error(command.item.origin, &key, e);
+            cx.error(command.item.origin, &key, e.to_string());
             None
         }
     }

@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 use transport::probe::{create_probe, Probe};
 use transport::samples::{Op, Stage, StatusKind};
 use transport::wiring::{ComponentWiring, InputWire, Timing, Wiring};
-use transport::{EventFlavor, Launch, OutputSample, ProducerInfo, RunPrefix};
+use transport::{EventFlavor, Launch, OutputSample, ProducerInfo, RunPrefix, TransportError};
 
 use hosting::processes::describe_exit;
 use hosting::spawn;
@@ -81,11 +81,11 @@ fn pass(name: &str, detail: String) -> Outcome {
     }
 }
 
-fn fail(name: &str, detail: String) -> Outcome {
+fn fail(name: &str, detail: impl ToString) -> Outcome {
     Outcome {
         name: name.into(),
         passed: false,
-        detail,
+        detail: detail.to_string(),
     }
 }
 
@@ -144,6 +144,48 @@ struct Session {
     exit: Option<std::process::ExitStatus>,
 }
 
+/// Why a probe session could not start, or its component did not answer as due: the
+/// reason a check fails with.
+#[derive(Debug, thiserror::Error)]
+enum ProbeError {
+    #[error("{0}")]
+    Transport(#[from] TransportError),
+    #[error("cannot make {}: {source}", path.display())]
+    MakeFolder {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write {}: {source}", path.display())]
+    WriteParameters {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot create {}: {source}", path.display())]
+    CreateStderr {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot start {program}: {source}")]
+    Spawn {
+        program: String,
+        source: std::io::Error,
+    },
+    #[error("reported {kind:?} where Ready was due: {message}")]
+    NotReady { kind: StatusKind, message: String },
+    #[error("Ready with fingerprint {reported:#018x} where its description gives {expected:#018x} (docs/PROTOCOL.md, the fingerprint)")]
+    Fingerprint { reported: u64, expected: u64 },
+    #[error("Ready from pid {reported} where the process started is {started} (a wrapper that does not exec?)")]
+    Pid { reported: u32, started: u32 },
+    /// The process ended (how, with its stderr's last line) before its handshake.
+    #[error("its process {end} before Ready")]
+    EndedBeforeReady { end: String },
+    #[error("no Ready within {} s", within.as_secs_f64())]
+    NoReady { within: Duration },
+    /// The process ended (how, with its stderr's last line) while a sample was due.
+    #[error("its process {end}")]
+    Ended { end: String },
+}
+
 /// Index of the component in the probe's wiring (the feed is 0).
 const DUT: usize = 1;
 
@@ -153,7 +195,7 @@ impl Session {
         options: &CheckOptions,
         label: &str,
         idle_timeout: Duration,
-    ) -> Result<Session, String> {
+    ) -> Result<Session, ProbeError> {
         let d = &spec.description;
         let n_inputs = d.inputs().count();
         let timing: Timing = d.timing.into();
@@ -189,16 +231,23 @@ impl Session {
             ProcessEntry::Program { .. } => EventFlavor::Datagram,
             ProcessEntry::Own { .. } => EventFlavor::default(),
         };
-        let prefix = RunPrefix::create(std::process::id()).map_err(|e| e.to_string())?;
-        let probe = create_probe(&prefix, &wiring, FEED, flavor).map_err(|e| e.to_string())?;
+        let prefix = RunPrefix::create(std::process::id())?;
+        let probe = create_probe(&prefix, &wiring, FEED, flavor)?;
         let dir = &options.work_dir;
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|source| ProbeError::MakeFolder {
+            path: dir.clone(),
+            source,
+        })?;
         let file = |suffix: &str| dir.join(format!("{}.{label}.{suffix}", spec.name));
         let params_path = file("params.toml");
         let launch_path = file("launch.toml");
         let stderr_path = file("stderr.log");
-        params_file::write(&params_path, &spec.parameters)
-            .map_err(|e| format!("cannot write {}: {e}", params_path.display()))?;
+        params_file::write(&params_path, &spec.parameters).map_err(|source| {
+            ProbeError::WriteParameters {
+                path: params_path.clone(),
+                source,
+            }
+        })?;
         let launch = Launch {
             protocol: transport::samples::PROTOCOL_VERSION,
             prefix: prefix.as_str().to_string(),
@@ -216,18 +265,19 @@ impl Session {
                 outputs: n_inputs,
             }],
         };
-        launch.write(&launch_path).map_err(|e| e.to_string())?;
-        let stderr = File::create(&stderr_path)
-            .map_err(|e| format!("cannot create {}: {e}", stderr_path.display()))?;
+        launch.write(&launch_path)?;
+        let stderr = File::create(&stderr_path).map_err(|source| ProbeError::CreateStderr {
+            path: stderr_path.clone(),
+            source,
+        })?;
         let command =
             spawn::component_command(spec.kind.as_ref(), &spec.name, d.role, &options.executable);
-        let child =
-            spawn::spawn(command, &launch_path, stderr, None, Default::default()).map_err(|e| {
-                format!(
-                    "cannot start {}: {e}",
-                    spawn::program_of(spec.kind.as_ref(), &options.executable)
-                )
-            })?;
+        let child = spawn::spawn(command, &launch_path, stderr, None, Default::default()).map_err(
+            |source| ProbeError::Spawn {
+                program: spawn::program_of(spec.kind.as_ref(), &options.executable),
+                source,
+            },
+        )?;
         Ok(Session {
             probe,
             child,
@@ -259,31 +309,30 @@ impl Session {
     }
 
     /// Waits for the handshake; the detail of a pass or the reason of a failure.
-    fn handshake(&mut self, spec: &ComponentSpec, within: Duration) -> Result<String, String> {
+    fn handshake(&mut self, spec: &ComponentSpec, within: Duration) -> Result<String, ProbeError> {
         let started = Instant::now();
         loop {
             match self.probe.take_status(DUT) {
                 Ok(Some(status)) => {
                     let took = started.elapsed();
                     if status.kind != StatusKind::Ready {
-                        return Err(format!(
-                            "reported {:?} where Ready was due: {}",
-                            status.kind, status.message
-                        ));
+                        return Err(ProbeError::NotReady {
+                            kind: status.kind,
+                            message: status.message,
+                        });
                     }
                     let expected = spec.kind.fingerprint();
                     if status.fingerprint != expected {
-                        return Err(format!(
-                            "Ready with fingerprint {:#018x} where its description gives {expected:#018x} (docs/PROTOCOL.md, the fingerprint)",
-                            status.fingerprint
-                        ));
+                        return Err(ProbeError::Fingerprint {
+                            reported: status.fingerprint,
+                            expected,
+                        });
                     }
                     if status.pid != self.child.id() {
-                        return Err(format!(
-                            "Ready from pid {} where the process started is {} (a wrapper that does not exec?)",
-                            status.pid,
-                            self.child.id()
-                        ));
+                        return Err(ProbeError::Pid {
+                            reported: status.pid,
+                            started: self.child.id(),
+                        });
                     }
                     return Ok(format!(
                         "Ready after {} ms with its parameters taken: fingerprint {:#018x}, pid {}",
@@ -293,13 +342,13 @@ impl Session {
                     ));
                 }
                 Ok(None) => {}
-                Err(e) => return Err(e.to_string()),
+                Err(e) => return Err(e.into()),
             }
             if let Some(end) = self.ended() {
-                return Err(format!("its process {end} before Ready"));
+                return Err(ProbeError::EndedBeforeReady { end });
             }
             if started.elapsed() >= within {
-                return Err(format!("no Ready within {} s", within.as_secs_f64()));
+                return Err(ProbeError::NoReady { within });
             }
             let _ = self.probe.wait_for(Duration::from_millis(20));
         }
@@ -310,7 +359,7 @@ impl Session {
     fn next_output(
         &mut self,
         within: Duration,
-    ) -> Result<Option<(OutputSample, Vec<f64>, bool)>, String> {
+    ) -> Result<Option<(OutputSample, Vec<f64>, bool)>, ProbeError> {
         let started = Instant::now();
         let mut values = vec![0.0; self.outputs.len()];
         let mut woken = false;
@@ -327,19 +376,16 @@ impl Session {
                     return Ok(Some((sample, values, woken)));
                 }
                 Ok(None) => {}
-                Err(e) => return Err(e.to_string()),
+                Err(e) => return Err(e.into()),
             }
             if started.elapsed() >= within {
                 return Ok(None);
             }
             if let Some(end) = self.ended() {
-                return Err(format!("its process {end}"));
+                return Err(ProbeError::Ended { end });
             }
             let left = within.saturating_sub(started.elapsed());
-            woken |= self
-                .probe
-                .wait_for(left.min(Duration::from_millis(50)))
-                .map_err(|e| e.to_string())?;
+            woken |= self.probe.wait_for(left.min(Duration::from_millis(50)))?;
         }
     }
 
@@ -428,29 +474,23 @@ impl Session {
         h: f64,
         continuous: bool,
         corrupt: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), TransportError> {
         let release = if corrupt {
             self.probe
                 .release_corrupted(Op::Step, k, time, h, continuous)
         } else {
             self.probe.release(Op::Step, k, time, h, continuous)
         };
-        release.map_err(|e| e.to_string())?;
+        release?;
         let inputs = self.inputs.clone();
-        self.probe
-            .publish_feed(Stage::Step, k, time, &inputs)
-            .map_err(|e| e.to_string())?;
-        self.probe.wake(DUT).map_err(|e| e.to_string())
+        self.probe.publish_feed(Stage::Step, k, time, &inputs)?;
+        self.probe.wake(DUT)
     }
 
-    fn initialize(&mut self, t0: f64, h: f64) -> Result<(), String> {
-        self.probe
-            .release(Op::Initialize, 0, t0, h, true)
-            .map_err(|e| e.to_string())?;
+    fn initialize(&mut self, t0: f64, h: f64) -> Result<(), TransportError> {
+        self.probe.release(Op::Initialize, 0, t0, h, true)?;
         let inputs = self.inputs.clone();
-        self.probe
-            .publish_feed(Stage::Init, 0, t0, &inputs)
-            .map_err(|e| e.to_string())
+        self.probe.publish_feed(Stage::Init, 0, t0, &inputs)
     }
 
     /// Waits for the process to end.

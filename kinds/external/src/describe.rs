@@ -21,13 +21,39 @@ const STDERR_QUOTED: usize = 2000;
 
 /// What the program wrote to stdout, if it exited 0 in time with a description of
 /// acceptable size; otherwise why not.
-pub fn run(command: &[String]) -> Result<Vec<u8>, String> {
+pub fn run(command: &[String]) -> Result<Vec<u8>, DescribeError> {
     run_within(command, DESCRIBE_TIMEOUT)
 }
 
-fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, String> {
+/// Why `COMMAND --describe` gave no description. `stderr` is what the error quotes of
+/// the program's stderr: `; its stderr ends: …`, or empty.
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeError {
+    #[error("the command is empty")]
+    EmptyCommand,
+    #[error("cannot start {program}: {source}")]
+    Start {
+        program: String,
+        source: std::io::Error,
+    },
+    #[error("cannot wait for it: {0}")]
+    Wait(std::io::Error),
+    #[error("{} did not finish within {} s (killed){stderr}", super::DESCRIBE_FLAG, timeout.as_secs_f64())]
+    TimedOut { timeout: Duration, stderr: String },
+    #[error(
+        "{} printed more than {MAX_DESCRIBE_BYTES} bytes",
+        super::DESCRIBE_FLAG
+    )]
+    TooLong,
+    #[error("{} failed: {exit}{stderr}", super::DESCRIBE_FLAG)]
+    Failed { exit: String, stderr: String },
+    #[error("{} printed nothing on stdout{stderr}", super::DESCRIBE_FLAG)]
+    NothingPrinted { stderr: String },
+}
+
+fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, DescribeError> {
     let Some((program, arguments)) = command.split_first() else {
-        return Err("the command is empty".into());
+        return Err(DescribeError::EmptyCommand);
     };
     let mut child = {
         let mut c = Command::new(program);
@@ -37,8 +63,10 @@ fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, String> 
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         spawn::own_group_dying_with_parent(&mut c);
-        c.spawn()
-            .map_err(|e| format!("cannot start {program}: {e}"))?
+        c.spawn().map_err(|source| DescribeError::Start {
+            program: program.clone(),
+            source,
+        })?
     };
     let pid = child.id();
     let reader = |stream: Option<Box<dyn Read + Send>>, limit: usize| {
@@ -80,9 +108,7 @@ fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, String> 
         std::thread::sleep(Duration::from_millis(5));
     }
     let _ = killpg(Pid::from_raw(pid as i32), Signal::SIGKILL);
-    let status = child
-        .wait()
-        .map_err(|e| format!("cannot wait for it: {e}"))?;
+    let status = child.wait().map_err(DescribeError::Wait)?;
     let printed = stdout.join().unwrap_or_default();
     let errors = stderr.join().unwrap_or_default();
     let quoted = || {
@@ -100,34 +126,23 @@ fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, String> 
         }
     };
     if timed_out {
-        return Err(format!(
-            "{} did not finish within {} s (killed){}",
-            super::DESCRIBE_FLAG,
-            timeout.as_secs_f64(),
-            quoted()
-        ));
+        return Err(DescribeError::TimedOut {
+            timeout,
+            stderr: quoted(),
+        });
     }
     // Before the exit status: a program cut off after the limit dies of SIGPIPE.
     if printed.len() > MAX_DESCRIBE_BYTES {
-        return Err(format!(
-            "{} printed more than {MAX_DESCRIBE_BYTES} bytes",
-            super::DESCRIBE_FLAG
-        ));
+        return Err(DescribeError::TooLong);
     }
     if !status.success() {
-        return Err(format!(
-            "{} failed: {}{}",
-            super::DESCRIBE_FLAG,
-            hosting::processes::describe_exit(status),
-            quoted()
-        ));
+        return Err(DescribeError::Failed {
+            exit: hosting::processes::describe_exit(status),
+            stderr: quoted(),
+        });
     }
     if printed.iter().all(u8::is_ascii_whitespace) {
-        return Err(format!(
-            "{} printed nothing on stdout{}",
-            super::DESCRIBE_FLAG,
-            quoted()
-        ));
+        return Err(DescribeError::NothingPrinted { stderr: quoted() });
     }
     Ok(printed)
 }
@@ -156,16 +171,20 @@ mod tests {
 
     #[test]
     fn failures_are_named() {
-        let e = run(&sh("echo broken >&2; exit 7")).unwrap_err();
+        let e = run(&sh("echo broken >&2; exit 7")).unwrap_err().to_string();
         assert!(
             e.contains("exited with code 7") && e.contains("broken"),
             "{e}"
         );
-        let e = run(&["/nonexistent/program".into()]).unwrap_err();
+        let e = run(&["/nonexistent/program".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cannot start"), "{e}");
-        let e = run(&sh("true")).unwrap_err();
+        let e = run(&sh("true")).unwrap_err().to_string();
         assert!(e.contains("printed nothing"), "{e}");
-        let e = run(&sh("head -c 2000000 /dev/zero | tr '\\0' x")).unwrap_err();
+        let e = run(&sh("head -c 2000000 /dev/zero | tr '\\0' x"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("more than"), "{e}");
     }
 
@@ -173,7 +192,9 @@ mod tests {
     fn a_program_that_hangs_is_killed_with_what_it_started() {
         let started = Instant::now();
         // A child that keeps stdout open: the group kill ends it too.
-        let e = run_within(&sh("sleep 600 & sleep 600"), Duration::from_millis(300)).unwrap_err();
+        let e = run_within(&sh("sleep 600 & sleep 600"), Duration::from_millis(300))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did not finish within 0.3 s"), "{e}");
         assert!(started.elapsed() < Duration::from_secs(5));
     }

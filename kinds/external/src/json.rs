@@ -49,6 +49,82 @@ fn dimensionless() -> String {
     "1".into()
 }
 
+/// What is wrong with what `--describe` printed.
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    #[error("--describe printed text that is not UTF-8: {0}")]
+    NotUtf8(std::str::Utf8Error),
+    #[error("--describe printed no valid description (docs/PROTOCOL.md): {0}")]
+    NotADescription(serde_json::Error),
+    #[error("it speaks protocol {printed}, this orchestrator {ours}")]
+    Protocol { printed: u32, ours: u32 },
+    #[error("kind '{kind}' is not a name (letters, digits and '_', at most 64)")]
+    KindName { kind: String },
+    #[error("role '{role}' is not one of: plant, controller, source")]
+    Role { role: String },
+    #[error("timing '{timing}' is not one of: discrete, continuous")]
+    Timing { timing: String },
+    #[error("more than {MAX_VARIABLES} variables")]
+    TooManyVariables,
+    #[error("variables[{index}] '{name}': {error}")]
+    Variable {
+        index: usize,
+        name: String,
+        error: VariableError,
+    },
+    #[error("variables[{index}] '{name}': declared twice")]
+    DeclaredTwice { index: usize, name: String },
+}
+
+/// What is wrong with one variable of a description.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VariableError {
+    #[error("not a name (letters, digits and '_', at most 64)")]
+    NotAName,
+    #[error("causality '{0}' is not one of: parameter, input, output")]
+    Causality(String),
+    #[error("a choice lists its words: \"choices\": [\"a\", \"b\"]")]
+    ChoiceWithoutWords,
+    #[error("a table names the SI unit of each column: \"columns\": [\"s\", \"rad\"]")]
+    TableWithoutColumns,
+    #[error("type '{0}' is not one of: real, integer, boolean, choice, file, table")]
+    Type(String),
+    #[error("\"choices\" belongs to a choice")]
+    ChoicesOutsideChoice,
+    #[error("\"columns\" belongs to a table")]
+    ColumnsOutsideTable,
+    #[error("inputs and outputs are real (the samples carry f64)")]
+    NotReal,
+    #[error("unit '{unit}' is not SI: declare '{si}' (a config may still give {unit})")]
+    NotSi { unit: String, si: String },
+    #[error("unknown unit '{0}'")]
+    UnknownUnit(String),
+    #[error("a {0} has no unit")]
+    UnitOfNonReal(String),
+    #[error("an output takes no start value and is never optional")]
+    OutputStartOrOptional,
+    #[error("optional means: no default; give one or the other")]
+    OptionalWithStart,
+    #[error("its start must be {wanted}, not {value}")]
+    StartType {
+        wanted: &'static str,
+        value: serde_json::Value,
+    },
+    #[error("its start '{word}' is not one of: {}", choices.join(", "))]
+    StartNotAChoice { word: String, choices: Vec<String> },
+    #[error("a file parameter takes no default: the config names the file")]
+    FileStart,
+    #[error("a row of its start has {cells} numbers, {columns} columns")]
+    StartRowWidth { cells: usize, columns: usize },
+    #[error("a range belongs to a real parameter or input")]
+    RangeMisplaced,
+    #[error("its range [{low}, {high}] is empty")]
+    RangeEmpty { low: f64, high: f64 },
+    /// The variable's own words for why its start is out of its range.
+    #[error("its start: {0}")]
+    StartOutOfRange(String),
+}
+
 /// Most variables a description may declare.
 const MAX_VARIABLES: usize = 4096;
 
@@ -63,64 +139,63 @@ fn valid_name(name: &str, max: usize) -> bool {
 }
 
 /// An SI unit the bench knows (a variable is declared in SI; configs may use others).
-fn si_unit(unit: &str) -> Result<(), String> {
+fn si_unit(unit: &str) -> Result<(), VariableError> {
     match cosim::units::find(unit) {
         Some(u) if u.symbol == u.si => Ok(()),
-        Some(u) => Err(format!(
-            "unit '{unit}' is not SI: declare '{}' (a config may still give {unit})",
-            u.si
-        )),
-        None => Err(format!("unknown unit '{unit}'")),
+        Some(u) => Err(VariableError::NotSi {
+            unit: unit.to_string(),
+            si: u.si.to_string(),
+        }),
+        None => Err(VariableError::UnknownUnit(unit.to_string())),
     }
 }
 
 /// Parses and checks what `--describe` printed.
-pub fn parse(printed: &[u8]) -> Result<ModelDescription, String> {
-    let text = std::str::from_utf8(printed)
-        .map_err(|e| format!("--describe printed text that is not UTF-8: {e}"))?;
-    let d: Described = serde_json::from_str(text)
-        .map_err(|e| format!("--describe printed no valid description (docs/PROTOCOL.md): {e}"))?;
+pub fn parse(printed: &[u8]) -> Result<ModelDescription, DescriptionError> {
+    let text = std::str::from_utf8(printed).map_err(DescriptionError::NotUtf8)?;
+    let d: Described = serde_json::from_str(text).map_err(DescriptionError::NotADescription)?;
     let version = transport::samples::PROTOCOL_VERSION;
     if d.protocol != version {
-        return Err(format!(
-            "it speaks protocol {}, this orchestrator {version}",
-            d.protocol
-        ));
+        return Err(DescriptionError::Protocol {
+            printed: d.protocol,
+            ours: version,
+        });
     }
     if !valid_name(&d.kind, 64) {
-        return Err(format!(
-            "kind '{}' is not a name (letters, digits and '_', at most 64)",
-            d.kind
-        ));
+        return Err(DescriptionError::KindName { kind: d.kind });
     }
     let role = match d.role.as_str() {
         "plant" => Role::Plant,
         "controller" => Role::Controller,
         "source" => Role::Source,
         other => {
-            return Err(format!(
-                "role '{other}' is not one of: plant, controller, source"
-            ))
+            return Err(DescriptionError::Role {
+                role: other.to_string(),
+            })
         }
     };
     let timing = match d.timing.as_str() {
         "discrete" => StepTiming::Discrete,
         "continuous" => StepTiming::Continuous,
         other => {
-            return Err(format!(
-                "timing '{other}' is not one of: discrete, continuous"
-            ))
+            return Err(DescriptionError::Timing {
+                timing: other.to_string(),
+            })
         }
     };
     if d.variables.len() > MAX_VARIABLES {
-        return Err(format!("more than {MAX_VARIABLES} variables"));
+        return Err(DescriptionError::TooManyVariables);
     }
     let mut variables: Vec<Variable> = Vec::with_capacity(d.variables.len());
     for (i, v) in d.variables.into_iter().enumerate() {
-        let at = format!("variables[{i}] '{}'", v.name);
-        let variable = variable(v).map_err(|e| format!("{at}: {e}"))?;
+        let name = v.name.clone();
+        let variable = variable(v).map_err(|error| DescriptionError::Variable {
+            index: i,
+            name: name.clone(),
+            error,
+        })?;
         if variables.iter().any(|w| w.name == variable.name) {
-            return Err(format!("{at}: declared twice"));
+            return Err(DescriptionError::DeclaredTwice { index: i, name });
         }
         variables.push(variable);
     }
@@ -133,49 +208,35 @@ pub fn parse(printed: &[u8]) -> Result<ModelDescription, String> {
     })
 }
 
-fn variable(v: DescribedVariable) -> Result<Variable, String> {
+fn variable(v: DescribedVariable) -> Result<Variable, VariableError> {
     if !valid_name(&v.name, 64) {
-        return Err("not a name (letters, digits and '_', at most 64)".into());
+        return Err(VariableError::NotAName);
     }
     let causality = match v.causality.as_str() {
         "parameter" => Causality::Parameter,
         "input" => Causality::Input,
         "output" => Causality::Output,
-        other => {
-            return Err(format!(
-                "causality '{other}' is not one of: parameter, input, output"
-            ))
-        }
+        other => return Err(VariableError::Causality(other.to_string())),
     };
     let ty = match v.ty.as_str() {
         "real" => VariableType::Real,
         "integer" => VariableType::Integer,
         "boolean" => VariableType::Boolean,
-        "choice" if v.choices.is_empty() => {
-            return Err("a choice lists its words: \"choices\": [\"a\", \"b\"]".into())
-        }
+        "choice" if v.choices.is_empty() => return Err(VariableError::ChoiceWithoutWords),
         "choice" => VariableType::Choice(v.choices.clone()),
         "file" => VariableType::File,
-        "table" if v.columns.is_empty() => {
-            return Err(
-                "a table names the SI unit of each column: \"columns\": [\"s\", \"rad\"]".into(),
-            )
-        }
+        "table" if v.columns.is_empty() => return Err(VariableError::TableWithoutColumns),
         "table" => VariableType::Table(v.columns.clone()),
-        other => {
-            return Err(format!(
-                "type '{other}' is not one of: real, integer, boolean, choice, file, table"
-            ))
-        }
+        other => return Err(VariableError::Type(other.to_string())),
     };
     if !v.choices.is_empty() && v.ty != "choice" {
-        return Err("\"choices\" belongs to a choice".into());
+        return Err(VariableError::ChoicesOutsideChoice);
     }
     if !v.columns.is_empty() && v.ty != "table" {
-        return Err("\"columns\" belongs to a table".into());
+        return Err(VariableError::ColumnsOutsideTable);
     }
     if causality != Causality::Parameter && ty != VariableType::Real {
-        return Err("inputs and outputs are real (the samples carry f64)".into());
+        return Err(VariableError::NotReal);
     }
     match &ty {
         VariableType::Real => si_unit(&v.unit)?,
@@ -184,14 +245,14 @@ fn variable(v: DescribedVariable) -> Result<Variable, String> {
                 si_unit(c)?;
             }
         }
-        _ if v.unit != "1" => return Err(format!("a {} has no unit", v.ty)),
+        _ if v.unit != "1" => return Err(VariableError::UnitOfNonReal(v.ty.clone())),
         _ => {}
     }
     if causality == Causality::Output && (v.start.is_some() || v.optional) {
-        return Err("an output takes no start value and is never optional".into());
+        return Err(VariableError::OutputStartOrOptional);
     }
     if v.optional && v.start.is_some() {
-        return Err("optional means: no default; give one or the other".into());
+        return Err(VariableError::OptionalWithStart);
     }
     let start = match &v.start {
         None => None,
@@ -207,10 +268,10 @@ fn variable(v: DescribedVariable) -> Result<Variable, String> {
     }
     if let Some([low, high]) = v.range {
         if variable.ty != VariableType::Real || variable.causality == Causality::Output {
-            return Err("a range belongs to a real parameter or input".into());
+            return Err(VariableError::RangeMisplaced);
         }
         if low.is_nan() || high.is_nan() || low > high {
-            return Err(format!("its range [{low}, {high}] is empty"));
+            return Err(VariableError::RangeEmpty { low, high });
         }
         variable = variable.range(low, high);
         let start = match variable.start {
@@ -218,14 +279,17 @@ fn variable(v: DescribedVariable) -> Result<Variable, String> {
             _ => None,
         };
         if let Some(why) = start.and_then(|x| variable.out_of_range(x)) {
-            return Err(format!("its start: {why}"));
+            return Err(VariableError::StartOutOfRange(why));
         }
     }
     Ok(variable)
 }
 
-fn start_value(value: &serde_json::Value, ty: &VariableType) -> Result<Value, String> {
-    let wrong = |wanted: &str| format!("its start must be {wanted}, not {value}");
+fn start_value(value: &serde_json::Value, ty: &VariableType) -> Result<Value, VariableError> {
+    let wrong = |wanted: &'static str| VariableError::StartType {
+        wanted,
+        value: value.clone(),
+    };
     Ok(match ty {
         VariableType::Real => Value::Real(
             value
@@ -240,33 +304,30 @@ fn start_value(value: &serde_json::Value, ty: &VariableType) -> Result<Value, St
         VariableType::Choice(choices) => {
             let word = value.as_str().ok_or_else(|| wrong("one of the choices"))?;
             if !choices.iter().any(|c| c == word) {
-                return Err(format!(
-                    "its start '{word}' is not one of: {}",
-                    choices.join(", ")
-                ));
+                return Err(VariableError::StartNotAChoice {
+                    word: word.to_string(),
+                    choices: choices.clone(),
+                });
             }
             Value::Text(word.to_string())
         }
-        VariableType::File => {
-            return Err("a file parameter takes no default: the config names the file".into())
-        }
+        VariableType::File => return Err(VariableError::FileStart),
         VariableType::Table(columns) => {
             let rows = value.as_array().ok_or_else(|| wrong("rows of numbers"))?;
             let mut table = Vec::with_capacity(rows.len());
             for row in rows {
                 let cells = row.as_array().ok_or_else(|| wrong("rows of numbers"))?;
                 if cells.len() != columns.len() {
-                    return Err(format!(
-                        "a row of its start has {} numbers, {} columns",
-                        cells.len(),
-                        columns.len()
-                    ));
+                    return Err(VariableError::StartRowWidth {
+                        cells: cells.len(),
+                        columns: columns.len(),
+                    });
                 }
                 table.push(
                     cells
                         .iter()
                         .map(|c| c.as_f64().ok_or_else(|| wrong("rows of numbers")))
-                        .collect::<Result<Vec<f64>, String>>()?,
+                        .collect::<Result<Vec<f64>, VariableError>>()?,
                 );
             }
             Value::Table(table)
@@ -375,12 +436,16 @@ mod tests {
         for (from, to, expected) in cases {
             assert!(GOOD.contains(from), "{from}");
             let text = GOOD.replacen(from, to, 1);
-            let e = parse(text.as_bytes()).unwrap_err();
+            let e = parse(text.as_bytes()).unwrap_err().to_string();
             assert!(e.contains(expected), "{to}: {e}");
         }
         assert!(parse(b"not json")
             .unwrap_err()
+            .to_string()
             .contains("no valid description"));
-        assert!(parse(&[0xff, 0xfe]).unwrap_err().contains("UTF-8"));
+        assert!(parse(&[0xff, 0xfe])
+            .unwrap_err()
+            .to_string()
+            .contains("UTF-8"));
     }
 }

@@ -44,6 +44,25 @@ pub fn kind_description() -> ModelDescription {
     }
 }
 
+/// A program could not be described: the command as typed, and why.
+#[derive(Debug, thiserror::Error)]
+#[error("`{command}`: {problem}")]
+pub struct ExternalKindError {
+    pub command: String,
+    pub problem: DescribeProblem,
+}
+
+/// Why a program could not be described.
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeProblem {
+    /// `COMMAND --describe` printed no description.
+    #[error("{0}")]
+    Run(describe::DescribeError),
+    /// What it printed is not a valid one.
+    #[error("{0}")]
+    Description(json::DescriptionError),
+}
+
 /// An external component's program, described.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExternalKind {
@@ -57,10 +76,14 @@ pub struct ExternalKind {
 impl ExternalKind {
     /// Runs `command --describe` and reads what it prints; every error says which command
     /// and what was wrong.
-    pub fn describe(command: &[String]) -> Result<ExternalKind, String> {
-        let shown = shown_command(command);
-        let printed = describe::run(command).map_err(|e| format!("`{shown}`: {e}"))?;
-        let description = json::parse(&printed).map_err(|e| format!("`{shown}`: {e}"))?;
+    pub fn describe(command: &[String]) -> Result<ExternalKind, ExternalKindError> {
+        let failed = |problem: DescribeProblem| ExternalKindError {
+            command: shown_command(command),
+            problem,
+        };
+        let printed = describe::run(command).map_err(|e| failed(DescribeProblem::Run(e)))?;
+        let description =
+            json::parse(&printed).map_err(|e| failed(DescribeProblem::Description(e)))?;
         Ok(ExternalKind {
             command: command.to_vec(),
             description,
