@@ -20,18 +20,7 @@ pub fn spawn(candidate: &Candidate, args: &[String]) -> std::io::Result<Child> {
         .stdin(Stdio::null())
         .stdout(Stdio::null());
     let cpus = hosting::processes::cpu_set(&candidate.cpu_list()).map_err(std::io::Error::from)?;
-    // SAFETY: only async-signal-safe calls between fork and exec.
-    unsafe {
-        command.pre_exec(move || {
-            nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGKILL)
-                .map_err(std::io::Error::from)?;
-            if let Some(set) = &cpus {
-                nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), set)
-                    .map_err(std::io::Error::from)?;
-            }
-            Ok(())
-        });
-    }
+    hosting::spawn::pinned_dying_with_parent(&mut command, cpus);
     command.spawn()
 }
 

@@ -19,7 +19,7 @@
 //! not given a CPU by a loaded machine) and how loaded the machine was.
 
 use std::fs::File;
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ExitStatus};
 use std::time::{Duration, Instant};
@@ -897,11 +897,7 @@ fn stderr_tail(path: &Path) -> String {
 /// starts it ends — the orchestrator or one of its sweep workers — so no child outlives
 /// the process that started it.
 pub fn die_with_parent(command: &mut std::process::Command, signal: Signal) {
-    // SAFETY: prctl is async-signal-safe.
-    unsafe {
-        command
-            .pre_exec(move || nix::sys::prctl::set_pdeathsig(signal).map_err(std::io::Error::from));
-    }
+    crate::spawn::die_with_parent(command, signal);
 }
 
 /// The CPU set for `cpus` (none when empty).

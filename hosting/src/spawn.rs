@@ -113,6 +113,34 @@ pub fn own_group_dying_with_parent(command: &mut Command) {
     }
 }
 
+/// Has the kernel send `signal` to the child started by `command` when the thread that
+/// starts it ends — the orchestrator or one of its sweep workers — so no child outlives
+/// the process that started it.
+pub fn die_with_parent(command: &mut Command, signal: Signal) {
+    // SAFETY: prctl is async-signal-safe.
+    unsafe {
+        command
+            .pre_exec(move || nix::sys::prctl::set_pdeathsig(signal).map_err(std::io::Error::from));
+    }
+}
+
+/// Has the child started by `command` be killed by the kernel when the thread that
+/// starts it ends, and run on `cpus` if given (a benchmark's worker).
+pub fn pinned_dying_with_parent(command: &mut Command, cpus: Option<nix::sched::CpuSet>) {
+    // SAFETY: only async-signal-safe calls between fork and exec (prctl,
+    // sched_setaffinity); nothing is allocated.
+    unsafe {
+        command.pre_exec(move || {
+            nix::sys::prctl::set_pdeathsig(Signal::SIGKILL).map_err(std::io::Error::from)?;
+            if let Some(set) = &cpus {
+                nix::sched::sched_setaffinity(Pid::from_raw(0), set)
+                    .map_err(std::io::Error::from)?;
+            }
+            Ok(())
+        });
+    }
+}
+
 /// The program a component of `kind` runs, for messages.
 pub fn program_of(kind: &dyn ComponentKind, executable: &Path) -> String {
     kind.process().shown(executable)
