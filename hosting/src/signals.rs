@@ -39,6 +39,15 @@ pub fn install() {
     }
 }
 
+/// SIGPIPE to its default, like any Unix tool: a program whose output is piped to one
+/// that stops reading (`orchestrator describe | head`) ends quietly instead of failing
+/// its next write. Called first in `main`, before any thread starts.
+pub fn default_sigpipe() {
+    let default = SigAction::new(SigHandler::SigDfl, SaFlags::empty(), SigSet::empty());
+    // SAFETY: the default disposition runs no handler of ours.
+    let _ = unsafe { sigaction(Signal::SIGPIPE, &default) };
+}
+
 pub fn interrupted() -> bool {
     RECEIVED.load(Ordering::SeqCst) != 0
 }

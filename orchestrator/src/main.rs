@@ -7,13 +7,7 @@ mod kinds;
 
 fn main() {
     // Like any Unix tool: `orchestrator describe | head` ends quietly, not with a panic.
-    // SAFETY: setting a signal's disposition to its default before any thread starts.
-    let _ = unsafe {
-        nix::sys::signal::signal(
-            nix::sys::signal::Signal::SIGPIPE,
-            nix::sys::signal::SigHandler::SigDfl,
-        )
-    };
+    hosting::signals::default_sigpipe();
     // Everything a run writes (its folder, what each component was given, its shared
     // memory) is for this user only.
     nix::sys::stat::umask(nix::sys::stat::Mode::from_bits_truncate(0o077));
