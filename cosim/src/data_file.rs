@@ -286,9 +286,12 @@ mod tests {
             })
         ));
         let fifo = dir.join("fifo");
-        let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
-        // SAFETY: a valid NUL-terminated path; mkfifo only creates a file.
-        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let made = std::process::Command::new("mkfifo")
+            .args(["-m", "600"])
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
         // Opening it would block: this returns at once.
         let e = read_text(&fifo, 100).unwrap_err();
         assert!(e.to_string().contains("is a FIFO (named pipe)"), "{e}");
