@@ -97,13 +97,27 @@ fn outputs_text(outputs: &[(String, String)]) -> String {
         .join(";")
 }
 
+/// A replay cannot be made again from the parameters a component process was given.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayParametersError {
+    #[error("replay: parameter '{name}' is missing")]
+    Missing { name: &'static str },
+    #[error("replay: '{pair}' is not output=column")]
+    NotAPair { pair: String },
+    /// The file no longer reads as a recording: every mistake, joined by `; `.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "))]
+    Recording(Vec<recording::RecordingError>),
+    #[error("{} changed since the scenario was loaded", file.display())]
+    Changed { file: PathBuf },
+}
+
 impl ReplayKind {
     /// Reads `file` and describes the component: one output per `(output, column)`.
     pub fn new(
         file: &Path,
         time_column: &str,
         outputs: Vec<(String, String)>,
-    ) -> Result<ReplayKind, Vec<String>> {
+    ) -> Result<ReplayKind, Vec<recording::RecordingError>> {
         let columns: Vec<&str> = outputs.iter().map(|(_, c)| c.as_str()).collect();
         let recording = recording::read(file, time_column, &columns)?;
         let shown = file.file_name().map_or_else(
@@ -151,10 +165,10 @@ impl ReplayKind {
 
     /// The same kind, from the parameters the orchestrator gave a component process: the
     /// file is read again and must be the one the scenario was loaded with.
-    pub fn from_parameters(parameters: &Parameters) -> Result<ReplayKind, String> {
-        let text = |name: &str| match parameters.get(name) {
+    pub fn from_parameters(parameters: &Parameters) -> Result<ReplayKind, ReplayParametersError> {
+        let text = |name: &'static str| match parameters.get(name) {
             Some(Value::Text(s)) => Ok(s.clone()),
-            _ => Err(format!("replay: parameter '{name}' is missing")),
+            _ => Err(ReplayParametersError::Missing { name }),
         };
         let outputs = text("outputs")?
             .split(';')
@@ -162,18 +176,17 @@ impl ReplayKind {
             .map(|pair| {
                 pair.split_once('=')
                     .map(|(o, c)| (o.to_string(), c.to_string()))
-                    .ok_or_else(|| format!("replay: '{pair}' is not output=column"))
+                    .ok_or_else(|| ReplayParametersError::NotAPair {
+                        pair: pair.to_string(),
+                    })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let file = PathBuf::from(text("file")?);
-        let kind =
-            ReplayKind::new(&file, &text("time_column")?, outputs).map_err(|e| e.join("; "))?;
+        let kind = ReplayKind::new(&file, &text("time_column")?, outputs)
+            .map_err(ReplayParametersError::Recording)?;
         let digest = text("sha256")?;
         if kind.recording.digest != digest {
-            return Err(format!(
-                "{} changed since the scenario was loaded",
-                file.display()
-            ));
+            return Err(ReplayParametersError::Changed { file });
         }
         Ok(kind)
     }
@@ -342,7 +355,7 @@ pub fn read_config(
         Ok(kind) => Some(Arc::new(kind)),
         Err(messages) => {
             for m in messages {
-                cx.error(file_origin, &key, m);
+                cx.error(file_origin, &key, m.to_string());
             }
             None
         }
@@ -385,7 +398,7 @@ impl KindProvider for ReplayKinds {
     ) -> Result<Arc<dyn ComponentKind>, KindError> {
         ReplayKind::from_parameters(parameters)
             .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
-            .map_err(KindError)
+            .map_err(|e| KindError(e.to_string()))
     }
 }
 

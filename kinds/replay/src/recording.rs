@@ -47,12 +47,71 @@ pub fn split_header(cell: &str) -> (String, Option<String>) {
     }
 }
 
+/// One mistake of a recording, with where it is: the file (as the caller names it) and
+/// the line.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    /// The file cannot be read as a data file (missing, not regular, too big).
+    #[error("{0}")]
+    File(#[from] data_file::DataFileError),
+    #[error("{file}:{line}: {problem}")]
+    At {
+        file: String,
+        line: usize,
+        problem: LineProblem,
+    },
+    /// More malformed lines than are listed.
+    #[error("{file}: … and {count} more malformed lines")]
+    More { file: String, count: usize },
+    #[error("{file}: no data rows after the header")]
+    NoRows { file: String },
+}
+
+/// What is wrong with one line of a recording. Cells and units are quoted only through
+/// `excerpt` (a few printable characters), never the header.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LineProblem {
+    #[error("the file is empty (no header)")]
+    Empty,
+    #[error("is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)")]
+    NotCsv,
+    /// `hint` is `; did you mean 'x'?` or empty.
+    #[error("no column '{name}' among the header's {columns}{hint}")]
+    NoColumn {
+        name: String,
+        columns: usize,
+        hint: String,
+    },
+    #[error("column '{name}' appears {times} times")]
+    Repeated { name: String, times: usize },
+    #[error(
+        "column '{name}' has no unit: write it as '{name} [unit]' ('[1]' for a number without one)"
+    )]
+    NoUnit { name: String },
+    #[error("column '{name}': unknown unit {unit}")]
+    UnknownUnit { name: String, unit: String },
+    #[error("the time column '{name}' is in {unit}, not a time")]
+    TimeNotATime { name: String, unit: String },
+    #[error("{cells} cells, the header has {header}")]
+    CellCount { cells: usize, header: usize },
+    #[error("column '{name}': {cell} is not a number")]
+    NotANumber { name: String, cell: String },
+    #[error("the time {0} is not finite")]
+    TimeNotFinite(f64),
+    #[error("the time {time} s is not after the previous row's {previous} s")]
+    TimeNotAfter { time: f64, previous: f64 },
+}
+
 /// Reads `path`, keeping `time_column` and `columns` (by name, without the unit). Only a
 /// regular text file of at most [`MAX_RECORDING_BYTES`] is read (never a FIFO or a
 /// device), and errors quote none of a file that is not a CSV file.
-pub fn read(path: &Path, time_column: &str, columns: &[&str]) -> Result<Recording, Vec<String>> {
+pub fn read(
+    path: &Path,
+    time_column: &str,
+    columns: &[&str],
+) -> Result<Recording, Vec<RecordingError>> {
     let shown = path.display().to_string();
-    let text = data_file::read_text(path, MAX_RECORDING_BYTES).map_err(|e| vec![e.to_string()])?;
+    let text = data_file::read_text(path, MAX_RECORDING_BYTES).map_err(|e| vec![e.into()])?;
     let digest = Sha256::digest(text.as_bytes())
         .iter()
         .map(|b| format!("{b:02x}"))
@@ -68,18 +127,21 @@ pub fn parse(
     text: &str,
     time_column: &str,
     columns: &[&str],
-) -> Result<Recording, Vec<String>> {
-    let mut errors: Vec<String> = Vec::new();
+) -> Result<Recording, Vec<RecordingError>> {
+    let at = |line: usize, problem: LineProblem| RecordingError::At {
+        file: source.to_string(),
+        line,
+        problem,
+    };
+    let mut errors: Vec<RecordingError> = Vec::new();
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
     let Some((header_line, header)) = lines.next() else {
-        return Err(vec![format!("{source}:1: the file is empty (no header)")]);
+        return Err(vec![at(1, LineProblem::Empty)]);
     };
     let header = header.strip_prefix('\u{feff}').unwrap_or(header);
     // Not a CSV file (a password file, the environment): nothing of it is shown.
     if !data_file::is_header_of_names(header) {
-        return Err(vec![format!(
-            "{source}:{header_line}: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)"
-        )]);
+        return Err(vec![at(header_line, LineProblem::NotCsv)]);
     }
     let cells: Vec<(String, Option<String>)> = header.split(',').map(split_header).collect();
     // Where each wanted column is, and the factor to SI.
@@ -98,36 +160,53 @@ pub fn parse(
                 // the one asked for is, being nearly what the config says already.
                 let hint = closest(name, cells.iter().map(|(n, _)| n.as_str()))
                     .map_or_else(String::new, |n| format!("; did you mean '{n}'?"));
-                errors.push(format!(
-                    "{source}:{header_line}: no column '{name}' among the header's {}{hint}",
-                    cells.len()
+                errors.push(at(
+                    header_line,
+                    LineProblem::NoColumn {
+                        name: name.to_string(),
+                        columns: cells.len(),
+                        hint,
+                    },
                 ));
                 continue;
             }
             _ => {
-                errors.push(format!(
-                    "{source}:{header_line}: column '{name}' appears {} times",
-                    found.len()
+                errors.push(at(
+                    header_line,
+                    LineProblem::Repeated {
+                        name: name.to_string(),
+                        times: found.len(),
+                    },
                 ));
                 continue;
             }
         };
         let Some(unit) = &cells[index].1 else {
-            errors.push(format!(
-                "{source}:{header_line}: column '{name}' has no unit: write it as '{name} [unit]' ('[1]' for a number without one)"
+            errors.push(at(
+                header_line,
+                LineProblem::NoUnit {
+                    name: name.to_string(),
+                },
             ));
             continue;
         };
         let Some(known) = units::find(unit) else {
-            errors.push(format!(
-                "{source}:{header_line}: column '{name}': unknown unit {}",
-                excerpt(unit)
+            errors.push(at(
+                header_line,
+                LineProblem::UnknownUnit {
+                    name: name.to_string(),
+                    unit: excerpt(unit),
+                },
             ));
             continue;
         };
         if *name == time_column && known.si != "s" {
-            errors.push(format!(
-                "{source}:{header_line}: the time column '{name}' is in {unit}, not a time"
+            errors.push(at(
+                header_line,
+                LineProblem::TimeNotATime {
+                    name: name.to_string(),
+                    unit: unit.clone(),
+                },
             ));
             continue;
         }
@@ -139,7 +218,7 @@ pub fn parse(
     let mut times = Vec::new();
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); columns.len()];
     let mut more = 0usize;
-    let mut report = |errors: &mut Vec<String>, message: String| {
+    let mut report = |errors: &mut Vec<RecordingError>, message: RecordingError| {
         if errors.len() < MAX_ERRORS {
             errors.push(message);
         } else {
@@ -154,10 +233,12 @@ pub fn parse(
         if row.len() != cells.len() {
             report(
                 &mut errors,
-                format!(
-                    "{source}:{line}: {} cells, the header has {}",
-                    row.len(),
-                    cells.len()
+                at(
+                    line,
+                    LineProblem::CellCount {
+                        cells: row.len(),
+                        header: cells.len(),
+                    },
                 ),
             );
             continue;
@@ -170,10 +251,12 @@ pub fn parse(
                 Err(_) => {
                     report(
                         &mut errors,
-                        format!(
-                            "{source}:{line}: column '{}': {} is not a number",
-                            cells[*index].0,
-                            excerpt(row[*index].trim())
+                        at(
+                            line,
+                            LineProblem::NotANumber {
+                                name: cells[*index].0.clone(),
+                                cell: excerpt(row[*index].trim()),
+                            },
                         ),
                     );
                     ok = false;
@@ -186,19 +269,14 @@ pub fn parse(
         }
         let t = parsed[0];
         if !t.is_finite() {
-            report(
-                &mut errors,
-                format!("{source}:{line}: the time {t} is not finite"),
-            );
+            report(&mut errors, at(line, LineProblem::TimeNotFinite(t)));
             continue;
         }
         if let Some(&previous) = times.last() {
             if t <= previous {
                 report(
                     &mut errors,
-                    format!(
-                        "{source}:{line}: the time {t} s is not after the previous row's {previous} s"
-                    ),
+                    at(line, LineProblem::TimeNotAfter { time: t, previous }),
                 );
                 continue;
             }
@@ -209,10 +287,15 @@ pub fn parse(
         }
     }
     if more > 0 {
-        errors.push(format!("{source}: … and {more} more malformed lines"));
+        errors.push(RecordingError::More {
+            file: source.to_string(),
+            count: more,
+        });
     }
     if errors.is_empty() && times.is_empty() {
-        errors.push(format!("{source}: no data rows after the header"));
+        errors.push(RecordingError::NoRows {
+            file: source.to_string(),
+        });
     }
     if !errors.is_empty() {
         return Err(errors);
@@ -283,10 +366,15 @@ mod tests {
         assert_eq!(r.columns[1].values, vec![0.1, 0.2, 0.3]);
     }
 
+    fn texts(result: Result<Recording, Vec<RecordingError>>) -> Vec<String> {
+        let errors = result.err().expect("errors");
+        errors.iter().map(ToString::to_string).collect()
+    }
+
     #[test]
     fn malformed_lines_are_named() {
         let bad = "time [s],a [m],b\n0,1,2\n0,2,3\n1,x,4\n2,3\n";
-        let errors = parse("bad.csv", bad, "time", &["a"]).unwrap_err();
+        let errors = texts(parse("bad.csv", bad, "time", &["a"]));
         assert_eq!(
             errors,
             vec![
@@ -295,16 +383,21 @@ mod tests {
                 "bad.csv:5: 2 cells, the header has 3",
             ]
         );
-        let errors = parse("bad.csv", bad, "time", &["b", "c"]).unwrap_err();
+        let errors = texts(parse("bad.csv", bad, "time", &["b", "c"]));
         assert!(
             errors[0].contains("bad.csv:1: column 'b' has no unit"),
             "{errors:?}"
         );
         assert!(errors[1].contains("bad.csv:1: no column 'c'"), "{errors:?}");
         assert!(parse("e.csv", "", "time", &[]).is_err());
-        let units = parse("u.csv", "time [min],a [furlong]\n0,1\n", "time", &["a"]).unwrap_err();
+        let units = texts(parse(
+            "u.csv",
+            "time [min],a [furlong]\n0,1\n",
+            "time",
+            &["a"],
+        ));
         assert_eq!(units.len(), 2, "{units:?}");
-        let typo = parse("t.csv", LOG, "time", &["plant.bta", "nothing"]).unwrap_err();
+        let typo = texts(parse("t.csv", LOG, "time", &["plant.bta", "nothing"]));
         assert_eq!(
             typo,
             vec![
@@ -319,13 +412,13 @@ mod tests {
     #[test]
     fn contents_are_not_echoed() {
         let shadow = "root:$6$Zy8xSALT$c2VjcmV0aGFzaA:19000:0:99999:7:::\nuser:*:19000::::::\n";
-        let errors = parse("s", shadow, "time", &["a"]).unwrap_err();
+        let errors = texts(parse("s", shadow, "time", &["a"]));
         assert_eq!(
             errors,
             vec!["s:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)"]
         );
         let long = "time [s],a [m]\n0,c2VjcmV0aGFzaGMyVmpjbVYw\n1,x\x1b]0;\n";
-        let errors = parse("l", long, "time", &["a"]).unwrap_err();
+        let errors = texts(parse("l", long, "time", &["a"]));
         assert_eq!(
             errors,
             vec![
@@ -340,7 +433,7 @@ mod tests {
             &["a"],
         );
         assert_eq!(
-            unit.unwrap_err(),
+            texts(unit),
             vec!["u:1: column 'a': unknown unit <24 characters>"]
         );
     }

@@ -34,6 +34,76 @@ use scenario::{
     Signal,
 };
 
+/// Why a run cannot be re-run, or its logs compared.
+#[derive(Debug, thiserror::Error)]
+pub enum RerunError {
+    /// A file of the run cannot be read as a data file.
+    #[error("{0}")]
+    File(#[from] data_file::DataFileError),
+    /// A TOML record is invalid: its line and what the parser expected, never its text.
+    #[error("{}:{line}: not a record of the bench's (invalid TOML: {expected})", path.display())]
+    InvalidToml {
+        path: PathBuf,
+        line: usize,
+        expected: String,
+    },
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)", path.display())]
+    NotCsv { path: PathBuf },
+    #[error("{0}")]
+    Summary(#[from] engine::run_dir::RunFolderError),
+    #[error("the run has no component '{component}' (it has: {})", names.join(", "))]
+    NoComponent {
+        component: String,
+        names: Vec<String>,
+    },
+    #[error("'{component}' is a {kind}: only the bench's built-in kinds can be replayed")]
+    NotReplayable { component: String, kind: String },
+    #[error("{}: {source}", path.display())]
+    Parameters {
+        path: PathBuf,
+        source: scenario::params_file::ParamsFileError,
+    },
+    #[error("{} is missing: the run did not record what fed '{component}' (runs record it since verdicts came in)", path.display())]
+    InputsNotRecorded { path: PathBuf, component: String },
+    #[error("{}: {source}", path.display())]
+    Inputs {
+        path: PathBuf,
+        source: inputs_file::InputsFileError,
+    },
+    /// `missing` names each source column with the input it feeds.
+    #[error("the log of {} does not hold what fed '{component}': {}; run it again with these outputs in its [log] (the default logs every output)", run_dir.display(), missing.join(", "))]
+    SourcesNotLogged {
+        run_dir: PathBuf,
+        component: String,
+        missing: Vec<String>,
+    },
+    #[error("the log of {} holds none of '{component}''s outputs: nothing to compare", run_dir.display())]
+    NothingToCompare { run_dir: PathBuf, component: String },
+    /// The log does not read as the source's recording: every mistake, a line each.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    Recording(Vec<super::recording::RecordingError>),
+    #[error("{} does not say what fed input '{input}'", path.display())]
+    InputNotSaid { path: PathBuf, input: String },
+    #[error("'{component}' refuses its recorded parameters: {error}")]
+    RefusesParameters {
+        component: String,
+        error: cosim::ComponentError,
+    },
+    #[error("the re-run has a loop")]
+    Loop,
+    #[error("the summary has no step size")]
+    NoStepSize,
+    #[error("the run logged {rows} rows: nothing to replay")]
+    TooFewRows { rows: u64 },
+    #[error("{signal} is not in both logs")]
+    NotInBothLogs { signal: String },
+}
+
 /// The replay source's name in the re-run.
 const SOURCE: &str = "recorded";
 
@@ -81,8 +151,8 @@ const MAX_HEADER_BYTES: u64 = 1 << 20;
 
 /// A TOML record of a run folder; an error gives the line and what is expected, not the
 /// line's text (which the parser's own message would quote).
-fn read_toml(path: &Path) -> Result<toml::Table, String> {
-    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
+fn read_toml(path: &Path) -> Result<toml::Table, RerunError> {
+    let text = data_file::read_text(path, MAX_RUN_FILE_BYTES)?;
     toml::from_str(&text).map_err(|e| {
         let start = e.span().map_or(0, |s| s.start.min(text.len()));
         let line = text.as_bytes()[..start]
@@ -90,27 +160,29 @@ fn read_toml(path: &Path) -> Result<toml::Table, String> {
             .filter(|&&b| b == b'\n')
             .count()
             + 1;
-        format!(
-            "{}:{line}: not a record of the bench's (invalid TOML: {})",
-            path.display(),
-            e.message().lines().next().unwrap_or_default()
-        )
+        RerunError::InvalidToml {
+            path: path.to_path_buf(),
+            line,
+            expected: e.message().lines().next().unwrap_or_default().to_string(),
+        }
     })
 }
 
 /// The column names of a log's header (without units).
-fn header(path: &Path) -> Result<Vec<String>, String> {
-    let (file, _) = data_file::open(path).map_err(|e| e.to_string())?;
+fn header(path: &Path) -> Result<Vec<String>, RerunError> {
+    let (file, _) = data_file::open(path)?;
     let mut line = String::new();
     BufReader::new(file)
         .take(MAX_HEADER_BYTES)
         .read_line(&mut line)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        .map_err(|source| RerunError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
     if !data_file::is_header_of_names(line.trim_end_matches('\n')) {
-        return Err(format!(
-            "{}:1: is not a CSV file: its first line is not a header of names ('name [unit]', separated by commas)",
-            path.display()
-        ));
+        return Err(RerunError::NotCsv {
+            path: path.to_path_buf(),
+        });
     }
     Ok(line
         .trim_end()
@@ -120,26 +192,31 @@ fn header(path: &Path) -> Result<Vec<String>, String> {
 }
 
 /// Prepares the re-run of `component` of the run in `run_dir`.
-pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
+pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
     let summary_path = run_dir.join(SUMMARY_FILE);
-    let text =
-        data_file::read_text(&summary_path, MAX_RUN_FILE_BYTES).map_err(|e| e.to_string())?;
-    let summary = Summary::parse(&text, &summary_path).map_err(|e| e.to_string())?;
+    let text = data_file::read_text(&summary_path, MAX_RUN_FILE_BYTES)?;
+    let summary = Summary::parse(&text, &summary_path)?;
     let components = &summary.components;
     let Some(entry) = components.iter().find(|c| c.name == component) else {
-        let names: Vec<&str> = components.iter().map(|c| c.name.as_str()).collect();
-        return Err(format!(
-            "the run has no component '{component}' (it has: {})",
-            names.join(", ")
-        ));
+        return Err(RerunError::NoComponent {
+            component: component.to_string(),
+            names: components.iter().map(|c| c.name.clone()).collect(),
+        });
     };
     let label = entry.kind.as_str();
-    let refused =
-        || format!("'{component}' is a {label}: only the bench's built-in kinds can be replayed");
+    let refused = || RerunError::NotReplayable {
+        component: component.to_string(),
+        kind: label.to_string(),
+    };
     let dir = run_dir.join(COMPONENTS_FOLDER);
     let params_path = dir.join(params_file_name(component));
-    let parameters = scenario::params_file::from_table(&read_toml(&params_path)?)
-        .map_err(|e| format!("{}: {e}", params_path.display()))?;
+    let parameters =
+        scenario::params_file::from_table(&read_toml(&params_path)?).map_err(|source| {
+            RerunError::Parameters {
+                path: params_path.clone(),
+                source,
+            }
+        })?;
     // The kind again from its name and parameters, as its component process made it.
     let kind = kinds::find(label)
         .and_then(|provider| provider.in_component_process(label, &[], &parameters).ok())
@@ -151,13 +228,17 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         data_file::check(&inputs_path),
         Err(data_file::DataFileError::Missing { .. })
     ) {
-        return Err(format!(
-            "{} is missing: the run did not record what fed '{component}' (runs record it since verdicts came in)",
-            inputs_path.display()
-        ));
+        return Err(RerunError::InputsNotRecorded {
+            path: inputs_path,
+            component: component.to_string(),
+        });
     }
-    let records = inputs_file::from_table(&read_toml(&inputs_path)?)
-        .map_err(|e| format!("{}: {e}", inputs_path.display()))?;
+    let records = inputs_file::from_table(&read_toml(&inputs_path)?).map_err(|source| {
+        RerunError::Inputs {
+            path: inputs_path.clone(),
+            source,
+        }
+    })?;
     let recorded_log = run_dir.join(LOG_FILE);
     let columns = header(&recorded_log)?;
     // Every connected input's source must be a column of the log.
@@ -173,21 +254,21 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         }
     }
     if !missing.is_empty() {
-        return Err(format!(
-            "the log of {} does not hold what fed '{component}': {}; run it again with these outputs in its [log] (the default logs every output)",
-            run_dir.display(),
-            missing.join(", ")
-        ));
+        return Err(RerunError::SourcesNotLogged {
+            run_dir: run_dir.to_path_buf(),
+            component: component.to_string(),
+            missing,
+        });
     }
     let (compared, not_logged): (Vec<String>, Vec<String>) = description
         .outputs()
         .map(|v| format!("{component}.{}", v.name))
         .partition(|name| columns.contains(name));
     if compared.is_empty() {
-        return Err(format!(
-            "the log of {} holds none of '{component}''s outputs: nothing to compare",
-            run_dir.display()
-        ));
+        return Err(RerunError::NothingToCompare {
+            run_dir: run_dir.to_path_buf(),
+            component: component.to_string(),
+        });
     }
     // The source: one output per source column (`plant.beta` as `plant_beta`).
     let source_name = if component == SOURCE {
@@ -203,7 +284,10 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
         None
     } else {
         let time = columns.first().cloned().unwrap_or_else(|| "time".into());
-        Some(ReplayKind::new(&recorded_log, &time, outputs.clone()).map_err(|e| e.join("\n"))?)
+        Some(
+            ReplayKind::new(&recorded_log, &time, outputs.clone())
+                .map_err(RerunError::Recording)?,
+        )
     };
     let mut specs = Vec::new();
     if let Some(source) = source_kind {
@@ -238,18 +322,20 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
                 input_starts.push(*x);
             }
             None => {
-                return Err(format!(
-                    "{} does not say what fed input '{}'",
-                    inputs_path.display(),
-                    v.name
-                ))
+                return Err(RerunError::InputNotSaid {
+                    path: inputs_path,
+                    input: v.name.clone(),
+                })
             }
         }
     }
     let mut instance = kind.instantiate(component);
     instance
         .set_parameters(&parameters)
-        .map_err(|e| format!("'{component}' refuses its recorded parameters: {e}"))?;
+        .map_err(|error| RerunError::RefusesParameters {
+            component: component.to_string(),
+            error,
+        })?;
     specs.push(ComponentSpec {
         name: component.to_string(),
         calculated: instance.calculated_parameters(),
@@ -261,7 +347,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
     });
     let timings: Vec<_> = specs.iter().map(|s| s.description.timing).collect();
     let wiring: Vec<_> = specs.iter().map(|s| s.inputs.clone()).collect();
-    let plan = Plan::new(&timings, &wiring).map_err(|_| "the re-run has a loop".to_string())?;
+    let plan = Plan::new(&timings, &wiring).map_err(|_| RerunError::Loop)?;
     let logged = description
         .variables
         .iter()
@@ -278,10 +364,10 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, String> {
     let start_time = summary.start_time_s;
     let step_size = Some(summary.step_size_s)
         .filter(|h| *h > 0.0)
-        .ok_or("the summary has no step size")?;
+        .ok_or(RerunError::NoStepSize)?;
     let rows = summary.rows_logged;
     if rows < 2 {
-        return Err(format!("the run logged {rows} rows: nothing to replay"));
+        return Err(RerunError::TooFewRows { rows });
     }
     let run = RunSettings {
         start_time,
@@ -327,17 +413,15 @@ pub fn compare(
     recorded: &Path,
     replayed: &Path,
     signals: &[String],
-) -> Result<Option<Difference>, String> {
-    let open = |p: &Path| {
-        data_file::open(p)
-            .map(|(file, _)| BufReader::new(file))
-            .map_err(|e| e.to_string())
-    };
+) -> Result<Option<Difference>, RerunError> {
+    let open = |p: &Path| -> Result<_, RerunError> { Ok(BufReader::new(data_file::open(p)?.0)) };
     let (mut a, mut b) = (open(recorded)?.lines(), open(replayed)?.lines());
     let read =
-        |line: Option<std::io::Result<String>>, p: &Path| -> Result<Option<String>, String> {
-            line.transpose()
-                .map_err(|e| format!("{}: cannot read: {e}", p.display()))
+        |line: Option<std::io::Result<String>>, p: &Path| -> Result<Option<String>, RerunError> {
+            line.transpose().map_err(|source| RerunError::Read {
+                path: p.to_path_buf(),
+                source,
+            })
         };
     let header_a = read(a.next(), recorded)?.unwrap_or_default();
     let header_b = read(b.next(), replayed)?.unwrap_or_default();
@@ -349,7 +433,7 @@ pub fn compare(
         let ib = names_b.iter().position(|n| n == s);
         match (ia, ib) {
             (Some(ia), Some(ib)) => pairs.push((ia, ib, s.clone())),
-            _ => return Err(format!("{s} is not in both logs")),
+            _ => return Err(RerunError::NotInBothLogs { signal: s.clone() }),
         }
     }
     let mut step = 0u64;
