@@ -60,16 +60,16 @@ impl VariantRequest {
     }
 
     /// Reads what [`VariantRequest::to_args`] writes.
-    fn parse(args: &[OsString]) -> Result<VariantRequest, String> {
+    fn parse(args: &[OsString]) -> Result<VariantRequest, VariantArgsError> {
         let mut config = None;
         let mut out = None;
         let mut request = VariantRequest::default();
         let mut words = args.iter();
         while let Some(word) = words.next() {
             let mut value = || {
-                words
-                    .next()
-                    .ok_or_else(|| format!("{} needs a value", word.to_string_lossy()))
+                words.next().ok_or_else(|| VariantArgsError::NoValue {
+                    option: word.to_string_lossy().into_owned(),
+                })
             };
             match word.to_str() {
                 Some(CONFIG) => config = Some(PathBuf::from(value()?)),
@@ -77,17 +77,34 @@ impl VariantRequest {
                 Some(SET) => request.overrides.push(
                     value()?
                         .to_str()
-                        .ok_or_else(|| format!("{SET} is not UTF-8"))?
+                        .ok_or(VariantArgsError::NotUtf8 { option: SET })?
                         .to_string(),
                 ),
                 Some(IN_PROCESS) => request.in_process = true,
-                _ => return Err(format!("unknown argument '{}'", word.to_string_lossy())),
+                _ => {
+                    return Err(VariantArgsError::Unknown {
+                        argument: word.to_string_lossy().into_owned(),
+                    })
+                }
             }
         }
-        request.config = config.ok_or_else(|| format!("missing {CONFIG}"))?;
-        request.out = out.ok_or_else(|| format!("missing {OUT}"))?;
+        request.config = config.ok_or(VariantArgsError::Missing { option: CONFIG })?;
+        request.out = out.ok_or(VariantArgsError::Missing { option: OUT })?;
         Ok(request)
     }
+}
+
+/// What is wrong with a variant process's command line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum VariantArgsError {
+    #[error("{option} needs a value")]
+    NoValue { option: String },
+    #[error("{option} is not UTF-8")]
+    NotUtf8 { option: &'static str },
+    #[error("unknown argument '{argument}'")]
+    Unknown { argument: String },
+    #[error("missing {option}")]
+    Missing { option: &'static str },
 }
 
 /// Starts the variant's process: this executable's [`SUBCOMMAND`], its stdout and stderr
