@@ -70,22 +70,61 @@ pub struct Study {
 }
 
 /// Marks `dir` as the folder of a `study` of `scenario`, written by this process.
-pub fn mark_study(dir: &Path, study: &str, scenario: &str) -> std::io::Result<()> {
+pub fn mark_study(dir: &Path, study: &str, scenario: &str) -> Result<(), RunDirError> {
     let marker = Study {
         study: study.to_string(),
         scenario: scenario.to_string(),
         owner: Owner::this_process(),
     };
     let path = dir.join(STUDY_FILE);
-    let text = serde_json::to_string_pretty(&marker).map_err(std::io::Error::other)? + "\n";
-    std::fs::write(&path, text)
-        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+    let text = serde_json::to_string_pretty(&marker).map_err(RunDirError::Marker)? + "\n";
+    std::fs::write(&path, text).map_err(|source| RunDirError::Write { path, source })
 }
 
 /// The study `dir` is the folder of, if it holds a readable [`STUDY_FILE`].
 pub fn read_study(dir: &Path) -> Option<Study> {
     let text = std::fs::read_to_string(dir.join(STUDY_FILE)).ok()?;
     serde_json::from_str(&text).ok()
+}
+
+/// A results folder could not be made ready, or a study's marker written.
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    /// A named folder holds files and is not to be cleared.
+    #[error("{} already holds files (of an earlier run?); choose another folder, or --force to clear it first", dir.display())]
+    NotEmpty { dir: PathBuf },
+    #[error("cannot clear {}: {source}", path.display())]
+    Clear {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: {source}", path.display())]
+    Create {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Marker(serde_json::Error),
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// As an I/O error of the same kind and text, for a run's error (a folder that is not
+/// empty: `AlreadyExists`).
+impl From<RunDirError> for std::io::Error {
+    fn from(e: RunDirError) -> std::io::Error {
+        let kind = match &e {
+            RunDirError::NotEmpty { .. } => std::io::ErrorKind::AlreadyExists,
+            RunDirError::Clear { source, .. }
+            | RunDirError::Create { source, .. }
+            | RunDirError::Write { source, .. } => source.kind(),
+            RunDirError::Marker(_) => std::io::ErrorKind::Other,
+        };
+        std::io::Error::new(kind, e.to_string())
+    }
 }
 
 /// What to do with a named results folder that is not empty.
@@ -99,7 +138,7 @@ pub enum Existing {
 }
 
 /// Makes the folder for results: `out`, or a new one under `runs/` named after `scenario`.
-pub fn create(out: Option<&Path>, scenario: &str) -> std::io::Result<PathBuf> {
+pub fn create(out: Option<&Path>, scenario: &str) -> Result<PathBuf, RunDirError> {
     create_with(out, scenario, Existing::Refuse)
 }
 
@@ -107,7 +146,7 @@ pub fn create_with(
     out: Option<&Path>,
     scenario: &str,
     existing: Existing,
-) -> std::io::Result<PathBuf> {
+) -> Result<PathBuf, RunDirError> {
     let dir = match out {
         Some(dir) => {
             prepare(dir, existing)?;
@@ -128,12 +167,15 @@ pub fn create_with(
         .recursive(true)
         .mode(0o700)
         .create(&dir)
-        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
+        .map_err(|source| RunDirError::Create {
+            path: dir.clone(),
+            source,
+        })?;
     Ok(dir)
 }
 
 /// Checks a named folder: absent or empty is fine; otherwise it is refused or cleared.
-fn prepare(dir: &Path, existing: Existing) -> std::io::Result<()> {
+fn prepare(dir: &Path, existing: Existing) -> Result<(), RunDirError> {
     let Ok(mut entries) = std::fs::read_dir(dir) else {
         return Ok(());
     };
@@ -141,16 +183,13 @@ fn prepare(dir: &Path, existing: Existing) -> std::io::Result<()> {
         return Ok(());
     }
     match existing {
-        Existing::Refuse => Err(std::io::Error::new(
-            std::io::ErrorKind::AlreadyExists,
-            format!(
-                "{} already holds files (of an earlier run?); choose another folder, or --force to clear it first",
-                dir.display()
-            ),
-        )),
+        Existing::Refuse => Err(RunDirError::NotEmpty {
+            dir: dir.to_path_buf(),
+        }),
         Existing::Clear => {
-            let named = |path: &Path, e: std::io::Error| {
-                std::io::Error::new(e.kind(), format!("cannot clear {}: {e}", path.display()))
+            let named = |path: &Path, source: std::io::Error| RunDirError::Clear {
+                path: path.to_path_buf(),
+                source,
             };
             for entry in std::fs::read_dir(dir).map_err(|e| named(dir, e))?.flatten() {
                 let path = entry.path();

@@ -274,7 +274,7 @@ fn results_folder(out: Option<&Path>, scenario: &str, force: bool) -> Result<Pat
         engine::run_dir::Existing::Refuse
     };
     engine::run_dir::create_with(out, scenario, existing).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
+        if matches!(e, engine::run_dir::RunDirError::NotEmpty { .. }) {
             eprintln!("error: --out {e}");
             return EXIT_CONFIG;
         }
