@@ -367,7 +367,9 @@ mod tests {
     }
 
     fn texts(result: Result<Recording, Vec<RecordingError>>) -> Vec<String> {
-        let errors = result.err().expect("errors");
+        let Err(errors) = result else {
+            panic!("the recording was read, errors were due")
+        };
         errors.iter().map(ToString::to_string).collect()
     }
 
