@@ -118,7 +118,7 @@ pub fn spawn(request: &VariantRequest) -> std::io::Result<Child> {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     // SIGTERM: the variant then stops its own components in order.
-    hosting::processes::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
+    hosting::spawn::die_with_parent(&mut command, nix::sys::signal::Signal::SIGTERM);
     command.spawn()
 }
 

@@ -893,13 +893,6 @@ fn stderr_tail(path: &Path) -> String {
     format!("; its stderr ends: {}", tail.join(" | "))
 }
 
-/// Has the kernel send `signal` to the child started by `command` when the thread that
-/// starts it ends — the orchestrator or one of its sweep workers — so no child outlives
-/// the process that started it.
-pub fn die_with_parent(command: &mut std::process::Command, signal: Signal) {
-    crate::spawn::die_with_parent(command, signal);
-}
-
 /// The CPU set for `cpus` (none when empty).
 pub fn cpu_set(cpus: &[usize]) -> nix::Result<Option<nix::sched::CpuSet>> {
     if cpus.is_empty() {
