@@ -19,7 +19,7 @@
 //! not given a CPU by a loaded machine) and how loaded the machine was.
 
 use std::fs::File;
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ExitStatus};
 use std::time::{Duration, Instant};
@@ -189,7 +189,7 @@ impl Processes {
             Ok(w) => w,
             Err(e) => {
                 kill_all(&mut processes);
-                return Err(master_fault(e));
+                return Err(master_fault(e.to_string()));
             }
         };
         let mut backend = Processes {
@@ -891,17 +891,6 @@ fn stderr_tail(path: &Path) -> String {
     }
     let tail = &lines[lines.len().saturating_sub(3)..];
     format!("; its stderr ends: {}", tail.join(" | "))
-}
-
-/// Has the kernel send `signal` to the child started by `command` when the thread that
-/// starts it ends — the orchestrator or one of its sweep workers — so no child outlives
-/// the process that started it.
-pub fn die_with_parent(command: &mut std::process::Command, signal: Signal) {
-    // SAFETY: prctl is async-signal-safe.
-    unsafe {
-        command
-            .pre_exec(move || nix::sys::prctl::set_pdeathsig(signal).map_err(std::io::Error::from));
-    }
 }
 
 /// The CPU set for `cpus` (none when empty).

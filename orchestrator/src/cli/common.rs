@@ -29,7 +29,7 @@ pub fn results_folder(out: Option<&Path>, scenario: &str, force: bool) -> Result
         engine::run_dir::Existing::Refuse
     };
     engine::run_dir::create_with(out, scenario, existing).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
+        if matches!(e, engine::run_dir::RunDirError::NotEmpty { .. }) {
             eprintln!("error: --out {e}");
             return EXIT_CONFIG;
         }
