@@ -18,8 +18,12 @@ use crate::{layout, xml, FmiVersion};
 /// Why an FMU could not be made.
 #[derive(Debug)]
 pub enum ExportError {
-    /// The kind or a setting is wrong (one message per mistake).
-    Settings(Vec<String>),
+    /// The kind or a setting is wrong (one error per mistake).
+    Settings(Vec<scenario::SettingError>),
+    /// The kind's variables have no FMI layout.
+    Layout(layout::LayoutError),
+    /// The model description cannot be written.
+    Description(xml::XmlError),
     /// A file the FMU needs could not be read.
     Input(InputError),
 }
@@ -40,7 +44,12 @@ pub enum InputError {
 impl std::fmt::Display for ExportError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            ExportError::Settings(errors) => f.write_str(&errors.join("\n")),
+            ExportError::Settings(errors) => {
+                let texts: Vec<String> = errors.iter().map(ToString::to_string).collect();
+                f.write_str(&texts.join("\n"))
+            }
+            ExportError::Layout(e) => e.fmt(f),
+            ExportError::Description(e) => e.fmt(f),
             ExportError::Input(e) => e.fmt(f),
         }
     }
@@ -68,9 +77,7 @@ pub fn export(
     version: FmiVersion,
     library: &[u8],
 ) -> Result<Fmu, ExportError> {
-    let spec = scenario::component_settings(kind, settings).map_err(|errors| {
-        ExportError::Settings(errors.iter().map(ToString::to_string).collect())
-    })?;
+    let spec = scenario::component_settings(kind, settings).map_err(ExportError::Settings)?;
     let description = spec.description;
     // File parameters: the file goes into resources/<parameter>/<file name>, and the
     // settings name it there.
@@ -111,8 +118,7 @@ pub fn export(
     };
     let settings_text = fixed.to_toml();
     let token = settings::token(version, &settings_text);
-    let variables = layout::variables(&description, &fixed)
-        .map_err(|e| ExportError::Settings(vec![e.to_string()]))?;
+    let variables = layout::variables(&description, &fixed).map_err(ExportError::Layout)?;
     let generation_tool = format!(
         "simbench {} (orchestrator export-fmu)",
         env!("CARGO_PKG_VERSION")
@@ -125,7 +131,7 @@ pub fn export(
         step_size: DEFAULT_STEP_SIZE,
     };
     let model_description = xml::model_description(version, &description, &variables, &header)
-        .map_err(|e| ExportError::Settings(vec![e.to_string()]))?;
+        .map_err(ExportError::Description)?;
     let library_entry = format!("binaries/{}/{}.so", version.platform(), description.kind);
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
@@ -214,14 +220,17 @@ mod tests {
             panic!("accepted")
         };
         assert_eq!(errors.len(), 2, "{errors:?}");
-        assert!(errors[0].contains("--set foo=1") && errors[0].contains("no parameter 'foo'"));
+        let first = errors[0].to_string();
+        assert!(first.contains("--set foo=1") && first.contains("no parameter 'foo'"));
         let Err(ExportError::Settings(errors)) =
             export("linear_bicycle", &[], FmiVersion::V3, LIBRARY)
         else {
             panic!("accepted")
         };
         assert!(
-            errors.iter().any(|e| e.contains("parameter 'm' [kg]")),
+            errors
+                .iter()
+                .any(|e| e.to_string().contains("parameter 'm' [kg]")),
             "{errors:?}"
         );
         assert!(matches!(

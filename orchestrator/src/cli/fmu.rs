@@ -82,13 +82,17 @@ pub fn export(args: &ExportArgs) -> i32 {
             for e in &errors {
                 eprintln!("error: {e}");
             }
-            if errors.iter().any(|e| e.contains("is not set")) {
+            if errors.iter().any(|e| e.to_string().contains("is not set")) {
                 eprintln!(
                     "hint: give every parameter without a default: --set NAME=VALUE \
                      (`orchestrator describe {}` lists them)",
                     args.kind
                 );
             }
+            return EXIT_CONFIG;
+        }
+        Err(e @ (ExportError::Layout(_) | ExportError::Description(_))) => {
+            eprintln!("error: {e}");
             return EXIT_CONFIG;
         }
         Err(ExportError::Input(e)) => {
