@@ -1,6 +1,8 @@
 //! A hostile `/dev/shm`: before each run the orchestrator sweeps what dead runs left
 //! there, and another local user can put anything in that folder.
 
+use std::path::Path;
+
 use crate::common::*;
 
 /// Symlink loops, a deep tree, thousands of files and a symlink named like a dead run's
@@ -18,9 +20,26 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
     // used (each run has a private root of its own), so nothing lands there.
     let planted = dir.join("planted");
     std::fs::create_dir_all(&planted).unwrap();
+    // A fresh /tmp would hide this checkout if it lies under /tmp (a CI clone there):
+    // then the default root cannot be planted, and only that part is left out.
+    let hides_checkout = [
+        dir.as_path(),
+        config.as_path(),
+        Path::new(env!("CARGO_BIN_EXE_orchestrator")),
+    ]
+    .iter()
+    .any(|p| p.starts_with("/tmp"));
+    let plant = if hides_checkout {
+        String::new()
+    } else {
+        format!(
+            "mount -t tmpfs tmpfs /tmp; ln -s {} /tmp/iceoryx2",
+            planted.display()
+        )
+    };
     let script = format!(
         "mount -t tmpfs tmpfs /dev/shm
-         mount -t tmpfs tmpfs /tmp; ln -s {planted} /tmp/iceoryx2
+         {plant}
          ln -s /dev/shm /dev/shm/a; ln -s /dev/shm /dev/shm/b; ln -s a /dev/shm/c
          d=/dev/shm; for i in $(seq 1 64); do d=$d/n; done; mkdir -p $d
          mkdir /dev/shm/many; for i in $(seq 1 5000); do : > /dev/shm/many/f$i; done
@@ -31,7 +50,6 @@ fn a_hostile_dev_shm_neither_hangs_nor_fools_the_sweep() {
          find /dev/shm -maxdepth 1 -name 'simbench_*' ! -type l > {dir}/bench_files
          test -L /dev/shm/simbench_999999999_dead00_x.data",
         victim = victim.display(),
-        planted = planted.display(),
         config = config.display(),
         dir = dir.display()
     );
