@@ -758,9 +758,7 @@ fn wrong_exports_exit_2_with_a_clear_error() {
 fn register_builtin_kinds() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        let mut models = plant::kinds();
-        models.extend(controllers::kinds());
-        let builtin = scenario::kinds::builtin::BuiltinKinds::new(models);
+        let builtin = scenario::kinds::builtin::BuiltinKinds::new(simbench_fmu::builtin_kinds());
         scenario::kinds::register(std::sync::Arc::new(builtin));
     });
 }

@@ -520,10 +520,7 @@ pub fn path_from_uri(uri: &str) -> Result<PathBuf, InstanceError> {
 /// The built-in model `name`, which an exported FMU runs: the library is its own process
 /// inside another tool, with no orchestrator to register kinds.
 fn builtin_kind(name: &str) -> Option<Kind> {
-    plant::kinds()
-        .into_iter()
-        .chain(controllers::kinds())
-        .find(|k| k.name == name)
+    crate::builtin_kinds().into_iter().find(|k| k.name == name)
 }
 
 #[cfg(test)]

@@ -63,16 +63,21 @@ pub const LIBRARY_FILE: &str = "libsimbench_fmu.so";
 #[cfg(test)]
 mod tests;
 
+/// The kinds this library can run: every built-in model of `plant` and `controllers`
+/// (the orchestrator registers the same, so that what it exports the library knows).
+pub fn builtin_kinds() -> Vec<cosim::Kind> {
+    let mut models = plant::kinds();
+    models.extend(controllers::kinds());
+    models
+}
+
 /// Registers the built-in kinds once, as the orchestrator does at its start: exporting
 /// reads a kind's settings through the registry.
 #[cfg(test)]
 pub(crate) fn register_builtin_kinds() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        let mut models = plant::kinds();
-        models.extend(controllers::kinds());
-        scenario::kinds::register(std::sync::Arc::new(
-            scenario::kinds::builtin::BuiltinKinds::new(models),
-        ));
+        let builtin = scenario::kinds::builtin::BuiltinKinds::new(builtin_kinds());
+        scenario::kinds::register(std::sync::Arc::new(builtin));
     });
 }

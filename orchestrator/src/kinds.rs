@@ -6,11 +6,9 @@ use std::sync::{Arc, OnceLock};
 
 use scenario::kinds::builtin::BuiltinKinds;
 
-/// The built-in models, as the bench compiles them.
+/// The built-in models, as the bench compiles them: the same list the FMU library runs.
 pub fn builtin() -> BuiltinKinds {
-    let mut models = plant::kinds();
-    models.extend(controllers::kinds());
-    BuiltinKinds::new(models)
+    BuiltinKinds::new(simbench_fmu::builtin_kinds())
 }
 
 /// Registers every kind, once however often it is called; returns what is wrong with the
