@@ -851,3 +851,42 @@ fn a_data_file_is_named_as_what_it_is() {
         );
     }
 }
+
+/// A component's own `hosting` is checked as the run's is.
+#[test]
+fn a_components_hosting_is_checked() {
+    let text = broken(
+        "kind = \"steering_maneuver\"",
+        "kind = \"steering_maneuver\"\nhosting = \"in-orchestrator\"",
+    );
+    assert_refused(
+        "component-hosting",
+        &text,
+        "in-orchestrator",
+        "components.driver.hosting",
+        "unknown hosting 'in-orchestrator'; expected 'processes' or 'in-process'",
+    );
+}
+
+/// `--in-process` hosts every component in the orchestrator, one whose table says
+/// `hosting = "processes"` too.
+#[test]
+fn in_process_on_the_command_line_hosts_every_component_in_process() {
+    let text = broken(
+        "kind = \"steering_maneuver\"",
+        "kind = \"steering_maneuver\"\nhosting = \"processes\"",
+    );
+    let dir = scratch("in-process-flag-hosting");
+    let path = write(&dir, "scenario.toml", &text);
+    let out = dir.join("run");
+    let output = orchestrator()
+        .arg(&path)
+        .args(["--in-process", "-q", "--out"])
+        .arg(&out)
+        .bounded_output()
+        .expect("orchestrator runs");
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"hosting\": \"in-process\""), "{summary}");
+    assert!(!summary.contains("\"hosting\": \"processes\""), "{summary}");
+}

@@ -30,6 +30,41 @@ fn process_and_in_process_hosting_give_identical_logs() {
     }
 }
 
+/// Some components hosted in the orchestrator, the others in processes: wherever in the
+/// step's sequence they come (the sources first, the controller between processes, the
+/// plant last), the log is the one of processes and of in-process hosting.
+#[test]
+fn components_hosted_in_process_among_processes_give_identical_logs() {
+    let config = config("hw4_s1");
+    let processes = run(&config, &[]);
+    let expected = processes.log_bytes();
+    assert_eq!(processes.summary()["hosting"], "processes");
+    for hosted in [&["driver", "road"][..], &["controller"], &["plant"]] {
+        let sets: Vec<String> = hosted
+            .iter()
+            .map(|c| format!("components.{c}.hosting=\"in-process\""))
+            .collect();
+        let args: Vec<&str> = sets.iter().flat_map(|s| ["--set", s.as_str()]).collect();
+        let mixed = run(&config, &args);
+        let summary = mixed.summary();
+        assert_eq!(summary["hosting"], "mixed", "{hosted:?}");
+        assert_eq!(summary["status"], "completed", "{hosted:?}: {summary}");
+        for c in summary["components"].as_array().unwrap() {
+            let in_orchestrator = hosted.contains(&c["name"].as_str().unwrap());
+            assert_eq!(c["pid"].is_null(), in_orchestrator, "{hosted:?}: {c}");
+            assert_eq!(
+                c["hosting"],
+                if in_orchestrator {
+                    "in-process"
+                } else {
+                    "processes"
+                }
+            );
+        }
+        assert!(mixed.log_bytes() == expected, "{hosted:?}: the log differs");
+    }
+}
+
 #[test]
 fn the_summary_records_the_run() {
     let r = run(&config("hw1_step_50kph"), &[]);

@@ -100,8 +100,20 @@ fn worst_differences(a: &Log, b: &Log) -> String {
 
 #[test]
 fn the_python_controller_reproduces_the_rust_controller_byte_for_byte() {
-    let cases: [(&str, &str, &[&str]); 3] = [
+    let cases: [(&str, &str, &[&str]); 4] = [
         ("python/hw4_s1_python", "hw4_s1", &[]),
+        // The sources inside the orchestrator, the Python controller and the plant in
+        // processes: the master publishes the sources' samples for them.
+        (
+            "python/hw4_s1_python",
+            "hw4_s1",
+            &[
+                "--set",
+                "components.driver.hosting=\"in-process\"",
+                "--set",
+                "components.road.hosting=\"in-process\"",
+            ],
+        ),
         ("python/hw4_s2_python", "hw4_s2", &[]),
         (
             "python/hw4_s1_python",
@@ -113,9 +125,9 @@ fn the_python_controller_reproduces_the_rust_controller_byte_for_byte() {
         ),
     ];
     let dir = scratch("python-controller");
-    for (python_config, rust_config, extra) in cases {
-        let py_out = dir.join(format!("{rust_config}-python"));
-        let rs_out = dir.join(format!("{rust_config}-rust"));
+    for (i, (python_config, rust_config, extra)) in cases.into_iter().enumerate() {
+        let py_out = dir.join(format!("{i}-{rust_config}-python"));
+        let rs_out = dir.join(format!("{i}-{rust_config}-rust"));
         let py = run_in(&mut with_python(), &config(python_config), &py_out, extra);
         assert_ok(&py, python_config);
         let stdout = String::from_utf8_lossy(&py.stdout);
@@ -427,6 +439,20 @@ fn a_program_that_describes_itself_wrongly_is_refused_at_load() {
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(
         stderr.contains("runs only under process hosting"),
+        "{stderr}"
+    );
+    // Nor can its own table ask for it: refused by the check, at the key.
+    let output = with_python()
+        .arg("check")
+        .arg(config("python/hw4_s1_python"))
+        .args(["--set", "components.controller.hosting=\"in-process\""])
+        .bounded_output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("components.controller.hosting")
+            && stderr.contains("runs only in a process of its own"),
         "{stderr}"
     );
     let _ = std::fs::remove_dir_all(&dir);

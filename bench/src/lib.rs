@@ -80,11 +80,20 @@ pub fn run(options: &BenchOptions) -> Result<(), BenchError> {
     result
 }
 
-/// The workers of the floor chain to compare a scenario with: one per component, as the
-/// step's sequence hands over from one component to the next (a step is that many
-/// hand-offs plus one, the master's).
-fn chain_length(scenario: &Scenario) -> usize {
-    scenario.components.len()
+/// The sources of a scenario that also has other components: hosted in the orchestrator,
+/// they save two hand-offs each (none when every component is one).
+fn sources(scenario: &Scenario) -> Vec<String> {
+    let sources: Vec<String> = scenario
+        .components
+        .iter()
+        .filter(|c| c.description.role == cosim::Role::Source)
+        .map(|c| c.name.clone())
+        .collect();
+    if sources.len() == scenario.components.len() {
+        Vec::new()
+    } else {
+        sources
+    }
 }
 
 fn measure_config(
@@ -95,9 +104,12 @@ fn measure_config(
     rounds: usize,
 ) -> Result<(), BenchError> {
     let scenario = Scenario::load(path).map_err(BenchError::Config)?;
-    let length = chain_length(&scenario);
     let mut hostings: Vec<Hosting> = vec![Hosting::Defaults];
     hostings.extend(candidates.iter().cloned().map(Hosting::Processes));
+    let sources = sources(&scenario);
+    if !sources.is_empty() {
+        hostings.push(Hosting::SomeInProcess(sources));
+    }
     hostings.push(Hosting::InProcess);
     let mut runs: Vec<Option<Measured>> = hostings.iter().map(|_| None).collect();
     // The floor of the defaults' way of waiting, and of each candidate's.
@@ -120,6 +132,8 @@ fn measure_config(
                 None => runs[i] = Some(measured),
             }
             if !matches!(hosting, Hosting::InProcess) {
+                // The floor of as many hand-offs: a chain of one worker per process.
+                let length = hosting.hand_offs(&scenario) - 1;
                 let samples = chain::measure(
                     length,
                     options.steps.min(scenario.run.steps),
@@ -136,14 +150,13 @@ fn measure_config(
         }
     }
     println!(
-        "\n{title}: {} components, {} steps, {} hand-offs per step",
+        "\n{title}: {} components, {} steps",
         scenario.components.len(),
         scenario.run.steps,
-        length + 1
     );
     println!(
-        "{:<34} {:>8} {:>8} {:>8} {:>9} {:>8}  {:>10} {:>8}",
-        "hosting", "p50", "p99", "p99.9", "max", "x real", "floor p50", "x floor"
+        "{:<34} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}  {:>10} {:>8}",
+        "hosting", "hand-offs", "p50", "p99", "p99.9", "max", "x real", "floor p50", "x floor"
     );
     for (i, hosting) in hostings.iter().enumerate() {
         let Some(m) = &runs[i] else { continue };
@@ -162,9 +175,33 @@ fn measure_config(
             )
         };
         println!(
-            "{label:<34} {:>8.2} {:>8.2} {:>8.1} {:>9.1} {:>8.0}  {floor:>10} {ratio:>8}",
-            p.p50_us, p.p99_us, p.p999_us, p.max_us, m.real_time_factor
+            "{label:<34} {:>9} {:>8.2} {:>8.2} {:>8.1} {:>9.1} {:>8.0}  {floor:>10} {ratio:>8}",
+            hosting.hand_offs(&scenario),
+            p.p50_us,
+            p.p99_us,
+            p.p999_us,
+            p.max_us,
+            m.real_time_factor
         );
+    }
+    // What hosting the sources in the orchestrator saves, beside the defaults.
+    let some = hostings
+        .iter()
+        .position(|h| matches!(h, Hosting::SomeInProcess(_)));
+    if let (Some(Some(defaults)), Some(i)) = (runs.first(), some) {
+        if let Some(measured) = &runs[i] {
+            let (a, b) = (
+                defaults.step_latency.percentiles(),
+                measured.step_latency.percentiles(),
+            );
+            println!(
+                "{} saves {} hand-offs: {:.2} us per step at p50 ({:.2}x the defaults)",
+                hostings[i].label(),
+                hostings[0].hand_offs(&scenario) - hostings[i].hand_offs(&scenario),
+                a.p50_us - b.p50_us,
+                b.p50_us / a.p50_us.max(1e-9)
+            );
+        }
     }
     if let (Some(Some(defaults)), Some(Some(local))) = (runs.first(), runs.last()) {
         let (a, b): (Percentiles, Percentiles) = (

@@ -18,6 +18,9 @@ pub enum Hosting {
     Processes(Candidate),
     /// As processes, at the defaults (what `orchestrator CONFIG` does).
     Defaults,
+    /// At the defaults, with these components (the sources) inside the orchestrator,
+    /// stepped by the master in their place of the sequence.
+    SomeInProcess(Vec<String>),
     InProcess,
 }
 
@@ -26,7 +29,18 @@ impl Hosting {
         match self {
             Hosting::Processes(c) => c.label(),
             Hosting::Defaults => "defaults".into(),
+            Hosting::SomeInProcess(names) => format!("{} in-process", names.join(", ")),
             Hosting::InProcess => "in-process".into(),
+        }
+    }
+
+    /// The hand-offs between processes of one step: one per component with a process,
+    /// plus the master's.
+    pub fn hand_offs(&self, scenario: &Scenario) -> usize {
+        match self {
+            Hosting::InProcess => 0,
+            Hosting::SomeInProcess(names) => scenario.components.len() - names.len() + 1,
+            _ => scenario.components.len() + 1,
         }
     }
 
@@ -34,6 +48,10 @@ impl Hosting {
         match self {
             Hosting::Processes(c) => c.overrides(),
             Hosting::Defaults => Vec::new(),
+            Hosting::SomeInProcess(names) => names
+                .iter()
+                .map(|n| format!("components.{n}.hosting=\"in-process\""))
+                .collect(),
             Hosting::InProcess => vec!["run.hosting=\"in-process\"".into()],
         }
     }

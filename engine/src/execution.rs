@@ -3,18 +3,16 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
-use std::sync::{Arc, Mutex};
-
-use transport::{self, RunPrefix, TransportError};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::run_dir::{COMPONENTS_FOLDER, LOG_FILE, MF4_FILE, SUMMARY_FILE, TIMING_FILE};
 use crate::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
-use hosting::in_process::{Call, Calls, InProcess};
+use hosting::calls::{Call, Calls};
 use hosting::latency::LatencyRecorder;
 use hosting::phases::{self, Phases};
-use hosting::processes::{Launch, Processes};
 use hosting::realtime;
 use hosting::signals;
+use hosting::start::{start_components, StartWith};
 use hosting::{Backend, Fault, Placement};
 use master::pacing;
 use master::timing::{SlackPercentiles, WorstStep};
@@ -263,7 +261,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     }
     let started = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged).and_then(|log| {
         inputs_file::write_all(scenario, &run_dir.join(COMPONENTS_FOLDER))?;
-        if scenario.run.hosting == Hosting::InProcess {
+        if scenario.all_in_process() {
             write_parameter_records(scenario, &run_dir)?;
         }
         Ok(log)
@@ -295,7 +293,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     }));
     let summary_file = Mutex::new(Some(summary_file));
     let mut observers = Locked(&observed);
-    if !explicit && scenario.run.hosting == Hosting::Processes {
+    if !explicit && !scenario.all_in_process() {
         if let Err(e) = pin(&cpus) {
             drop(taken(&observed));
             let summary_file = taken(&summary_file).expect("the run's summary file");
@@ -317,90 +315,53 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     // The master takes its priority before it starts any component and keeps it until
     // every component is reaped, so that it always outranks them: a component spinning
     // at its priority cannot keep the master from timing it out and killing it.
-    let processes = scenario.run.hosting == Hosting::Processes;
+    let processes = !scenario.all_in_process();
     let entered = priority.map(|p| realtime::Entered::new(p, processes));
     let privileges = entered.as_ref().map(|e| e.privileges.clone());
     let component_realtime = hosting::spawn::Realtime {
         priority: privileges.as_ref().and_then(|p| p.component_priority),
         lock_memory: priority.is_some(),
     };
-    let (outcome, hosted, late_faults) = match scenario.run.hosting {
-        Hosting::InProcess => {
-            let calls = Arc::new(Calls::default());
-            let done = AtomicBool::new(false);
-            let abandoned = Abandoned {
-                scenario,
-                run_dir: &run_dir,
-                observed: &observed,
-                summary_file: &summary_file,
-                privileges: privileges.clone(),
-            };
-            std::thread::scope(|scope| {
-                let watchdog = scope.spawn(|| watch_calls(scenario, &calls, &done, &abandoned));
-                let backend = phases::timed(&mut phases.spawn_s, || {
-                    InProcess::new(scenario, calls.clone()).map_err(|f| vec![f])
-                });
-                let result = host_and_run(
-                    scenario,
-                    &mut observers,
-                    backend,
-                    privileges.clone(),
-                    &mut phases,
-                );
-                done.store(true, AtomicOrdering::Relaxed);
-                watchdog.thread().unpark();
-                result
-            })
-        }
-        Hosting::Processes => {
-            phases::timed(&mut phases.sweep_s, || {
-                transport::sweep_dead_runs(process_exists, &signals::interrupted);
-                for kind in scenario::kinds::providers() {
-                    kind.sweep_dead_runs(&process_exists);
-                }
-            });
-            let executable = std::env::current_exe().map_err(|e| TransportError::Setup {
-                detail: format!("cannot find the orchestrator executable: {e}"),
-            });
-            match executable.and_then(|exe| Ok((exe, RunPrefix::create(std::process::id())?))) {
-                Ok((executable, prefix)) => {
-                    let launch = Launch {
-                        run_dir: &run_dir,
-                        prefix: &prefix,
-                        executable: &executable,
-                        cpus: &cpus,
-                        cpus_chosen_by: chosen_by,
-                        realtime: component_realtime,
-                    };
-                    let backend = Processes::launch(scenario, &launch, &mut phases);
-                    let result = host_and_run(
-                        scenario,
-                        &mut observers,
-                        backend,
-                        privileges.clone(),
-                        &mut phases,
-                    );
-                    // Every process of the run has been reaped and the master's node
-                    // dropped.
-                    phases::timed(&mut phases.shutdown_s, || {
-                        transport::remove_run_files(&prefix)
-                    });
-                    result
-                }
-                Err(e) => host_and_run::<Processes>(
-                    scenario,
-                    &mut observers,
-                    Err(vec![Fault {
-                        component: "orchestrator".into(),
-                        kind: hosting::FaultKind::Transport,
-                        detail: e.to_string(),
-                    }]),
-                    privileges.clone(),
-                    &mut phases,
-                ),
-            }
-        }
+    // Every call of a component inside the orchestrator is watched: one that never
+    // returns is ended at its timeout by the watchdog of calls.
+    let calls = Arc::new(Calls::default());
+    let done = AtomicBool::new(false);
+    let prefix = OnceLock::new();
+    let abandoned = Abandoned {
+        scenario,
+        run_dir: &run_dir,
+        observed: &observed,
+        summary_file: &summary_file,
+        privileges: privileges.clone(),
+        prefix: &prefix,
     };
+    let start_with = StartWith {
+        run_dir: &run_dir,
+        cpus: &cpus,
+        cpus_chosen_by: chosen_by,
+        realtime: component_realtime,
+        calls: calls.clone(),
+        prefix: &prefix,
+    };
+    let in_orchestrator =
+        (0..scenario.components.len()).any(|c| scenario.hosting_of(c) == Hosting::InProcess);
+    let (outcome, hosted, late_faults) = std::thread::scope(|scope| {
+        let watchdog = in_orchestrator
+            .then(|| scope.spawn(|| watch_calls(scenario, &calls, &done, &abandoned)));
+        let backend = start_components(scenario, &start_with, &mut phases);
+        let result = host_and_run(
+            scenario,
+            &mut observers,
+            backend,
+            privileges.clone(),
+            &mut phases,
+        );
+        done.store(true, AtomicOrdering::Relaxed);
+        if let Some(watchdog) = watchdog {
+            watchdog.thread().unpark();
+        }
+        result
+    });
     drop(entered);
     let results_started = std::time::Instant::now();
     let Observers { log, verdicts, .. } = taken(&observed).expect("the run's observers");
@@ -477,7 +438,7 @@ fn crash_summary(scenario: &Scenario, signal: &str) -> String {
         "scenario": scenario.name,
         "config_file": scenario.path.display().to_string(),
         "config_hash": scenario.config_hash,
-        "hosting": scenario.run.hosting.as_str(),
+        "hosting": scenario.hosting_name(),
         "status": "failed",
         "error": crash_error(signal),
         "crashed_with": signal,
@@ -536,9 +497,7 @@ fn resolve_cpus(scenario: &Scenario) -> (Vec<usize>, &'static str) {
     match &scenario.run.cpus {
         CpuPlacement::Cpus(cpus) => (cpus.clone(), "the config"),
         CpuPlacement::Any => (Vec::new(), "the OS (cpus = \"any\")"),
-        CpuPlacement::Auto if scenario.run.hosting == Hosting::InProcess => {
-            (Vec::new(), "the OS (one process)")
-        }
+        CpuPlacement::Auto if scenario.all_in_process() => (Vec::new(), "the OS (one process)"),
         CpuPlacement::Auto => {
             let usable = scenario::usable_cpus();
             let here = nix::sched::sched_getcpu()
@@ -563,10 +522,10 @@ struct Hosted {
 
 /// Runs the master over a backend that could be set up, and shuts it down; `privileges`
 /// are what the master was granted, for the summary.
-fn host_and_run<B: Backend>(
+fn host_and_run(
     scenario: &Scenario,
     log: &mut dyn StepObserver,
-    backend: Result<B, Vec<Fault>>,
+    backend: Result<Box<dyn Backend>, Vec<Fault>>,
     privileges: Option<realtime::Privileges>,
     phases: &mut Phases,
 ) -> (Outcome, Hosted, Vec<Fault>) {
@@ -588,7 +547,7 @@ fn host_and_run<B: Backend>(
         }
     };
     let outcome = phases::timed(&mut phases.stepping_s, || {
-        master::run(scenario, &mut backend, log, &signals::interrupted)
+        master::run(scenario, backend.as_mut(), log, &signals::interrupted)
     });
     let shutdown_started = std::time::Instant::now();
     let faults = backend.shutdown();
@@ -643,7 +602,7 @@ fn summarize(
         scenario: scenario.name.clone(),
         config_file: scenario.path.display().to_string(),
         config_hash: scenario.config_hash.clone(),
-        hosting: scenario.run.hosting.as_str().into(),
+        hosting: scenario.hosting_name().into(),
         status: match stop {
             None => "completed",
             Some(Stop::Failed { .. })
@@ -716,6 +675,7 @@ fn summarize(
                 name: c.name.clone(),
                 kind: c.kind.label(),
                 role: c.description.role.as_str().into(),
+                hosting: scenario.hosting_of(i).as_str().into(),
                 pid: hosted.pids.get(i).copied().flatten(),
                 final_outputs: outcome
                     .final_outputs
@@ -812,6 +772,8 @@ struct Abandoned<'a> {
     observed: &'a Mutex<Option<Observers>>,
     summary_file: &'a Mutex<Option<SummaryFile>>,
     privileges: Option<realtime::Privileges>,
+    /// The run's iceoryx2 prefix, if it has processes: their files go with the run.
+    prefix: &'a OnceLock<transport::RunPrefix>,
 }
 
 /// The in-process watchdog: every tick it looks at the component call in progress; one
@@ -899,10 +861,10 @@ fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
     }
     eprintln!("error: {stop}");
     println!("results: {}", abandoned.run_dir.display());
+    // The component processes end with this one (their parent-death signal).
+    if let Some(prefix) = abandoned.prefix.get() {
+        transport::remove_run_files(prefix);
+    }
     realtime::leave();
     std::process::exit(ending.exit_code())
-}
-
-fn process_exists(pid: u32) -> bool {
-    Path::new(&format!("/proc/{pid}")).exists()
 }

@@ -24,6 +24,10 @@ pub struct ComponentSummary {
     pub name: String,
     pub kind: String,
     pub role: String,
+    /// Where it ran: `processes` (a process of its own) or `in-process` (inside the
+    /// orchestrator).
+    #[serde(default)]
+    pub hosting: String,
     /// Process id under process hosting.
     pub pid: Option<u32>,
     /// Time each of its lifecycle calls took (`do_step`), measured where it runs.

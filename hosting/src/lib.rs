@@ -1,15 +1,19 @@
-//! Hosting: where the components live and how the master reaches them. Both backends
-//! implement [`Backend`], so the master algorithm is the same for both.
+//! Hosting: where the components live and how the master reaches them. Every backend
+//! implements [`Backend`], so the master algorithm is the same for all; [`start`] picks
+//! and starts the one a scenario needs.
 
+pub mod calls;
 pub mod component_process;
 pub mod in_process;
 mod late;
 pub mod latency;
+mod local;
 pub mod phases;
 pub mod processes;
 pub mod realtime;
 pub mod signals;
 pub mod spawn;
+pub mod start;
 mod watchdog;
 
 use crate::latency::LatencyRecorder;

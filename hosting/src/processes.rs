@@ -13,6 +13,11 @@
 //! * writes its stderr to `components/<name>.stderr.log` in the run folder, whose tail
 //!   is quoted when it dies.
 //!
+//! A component with `hosting = "in-process"` has no process: the master steps it itself in
+//! its place of the step's sequence and publishes its outputs on its service, so that the
+//! processes read it as any other (two hand-offs fewer per step for each; see
+//! [`transport::wiring`]).
+//!
 //! Every wait is bounded: the watchdog wakes the master within a tick of a process ending,
 //! a signal, or a step running late; a step is given up at the step timeout, whatever the
 //! late component was doing, and the error says what that was (busy, waiting, stopped, or
@@ -22,6 +27,7 @@ use std::fs::File;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ExitStatus};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nix::sys::signal::Signal;
@@ -32,14 +38,16 @@ use transport::{
     Launch as LaunchFile, MasterExchange, ProducerInfo, RunPrefix, Spell, WaitStrategy,
 };
 
+use super::calls::Calls;
 use super::late::{seconds, timeout_detail, ProcessLoad, ProcessState};
+use super::local::Local;
 use super::spawn;
 use super::watchdog::{Watchdog, TICK};
 use super::{Backend, Fault, FaultKind, Placement, StepRequest};
 use crate::latency::LatencyRecorder;
 use crate::phases::{timed, Phases};
 use scenario::{params_file, run_folder};
-use scenario::{InputSource, Scenario};
+use scenario::{Hosting, InputSource, Scenario};
 
 /// How long components get to terminate cleanly before they are killed.
 const TERMINATE_GRACE: Duration = Duration::from_secs(2);
@@ -47,6 +55,8 @@ const TERMINATE_GRACE: Duration = Duration::from_secs(2);
 const FAILURE_GRACE: Duration = Duration::from_millis(20);
 
 struct ComponentProcess {
+    /// Its index among the scenario's components.
+    index: usize,
     name: String,
     kind_label: String,
     child: Child,
@@ -61,6 +71,14 @@ struct ComponentProcess {
 pub struct Processes {
     exchange: Box<dyn MasterExchange>,
     processes: Vec<ComponentProcess>,
+    /// Per component, its place in `processes`, if it has a process.
+    process_of: Vec<Option<usize>>,
+    /// The components the master steps itself.
+    locals: Vec<Local>,
+    /// Per component, its place in `locals`, if the master steps it.
+    local_of: Vec<Option<usize>>,
+    /// Where the calls of `locals` are noted for the watchdog of calls.
+    calls: Arc<Calls>,
     wiring: Wiring,
     strategy: WaitStrategy,
     step_timeout: Duration,
@@ -73,8 +91,18 @@ pub struct Processes {
     scratch: Vec<Vec<f64>>,
     /// Per component, the names of its outputs (for messages).
     output_names: Vec<Vec<String>>,
-    // Declared last: dropped after the exchange and the watchdog.
-    _prefix: RunPrefix,
+    // Declared last: dropped after the exchange and the watchdog, when nothing of the run
+    // uses its files any more.
+    _run_files: RunFiles,
+}
+
+/// Removes the files of a run in the shared-memory folder when dropped.
+struct RunFiles(RunPrefix);
+
+impl Drop for RunFiles {
+    fn drop(&mut self) {
+        transport::remove_run_files(&self.0);
+    }
 }
 
 /// Everything the launch needs besides the scenario.
@@ -87,6 +115,8 @@ pub struct Launch<'a> {
     pub cpus_chosen_by: &'static str,
     /// How the component processes of a paced run are scheduled.
     pub realtime: spawn::Realtime,
+    /// Where the calls of components hosted in the orchestrator are noted.
+    pub calls: Arc<Calls>,
 }
 
 /// The dataflow of a scenario, as the transport wires it.
@@ -124,7 +154,10 @@ pub fn wiring_of(scenario: &Scenario) -> Wiring {
         .chain(&plan.continuous)
         .copied()
         .collect();
-    Wiring::new(components, &sequence)
+    let in_master: Vec<bool> = (0..scenario.components.len())
+        .map(|c| scenario.hosting_of(c) == Hosting::InProcess)
+        .collect();
+    Wiring::with_master_hosting(components, &sequence, &in_master)
 }
 
 impl Processes {
@@ -165,8 +198,23 @@ impl Processes {
             + paced_step
             + Duration::from_secs(5);
         let dir = launch.run_dir.join(run_folder::COMPONENTS_FOLDER);
-        let mut processes = Vec::new();
+        // The components the master steps: set up first, before any process waits.
+        let mut locals = Vec::new();
+        let mut local_of = vec![None; scenario.components.len()];
         for (index, spec) in scenario.components.iter().enumerate() {
+            if !wiring.in_master[index] {
+                continue;
+            }
+            write_parameters(spec, &dir).map_err(|f| vec![f])?;
+            local_of[index] = Some(locals.len());
+            locals.push(Local::set_up(scenario, index, &launch.calls).map_err(|f| vec![f])?);
+        }
+        let mut processes = Vec::new();
+        let mut process_of = vec![None; scenario.components.len()];
+        for (index, spec) in scenario.components.iter().enumerate() {
+            if wiring.in_master[index] {
+                continue;
+            }
             let told = Told {
                 dir: &dir,
                 index,
@@ -176,7 +224,10 @@ impl Processes {
                 cpus,
             };
             match start_one(spec, &wiring, launch, &told) {
-                Ok(process) => processes.push(process),
+                Ok(process) => {
+                    process_of[index] = Some(processes.len());
+                    processes.push(process);
+                }
                 Err(fault) => {
                     // Those started already would wait for their first tick in vain.
                     kill_all(&mut processes);
@@ -199,13 +250,17 @@ impl Processes {
                 .iter()
                 .map(|c| vec![0.0; c.outputs])
                 .collect(),
-            compute: vec![LatencyRecorder::new(); processes.len()],
+            compute: vec![LatencyRecorder::new(); scenario.components.len()],
             output_names: scenario
                 .components
                 .iter()
                 .map(|c| c.description.outputs().map(|v| v.name.clone()).collect())
                 .collect(),
             processes,
+            process_of,
+            locals,
+            local_of,
+            calls: launch.calls.clone(),
             wiring,
             strategy,
             step_timeout: scenario.run.step_timeout,
@@ -218,7 +273,7 @@ impl Processes {
             },
             watchdog,
             real_time: launch.realtime.priority.is_some(),
-            _prefix: launch.prefix.clone(),
+            _run_files: RunFiles(launch.prefix.clone()),
         };
         phases.spawn_s += crate::phases::seconds(spawn_started.elapsed());
         timed(&mut phases.handshake_s, || {
@@ -231,7 +286,7 @@ impl Processes {
 
     /// Waits for the unasked `Ready` of every component, checking its fingerprint.
     fn await_ready(&mut self, timeout: Duration) -> Result<(), Vec<Fault>> {
-        let mut waiting: Vec<usize> = (0..self.processes.len()).collect();
+        let mut waiting: Vec<usize> = self.processes.iter().map(|p| p.index).collect();
         let mut faults = Vec::new();
         let deadline = Instant::now() + timeout;
         let mut spell = Spell::new(self.strategy);
@@ -253,7 +308,7 @@ impl Processes {
                                     status.kind, status.message
                                 ),
                             ));
-                        } else if status.fingerprint != self.processes[c].fingerprint {
+                        } else if status.fingerprint != self.process(c).fingerprint {
                             faults.push(self.fault(c, FaultKind::Transport, "its model description differs from the orchestrator's (built from other code?)".into()));
                         }
                     }
@@ -273,11 +328,11 @@ impl Processes {
             }
             if Instant::now() >= deadline {
                 for &c in &waiting {
+                    let pid = self.process(c).child.id();
                     let detail = format!(
-                        "did not connect within the start-up timeout of {} s (pid {} is {})",
+                        "did not connect within the start-up timeout of {} s (pid {pid} is {})",
                         seconds(timeout),
-                        self.processes[c].child.id(),
-                        ProcessState::of(self.processes[c].child.id()).describe()
+                        ProcessState::of(pid).describe()
                     );
                     faults.push(self.fault(c, FaultKind::TimedOut, detail));
                 }
@@ -294,10 +349,19 @@ impl Processes {
 
     fn fault(&self, c: usize, kind: FaultKind, detail: String) -> Fault {
         Fault {
-            component: self.processes[c].name.clone(),
+            component: self.wiring.components[c].name.clone(),
             kind,
             detail,
         }
+    }
+
+    /// The process of component `c`, which has one.
+    fn process(&self, c: usize) -> &ComponentProcess {
+        &self.processes[self.process_of[c].expect("a component with a process")]
+    }
+
+    fn process_mut(&mut self, c: usize) -> &mut ComponentProcess {
+        &mut self.processes[self.process_of[c].expect("a component with a process")]
     }
 
     fn master_fault(&self, detail: String) -> Fault {
@@ -329,9 +393,9 @@ impl Processes {
         });
     }
 
-    /// A fault naming how component `c`'s process ended, if it did.
+    /// A fault naming how component `c`'s process ended, if it has one and it did.
     fn death(&self, c: usize) -> Option<Fault> {
-        let p = &self.processes[c];
+        let p = &self.processes[self.process_of[c]?];
         let status = p.exit?;
         Some(Fault {
             component: p.name.clone(),
@@ -364,7 +428,8 @@ impl Processes {
         let mut faults: Vec<Fault> = Vec::new();
         let mut first_fault: Option<Instant> = None;
         // Per late component, its use of the machine when it was first late.
-        let mut when_late: Vec<Option<(ProcessLoad, Instant)>> = vec![None; self.processes.len()];
+        let mut when_late: Vec<Option<(ProcessLoad, Instant)>> =
+            vec![None; self.wiring.components.len()];
         let mut last_nudge = started;
         let mut spell = Spell::new(self.strategy);
         self.watchdog.waiting();
@@ -443,12 +508,8 @@ impl Processes {
             if now - last_nudge >= TICK {
                 last_nudge = now;
                 for &c in &waiting_components {
-                    when_late[c].get_or_insert_with(|| {
-                        (
-                            ProcessLoad::of(self.processes[c].child.id()),
-                            Instant::now(),
-                        )
-                    });
+                    let pid = self.process(c).child.id();
+                    when_late[c].get_or_insert_with(|| (ProcessLoad::of(pid), Instant::now()));
                     let _ = self.exchange.wake(c);
                 }
             }
@@ -473,8 +534,8 @@ impl Processes {
     ) -> Vec<Fault> {
         let mut faults = Vec::new();
         for &c in late {
-            let pid = self.processes[c].child.id();
-            self.processes[c].hung = true;
+            let pid = self.process(c).child.id();
+            self.process_mut(c).hung = true;
             let during = when_late[c]
                 .map(|(load, since)| (ProcessLoad::of(pid).since(&load), since.elapsed()));
             let mut detail = timeout_detail(what, waited, pid, during);
@@ -503,16 +564,68 @@ impl Processes {
         }
         let mut detail = message.unwrap_or_else(|| format!("failed at instant {instant}"));
         // A corrupt sample a component refused: say which signals it carried.
-        if let Some(producer) = (0..self.processes.len())
-            .find(|&p| detail.contains(&format!("'{}/out'", self.processes[p].name)))
+        let name = |p: usize| self.wiring.components[p].name.as_str();
+        if let Some(producer) = (0..self.wiring.components.len())
+            .find(|&p| detail.contains(&format!("'{}/out'", name(p))))
         {
             detail.push_str(&format!(
                 " (the outputs of '{}': {})",
-                self.processes[producer].name,
+                name(producer),
                 self.output_names[producer].join(", ")
             ));
         }
         self.fault(c, FaultKind::Failed, detail)
+    }
+
+    fn is_continuous(&self, c: usize) -> bool {
+        self.wiring.components[c].timing == transport::wiring::Timing::Continuous
+    }
+
+    /// Steps `locals[l]` with its inputs of the instant from `outputs` and publishes its
+    /// outputs for the processes that read them (a failure too, so that none waits).
+    fn step_local(
+        &mut self,
+        l: usize,
+        request: &StepRequest,
+        outputs: &mut [Vec<f64>],
+        next: &mut [Vec<f64>],
+    ) -> Result<(), Vec<Fault>> {
+        let c = self.locals[l].index;
+        self.locals[l].gather(outputs);
+        let (into, instant, time) = if self.is_continuous(c) {
+            (next, request.step + 1, request.time + request.step_size)
+        } else {
+            (outputs, request.step, request.time)
+        };
+        match self.locals[l].step(request, &mut into[c], &self.calls) {
+            Ok(took) => {
+                self.compute[c].record(took);
+                let ns = took.as_nanos().min(u64::MAX as u128) as u64;
+                self.publish(c, Stage::Step, instant, time, ns, into)
+                    .map_err(|f| vec![f])
+            }
+            Err(fault) => {
+                let _ = self
+                    .exchange
+                    .publish(c, Stage::Failed, instant, time, 0, &[]);
+                Err(vec![fault])
+            }
+        }
+    }
+
+    /// Publishes the outputs in `from[c]` of component `c`, which the master steps.
+    fn publish(
+        &mut self,
+        c: usize,
+        stage: Stage,
+        instant: u64,
+        time: f64,
+        compute_ns: u64,
+        from: &[Vec<f64>],
+    ) -> Result<(), Fault> {
+        self.exchange
+            .publish(c, stage, instant, time, compute_ns, &from[c])
+            .map_err(|e| self.master_fault(e.to_string()))
     }
 
     /// Kills every component not yet reaped, then reaps them: all killed first, each
@@ -558,11 +671,26 @@ impl Backend for Processes {
         self.exchange
             .release(Op::Initialize, 0, t0, step_size, true)
             .map_err(|e| vec![self.master_fault(e.to_string())])?;
-        let expected: Vec<_> = (0..self.processes.len())
-            .map(|c| (c, Stage::Init, 0, false))
+        // The master's own components meanwhile: none reads another's initial outputs.
+        let mut faults = Vec::new();
+        for l in 0..self.locals.len() {
+            let c = self.locals[l].index;
+            let initialized = self.locals[l].initialize(t0, &mut outputs[c], &self.calls);
+            if let Err(fault) =
+                initialized.and_then(|()| self.publish(c, Stage::Init, 0, t0, 0, outputs))
+            {
+                faults.push(fault);
+            }
+        }
+        let expected: Vec<_> = self
+            .processes
+            .iter()
+            .map(|p| (p.index, Stage::Init, 0, false))
             .collect();
         let mut unused: Vec<Vec<f64>> = Vec::new();
-        self.collect(&expected, outputs, &mut unused, "Initialize", false)
+        let collected = self.collect(&expected, outputs, &mut unused, "Initialize", false);
+        faults.extend(collected.err().into_iter().flatten());
+        ordered(&self.wiring, faults)
     }
 
     fn step(
@@ -581,24 +709,52 @@ impl Backend for Processes {
                 request.continuous,
             )
             .map_err(|e| vec![self.master_fault(e.to_string())])?;
-        let expected: Vec<_> = self
+        let order: Vec<usize> = self
             .wiring
-            .components
+            .sequence
             .iter()
-            .enumerate()
-            .filter_map(|(c, w)| match w.timing {
-                transport::wiring::Timing::Discrete => Some((c, Stage::Step, k, false)),
-                transport::wiring::Timing::Continuous if request.continuous => {
-                    Some((c, Stage::Step, k + 1, true))
-                }
-                transport::wiring::Timing::Continuous => None,
-            })
+            .copied()
+            .filter(|&c| request.continuous || !self.is_continuous(c))
             .collect();
-        self.collect(&expected, outputs, next, "Step", !expected.is_empty())
+        // The processes of the step up to the next component the master steps: the last
+        // of them wakes the master.
+        let mut expected = Vec::new();
+        for (i, &c) in order.iter().enumerate() {
+            let Some(l) = self.local_of[c] else {
+                let (instant, into_next) = if self.is_continuous(c) {
+                    (k + 1, true)
+                } else {
+                    (k, false)
+                };
+                expected.push((c, Stage::Step, instant, into_next));
+                continue;
+            };
+            if !expected.is_empty() {
+                self.collect(&expected, outputs, next, "Step", true)?;
+                expected.clear();
+            }
+            self.step_local(l, request, outputs, next)?;
+            // The next of the sequence, if it has a process, has its turn now.
+            if let Some(&n) = order.get(i + 1) {
+                if self.local_of[n].is_none() && self.strategy.notifies() {
+                    self.exchange
+                        .wake(n)
+                        .map_err(|e| vec![self.master_fault(e.to_string())])?;
+                }
+            }
+        }
+        if expected.is_empty() {
+            return Ok(());
+        }
+        self.collect(&expected, outputs, next, "Step", true)
     }
 
     fn shutdown(&mut self) -> Vec<Fault> {
-        let mut faults = Vec::new();
+        let mut faults: Vec<Fault> = self
+            .locals
+            .iter_mut()
+            .filter_map(|local| local.terminate(&self.calls).err())
+            .collect();
         // Every component, then the master, back at normal scheduling before anything is
         // waited for or reaped: the run's real time is over.
         self.end_real_time();
@@ -619,11 +775,12 @@ impl Backend for Processes {
         let mut spell = Spell::new(self.strategy);
         self.watchdog.waiting();
         loop {
-            for c in 0..self.processes.len() {
+            for p in 0..self.processes.len() {
+                let c = self.processes[p].index;
                 while let Ok(Some(status)) = self.exchange.take_status(c) {
                     match status.kind {
                         StatusKind::Terminated => {
-                            self.processes[c].terminated = true;
+                            self.processes[p].terminated = true;
                             if !status.message.is_empty() {
                                 faults.push(self.fault(
                                     c,
@@ -635,10 +792,10 @@ impl Backend for Processes {
                         StatusKind::Failed | StatusKind::Ready => {}
                     }
                 }
-                let p = &mut self.processes[c];
-                if p.exit.is_none() {
-                    if let Ok(Some(status)) = p.child.try_wait() {
-                        p.exit = Some(status);
+                let process = &mut self.processes[p];
+                if process.exit.is_none() {
+                    if let Ok(Some(status)) = process.child.try_wait() {
+                        process.exit = Some(status);
                     }
                 }
             }
@@ -666,7 +823,10 @@ impl Backend for Processes {
     }
 
     fn pids(&self) -> Vec<Option<u32>> {
-        self.processes.iter().map(|p| Some(p.child.id())).collect()
+        self.process_of
+            .iter()
+            .map(|p| p.map(|p| self.processes[p].child.id()))
+            .collect()
     }
 
     fn compute_times(&self) -> &[LatencyRecorder] {
@@ -716,12 +876,9 @@ fn start_one(
             format!("cannot write {}: {e}", path.display()),
         )
     };
-    let params_path = told.dir.join(run_folder::params_file_name(&spec.name));
+    let params_path = write_parameters(spec, told.dir)?;
     let launch_path = told.dir.join(run_folder::launch_file_name(&spec.name));
     let stderr_path = told.dir.join(format!("{}.stderr.log", spec.name));
-    std::fs::create_dir_all(told.dir)
-        .and_then(|()| params_file::write(&params_path, &spec.parameters))
-        .map_err(|e| unwritable(&params_path, &e))?;
     let component_wiring = wiring.components[told.index].clone();
     let producers = component_wiring
         .upstream()
@@ -766,6 +923,7 @@ fn start_one(
             )
         })?;
     Ok(ComponentProcess {
+        index: told.index,
         name: spec.name.clone(),
         kind_label: spec.kind.label(),
         child,
@@ -775,6 +933,20 @@ fn start_one(
         hung: false,
         terminated: false,
     })
+}
+
+/// Writes a component's parameter file into `dir`; a file that cannot be written (a full
+/// disk) is the run's results lost, not the component's failure.
+fn write_parameters(spec: &scenario::ComponentSpec, dir: &Path) -> Result<PathBuf, Fault> {
+    let path = dir.join(run_folder::params_file_name(&spec.name));
+    std::fs::create_dir_all(dir)
+        .and_then(|()| params_file::write(&path, &spec.parameters))
+        .map_err(|e| Fault {
+            component: spec.name.clone(),
+            kind: FaultKind::Unwritable,
+            detail: format!("cannot write {}: {e}", path.display()),
+        })?;
+    Ok(path)
 }
 
 /// Kills and reaps processes started before the run could begin, each at normal

@@ -6,7 +6,7 @@ use cosim::{Causality, Value, Variable, VariableType};
 use crate::context::{join, Context};
 use crate::document::{Entry, Item, Node, Origin};
 use crate::kinds;
-use crate::model::ComponentSpec;
+use crate::model::{ComponentSpec, Hosting};
 use crate::plan::InputSource;
 
 /// A component being validated: its spec and where it was written.
@@ -47,6 +47,8 @@ const START: &str = "start";
 /// The name the transport gives the orchestrator's own services.
 const RESERVED: &str = transport::wiring::MASTER;
 const KIND: &str = "kind";
+/// `hosting = "in-process"`: where this component runs, if not where the run's others do.
+const HOSTING: &str = "hosting";
 const PARAMETERS_FROM: &str = "parameters_from";
 
 pub fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
@@ -427,12 +429,22 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
     let mut given_in: Vec<usize> = Vec::new();
     let mut parameters_from = None;
     let mut references: Vec<Reference> = Vec::new();
+    let mut hosting = None;
 
     for e in &table.entries {
         let key = join(&path, &e.key);
         match e.key.as_str() {
             KIND => {}
             k if kind_keys.contains(&k) => {}
+            HOSTING => {
+                hosting = cx.hosting_at(&e.item, &key);
+                if hosting == Some(Hosting::InProcess) && !kind.runs_in_orchestrator() {
+                    let message = format!(
+                        "{kind_label} runs only in a process of its own: it cannot be hosted in-process"
+                    );
+                    cx.error(e.item.origin, &key, message);
+                }
+            }
             PARAMETERS_FROM => {
                 if let Some(source) = cx.string(&e.item, &key) {
                     parameters_from = Some((source.to_string(), e.item.origin));
@@ -584,6 +596,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         parameters,
         calculated: Vec::new(),
         description,
+        hosting,
     };
     Some(Resolved {
         origin: entry.key_origin,

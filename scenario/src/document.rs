@@ -296,6 +296,20 @@ impl Document {
     /// over the merged document; an error points at the override that is wrong.
     /// Lays one setting of the command line over the config, `key` to a TOML `value`,
     /// with `origin` (the flag, `--wait`) as the source errors name.
+    /// The components whose table has `key` (`hosting`), in the order written.
+    pub fn components_with(&self, key: &str) -> Vec<String> {
+        let Some(Node::Table(components)) = self.root.get("components").map(|e| &e.item.node)
+        else {
+            return Vec::new();
+        };
+        components
+            .entries
+            .iter()
+            .filter(|c| matches!(&c.item.node, Node::Table(t) if t.get(key).is_some()))
+            .map(|c| c.key.clone())
+            .collect()
+    }
+
     pub fn apply_setting(
         &mut self,
         origin: &str,

@@ -63,7 +63,12 @@ impl RunFlags {
             document.apply_setting("--realtime-priority", "run.realtime_priority", &value)?;
         }
         if self.in_process {
+            // Every component, those with a hosting of their own too.
             document.apply_setting("--in-process", "run.hosting", &text("in-process"))?;
+            for name in document.components_with("hosting") {
+                let key = format!("components.{}.hosting", toml_key(&name));
+                document.apply_setting("--in-process", &key, &text("in-process"))?;
+            }
         }
         if let Some(formats) = &self.log_format {
             let value = toml::Value::Array(
@@ -76,6 +81,20 @@ impl RunFlags {
             document.apply_setting("--log-format", "log.format", &value)?;
         }
         Ok(())
+    }
+}
+
+/// `name` as a TOML key: bare when it can be (component names are checked to be bare
+/// keys, but a wrong one must still reach the check).
+fn toml_key(name: &str) -> String {
+    if !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        name.to_string()
+    } else {
+        toml::Value::String(name.to_string()).to_string()
     }
 }
 

@@ -169,6 +169,9 @@ pub struct ComponentSpec {
     pub input_starts: Vec<f64>,
     /// Calculated parameters, from a dry set-up of the component.
     pub calculated: Vec<(String, f64)>,
+    /// Its own `hosting`, if it has one (else it is hosted as the run says: see
+    /// [`Scenario::hosting_of`]).
+    pub hosting: Option<Hosting>,
 }
 
 /// A logged signal: an output of a component.
@@ -205,6 +208,31 @@ pub struct Scenario {
     /// How long reading and validating it took, FMUs unpacked included (zero for a
     /// scenario made in code).
     pub load_time: std::time::Duration,
+}
+
+impl Scenario {
+    /// Where component `c` runs: its own `hosting`, else the run's.
+    pub fn hosting_of(&self, c: usize) -> Hosting {
+        self.components[c].hosting.unwrap_or(self.run.hosting)
+    }
+
+    /// Whether every component runs inside the orchestrator.
+    pub fn all_in_process(&self) -> bool {
+        (0..self.components.len()).all(|c| self.hosting_of(c) == Hosting::InProcess)
+    }
+
+    /// The run's hosting as the summary names it: `processes`, `in-process`, or `mixed`
+    /// when some components run in the orchestrator and the others in processes.
+    pub fn hosting_name(&self) -> &'static str {
+        let in_process = (0..self.components.len())
+            .filter(|&c| self.hosting_of(c) == Hosting::InProcess)
+            .count();
+        match in_process {
+            0 => Hosting::Processes.as_str(),
+            n if n == self.components.len() => Hosting::InProcess.as_str(),
+            _ => "mixed",
+        }
+    }
 }
 
 /// One axis of the grid: a state of the plant.

@@ -70,6 +70,9 @@ impl Context<'_> {
                 "log.format" => {
                     wiring::format_list(self, &r.item);
                 }
+                key if key.starts_with("components.") && key.ends_with(".hosting") => {
+                    self.hosting_at(&r.item, key);
+                }
                 _ => {}
             }
             for e in &mut self.errors[before..] {
@@ -315,13 +318,18 @@ impl Context<'_> {
 
     /// `run.hosting`.
     fn hosting(&mut self, item: &Item) -> Option<Hosting> {
-        match self.string(item, "run.hosting")? {
+        self.hosting_at(item, "run.hosting")
+    }
+
+    /// A hosting at `key`: `run.hosting`, or a component's own `hosting`.
+    pub(crate) fn hosting_at(&mut self, item: &Item, key: &str) -> Option<Hosting> {
+        match self.string(item, key)? {
             "processes" => Some(Hosting::Processes),
             "in-process" => Some(Hosting::InProcess),
             other => {
                 let message =
                     format!("unknown hosting '{other}'; expected 'processes' or 'in-process'");
-                self.error(item.origin, "run.hosting", message);
+                self.error(item.origin, key, message);
                 None
             }
         }

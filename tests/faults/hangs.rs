@@ -135,6 +135,44 @@ fn a_call_that_never_returns_is_named_at_its_timeout() {
     }
 }
 
+/// The same FMU hosted in-process in a run of processes (a source beside it in a process
+/// of its own): the watchdog of calls names it at its timeout, and the source's process
+/// and the run's shared memory go with the run.
+#[test]
+fn a_hung_call_of_a_component_hosted_in_process_among_processes_is_named_at_its_timeout() {
+    let _machine = crate::support::timed();
+    let dir = scratch("hang-fmu-mixed");
+    let fmu = misbehaving(&dir, 2, 500, 0.5);
+    let config = write(
+        &dir,
+        "mixed.toml",
+        &format!(
+            "extends = {:?}\n[components.model]\nhosting = \"in-process\"\n[components.source]\nkind = \"steering_maneuver\"\nform = \"constant\"\n",
+            fmu.display().to_string()
+        ),
+    );
+    let out = dir.join("run");
+    let run = start(&config, &out, &[]);
+    let pid = run.pid();
+    let ended = run.wait(Instant::now());
+    assert_eq!(ended.code, Some(1), "{}", ended.stderr);
+    assert!(
+        ended
+            .stderr
+            .contains("component 'model' timed out: no answer to its Step within")
+            && ended.stderr.contains("in-process"),
+        "{}",
+        ended.stderr
+    );
+    let waited = waited_seconds(&ended.stderr);
+    assert!((0.5..1.5).contains(&waited), "named after {waited} s");
+    let summary = ended.summary();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    assert_eq!(summary["hosting"], "mixed", "{summary}");
+    assert_eq!(ended.log().rows.len(), 500, "the steps before the hang");
+    assert_nothing_left(pid);
+}
+
 /// SIGTERM while an in-process call hangs (asleep in the FMU's `doStep`, a step timeout
 /// of 30 s): the run ends at once as interrupted, 143, with its log and summary.
 #[test]

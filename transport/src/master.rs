@@ -9,7 +9,7 @@ use iceoryx2::service::Service;
 use crate::error::TransportError;
 use crate::ports::{
     block_on, port_error, service_error, service_name, ClockWriter, OutputReader, OutputSample,
-    Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT, STATUS, WAKE,
+    OutputWriter, Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT, STATUS, WAKE,
 };
 use crate::prefix::RunPrefix;
 use crate::samples::{Clock, Op, OutputHeader, StatusReport};
@@ -43,8 +43,21 @@ pub trait MasterExchange {
     /// Waits for a notification, a signal, or (when the spell polls) one yield.
     fn wait(&self, spell: &mut Spell) -> Result<Woken, TransportError>;
 
-    /// Wakes component `c` (a nudge, when a step is late).
+    /// Wakes component `c`: its turn after one the master stepped, or a nudge when a step
+    /// is late.
     fn wake(&self, c: usize) -> Result<(), TransportError>;
+
+    /// Publishes the outputs of component `c`, which the master steps itself, as its own
+    /// process would: on its output service, for its readers.
+    fn publish(
+        &mut self,
+        c: usize,
+        stage: crate::samples::Stage,
+        instant: u64,
+        time: f64,
+        compute_ns: u64,
+        values: &[f64],
+    ) -> Result<(), TransportError>;
 
     /// Removes what dead component processes left in the run's services.
     fn clean_up_dead_nodes(&self);
@@ -71,11 +84,19 @@ pub fn create_master(
 /// look at. A small id range keeps the listener's drain of its bitset short.
 const EVENT_IDS: usize = 1;
 
+/// The master's end of one component's output service.
+enum OutputPort<S: Service> {
+    Read(OutputReader<S>),
+    Write(OutputWriter<S>),
+}
+
 pub(crate) struct MasterPorts<S: Service> {
     wiring: Wiring,
     strategy: WaitStrategy,
     pub(crate) clock: ClockWriter<S>,
-    outputs: Vec<OutputReader<S>>,
+    /// Per component, the master's reader of its outputs, or for one the master steps
+    /// itself, the writer.
+    outputs: Vec<OutputPort<S>>,
     statuses: Vec<StatusReader<S>>,
     wakers: Vec<Waker<S>>,
     pub(crate) listener: Listener<S>,
@@ -127,7 +148,7 @@ impl<S: Service> MasterPorts<S> {
             let name = &component.name;
             let readers = component.readers.len();
             let out_name = format!("{name}/{OUT}");
-            let subscriber = node
+            let service = node
                 .service_builder(&service_name(name, OUT)?)
                 .publish_subscribe::<[f64]>()
                 .user_header::<OutputHeader>()
@@ -137,11 +158,21 @@ impl<S: Service> MasterPorts<S> {
                 .subscriber_max_buffer_size(BUFFER)
                 .history_size(0)
                 .create()
-                .map_err(|e| service_error(&out_name, e))?
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error(&out_name, "subscriber", e))?;
-            outputs.push(OutputReader::new(out_name, subscriber));
+                .map_err(|e| service_error(&out_name, e))?;
+            outputs.push(if wiring.in_master[c] {
+                let publisher = service
+                    .publisher_builder()
+                    .initial_max_slice_len(component.outputs.max(1))
+                    .create()
+                    .map_err(|e| port_error(&out_name, "publisher", e))?;
+                OutputPort::Write(OutputWriter::new(out_name, publisher))
+            } else {
+                let subscriber = service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| port_error(&out_name, "subscriber", e))?;
+                OutputPort::Read(OutputReader::new(out_name, subscriber))
+            });
             let status_name = format!("{name}/{STATUS}");
             let subscriber = node
                 .service_builder(&service_name(name, STATUS)?)
@@ -202,12 +233,17 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
         }
         match op {
             Op::Step => {
-                if let Some(first) = self.wiring.first(continuous) {
+                if let Some(first) = self.wiring.release_wakes(continuous) {
                     self.wakers[first].wake()?;
                 }
             }
             Op::Initialize | Op::Terminate => {
-                for waker in &self.wakers {
+                for (waker, _) in self
+                    .wakers
+                    .iter()
+                    .zip(&self.wiring.in_master)
+                    .filter(|(_, in_master)| !**in_master)
+                {
                     waker.wake()?;
                 }
             }
@@ -220,7 +256,10 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
         c: usize,
         values: &mut [f64],
     ) -> Result<Option<OutputSample>, TransportError> {
-        self.outputs[c].take(values)
+        match &mut self.outputs[c] {
+            OutputPort::Read(reader) => reader.take(values),
+            OutputPort::Write(_) => Ok(None),
+        }
     }
 
     fn take_status(&mut self, c: usize) -> Result<Option<Status>, TransportError> {
@@ -237,6 +276,24 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
 
     fn wake(&self, c: usize) -> Result<(), TransportError> {
         self.wakers[c].wake()
+    }
+
+    fn publish(
+        &mut self,
+        c: usize,
+        stage: crate::samples::Stage,
+        instant: u64,
+        time: f64,
+        compute_ns: u64,
+        values: &[f64],
+    ) -> Result<(), TransportError> {
+        match &mut self.outputs[c] {
+            OutputPort::Write(writer) => writer.publish(stage, instant, time, compute_ns, values),
+            OutputPort::Read(_) => Err(TransportError::setup(format!(
+                "'{}' runs in a process of its own: the master does not publish its outputs",
+                self.wiring.components[c].name
+            ))),
+        }
     }
 
     fn clean_up_dead_nodes(&self) {

@@ -9,6 +9,12 @@
 //! sleep — and a step costs one hand-off per component plus one, the least a lockstep on
 //! one CPU can cost.
 //!
+//! A component the orchestrator hosts itself (`hosting = "in-process"` on one component of
+//! a run of processes) is stepped by the master in its place of the sequence: the one
+//! before it wakes the master instead, and the master, once it has stepped it and
+//! published its outputs on its service as any component would, wakes the next. Each such
+//! component saves two hand-offs of the step.
+//!
 //! The order is also enforced, not only woken: a component steps `k` only after the one
 //! before it in the sequence has published step `k` (it reads that one's samples for
 //! this, whether or not it reads its values). Otherwise a component whose inputs happen to
@@ -112,13 +118,26 @@ pub struct Wiring {
     pub components: Vec<ComponentWiring>,
     /// The order of a step, as indices into `components`.
     pub sequence: Vec<usize>,
+    /// Per component, whether the master steps it itself (no process of its own).
+    pub in_master: Vec<bool>,
 }
 
 impl Wiring {
     /// Builds the readers of every component from the inputs of all, and who wakes whom
     /// from `sequence`: the order of a step (discrete levels in order, then the continuous
     /// components), as indices into `components`.
-    pub fn new(mut components: Vec<ComponentWiring>, sequence: &[usize]) -> Wiring {
+    pub fn new(components: Vec<ComponentWiring>, sequence: &[usize]) -> Wiring {
+        let processes = vec![false; components.len()];
+        Wiring::with_master_hosting(components, sequence, &processes)
+    }
+
+    /// As [`Self::new`], with the components `in_master` marks stepped by the master: a
+    /// process whose next in the sequence is one of them wakes the master instead.
+    pub fn with_master_hosting(
+        mut components: Vec<ComponentWiring>,
+        sequence: &[usize],
+        in_master: &[bool],
+    ) -> Wiring {
         let before: Vec<String> = (0..components.len())
             .map(|c| {
                 sequence
@@ -160,6 +179,7 @@ impl Wiring {
                 .iter()
                 .position(|&x| x == c)
                 .and_then(|i| order.get(i + 1))
+                .filter(|&&n| !in_master[n])
                 .map_or_else(|| MASTER.to_string(), |&n| components[n].name.clone())
         };
         let wakes: Vec<(String, String)> = (0..components.len())
@@ -172,6 +192,7 @@ impl Wiring {
         Wiring {
             components,
             sequence: sequence.to_vec(),
+            in_master: in_master.to_vec(),
         }
     }
 
@@ -196,15 +217,20 @@ impl Wiring {
             .find(|&c| continuous_stage || self.components[c].timing == Timing::Discrete)
     }
 
-    /// How many notifiers wake component `c`: the master, and the component before it in
-    /// the sequence.
+    /// Whether the master's release of a step wakes a process: its first component is
+    /// one, not one the master steps itself.
+    pub fn release_wakes(&self, continuous_stage: bool) -> Option<usize> {
+        self.first(continuous_stage).filter(|&c| !self.in_master[c])
+    }
+
+    /// How many notifiers wake component `c`: the master's, and that of the process
+    /// before it in the sequence, if it wakes `c`.
     pub fn wakers_of(&self, c: usize) -> usize {
-        let first = self.sequence.first() == Some(&c);
-        if first {
-            1
-        } else {
-            2
-        }
+        let name = self.components[c].name.as_str();
+        let woken_by_a_process = self.components.iter().enumerate().any(|(p, w)| {
+            !self.in_master[p] && (w.wakes == name || w.wakes_at_last_instant == name)
+        });
+        1 + usize::from(woken_by_a_process)
     }
 }
 
@@ -279,6 +305,26 @@ mod tests {
         assert_eq!(w.components[2].wakes_at_last_instant, "controller");
         assert_eq!(w.wakers_of(1), 1);
         assert_eq!(w.wakers_of(0), 2);
+    }
+
+    #[test]
+    fn a_component_the_master_steps_is_woken_by_none_and_the_one_before_it_wakes_the_master() {
+        let components = hw4().components;
+        // The road and the controller stepped by the master.
+        let w = Wiring::with_master_hosting(components, &[1, 2, 3, 0], &[false, false, true, true]);
+        let wakes: Vec<&str> = w.components.iter().map(|c| c.wakes.as_str()).collect();
+        assert_eq!(wakes, ["master", "master", "master", "plant"]);
+        // The plant still steps after the controller, whose samples the master publishes.
+        assert_eq!(w.components[0].after, "controller");
+        assert_eq!(w.release_wakes(true), Some(1));
+        assert_eq!(w.wakers_of(0), 1, "only the master wakes the plant");
+        // Sources first in the sequence: the release wakes no process.
+        let components = hw4().components;
+        let w = Wiring::with_master_hosting(components, &[1, 2, 3, 0], &[false, true, true, false]);
+        assert_eq!(w.release_wakes(true), None);
+        assert_eq!(w.components[3].after, "road");
+        // Whom the master wakes once it has stepped the road.
+        assert_eq!(w.components[2].wakes, "controller");
     }
 
     #[test]

@@ -162,6 +162,10 @@ impl ComponentKind for ExternalKind {
         self.fingerprint
     }
 
+    fn runs_in_orchestrator(&self) -> bool {
+        false
+    }
+
     fn instantiate(&self, _instance: &str) -> Box<dyn Component> {
         Box::new(NotInProcess::new(self))
     }

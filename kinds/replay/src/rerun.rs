@@ -301,6 +301,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
             calculated: Vec::new(),
             description,
             kind,
+            hosting: None,
         });
     }
     let index = specs.len();
@@ -344,6 +345,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
         parameters,
         inputs,
         input_starts,
+        hosting: None,
     });
     let timings: Vec<_> = specs.iter().map(|s| s.description.timing).collect();
     let wiring: Vec<_> = specs.iter().map(|s| s.inputs.clone()).collect();

@@ -94,6 +94,12 @@ pub trait ComponentKind: Send + Sync + std::fmt::Debug {
         false
     }
 
+    /// Whether it can run inside the orchestrator ([`Self::instantiate`] gives a working
+    /// instance), not only in a process of its own (an external program cannot).
+    fn runs_in_orchestrator(&self) -> bool {
+        true
+    }
+
     /// A new, unconfigured instance in this process.
     fn instantiate(&self, instance: &str) -> Box<dyn Component>;
 
