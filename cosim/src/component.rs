@@ -10,6 +10,19 @@ use crate::description::ModelDescription;
 pub use crate::error::ComponentError;
 use crate::values::Parameters;
 
+/// How a step that did not fail ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stepped {
+    /// The step was taken; the outputs are those of its end (or, for a discrete
+    /// component, of its start).
+    Done,
+    /// The component asks to end the simulation after this step (an FMU's
+    /// `terminateSimulation`, a test sequence that is over). Its outputs are valid at
+    /// `at`: the step's end when it took the whole step (`t + h`; `t` for a discrete
+    /// component), earlier when it stopped within it.
+    EndRequested { at: f64, reason: String },
+}
+
 /// A simulation component (plant, controller or source).
 pub trait Component: Send {
     /// Receives every parameter and state start value; checks them. Called once, before
@@ -34,14 +47,15 @@ pub trait Component: Send {
     }
 
     /// Advances over `[t, t + h)` with the inputs held; see
-    /// [`crate::description::StepTiming`] for where the outputs sit in time.
+    /// [`crate::description::StepTiming`] for where the outputs sit in time. A component
+    /// may ask to end the simulation ([`Stepped::EndRequested`]).
     fn do_step(
         &mut self,
         t: f64,
         h: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), ComponentError>;
+    ) -> Result<Stepped, ComponentError>;
 
     fn terminate(&mut self) -> Result<(), ComponentError> {
         Ok(())

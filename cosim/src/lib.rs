@@ -18,7 +18,7 @@ pub mod typed;
 pub mod units;
 pub mod values;
 
-pub use component::{Component, Kind};
+pub use component::{Component, Kind, Stepped};
 pub use description::{
     Causality, ModelDescription, Role, StepTiming, UnitProblem, Variable, VariableType,
 };

@@ -76,6 +76,12 @@ pub(crate) type DoStepFn = unsafe extern "C" fn(
     communication_step_size: f64,
     no_set_fmu_state_prior_to_current_point: Boolean,
 ) -> Status;
+/// `fmi2StatusKind`, as `fmi2GetBooleanStatus` and `fmi2GetRealStatus` take it.
+pub(crate) type StatusKind = c_int;
+pub(crate) const LAST_SUCCESSFUL_TIME: StatusKind = 2;
+pub(crate) const TERMINATED: StatusKind = 3;
+pub(crate) type GetStatusFn<T> =
+    unsafe extern "C" fn(component: Component, kind: StatusKind, value: *mut T) -> Status;
 pub(crate) type GetFn<T> = unsafe extern "C" fn(
     component: Component,
     value_references: *const ValueReference,
@@ -107,6 +113,10 @@ pub(crate) struct Api {
     pub set_integer: Option<SetFn<c_int>>,
     pub set_boolean: Option<SetFn<Boolean>>,
     pub set_string: Option<SetFn<*const c_char>>,
+    /// After a `Discard` of `fmi2DoStep`: whether the FMU terminated the simulation, and
+    /// the time it reached.
+    pub get_boolean_status: Option<GetStatusFn<Boolean>>,
+    pub get_real_status: Option<GetStatusFn<f64>>,
 }
 
 impl Api {
@@ -134,6 +144,8 @@ impl Api {
                 set_integer: optional(library, "fmi2SetInteger"),
                 set_boolean: optional(library, "fmi2SetBoolean"),
                 set_string: optional(library, "fmi2SetString"),
+                get_boolean_status: optional(library, "fmi2GetBooleanStatus"),
+                get_real_status: optional(library, "fmi2GetRealStatus"),
             })
         }
     }

@@ -380,6 +380,17 @@ impl Instance {
             if self.state == InstanceState::StepMode {
                 // Discard: the step is lost, the instance can still be read.
                 self.state = InstanceState::StepDiscarded;
+                // FMI 2 says "end the simulation" so: a Discard with fmi2Terminated.
+                if let Some(reached) = self.fmi2_terminated() {
+                    self.time = reached;
+                    self.terminate_requested = true;
+                    return Ok(StepOutcome {
+                        terminate_simulation: true,
+                        early_return: reached < t + h,
+                        last_successful_time: reached,
+                        ..outcome
+                    });
+                }
             }
             return Err(error);
         }
@@ -389,6 +400,33 @@ impl Instance {
         self.time = outcome.last_successful_time;
         self.terminate_requested = outcome.terminate_simulation;
         Ok(outcome)
+    }
+
+    /// After a `Discard` of `fmi2DoStep`: the time the FMU reached, if it says it has
+    /// terminated the simulation (`fmi2Terminated`), from `fmi2LastSuccessfulTime`.
+    fn fmi2_terminated(&self) -> Option<f64> {
+        let Api::Fmi2(api) = &self.slot.binary().api else {
+            return None;
+        };
+        let mut terminated = fmi2::FALSE;
+        // SAFETY: a live component whose doStep returned Discard; the out-argument points
+        // to a local.
+        let status =
+            unsafe { (api.get_boolean_status?)(self.handle, fmi2::TERMINATED, &mut terminated) };
+        if Status::from_fmi2(status) != Status::Ok || terminated.0 == 0 {
+            return None;
+        }
+        let mut reached = self.time;
+        if let Some(get_real_status) = api.get_real_status {
+            let mut time = f64::NAN;
+            // SAFETY: as above.
+            let status =
+                unsafe { get_real_status(self.handle, fmi2::LAST_SUCCESSFUL_TIME, &mut time) };
+            if Status::from_fmi2(status) == Status::Ok && time.is_finite() {
+                reached = time;
+            }
+        }
+        Some(reached)
     }
 
     /// Ends the simulation (`fmi2Terminate` / `fmi3Terminate`); values may still be read.

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use super::calls::Calls;
 use super::local::Local;
-use super::{Backend, Fault, StepRequest};
+use super::{Backend, EndRequest, Fault, StepRequest};
 use crate::latency::LatencyRecorder;
 use scenario::Scenario;
 
@@ -49,17 +49,22 @@ impl InProcess {
     }
 
     /// Steps a group's components with the inputs gathered, writing their outputs into
-    /// `into`; every failure of the group is returned together.
+    /// `into` and their requests to end into `ended`; every failure of the group is
+    /// returned together.
     fn call(
         &mut self,
         group: &[usize],
         request: &StepRequest,
         into: &mut [Vec<f64>],
+        ended: &mut Vec<EndRequest>,
     ) -> Result<(), Vec<Fault>> {
         let mut faults = Vec::new();
         for &c in group {
             match self.components[c].step(request, &mut into[c], &self.calls) {
-                Ok(took) => self.compute[c].record(took),
+                Ok((took, end)) => {
+                    self.compute[c].record(took);
+                    ended.extend(end);
+                }
                 Err(fault) => faults.push(fault),
             }
         }
@@ -75,11 +80,12 @@ impl InProcess {
         &mut self,
         request: &StepRequest,
         outputs: &mut [Vec<f64>],
+        ended: &mut Vec<EndRequest>,
     ) -> Result<(), Vec<Fault>> {
         for l in 0..self.discrete_levels.len() {
             let level = std::mem::take(&mut self.discrete_levels[l]);
             self.gather(&level, outputs);
-            let result = self.call(&level, request, outputs);
+            let result = self.call(&level, request, outputs, ended);
             self.discrete_levels[l] = level;
             result?;
         }
@@ -108,13 +114,14 @@ impl InProcess {
             step_size: scenario.run.step_size,
             continuous: false,
         };
-        self.discrete_stage(&request, &mut outputs)?;
+        let mut ended = Vec::new();
+        self.discrete_stage(&request, &mut outputs, &mut ended)?;
         let zero = StepRequest {
             step_size: 0.0,
             ..request
         };
         self.gather(&[probe], &outputs);
-        self.call(&[probe], &zero, &mut outputs)?;
+        self.call(&[probe], &zero, &mut outputs, &mut ended)?;
         Ok(outputs.swap_remove(probe))
     }
 }
@@ -144,16 +151,17 @@ impl Backend for InProcess {
         request: &StepRequest,
         outputs: &mut [Vec<f64>],
         next: &mut [Vec<f64>],
-    ) -> Result<(), Vec<Fault>> {
-        self.discrete_stage(request, outputs)?;
+    ) -> Result<Vec<EndRequest>, Vec<Fault>> {
+        let mut ended = Vec::new();
+        self.discrete_stage(request, outputs, &mut ended)?;
         if request.continuous {
             let continuous = std::mem::take(&mut self.continuous);
             self.gather(&continuous, outputs);
-            let result = self.call(&continuous, request, next);
+            let result = self.call(&continuous, request, next, &mut ended);
             self.continuous = continuous;
             result?;
         }
-        Ok(())
+        Ok(ended)
     }
 
     fn compute_times(&self) -> &[LatencyRecorder] {

@@ -42,13 +42,14 @@ pub trait Backend {
 
     /// Runs one step. The discrete components' outputs at `t_k` go to `outputs`, the
     /// continuous components' outputs at `t_{k+1}` to `next`; every failure of the step
-    /// is returned together.
+    /// is returned together. Returns the components that ask to end the simulation after
+    /// the step (none, almost always), in the order of the step.
     fn step(
         &mut self,
         request: &StepRequest,
         outputs: &mut [Vec<f64>],
         next: &mut [Vec<f64>],
-    ) -> Result<(), Vec<Fault>>;
+    ) -> Result<Vec<EndRequest>, Vec<Fault>>;
 
     /// Terminates every component still alive; returns what went wrong doing so.
     fn shutdown(&mut self) -> Vec<Fault>;
@@ -65,6 +66,18 @@ pub trait Backend {
     fn placement(&self) -> Placement {
         Placement::default()
     }
+}
+
+/// A component's request, in a step, to end the simulation (an FMU's
+/// `terminateSimulation`): its outputs of the step are valid, at `at`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EndRequest {
+    /// Its index among the scenario's components.
+    pub component: usize,
+    /// Where its outputs are valid: the instant they belong to, or earlier when it
+    /// stopped within the step.
+    pub at: f64,
+    pub reason: String,
 }
 
 /// Where the processes of a run ran and how they waited.

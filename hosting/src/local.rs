@@ -8,10 +8,10 @@
 
 use std::time::{Duration, Instant};
 
-use cosim::Component;
+use cosim::{Component, Stepped};
 
 use super::calls::{Call, Calls};
-use super::{Fault, FaultKind, StepRequest};
+use super::{EndRequest, Fault, FaultKind, StepRequest};
 use scenario::{InputSource, Scenario};
 
 pub(crate) struct Local {
@@ -74,20 +74,31 @@ impl Local {
     }
 
     /// Steps it with the inputs gathered last; its outputs go to `out`. Returns how long
-    /// the call took.
+    /// the call took, and its request to end the simulation, if it makes one.
     pub fn step(
         &mut self,
         request: &StepRequest,
         out: &mut [f64],
         calls: &Calls,
-    ) -> Result<Duration, Fault> {
+    ) -> Result<(Duration, Option<EndRequest>), Fault> {
         let (component, inputs) = (&mut self.component, &self.inputs);
         let started = Instant::now();
         calls.begin_at(self.index, Call::Step, request.step, started);
         let result = guarded(|| component.do_step(request.time, request.step_size, inputs, out));
         calls.end();
         let took = started.elapsed();
-        result.map(|()| took).map_err(|e| self.fault(e.to_string()))
+        match result {
+            Ok(Stepped::Done) => Ok((took, None)),
+            Ok(Stepped::EndRequested { at, reason }) => Ok((
+                took,
+                Some(EndRequest {
+                    component: self.index,
+                    at,
+                    reason,
+                }),
+            )),
+            Err(e) => Err(self.fault(e.to_string())),
+        }
     }
 
     pub fn terminate(&mut self, calls: &Calls) -> Result<(), Fault> {
@@ -101,9 +112,9 @@ impl Local {
 
 /// Runs a lifecycle call; a panicking component must not take the orchestrator down: it
 /// is a failure of that component, like a crash of its process.
-fn guarded(call: impl FnOnce() -> Result<(), cosim::ComponentError>) -> Result<(), CallError> {
+fn guarded<T>(call: impl FnOnce() -> Result<T, cosim::ComponentError>) -> Result<T, CallError> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)) {
-        Ok(Ok(())) => Ok(()),
+        Ok(Ok(value)) => Ok(value),
         Ok(Err(e)) => Err(CallError::Failed(e)),
         Err(panic) => Err(CallError::Panicked(panic_text(&panic))),
     }

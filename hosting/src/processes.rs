@@ -43,7 +43,7 @@ use super::late::{seconds, timeout_detail, ProcessLoad, ProcessState};
 use super::local::Local;
 use super::spawn;
 use super::watchdog::{Watchdog, TICK};
-use super::{Backend, Fault, FaultKind, Placement, StepRequest};
+use super::{Backend, EndRequest, Fault, FaultKind, Placement, StepRequest};
 use crate::latency::LatencyRecorder;
 use crate::phases::{timed, Phases};
 use scenario::{params_file, run_folder};
@@ -79,6 +79,8 @@ pub struct Processes {
     local_of: Vec<Option<usize>>,
     /// Where the calls of `locals` are noted for the watchdog of calls.
     calls: Arc<Calls>,
+    /// The requests to end the simulation of the step going on.
+    ended: Vec<EndRequest>,
     wiring: Wiring,
     strategy: WaitStrategy,
     step_timeout: Duration,
@@ -261,6 +263,7 @@ impl Processes {
             locals,
             local_of,
             calls: launch.calls.clone(),
+            ended: Vec::new(),
             wiring,
             strategy,
             step_timeout: scenario.run.step_timeout,
@@ -450,8 +453,20 @@ impl Processes {
                         waiting.swap_remove(i);
                         faults.push(self.failure(c, sample.instant));
                     }
-                    Ok(Some(sample)) if sample.stage == stage && sample.instant == instant => {
+                    Ok(Some(sample))
+                        if sample.instant == instant
+                            && (sample.stage == stage
+                                || (stage == Stage::Step && sample.stage == Stage::Ended)) =>
+                    {
                         waiting.swap_remove(i);
+                        if sample.stage == Stage::Ended {
+                            let reason = self.end_reason(c);
+                            self.ended.push(EndRequest {
+                                component: c,
+                                at: sample.time,
+                                reason,
+                            });
+                        }
                         let target = if into_next {
                             &mut next[c]
                         } else {
@@ -553,6 +568,18 @@ impl Processes {
         faults
     }
 
+    /// Why component `c` asks to end the simulation: its status report, published before
+    /// its `Ended` sample, says so.
+    fn end_reason(&mut self, c: usize) -> String {
+        let mut reason = None;
+        while let Ok(Some(status)) = self.exchange.take_status(c) {
+            if status.kind == StatusKind::EndRequested {
+                reason = Some(status.message);
+            }
+        }
+        reason.unwrap_or_else(|| "it asked to end the simulation".to_string())
+    }
+
     /// The fault of a component that published a failed step: its status report says why.
     fn failure(&mut self, c: usize, instant: u64) -> Fault {
         // The report is published before the failed sample, so it is here.
@@ -598,10 +625,15 @@ impl Processes {
             (outputs, request.step, request.time)
         };
         match self.locals[l].step(request, &mut into[c], &self.calls) {
-            Ok(took) => {
+            Ok((took, end)) => {
                 self.compute[c].record(took);
                 let ns = took.as_nanos().min(u64::MAX as u128) as u64;
-                self.publish(c, Stage::Step, instant, time, ns, into)
+                let (stage, time) = match &end {
+                    Some(end) => (Stage::Ended, end.at),
+                    None => (Stage::Step, time),
+                };
+                self.ended.extend(end);
+                self.publish(c, stage, instant, time, ns, into)
                     .map_err(|f| vec![f])
             }
             Err(fault) => {
@@ -698,8 +730,9 @@ impl Backend for Processes {
         request: &StepRequest,
         outputs: &mut [Vec<f64>],
         next: &mut [Vec<f64>],
-    ) -> Result<(), Vec<Fault>> {
+    ) -> Result<Vec<EndRequest>, Vec<Fault>> {
         let k = request.step;
+        self.ended.clear();
         self.exchange
             .release(
                 Op::Step,
@@ -743,10 +776,10 @@ impl Backend for Processes {
                 }
             }
         }
-        if expected.is_empty() {
-            return Ok(());
+        if !expected.is_empty() {
+            self.collect(&expected, outputs, next, "Step", true)?;
         }
-        self.collect(&expected, outputs, next, "Step", true)
+        Ok(std::mem::take(&mut self.ended))
     }
 
     fn shutdown(&mut self) -> Vec<Fault> {
@@ -789,7 +822,7 @@ impl Backend for Processes {
                                 ));
                             }
                         }
-                        StatusKind::Failed | StatusKind::Ready => {}
+                        StatusKind::Failed | StatusKind::Ready | StatusKind::EndRequested => {}
                     }
                 }
                 let process = &mut self.processes[p];

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 pub use crate::timing::PacingRecord;
 use hosting::latency::LatencyRecorder;
-use hosting::{Backend, Fault, FaultKind, StepRequest};
+use hosting::{Backend, EndRequest, Fault, FaultKind, StepRequest};
 use scenario::{NonFinitePolicy, Overrun, Scenario};
 
 /// Sees the signals of every step, in order. An observer that cannot go on (its file
@@ -122,6 +122,41 @@ pub struct Outcome {
     pub pacing: Option<PacingRecord>,
     /// Every output at the last logged instant.
     pub final_outputs: Vec<Vec<f64>>,
+    /// A component asked to end the simulation: the run ended there, completed.
+    pub ended: Option<Ended>,
+}
+
+/// How a run that a component asked to end ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended {
+    /// The component that asked (the first of the step, if several did).
+    pub component: String,
+    /// Where its outputs were valid when it asked.
+    pub at: f64,
+    pub reason: String,
+    /// The last instant logged: `at` itself when that is an instant of the grid, else
+    /// the instant before (the component stopped within a step).
+    pub last_logged: f64,
+}
+
+impl std::fmt::Display for Ended {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "terminated by component '{}' at t = {} s ({})",
+            self.component,
+            time_text(self.at),
+            self.reason
+        )?;
+        if self.last_logged < self.at {
+            write!(
+                f,
+                "; that is within a step: the log ends at t = {} s",
+                time_text(self.last_logged)
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Outcome {
@@ -135,6 +170,7 @@ impl Outcome {
             non_finite: Vec::new(),
             pacing: None,
             final_outputs: Vec::new(),
+            ended: None,
         }
     }
 }
@@ -178,8 +214,10 @@ pub fn run(
         .run
         .pacing
         .map(|p| pacing::Pacer::new(&scenario.run, p));
-    let last = scenario.run.steps;
-    for k in 0..=last {
+    // The last instant: the planned one, or the one a component asks to end at.
+    let mut last = scenario.run.steps;
+    let mut k = 0;
+    while k <= last {
         let t = scenario.run.time(k);
         let mut start_jitter_ns = 0;
         if let Some(pacer) = &mut pacer {
@@ -203,9 +241,28 @@ pub fn run(
         let stage_start = Instant::now();
         let stepped = backend.step(&request, &mut master.outputs, &mut master.next);
         let exchange = stage_start.elapsed();
-        if let Some(stop) = master.finish_step(scenario, k, t, stepped, observer, &mut outcome) {
+        let (stepped, end_requests) = match stepped {
+            Ok(requests) => (Ok(()), requests),
+            Err(faults) => (Err(faults), Vec::new()),
+        };
+        let step = Finished { k, t, last };
+        if let Some(stop) = master.finish_step(scenario, step, stepped, observer, &mut outcome) {
             outcome.stop = Some(stop);
             break;
+        }
+        if let Some(request) = end_requests.first() {
+            let ended = ending(scenario, request, k, last);
+            // A continuous component that reached the next instant: that instant's row
+            // is logged, as at a planned end (the discrete components' last step).
+            let next_is_last = ended.last_logged > t;
+            outcome.ended = Some(ended);
+            if next_is_last {
+                last = k + 1;
+            } else {
+                outcome.final_outputs = master.logged_outputs(scenario, k == last);
+                outcome.step_latency.record(exchange);
+                break;
+            }
         }
         if k == last {
             outcome.final_outputs = master.outputs.clone();
@@ -240,10 +297,44 @@ pub fn run(
             });
             break;
         }
+        k += 1;
     }
     outcome.wall_time = started.elapsed();
     outcome.non_finite = master.non_finite;
     outcome
+}
+
+/// Where a run ends that `request` asks to end in step `k` (of `last`): a discrete
+/// component's outputs are those of `t_k`, whose row is the last; a continuous one that
+/// reached `t_{k+1}` has that row logged next; one that stopped within the step leaves
+/// `t_k` as the last row.
+fn ending(scenario: &Scenario, request: &EndRequest, k: u64, last: u64) -> Ended {
+    let spec = &scenario.components[request.component];
+    let continuous = spec.description.timing == cosim::StepTiming::Continuous;
+    let t = scenario.run.time(k);
+    let next = scenario.run.time(k + 1);
+    // The component's time, read back from the instant it computed: equal to the
+    // master's to round-off when it took the whole step.
+    let tolerance = 1e-9 * next.abs().max(scenario.run.step_size);
+    let last_logged = if continuous && k < last && (request.at - next).abs() <= tolerance {
+        next
+    } else {
+        t
+    };
+    Ended {
+        component: spec.name.clone(),
+        at: request.at,
+        reason: request.reason.clone(),
+        last_logged,
+    }
+}
+
+/// The step the backend just ran: `k` at `t_k`, of the run's last instant so far.
+#[derive(Debug, Clone, Copy)]
+struct Finished {
+    k: u64,
+    t: f64,
+    last: u64,
 }
 
 /// The signals of the current instant, and the continuous components' next ones.
@@ -276,8 +367,7 @@ impl<'a> Master<'a> {
     fn finish_step(
         &mut self,
         scenario: &Scenario,
-        k: u64,
-        t: f64,
+        Finished { k, t, last }: Finished,
         stepped: Result<(), Vec<Fault>>,
         observer: &mut dyn StepObserver,
         outcome: &mut Outcome,
@@ -324,7 +414,7 @@ impl<'a> Master<'a> {
         if let Err(faults) = stepped {
             return Some(failed(faults));
         }
-        if k == scenario.run.steps {
+        if k == last {
             return None;
         }
         let continuous = &scenario.plan.continuous;
@@ -337,6 +427,18 @@ impl<'a> Master<'a> {
             std::mem::swap(&mut self.outputs[c], &mut self.next[c]);
         }
         None
+    }
+
+    /// The outputs of the row just logged: the continuous components' are in `next` again
+    /// once they were made current for the next instant (unless this was the last).
+    fn logged_outputs(&self, scenario: &Scenario, last: bool) -> Vec<Vec<f64>> {
+        let mut outputs = self.outputs.clone();
+        if !last {
+            for &c in &scenario.plan.continuous {
+                outputs[c].clone_from(&self.next[c]);
+            }
+        }
+        outputs
     }
 
     /// Checks the outputs a group just produced (in `next` for the continuous stage): a

@@ -14,7 +14,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use cosim::{Component, ComponentError};
+use cosim::{Component, ComponentError, Stepped};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
@@ -263,14 +263,19 @@ impl<S: Service> ComponentPorts<S> {
                     break;
                 };
                 arrived = true;
-                if sample.stage == Stage::Step {
+                // A producer that asks to end the simulation stepped all the same.
+                let stage = match sample.stage {
+                    Stage::Ended => Stage::Step,
+                    stage => stage,
+                };
+                if stage == Stage::Step {
                     let step = match p.timing {
                         Timing::Discrete => sample.instant,
                         Timing::Continuous => sample.instant.saturating_sub(1),
                     };
                     p.stepped = Some(p.stepped.map_or(step, |s| s.max(step)));
                 }
-                match sample.stage {
+                match stage {
                     Stage::Failed => {
                         p.failed = true;
                         p.spare.push(values);
@@ -371,7 +376,9 @@ fn run_loop<S: Service>(
                 ticks.pop_front();
                 (options.on_tick)();
                 let started = Instant::now();
-                let result = component.initialize(clock.time, &wiring.input_starts, &mut outputs);
+                let result = component
+                    .initialize(clock.time, &wiring.input_starts, &mut outputs)
+                    .map(|()| Stepped::Done);
                 let took = elapsed_ns(started);
                 finish(
                     &mut ports,
@@ -484,11 +491,12 @@ fn refuse_and_end<S: Service>(
 }
 
 /// Publishes what a lifecycle call produced and wakes who needs it; a failure is published
-/// as a `Failed` sample (so that readers do not wait for it) and a status report.
+/// as a `Failed` sample (so that readers do not wait for it) and a status report, a
+/// request to end the simulation as an `Ended` sample after its status report.
 #[allow(clippy::too_many_arguments)]
 fn finish<S: Service>(
     ports: &mut ComponentPorts<S>,
-    result: Result<(), ComponentError>,
+    result: Result<Stepped, ComponentError>,
     stage: Stage,
     at: Clock,
     instant: u64,
@@ -497,12 +505,29 @@ fn finish<S: Service>(
     strategy: WaitStrategy,
     continuous_stage: bool,
 ) -> Result<(), TransportError> {
-    let failure = result.err();
-    match &failure {
-        None => ports
+    let (stepped, failure) = match result {
+        Ok(stepped) => (Some(stepped), None),
+        Err(e) => (None, Some(e)),
+    };
+    match (&stepped, &failure) {
+        (
+            Some(Stepped::EndRequested {
+                at: reached,
+                reason,
+            }),
+            _,
+        ) => {
+            ports
+                .status
+                .report(StatusKind::EndRequested, at.step, reason)?;
+            ports
+                .out
+                .publish(Stage::Ended, instant, *reached, compute_ns, outputs)?;
+        }
+        (Some(Stepped::Done), _) | (None, None) => ports
             .out
             .publish(stage, instant, at.time, compute_ns, outputs)?,
-        Some(e) => {
+        (None, Some(e)) => {
             // The report first: when the master sees the failed sample, it is there.
             ports
                 .status

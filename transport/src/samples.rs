@@ -35,11 +35,16 @@ pub enum Stage {
     Step = 2,
     /// The component failed on this step; no values. Its consumers do not step.
     Failed = 3,
+    /// The outputs of a step after which the component asks to end the simulation (its
+    /// `EndRequested` status report, sent just before, says why). Readers use them as a
+    /// `Step` sample; `time` is where they are valid: the instant's, or earlier when the
+    /// component stopped within the step.
+    Ended = 4,
 }
 
 impl Stage {
     pub fn from_wire(raw: u32) -> Option<Stage> {
-        [Stage::Init, Stage::Step, Stage::Failed]
+        [Stage::Init, Stage::Step, Stage::Failed, Stage::Ended]
             .into_iter()
             .find(|s| *s as u32 == raw)
     }
@@ -119,6 +124,9 @@ pub enum StatusKind {
     Failed = 2,
     /// Terminated; the process exits next. A message is a failure of `terminate`.
     Terminated = 3,
+    /// The component asks to end the simulation after this step; `message` says why. Its
+    /// `Ended` output sample follows.
+    EndRequested = 4,
 }
 
 impl StatusKind {
@@ -127,6 +135,7 @@ impl StatusKind {
             StatusKind::Ready,
             StatusKind::Failed,
             StatusKind::Terminated,
+            StatusKind::EndRequested,
         ]
         .into_iter()
         .find(|s| *s as u32 == raw)

@@ -2,7 +2,7 @@
 //! call. It keeps the `f64` slices at the edge: the model sees its own structs only.
 //! [`kind`] registers a model as a [`Kind`] whose components are adapters.
 
-use crate::component::{Component, Kind};
+use crate::component::{Component, Kind, Stepped};
 use crate::error::ComponentError;
 use crate::typed::model::{describe, Model};
 use crate::typed::ports::{PortValue, Ports};
@@ -91,12 +91,12 @@ impl<M: Model> Component for Adapter<M> {
         h: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
+    ) -> Result<Stepped, ComponentError> {
         check_len::<M::Inputs>("inputs", inputs)?;
         check_len::<M::Outputs>("outputs", outputs)?;
         let model = self.configured()?;
         model.step(t, h, M::Inputs::read(inputs))?.write(outputs);
-        Ok(())
+        Ok(Stepped::Done)
     }
 }
 

@@ -239,7 +239,7 @@ impl Component for NotInProcess {
         _h: f64,
         _inputs: &[f64],
         _outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
+    ) -> Result<cosim::Stepped, ComponentError> {
         Err(self.refuse())
     }
 }

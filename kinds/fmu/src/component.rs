@@ -13,7 +13,7 @@
 
 use std::sync::Arc;
 
-use cosim::{Component, ComponentError, Parameters, Value};
+use cosim::{Component, ComponentError, Parameters, Stepped, Value};
 
 use super::description::FmuDescription;
 
@@ -132,18 +132,21 @@ impl Component for FmuComponent {
         h: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
+    ) -> Result<Stepped, ComponentError> {
         self.set_inputs(inputs)?;
+        let mut stepped = Stepped::Done;
         if h > 0.0 {
             let outcome = self.instance()?.do_step(t, h).map_err(fmu_error)?;
             if outcome.terminate_simulation {
-                return Err(ComponentError::new(format!(
-                    "the FMU asked to end the simulation at t = {} s",
-                    outcome.last_successful_time
-                )));
+                let at = outcome.last_successful_time;
+                stepped = Stepped::EndRequested {
+                    at,
+                    reason: format!("the FMU asked to end the simulation at t = {at} s"),
+                };
             }
         }
-        self.get_outputs(outputs)
+        self.get_outputs(outputs)?;
+        Ok(stepped)
     }
 
     fn terminate(&mut self) -> Result<(), ComponentError> {

@@ -27,8 +27,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use cosim::{
-    Causality, Component, ComponentError, ModelDescription, Parameters, Role, StepTiming, Value,
-    Variable, VariableType,
+    Causality, Component, ComponentError, ModelDescription, Parameters, Role, StepTiming, Stepped,
+    Value, Variable, VariableType,
 };
 
 use recording::Recording;
@@ -259,7 +259,7 @@ impl Component for Replay {
         _h: f64,
         _inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), ComponentError> {
+    ) -> Result<Stepped, ComponentError> {
         let times = &self.recording.times;
         // The rows only move forward; a step back in time (a new run) starts over.
         if times.get(self.row).is_some_and(|&r| r > t + tolerance(t)) {
@@ -280,7 +280,7 @@ impl Component for Replay {
         for (out, column) in outputs.iter_mut().zip(&self.recording.columns) {
             *out = column.values.get(self.row).copied().unwrap_or(f64::NAN);
         }
-        Ok(())
+        Ok(Stepped::Done)
     }
 }
 
