@@ -115,6 +115,65 @@ fn reference_fmus_reproduce_their_reference_results_exactly() {
     }
 }
 
+/// The Reference FMU `Stair` asks to end the simulation at 9 s (FMI 2: `Discard` with
+/// `fmi2Terminated`; FMI 3: `terminateSimulation`). A run to 10 s ends there cleanly,
+/// exit 0, with its log the reference result up to and including the row of 9 s (as
+/// FMPy gives it), a verdict judged, and the summary saying who ended it.
+#[test]
+fn an_fmu_that_asks_to_end_the_simulation_ends_the_run_cleanly() {
+    let dir = scratch("fmu-stair");
+    let (_, rows) = reference("Stair");
+    for version in ["fmi2", "fmi3"] {
+        let config = write(
+            &dir,
+            &format!("{version}_stair.toml"),
+            &format!(
+                "[run]\nstop_time = 10.0\nstep_size = 0.2\n\n[components.m]\nkind = \"fmu\"\nfmu = {:?}\n\n[verdicts.counts_to_ten]\nsignal = \"m.counter\"\ncheck = \"abs_max\"\nmax = 10\n",
+                fixture(version, "Stair").display().to_string()
+            ),
+        );
+        for hosting in [&[][..], &["--in-process"][..]] {
+            let out = dir.join(format!("{version}-{}", hosting.len()));
+            let output = orchestrator()
+                .arg(&config)
+                .arg("--out")
+                .arg(&out)
+                .args(hosting)
+                .bounded_output()
+                .expect("orchestrator runs");
+            let stdout = String::from_utf8_lossy(&output.stdout);
+            assert_eq!(
+                output.status.code(),
+                Some(0),
+                "{version} {hosting:?}: {}{stdout}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            assert!(
+                stdout.contains("ended      by component 'm' at t = 9 s"),
+                "{stdout}"
+            );
+            let log = Log::read(&out.join("log.csv"));
+            assert_eq!(log.rows.len(), rows.len(), "{version} {hosting:?}: rows");
+            let (times, counter) = (log.column("time"), log.column("m.counter"));
+            for (r, row) in rows.iter().enumerate() {
+                assert_eq!(
+                    (times[r], counter[r]),
+                    (number(&row[0]).unwrap(), number(&row[1]).unwrap()),
+                    "{version} {hosting:?}: row {r}"
+                );
+            }
+            let summary: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out.join("summary.json")).expect("summary"),
+            )
+            .expect("JSON");
+            assert_eq!(summary["status"], "completed", "{summary}");
+            assert_eq!(summary["ended_by"]["component"], "m", "{summary}");
+            assert_eq!(summary["ended_by"]["time_s"], 9.0, "{summary}");
+            assert_eq!(summary["verdicts"][0]["status"], "pass", "{summary}");
+        }
+    }
+}
+
 #[test]
 fn inputs_reach_the_fmu_and_its_outputs_belong_to_the_end_of_the_step() {
     let dir = scratch("fmu-feedthrough");

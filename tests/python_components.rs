@@ -307,6 +307,67 @@ fn waited_seconds(stderr: &str) -> Option<f64> {
     rest.split(' ').next()?.parse().ok()
 }
 
+/// A Python component that asks to end the simulation after its step 500 (at 0.5 s):
+/// the run ends there, completed (exit 0), its log the first rows of the full run's, in
+/// its own process and with the sources hosted in the orchestrator alike.
+#[test]
+fn a_python_component_that_asks_to_end_ends_the_run_cleanly() {
+    const AT: usize = 500;
+    let dir = scratch("python-ends");
+    let reference = dir.join("reference");
+    let rs = run_in(&mut orchestrator(), &config("hw4_s1"), &reference, &[]);
+    assert!(rs.status.code() == Some(0) || rs.status.code() == Some(4));
+    let reference = std::fs::read_to_string(reference.join("log.csv")).expect("log");
+    // The header and the rows of steps 0 … AT.
+    let prefix: String = reference.split_inclusive('\n').take(AT + 2).collect();
+    let mut text = misbehaving_config("end", AT as u64, 10.0);
+    // Verdicts over the whole 10 s have no data after 0.5 s: not what this checks.
+    for verdict in [
+        "beta_small",
+        "in_boundary_layer",
+        "tracks_gamma_des",
+        "yaw_moment_limit",
+    ] {
+        text.push_str(&format!("[verdicts.{verdict}]\nenabled = false\n"));
+    }
+    let path = write(&dir, "ends.toml", &text);
+    let hosted = [
+        "--set",
+        "components.driver.hosting=\"in-process\"",
+        "--set",
+        "components.road.hosting=\"in-process\"",
+    ];
+    for (i, extra) in [&[][..], &hosted[..]].into_iter().enumerate() {
+        let out = dir.join(format!("ends-{i}"));
+        let output = run_in(&mut with_python(), &path, &out, extra);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(0), "{extra:?}: {stderr}");
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("summary.json")).expect("summary"),
+        )
+        .expect("JSON");
+        assert_eq!(summary["status"], "completed", "{summary}");
+        assert_eq!(summary["ended_by"]["component"], "controller", "{summary}");
+        assert_eq!(summary["ended_by"]["time_s"], 0.5, "{summary}");
+        assert_eq!(
+            summary["ended_by"]["reason"], "the test sequence is over at step 500",
+            "{summary}"
+        );
+        assert_eq!(summary["rows_logged"], AT + 1, "{summary}");
+        let log = std::fs::read_to_string(out.join("log.csv")).expect("log");
+        assert!(
+            log == prefix,
+            "{extra:?}: the log is not the full run's first rows"
+        );
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            stdout.contains("ended      by component 'controller' at t = 0.5 s"),
+            "{stdout}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_misbehaving_python_component_is_named_and_the_log_keeps_every_whole_step() {
     const AT: usize = 500;

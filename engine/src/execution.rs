@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::run_dir::{COMPONENTS_FOLDER, LOG_FILE, MF4_FILE, SUMMARY_FILE, TIMING_FILE};
-use crate::summary::{ComponentSummary, RealtimeSummary, Summary, SummaryFile};
+use crate::summary::{ComponentSummary, EndedBy, RealtimeSummary, Summary, SummaryFile};
 use hosting::calls::{Call, Calls};
 use hosting::latency::LatencyRecorder;
 use hosting::phases::{self, Phases};
@@ -405,7 +405,11 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     summary.phases = phases;
     summary.verdicts = verdicts.finish(RunEnd {
         completed: stop.is_none(),
-        planned_end: scenario.run.time(scenario.run.steps),
+        // A run a component ended early ends there, as planned.
+        planned_end: outcome
+            .ended
+            .as_ref()
+            .map_or(scenario.run.time(scenario.run.steps), |e| e.last_logged),
     });
     if let Err(why) = summary_file.write(&summary) {
         // Told on the terminal with the run's own error, if it had one.
@@ -612,6 +616,12 @@ fn summarize(
         }
         .into(),
         error: stop.map(|s| s.to_string()),
+        ended_by: outcome.ended.as_ref().map(|e| EndedBy {
+            component: e.component.clone(),
+            time_s: e.at,
+            reason: e.reason.clone(),
+            last_logged_s: e.last_logged,
+        }),
         start_time_s: scenario.run.start_time,
         step_size_s: scenario.run.step_size,
         steps_planned: scenario.run.steps,

@@ -90,6 +90,8 @@ pub struct Summary {
     /// `completed`, `failed` or `interrupted`.
     pub status: String,
     pub error: Option<String>,
+    /// A completed run that a component asked to end before its stop time.
+    pub ended_by: Option<EndedBy>,
     pub start_time_s: f64,
     pub step_size_s: f64,
     pub steps_planned: u64,
@@ -121,6 +123,19 @@ pub struct Summary {
     pub verdicts: Vec<observers::verdicts::Outcome>,
     /// The wall time of each phase of the run.
     pub phases: hosting::phases::Phases,
+}
+
+/// The component that asked to end the simulation, when, and why.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EndedBy {
+    pub component: String,
+    /// Where its outputs were valid when it asked [s].
+    pub time_s: f64,
+    pub reason: String,
+    /// The last instant of the log [s]: `time_s`, or the instant before when the
+    /// component stopped within a step.
+    pub last_logged_s: f64,
 }
 
 /// A map of numbers as `serde_json` writes it: a NaN or an infinity is written `null`,
@@ -365,6 +380,14 @@ impl Summary {
             l.max_us,
             self.hosting
         );
+        if let Some(ended) = &self.ended_by {
+            out.push_str(&format!(
+                "ended      by component '{}' at t = {} s: {}\n",
+                ended.component,
+                cosim::display::time_text(ended.time_s),
+                ended.reason
+            ));
+        }
         if !self.events.is_empty() {
             let cpus = if self.cpus.is_empty() {
                 "any".to_string()

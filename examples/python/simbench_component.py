@@ -36,9 +36,9 @@ EXIT_MASTER_GONE = 4
 EXIT_IDLE_TIMEOUT = 5
 
 # Stage of an output sample, op of a clock tick, kind of a status report.
-STAGE_INIT, STAGE_STEP, STAGE_FAILED = 1, 2, 3
+STAGE_INIT, STAGE_STEP, STAGE_FAILED, STAGE_ENDED = 1, 2, 3, 4
 OP_INITIALIZE, OP_STEP, OP_TERMINATE = 1, 2, 3
-STATUS_READY, STATUS_FAILED, STATUS_TERMINATED = 1, 2, 3
+STATUS_READY, STATUS_FAILED, STATUS_TERMINATED, STATUS_END_REQUESTED = 1, 2, 3, 4
 
 # How often a waiting component looks whether its master is still there.
 LIVENESS_PERIOD_S = 0.1
@@ -138,6 +138,17 @@ class ComponentError(Exception):
     """A failure of the component's own code: reported, and the run stops."""
 
 
+class EndSimulation:
+    """What `do_step` returns instead of its outputs to ask to end the simulation after
+    this step: the outputs, why, and (if it stopped within the step) where they are
+    valid."""
+
+    def __init__(self, outputs, reason, at=None):
+        self.outputs = outputs
+        self.reason = reason
+        self.at = at
+
+
 class ProtocolError(Exception):
     """A peer broke the protocol, or a sample failed its integrity check: fatal."""
 
@@ -158,7 +169,8 @@ class Component:
         return None
 
     def do_step(self, t, h, inputs):
-        """One step over [t, t + h) with the inputs held; returns the outputs."""
+        """One step over [t, t + h) with the inputs held; returns the outputs (or an
+        EndSimulation holding them, to ask to end the simulation)."""
         raise NotImplementedError
 
     def terminate(self):
@@ -237,7 +249,7 @@ class OutputReader:
             self.alive.accept(header.alive)
         except ProtocolError as e:
             raise ProtocolError(f"integrity check failed on '{self.service}': {e}") from None
-        if header.stage not in (STAGE_INIT, STAGE_STEP, STAGE_FAILED):
+        if header.stage not in (STAGE_INIT, STAGE_STEP, STAGE_FAILED, STAGE_ENDED):
             raise ProtocolError(f"protocol error on '{self.service}': unknown stage {header.stage}")
         values = None
         if header.stage != STAGE_FAILED:
@@ -403,6 +415,9 @@ class Producer:
             if got is None:
                 return
             stage, instant, values = got
+            if stage == STAGE_ENDED:
+                # A producer that asks to end the simulation stepped all the same.
+                stage = STAGE_STEP
             if stage == STAGE_STEP:
                 step = instant if self.timing == "discrete" else max(instant - 1, 0)
                 self.stepped = step if self.stepped is None else max(self.stepped, step)
@@ -582,8 +597,11 @@ class Session:
         started = time.perf_counter_ns()
         failure = None
         values = None
+        end = None
         try:
             values = call()
+            if isinstance(values, EndSimulation):
+                end, values = values, values.outputs
             if values is None:
                 if stage == STAGE_STEP or self.timing == "continuous":
                     raise ComponentError(
@@ -598,7 +616,12 @@ class Session:
         except Exception as e:  # the component's own failure, whatever it raised
             failure = str(e) or type(e).__name__
         took = time.perf_counter_ns() - started
-        if failure is None:
+        if failure is None and end is not None and stage == STAGE_STEP:
+            # The report first: when the master sees the ended sample, it is there.
+            self.ports.report(STATUS_END_REQUESTED, tick.step, str(end.reason))
+            reached = at if end.at is None else float(end.at)
+            self.ports.publish(STAGE_ENDED, instant, reached, took, values)
+        elif failure is None:
             self.ports.publish(stage, instant, at, took, values)
         else:
             # The report first: when the master sees the failed sample, it is there.

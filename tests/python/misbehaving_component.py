@@ -9,6 +9,7 @@ fault = "spin"          never answers the step (a busy loop)
 fault = "bad_crc"       publishes the step with a CRC that does not match
 fault = "wrong_length"  publishes one value fewer than it declares (with a right CRC)
 fault = "error"         reports a failure of its own (status Failed, then a Failed sample)
+fault = "end"           asks to end the simulation after the step (EndSimulation)
 """
 
 import copy
@@ -23,7 +24,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "..", "examples", "python"))
 import simbench_component as sc  # noqa: E402
 from vsc_sliding_mode import DESCRIPTION, SlidingModeYaw  # noqa: E402
 
-FAULTS = ["none", "die", "hang", "spin", "bad_crc", "wrong_length", "error"]
+FAULTS = ["none", "die", "hang", "spin", "bad_crc", "wrong_length", "error", "end"]
 
 # Set when the next published sample is to be broken.
 BREAK = {"how": None}
@@ -86,6 +87,9 @@ class Misbehaving(SlidingModeYaw):
                 raise sc.ComponentError(f"failing on purpose at step {k}")
             if self.fault in ("bad_crc", "wrong_length"):
                 BREAK["how"] = self.fault
+            if self.fault == "end":
+                outputs = super().do_step(t, h, inputs)
+                return sc.EndSimulation(outputs, f"the test sequence is over at step {k}")
         return super().do_step(t, h, inputs)
 
 

@@ -433,7 +433,10 @@ impl Session {
                     return fail(name, format!("the component failed: {message}"));
                 }
                 let mut wrong = Vec::new();
-                if sample.stage != stage {
+                // A step after which it asks to end the simulation is a step all the same,
+                // its outputs valid at the time it says (that instant's, or earlier).
+                let ends = stage == Stage::Step && sample.stage == Stage::Ended;
+                if sample.stage != stage && !ends {
                     wrong.push(format!("stage {:?} where {stage:?} was due", sample.stage));
                 }
                 if sample.instant != instant {
@@ -442,17 +445,27 @@ impl Session {
                         sample.instant
                     ));
                 }
-                if sample.time.to_bits() != time.to_bits() {
+                let time_right = if ends {
+                    sample.time <= time
+                } else {
+                    sample.time.to_bits() == time.to_bits()
+                };
+                if !time_right {
                     wrong.push(format!("time {} where {time} was due", sample.time));
                 }
                 if !woken {
                     wrong.push("it did not wake master/wake after publishing".into());
                 }
                 let got = format!(
-                    "instant {}, t = {} s: {}",
+                    "instant {}, t = {} s: {}{}",
                     sample.instant,
                     sample.time,
-                    self.shown(&values)
+                    self.shown(&values),
+                    if ends {
+                        " (it asks to end the simulation)"
+                    } else {
+                        ""
+                    }
                 );
                 if wrong.is_empty() {
                     pass(
