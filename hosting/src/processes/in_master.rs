@@ -1,0 +1,62 @@
+//! The components a run of processes hosts in the orchestrator: the master steps each in
+//! its place of the step's sequence and publishes its outputs on its service, as its
+//! process would.
+
+use transport::samples::Stage;
+
+use super::super::{Fault, StepRequest};
+use super::Processes;
+
+impl Processes {
+    /// Steps `locals[l]` with its inputs of the instant from `outputs` and publishes its
+    /// outputs for the processes that read them (a failure too, so that none waits).
+    pub(super) fn step_local(
+        &mut self,
+        l: usize,
+        request: &StepRequest,
+        outputs: &mut [Vec<f64>],
+        next: &mut [Vec<f64>],
+    ) -> Result<(), Vec<Fault>> {
+        let c = self.locals[l].index;
+        self.locals[l].gather(outputs);
+        let (into, instant, time) = if self.is_continuous(c) {
+            (next, request.step + 1, request.time + request.step_size)
+        } else {
+            (outputs, request.step, request.time)
+        };
+        match self.locals[l].step(request, &mut into[c], &self.calls) {
+            Ok((took, end)) => {
+                self.compute[c].record(took);
+                let ns = took.as_nanos().min(u64::MAX as u128) as u64;
+                let (stage, time) = match &end {
+                    Some(end) => (Stage::Ended, end.at),
+                    None => (Stage::Step, time),
+                };
+                self.ended.extend(end);
+                self.publish(c, stage, instant, time, ns, into)
+                    .map_err(|f| vec![f])
+            }
+            Err(fault) => {
+                let _ = self
+                    .exchange
+                    .publish(c, Stage::Failed, instant, time, 0, &[]);
+                Err(vec![fault])
+            }
+        }
+    }
+
+    /// Publishes the outputs in `from[c]` of component `c`, which the master steps.
+    pub(super) fn publish(
+        &mut self,
+        c: usize,
+        stage: Stage,
+        instant: u64,
+        time: f64,
+        compute_ns: u64,
+        from: &[Vec<f64>],
+    ) -> Result<(), Fault> {
+        self.exchange
+            .publish(c, stage, instant, time, compute_ns, &from[c])
+            .map_err(|e| self.master_fault(e.to_string()))
+    }
+}
