@@ -446,3 +446,151 @@ sat_table = {:?}
         );
     }
 }
+
+/// The Reference FMU `Feedthrough` (FMI 2) rewritten as a tool would declare electrical
+/// units: its continuous input in mV, its continuous output in V, its discrete input in
+/// A, each defined in SI base units.
+fn electrical_fmu(dir: &Path) -> PathBuf {
+    let source = fixture("fmi2", "Feedthrough");
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&source).unwrap()).unwrap();
+    let path = dir.join("ElectricFeedthrough.fmu");
+    let mut out = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let name = entry.name().expect("an entry name").to_string();
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut entry, &mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            let text = String::from_utf8(bytes).unwrap();
+            let replaced = [
+                (
+                    "  <TypeDefinitions>",
+                    "  <UnitDefinitions>\n    <Unit name=\"V\"><BaseUnit kg=\"1\" m=\"2\" s=\"-3\" A=\"-1\"/></Unit>\n    <Unit name=\"mV\"><BaseUnit kg=\"1\" m=\"2\" s=\"-3\" A=\"-1\" factor=\"0.001\"/></Unit>\n    <Unit name=\"A\"><BaseUnit A=\"1\"/></Unit>\n  </UnitDefinitions>\n\n  <TypeDefinitions>",
+                ),
+                (
+                    "name=\"Float64_continuous_input\" valueReference=\"7\" causality=\"input\">\n      <Real start=\"0\"/>",
+                    "name=\"Float64_continuous_input\" valueReference=\"7\" causality=\"input\">\n      <Real unit=\"mV\" start=\"0\"/>",
+                ),
+                (
+                    "name=\"Float64_continuous_output\" valueReference=\"8\" causality=\"output\" initial=\"calculated\">\n      <Real/>",
+                    "name=\"Float64_continuous_output\" valueReference=\"8\" causality=\"output\" initial=\"calculated\">\n      <Real unit=\"V\"/>",
+                ),
+                (
+                    "causality=\"input\" variability=\"discrete\">\n      <Real start=\"0\"/>",
+                    "causality=\"input\" variability=\"discrete\">\n      <Real unit=\"A\" start=\"0\"/>",
+                ),
+            ];
+            let mut text = text;
+            for (from, to) in replaced {
+                assert!(text.contains(from), "the description has {from}");
+                text = text.replacen(from, to, 1);
+            }
+            bytes = text.into_bytes();
+        }
+        let options = zip::write::SimpleFileOptions::default();
+        if name.ends_with('/') {
+            out.add_directory(name, options).unwrap();
+        } else {
+            out.start_file(name, options).unwrap();
+            std::io::Write::write_all(&mut out, &bytes).unwrap();
+        }
+    }
+    out.finish().unwrap();
+    path
+}
+
+/// Units outside the bench's list keep their names and are matched by their SI base
+/// units: V to V connects (the mV input converted), V to A is refused naming both, the
+/// log's columns say V, and `describe` shows them.
+#[test]
+fn an_fmus_electrical_units_keep_their_names_and_are_matched_by_dimension() {
+    let dir = scratch("fmu-electrical");
+    let fmu = electrical_fmu(&dir);
+    let base = format!(
+        "[run]\nstop_time = 0.003\nstep_size = 0.001\n\n[components.a]\nkind = \"fmu\"\nfmu = {fmu:?}\n[components.a.start]\nFloat64_continuous_input = 0.5\n\n[components.b]\nkind = \"fmu\"\nfmu = {fmu:?}\n"
+    );
+    let good = write(
+        &dir,
+        "good.toml",
+        &format!(
+            "connections = [\"a.Float64_continuous_output -> b.Float64_continuous_input\"]\n{base}"
+        ),
+    );
+    let out = dir.join("good");
+    let output = orchestrator()
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .bounded_output()
+        .expect("orchestrator runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(!stderr.contains("has no match"), "{stderr}");
+    let log = Log::read(&out.join("log.csv"));
+    assert!(
+        log.header
+            .iter()
+            .any(|h| h == "a.Float64_continuous_output"),
+        "{:?}",
+        log.header
+    );
+    let text = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.contains("a.Float64_continuous_output [V]"),
+        "{header}"
+    );
+    // 0.5 V reaches `a` as 500 mV, which it feeds through as 500 V; `b` gets 500 V as
+    // 500000 mV and gives 500000 V.
+    let (a, b) = (
+        log.column("a.Float64_continuous_output"),
+        log.column("b.Float64_continuous_output"),
+    );
+    assert_eq!(a.last(), Some(&500.0), "{a:?}");
+    assert_eq!(b.last(), Some(&500_000.0), "{b:?}");
+    // Volts into amperes: a real mismatch.
+    let bad = write(
+        &dir,
+        "bad.toml",
+        &format!(
+            "connections = [\"a.Float64_continuous_output -> b.Float64_discrete_input\"]\n{base}"
+        ),
+    );
+    let output = orchestrator()
+        .arg("check")
+        .arg(&bad)
+        .bounded_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "unit mismatch: a.Float64_continuous_output is in V, b.Float64_discrete_input in A"
+        ),
+        "{stderr}"
+    );
+    let output = orchestrator()
+        .arg("describe")
+        .arg(&fmu)
+        .bounded_output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let unit_of = |variable: &str| {
+        stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(variable))
+            .and_then(|l| l.split_whitespace().nth(3))
+            .map(str::to_string)
+    };
+    assert!(output.status.success(), "{stdout}");
+    assert_eq!(
+        unit_of("Float64_continuous_output").as_deref(),
+        Some("V"),
+        "{stdout}"
+    );
+    assert_eq!(
+        unit_of("Float64_discrete_input").as_deref(),
+        Some("A"),
+        "{stdout}"
+    );
+}

@@ -58,7 +58,9 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
             .nth(tv)
             .expect("input")
             .clone();
-        if out.unit != inp.unit {
+        // The same quantity in the same unit, however written (`N*m`, an FMU's `N.m`):
+        // every value is coherent SI inside the bench.
+        if !cosim::base_units::same_quantity(&out.unit, &inp.unit) {
             let message = format!(
                 "unit mismatch: {}.{} is in {}, {}.{} in {}",
                 components[fc].spec.name,

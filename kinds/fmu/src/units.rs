@@ -61,8 +61,14 @@ pub fn si_unit_of(dimension: &Dimension) -> Option<&'static str> {
         .map(|u| u.symbol)
 }
 
-/// Maps an FMU unit: a name the bench knows first (its own conversion), else the FMU's
-/// base-unit definition, else dimensionless with a note.
+/// Maps an FMU unit:
+/// 1. a name the bench knows: its own conversion (`km/h` to `m/s`);
+/// 2. by the FMU's base-unit definition to the bench's SI unit of that dimension (`m/s2`
+///    to `m/s^2`), or, where the bench has none (volts, ohms, kelvin), kept by its name
+///    when it is coherent SI (factor 1, no offset: `V`, `N.m/A`) and else converted to
+///    the coherent SI unit of its dimension (`mV` to `V`, `degC` to `K`);
+/// 3. without a definition, by its name if that is an SI symbol ([`cosim::base_units`]);
+/// 4. else kept as it is, by name, with a note: it connects only to the same name.
 pub fn map_unit(name: &str, definition: Option<(Dimension, f64, f64)>) -> UnitMap {
     if let Some(u) = units::find(name) {
         return UnitMap {
@@ -72,24 +78,36 @@ pub fn map_unit(name: &str, definition: Option<(Dimension, f64, f64)>) -> UnitMa
             note: None,
         };
     }
+    let parsed = cosim::base_units::parse(name).ok();
+    let definition = definition.or(parsed.map(|b| (b.exponents, b.factor, 0.0)));
     if let Some((dimension, factor, offset)) = definition {
-        if let Some(si) = si_unit_of(&dimension) {
-            return UnitMap {
-                si: si.to_string(),
-                factor,
-                offset,
-                note: None,
-            };
-        }
+        let si = match si_unit_of(&dimension) {
+            Some(si) => si.to_string(),
+            None if factor == 1.0 && offset == 0.0 && named_as(name, &dimension) => {
+                name.to_string()
+            }
+            None => cosim::base_units::symbol_of(&dimension),
+        };
+        return UnitMap {
+            si,
+            factor,
+            offset,
+            note: None,
+        };
     }
     UnitMap {
-        si: "1".into(),
+        si: name.to_string(),
         factor: 1.0,
         offset: 0.0,
         note: Some(format!(
-            "unit '{name}' has no match among the bench's units; its values are taken as they are, dimensionless"
+            "unit '{name}' is neither one of the bench's nor defined in SI base units by the FMU: its values are taken as they are, and it connects only to the same unit"
         )),
     }
+}
+
+/// Whether `name` reads as a coherent unit of `dimension` (then it can name its values).
+fn named_as(name: &str, dimension: &Dimension) -> bool {
+    cosim::base_units::parse(name).is_ok_and(|b| b.exponents == *dimension && b.factor == 1.0)
 }
 
 #[cfg(test)]
@@ -132,12 +150,27 @@ mod tests {
         assert_eq!(bar.si, "Pa");
         assert_eq!(bar.to_si(2.0), 2e5);
         assert_eq!(bar.from_si(2e5), 2.0);
-        // Neither: dimensionless, said so.
+        // Neither: kept by its name, said so.
         let odd = map_unit("parsec/fortnight", None);
-        assert_eq!(odd.si, "1");
+        assert_eq!(odd.si, "parsec/fortnight");
         assert!(odd.note.is_some());
-        // Degrees Celsius to kelvin has an offset; the bench has no K, so it stays as is.
+        // Degrees Celsius to kelvin, with its offset.
         let celsius = map_unit("degC", Some(([0, 0, 0, 0, 1, 0, 0, 0], 1.0, 273.15)));
-        assert_eq!(celsius.si, "1");
+        assert_eq!(celsius.si, "K");
+        assert_eq!(celsius.to_si(20.0), 293.15);
+        // Electrical units a Modelica tool writes: kept by name where coherent, else
+        // converted to the coherent unit.
+        let volt = map_unit("V", Some(([1, 2, -3, -1, 0, 0, 0, 0], 1.0, 0.0)));
+        assert_eq!((volt.si.as_str(), volt.note.as_ref()), ("V", None));
+        let torque_constant = map_unit("N.m/A", Some(([1, 2, -2, -1, 0, 0, 0, 0], 1.0, 0.0)));
+        assert_eq!(torque_constant.si, "N.m/A");
+        let millivolt = map_unit("mV", Some(([1, 2, -3, -1, 0, 0, 0, 0], 1e-3, 0.0)));
+        assert_eq!(millivolt.si, "V");
+        assert_eq!(millivolt.to_si(1500.0), 1.5);
+        // No definition, but an SI name: understood all the same.
+        let ohm = map_unit("Ohm", None);
+        assert_eq!((ohm.si.as_str(), ohm.factor), ("Ohm", 1.0));
+        let per_kelvin = map_unit("1/K", None);
+        assert_eq!(per_kelvin.si, "1/K");
     }
 }
