@@ -231,12 +231,25 @@ impl Variable {
             "" | "1" => String::new(),
             unit => format!(" {unit}"),
         };
-        format!(
-            "{} = {shown_value}{unit} is outside its plausible range {} to {}{unit}",
-            self.name,
-            shown(low),
-            shown(high),
-        )
+        // A range open at one end (an FMU's `max` without a `min`) names its one bound.
+        match (low.is_finite(), high.is_finite()) {
+            (false, true) => format!(
+                "{} = {shown_value}{unit} is above its plausible maximum {}{unit}",
+                self.name,
+                shown(high),
+            ),
+            (true, false) => format!(
+                "{} = {shown_value}{unit} is below its plausible minimum {}{unit}",
+                self.name,
+                shown(low),
+            ),
+            _ => format!(
+                "{} = {shown_value}{unit} is outside its plausible range {} to {}{unit}",
+                self.name,
+                shown(low),
+                shown(high),
+            ),
+        }
     }
 
     /// Marks an output or local as a state whose start value the config may set.

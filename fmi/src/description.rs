@@ -61,6 +61,9 @@ pub struct Variable {
     pub unit: Option<String>,
     /// The start value: empty if none, one value for a scalar, all elements of an array.
     pub start: Vec<Value>,
+    /// `min` / `max`: the variable's own, or else its declared type's (numbers only).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
     /// FMI 3 `<Dimension>`s; empty for a scalar.
     pub dimensions: Vec<Dimension>,
     /// Position in [`ModelDescription::variables`]; ties a `&Variable` to its FMU.
@@ -135,6 +138,9 @@ pub struct TypeDefinition {
     pub quantity: Option<String>,
     pub unit: Option<String>,
     pub display_unit: Option<String>,
+    /// `min` / `max` of a numeric type.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
     /// The items of an enumeration type; empty for other types.
     pub items: Vec<EnumerationItem>,
 }

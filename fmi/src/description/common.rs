@@ -118,3 +118,14 @@ pub(super) fn declared_type<'d>(
     }
     Ok(Some(definition))
 }
+
+/// A variable's `min` and `max`: its own attributes, or else its declared type's.
+pub(super) fn bounds(
+    source: &Source<'_, '_>,
+    node: Node<'_, '_>,
+    declared: Option<&TypeDefinition>,
+) -> Result<(Option<f64>, Option<f64>), FmuError> {
+    let min = source.float(node, "min")?.or(declared.and_then(|d| d.min));
+    let max = source.float(node, "max")?.or(declared.and_then(|d| d.max));
+    Ok((min, max))
+}

@@ -3,7 +3,7 @@
 
 use roxmltree::Node;
 
-use super::common::{declared_type, default_experiment, log_categories, unit_definitions};
+use super::common::{bounds, declared_type, default_experiment, log_categories, unit_definitions};
 use super::xml::{child, children, text, Source};
 use super::{
     default_initial, CoSimulation, EnumerationItem, FmiVersion, Header, ModelDescription, Parts,
@@ -114,6 +114,8 @@ fn type_definitions(
                 quantity: text(type_node, "quantity"),
                 unit: text(type_node, "unit"),
                 display_unit: text(type_node, "displayUnit"),
+                min: source.float(type_node, "min")?,
+                max: source.float(type_node, "max")?,
                 items,
             })
         })
@@ -162,6 +164,7 @@ fn variable(
             "an Enumeration variable needs a declaredType".to_string(),
         ));
     }
+    let (min, max) = bounds(source, type_node, declared)?;
     let start = match type_node.attribute("start") {
         None => Vec::new(),
         Some(text) => vec![source.value(type_node, variable_type, text)?],
@@ -179,6 +182,8 @@ fn variable(
         declared_type: declared.map(|definition| definition.name.clone()),
         unit: text(type_node, "unit").or_else(|| declared.and_then(|d| d.unit.clone())),
         start,
+        min,
+        max,
         dimensions: Vec::new(),
         index: 0,
     })

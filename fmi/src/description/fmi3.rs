@@ -4,7 +4,7 @@
 
 use roxmltree::Node;
 
-use super::common::{declared_type, default_experiment, log_categories, unit_definitions};
+use super::common::{bounds, declared_type, default_experiment, log_categories, unit_definitions};
 use super::xml::{child, children, text, Source};
 use super::{
     default_initial, CoSimulation, Dimension, EnumerationItem, FmiVersion, Header,
@@ -149,6 +149,8 @@ fn type_definitions(
                 quantity: text(node, "quantity"),
                 unit: text(node, "unit"),
                 display_unit: text(node, "displayUnit"),
+                min: source.float(node, "min")?,
+                max: source.float(node, "max")?,
                 items,
             })
         })
@@ -184,6 +186,7 @@ fn variable(
             "an Enumeration variable needs a declaredType".to_string(),
         ));
     }
+    let (min, max) = bounds(source, node, declared)?;
     Ok(Variable {
         name: source.required(node, "name")?.to_string(),
         value_reference: source.required_number(node, "valueReference")?,
@@ -197,6 +200,8 @@ fn variable(
         declared_type: declared.map(|definition| definition.name.clone()),
         unit: text(node, "unit").or_else(|| declared.and_then(|d| d.unit.clone())),
         start: start_values(source, node, variable_type)?,
+        min,
+        max,
         dimensions: dimensions(source, node)?,
         index: 0,
     })

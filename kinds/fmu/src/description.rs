@@ -65,6 +65,19 @@ fn unsupported(v: &fmi::Variable) -> Option<String> {
     }
 }
 
+/// An FMI variable's `min` / `max` as the bench's plausible range, in SI (`None` when it
+/// declares neither; an open end is infinite). `min` and `max` are in the variable's own
+/// unit, so they convert like its values.
+fn plausible_range(v: &fmi::Variable, unit: &UnitMap) -> Option<(f64, f64)> {
+    if v.min.is_none() && v.max.is_none() {
+        return None;
+    }
+    let low = v.min.map_or(f64::NEG_INFINITY, |x| unit.to_si(x));
+    let high = v.max.map_or(f64::INFINITY, |x| unit.to_si(x));
+    // A negative factor would swap the ends.
+    Some((low.min(high), low.max(high)))
+}
+
 /// Maps the FMU's description.
 pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
     let mut variables = Vec::new();
@@ -126,6 +139,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
         }
         let start = v.start.first();
         let start_si = start.and_then(|s| s.to_f64()).map(|x| unit.to_si(x));
+        let range = plausible_range(v, &unit);
         let mapped = Mapped {
             fmi: i,
             unit: unit.clone(),
@@ -151,6 +165,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                 } else {
                     var.start = start_si.map(Value::Real);
                 }
+                var.range = range;
                 settable.push((v.name.clone(), mapped));
                 variables.push(var);
             }
@@ -168,6 +183,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                 let mut var =
                     Variable::new(v.name.clone(), Causality::Input, unit.si.clone(), text);
                 var.start = Some(Value::Real(start_si.unwrap_or(0.0)));
+                var.range = range;
                 inputs.push(mapped);
                 variables.push(var);
             }
@@ -177,6 +193,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                 // An output with an exact start value is a state the config may start.
                 if let (Some(Initial::Exact), Some(x)) = (v.initial, start_si) {
                     var = var.state(x);
+                    var.range = range;
                     settable.push((v.name.clone(), mapped.clone()));
                 }
                 outputs.push(mapped);
