@@ -398,12 +398,8 @@ impl Model for SmartCruiseControl {
                 speed: connected("v_p", u.v_p)?,
             })
         } else {
-            let given = [("s_p", u.s_p), ("v_p", u.v_p)];
-            if let Some((name, _)) = given.iter().find(|(_, x)| x.is_some()) {
-                return Err(ComponentError::new(format!(
-                    "input '{name}' has a value but preceding_vehicle is false"
-                )));
-            }
+            // Without a preceding vehicle its inputs are not read: an importer of the
+            // exported FMU holds them at their (finite) start values.
             None
         };
         let demand = self.upper.demand(v_set, v, lead);
@@ -600,12 +596,11 @@ mod tests {
         scc.set_parameters(&hw5(false)).unwrap();
         scc.do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, nan, nan, nan], &mut out)
             .unwrap();
-        let e = scc
-            .do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, nan, 40.0, nan], &mut out)
-            .unwrap_err();
-        assert_eq!(
-            e.message,
-            "input 's_p' has a value but preceding_vehicle is false"
-        );
+        // Without a preceding vehicle, what its inputs hold is not read.
+        let mut held = vec![0.0; Outputs::LEN];
+        scc.set_parameters(&hw5(false)).unwrap();
+        scc.do_step(0.0, 1e-3, &[20.0, 20.0, 0.0, 0.0, 40.0, 0.0], &mut held)
+            .unwrap();
+        assert_eq!(out, held);
     }
 }

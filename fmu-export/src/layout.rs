@@ -8,7 +8,11 @@
 //!   fixed at export (`--set`, else their default) and appear as constants (causality
 //!   local) whose description says so.
 //! * Calculated parameters: FMI calculatedParameters, readable once initialised.
-//! * Inputs: start = the bench's start value (its default, a `start.` setting, else 0).
+//! * Inputs: start = the bench's start value (its default, a `start.` setting, else 0);
+//!   an optional input the bench leaves unset (NaN on its wire) starts at 0, or at the end
+//!   of its plausible range nearest 0: an importer that does not connect it simulates.
+//! * Real parameters, inputs and states carry the kind's plausible range as `min` / `max`
+//!   (the ends that are finite).
 //! * Outputs: variability continuous for a plant, discrete for a sampled-and-held
 //!   component; a state (a start value the bench lets a config set) has initial exact
 //!   and its start, the others are calculated.
@@ -77,8 +81,13 @@ impl Initial {
 /// A variable's FMI type and start value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FmiValue {
-    /// `Real` (FMI 2) / `Float64` (FMI 3); no start where the value is calculated.
-    Real { unit: String, start: Option<f64> },
+    /// `Real` (FMI 2) / `Float64` (FMI 3); no start where the value is calculated;
+    /// `range` the plausible values (`min`, `max`), if the kind gives them.
+    Real {
+        unit: String,
+        start: Option<f64>,
+        range: Option<(f64, f64)>,
+    },
     /// A constant `Integer` / `Int64`.
     Integer(i64),
     /// A constant `Boolean`.
@@ -149,6 +158,15 @@ fn real_of(value: Option<&Value>) -> Option<f64> {
     }
 }
 
+/// The finite start of an input the bench leaves unset: 0, or the end of its plausible
+/// range nearest 0.
+fn unconnected_start(range: Option<(f64, f64)>) -> f64 {
+    match range {
+        Some((low, high)) if low <= high => 0.0_f64.clamp(low, high),
+        _ => 0.0,
+    }
+}
+
 /// Why the settings do not give every variable of the FMU what it needs.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LayoutError {
@@ -178,6 +196,7 @@ pub fn variables(
         value: FmiValue::Real {
             unit: "s".into(),
             start: None,
+            range: None,
         },
         description: "simulation time".into(),
         binding: Binding::Time,
@@ -219,6 +238,7 @@ pub fn variables(
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
                     start: Some(x),
+                    range: v.range,
                 };
                 let text = format!("{}{}", v.description, unset(x));
                 let binding = Binding::Parameter(v.name.clone());
@@ -263,6 +283,7 @@ pub fn variables(
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
                     start: None,
+                    range: None,
                 };
                 push(
                     FmiCausality::CalculatedParameter,
@@ -282,11 +303,22 @@ pub fn variables(
                     .ok_or_else(|| LayoutError::NoInputStart {
                         input: v.name.clone(),
                     })?;
+                let (start, text) = if start.is_nan() {
+                    let start = unconnected_start(v.range);
+                    let text = format!(
+                        "{} (unset in the bench, NaN there; starts at {})",
+                        v.description,
+                        crate::number::number(start)
+                    );
+                    (start, text)
+                } else {
+                    (start, v.description.clone())
+                };
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
                     start: Some(start),
+                    range: v.range,
                 };
-                let text = format!("{}{}", v.description, unset(start));
                 push(
                     FmiCausality::Input,
                     Variability::Continuous,
@@ -313,6 +345,7 @@ pub fn variables(
                 let real = FmiValue::Real {
                     unit: v.unit.clone(),
                     start,
+                    range: v.start_settable.then_some(v.range).flatten(),
                 };
                 let binding = Binding::Output {
                     index: output,

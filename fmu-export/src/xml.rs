@@ -194,12 +194,19 @@ fn common(v: &FmiVariable) -> Attributes {
         )
 }
 
+/// `min` and `max` of a plausible range, the finite ends only.
+fn bounds(a: Attributes, range: Option<(f64, f64)>) -> Attributes {
+    let (low, high) = range.unwrap_or((f64::NAN, f64::NAN));
+    a.add_if(low.is_finite(), "min", &number(low))
+        .add_if(high.is_finite(), "max", &number(high))
+}
+
 fn variable_v2(out: &mut String, v: &FmiVariable) -> Result<(), XmlError> {
     let a = common(v);
     let (element, typed) = match &v.value {
-        FmiValue::Real { unit, start } => (
+        FmiValue::Real { unit, start, range } => (
             "Real",
-            Attributes::new().add("unit", unit).add_if(
+            bounds(Attributes::new().add("unit", unit), *range).add_if(
                 start.is_some(),
                 "start",
                 &start.map_or(String::new(), number),
@@ -227,8 +234,8 @@ fn variable_v2(out: &mut String, v: &FmiVariable) -> Result<(), XmlError> {
 fn variable_v3(out: &mut String, v: &FmiVariable) {
     let a = common(v);
     match &v.value {
-        FmiValue::Real { unit, start } => {
-            let a = a.add("unit", unit).add_if(
+        FmiValue::Real { unit, start, range } => {
+            let a = bounds(a.add("unit", unit), *range).add_if(
                 start.is_some(),
                 "start",
                 &start.map_or(String::new(), number),
