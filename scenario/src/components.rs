@@ -302,6 +302,9 @@ fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
             components[i].faulty = true;
             continue;
         }
+        // An FMU's parameters are given by the FMU itself too: its start values are the
+        // values it was made with (an exported plant's are the plant's).
+        let from_fmu = components[j].spec.description.role == cosim::Role::Fmu;
         let shared: Vec<(String, Value)> = components[i]
             .spec
             .description
@@ -316,13 +319,20 @@ fn share_parameters(cx: &mut Context, components: &mut [Resolved]) {
                     .references
                     .iter()
                     .any(|r| r.parameter == v.name);
+                // (NaN: an optional parameter the FMU was made without.)
+                let fmu_start = theirs
+                    .start
+                    .clone()
+                    .filter(|s| from_fmu && !matches!(s, Value::Real(x) if x.is_nan()));
+                let given = components[j].given.contains(&v.name) || fmu_start.is_some();
                 let value = components[j]
                     .spec
                     .parameters
                     .get(&v.name)
                     .cloned()
-                    .or_else(|| referenced.then_some(Value::Real(f64::NAN)))?;
-                (same && components[j].given.contains(&v.name)).then(|| (v.name.clone(), value))
+                    .or_else(|| referenced.then_some(Value::Real(f64::NAN)))
+                    .or(fmu_start)?;
+                (same && given).then(|| (v.name.clone(), value))
             })
             .collect();
         // A shared parameter that the source takes from another component is taken

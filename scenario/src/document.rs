@@ -196,7 +196,42 @@ impl Table {
     /// Lays `overlay` over `self`: tables merge key by key, the root's `connections` are
     /// added to the base's, any other value is replaced.
     fn merge(&mut self, overlay: Table) {
+        self.clear_retyped_components(&overlay);
         self.merge_with(overlay, APPENDED_AT_ROOT);
+    }
+
+    /// A component that `overlay` gives another `kind` is another component: the base's
+    /// table of it is emptied (in its place, so the components keep their order), and
+    /// only the overlay's keys are its keys.
+    fn clear_retyped_components(&mut self, overlay: &Table) {
+        let Some(Node::Table(top)) = overlay.get(COMPONENTS).map(|e| &e.item.node) else {
+            return;
+        };
+        let Some(base) = self.entries.iter_mut().find(|e| e.key == COMPONENTS) else {
+            return;
+        };
+        let Node::Table(base) = &mut base.item.node else {
+            return;
+        };
+        for component in &top.entries {
+            let Node::Table(new) = &component.item.node else {
+                continue;
+            };
+            let Some(old) = base.entries.iter_mut().find(|e| e.key == component.key) else {
+                continue;
+            };
+            let Node::Table(old_table) = &old.item.node else {
+                continue;
+            };
+            if let (Some(new_kind), Some(old_kind)) = (kind_of(new), kind_of(old_table)) {
+                if new_kind != old_kind {
+                    old.item = Item {
+                        node: Node::Table(Table::default()),
+                        origin: component.item.origin,
+                    };
+                }
+            }
+        }
     }
 
     fn merge_with(&mut self, overlay: Table, appended: &[&str]) {
@@ -228,6 +263,18 @@ impl Table {
                 }
             }
         }
+    }
+}
+
+/// The root table of the components, whose `kind` says whether a file's table of one is
+/// laid over its base's or replaces it.
+const COMPONENTS: &str = "components";
+
+/// A component table's `kind`, if it names one.
+fn kind_of(table: &Table) -> Option<&str> {
+    match &table.get("kind")?.item.node {
+        Node::Str(kind) => Some(kind),
+        _ => None,
     }
 }
 
@@ -587,6 +634,31 @@ mod tests {
             LineIndex::new(&exact).locate(&exact, exact.len()),
             (1, exact.len() + 1)
         );
+    }
+
+    #[test]
+    fn another_kind_replaces_the_component_s_table() {
+        let dir = std::env::temp_dir().join(format!("simbench-doc-kind-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let base = "[components.a]\nkind = 'x'\np = 1\n[components.b]\nkind = 'y'\nq = 2\n";
+        std::fs::write(dir.join("base.toml"), base).unwrap();
+        let top = "extends = 'base.toml'\n[components.a]\nkind = 'z'\nr = 3\n[components.b]\nkind = 'y'\ns = 4\n";
+        let doc = Document::parse(&dir.join("top.toml"), top).unwrap();
+        let keys = |c: &str| -> Vec<String> {
+            match &doc.root.lookup(&format!("components.{c}")).unwrap().node {
+                Node::Table(t) => t.entries.iter().map(|e| e.key.clone()).collect(),
+                other => panic!("{other:?}"),
+            }
+        };
+        // Another kind: only the new table's keys; the same kind: merged.
+        assert_eq!(keys("a"), ["kind", "r"]);
+        assert_eq!(keys("b"), ["kind", "q", "s"]);
+        let Node::Table(components) = &doc.root.lookup("components").unwrap().node else {
+            panic!()
+        };
+        let order: Vec<&str> = components.entries.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(order, ["a", "b"], "the components keep their order");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
