@@ -103,88 +103,52 @@ impl Fmu {
     /// Unpacks the FMU at `path` into a new temporary folder (mode 0700).
     pub fn unpack_with(path: impl AsRef<Path>, options: &UnpackOptions) -> Result<Fmu, FmuError> {
         let archive_path = path.as_ref().to_path_buf();
-        let file = File::open(&archive_path).map_err(|source| FmuError::Io {
-            path: archive_path.clone(),
-            action: "open the FMU",
-            source,
-        })?;
-        let mut zip = ZipArchive::new(BufReader::new(file)).map_err(|error| FmuError::Zip {
-            archive: archive_path.clone(),
-            message: error.to_string(),
-        })?;
-        let entries = list_entries(&mut zip, &archive_path, options)?;
-
-        let description_file = archive_path.join("modelDescription.xml");
-        let description_entry = entries
-            .iter()
-            .find(|entry| !entry.is_directory && entry.path == Path::new("modelDescription.xml"))
-            .ok_or_else(|| FmuError::MissingModelDescription {
-                archive: archive_path.clone(),
-            })?;
-        let mut xml = Vec::new();
-        copy_entry(
-            &mut zip,
-            description_entry,
-            &archive_path,
-            &mut xml,
-            options.max_total_size,
-        )?;
-        let description =
-            ModelDescription::from_xml(utf8(&xml, &description_file)?, &description_file)?;
-        let binary = binary_entry(&entries, &description, &archive_path)?;
-
+        let checked = read_checked(&archive_path, options)?;
         let directory = make_private_directory(options)?;
-        let mut remaining = options.max_total_size;
-        let stop = || options.interrupted.is_some_and(|asked| asked());
-        for entry in &entries {
-            if stop() {
-                return Err(FmuError::Interrupted {
-                    archive: archive_path.clone(),
-                });
-            }
-            let target = directory.path().join(&entry.path);
-            if entry.is_directory {
-                create_directories(&target)?;
-                continue;
-            }
-            if let Some(parent) = target.parent() {
-                create_directories(parent)?;
-            }
-            // `create_new`: a second entry of the same name is refused, never merged.
-            let mut output = OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&target)
-                .map_err(|source| FmuError::Io {
-                    path: target.clone(),
-                    action: "create a file of the unpacked FMU",
-                    source,
-                })?;
-            let mut checked = Interruptible {
-                output: &mut output,
-                stop: &stop,
-                since_check: 0,
-            };
-            let written = copy_entry(&mut zip, entry, &archive_path, &mut checked, remaining)
-                .map_err(|e| match e {
-                    FmuError::Zip { .. } if stop() => FmuError::Interrupted {
-                        archive: archive_path.clone(),
-                    },
-                    e => e,
-                })?;
-            remaining -= written;
-        }
+        let (description, binary) =
+            write_entries(checked, &archive_path, options, directory.path())?;
+        Ok(Fmu::made(
+            archive_path,
+            description,
+            &binary,
+            Folder::Owned(directory),
+        ))
+    }
 
-        let binary_path = directory.path().join(binary);
-        Ok(Fmu {
+    /// Unpacks the FMU at `path` into `directory`, an empty folder of the caller's (an
+    /// unpack cache's), which stays the caller's: it is not removed with the handle.
+    /// Its parent's file system must allow executing, as for [`UnpackOptions`].
+    pub fn unpack_into(
+        path: impl AsRef<Path>,
+        options: &UnpackOptions,
+        directory: &Path,
+    ) -> Result<Fmu, FmuError> {
+        let archive_path = path.as_ref().to_path_buf();
+        let checked = read_checked(&archive_path, options)?;
+        let (description, binary) = write_entries(checked, &archive_path, options, directory)?;
+        Ok(Fmu::made(
+            archive_path,
+            description,
+            &binary,
+            Folder::Borrowed(directory.to_path_buf()),
+        ))
+    }
+
+    fn made(
+        archive: PathBuf,
+        description: ModelDescription,
+        binary: &Path,
+        directory: Folder,
+    ) -> Fmu {
+        Fmu {
             inner: Arc::new(Unpacked {
-                archive: archive_path,
+                archive,
                 description,
-                binary_path,
+                binary_path: directory.path().join(binary),
                 binary: Mutex::new(None),
-                directory: Folder::Owned(directory),
+                directory,
             }),
-        })
+        }
     }
 
     /// Opens an FMU that [`Fmu::unpack`] unpacked (in another process) into `directory`,
@@ -209,6 +173,7 @@ impl Fmu {
                 available_platforms: Vec::new(),
             });
         }
+        crate::elf::check(&binary_path)?;
         Ok(Fmu {
             inner: Arc::new(Unpacked {
                 archive: archive.to_path_buf(),
@@ -261,6 +226,131 @@ impl Fmu {
         *loaded = Some(Arc::clone(&binary));
         Ok(binary)
     }
+}
+
+/// The archive opened and listed, every entry checked, its model description read and
+/// its binary for this platform found: what can be refused before anything is written.
+fn read_checked(archive_path: &Path, options: &UnpackOptions) -> Result<Checked, FmuError> {
+    let (mut zip, entries) = open_listed(archive_path, options)?;
+    let description_file = archive_path.join("modelDescription.xml");
+    let description_entry = entries
+        .iter()
+        .find(|entry| !entry.is_directory && entry.path == Path::new("modelDescription.xml"))
+        .ok_or_else(|| FmuError::MissingModelDescription {
+            archive: archive_path.to_path_buf(),
+        })?;
+    let mut xml = Vec::new();
+    copy_entry(
+        &mut zip,
+        description_entry,
+        archive_path,
+        &mut xml,
+        options.max_total_size,
+    )?;
+    let description =
+        ModelDescription::from_xml(utf8(&xml, &description_file)?, &description_file)?;
+    let binary = binary_entry(&entries, &description, archive_path)?;
+    Ok(Checked {
+        zip,
+        entries,
+        description,
+        binary,
+    })
+}
+
+/// An archive [`read_checked`] accepted, ready to be written out.
+struct Checked {
+    zip: ZipArchive<BufReader<File>>,
+    entries: Vec<Entry>,
+    description: ModelDescription,
+    /// The binary's path inside the archive.
+    binary: PathBuf,
+}
+
+fn open_listed(
+    archive_path: &Path,
+    options: &UnpackOptions,
+) -> Result<(ZipArchive<BufReader<File>>, Vec<Entry>), FmuError> {
+    let file = File::open(archive_path).map_err(|source| FmuError::Io {
+        path: archive_path.to_path_buf(),
+        action: "open the FMU",
+        source,
+    })?;
+    let mut zip = ZipArchive::new(BufReader::new(file)).map_err(|error| FmuError::Zip {
+        archive: archive_path.to_path_buf(),
+        message: error.to_string(),
+    })?;
+    let entries = list_entries(&mut zip, archive_path, options)?;
+    Ok((zip, entries))
+}
+
+/// Writes every entry below `directory`, asking `options.interrupted` between entries
+/// and every megabyte; then checks that the binary is one this machine can load.
+/// Returns the description and the binary's path inside the folder.
+fn write_entries(
+    checked: Checked,
+    archive_path: &Path,
+    options: &UnpackOptions,
+    directory: &Path,
+) -> Result<(ModelDescription, PathBuf), FmuError> {
+    let archive_path = archive_path.to_path_buf();
+    let Checked {
+        mut zip,
+        entries,
+        description,
+        binary,
+    } = checked;
+    let mut remaining = options.max_total_size;
+    let stop = || options.interrupted.is_some_and(|asked| asked());
+    for entry in &entries {
+        if stop() {
+            return Err(FmuError::Interrupted {
+                archive: archive_path.clone(),
+            });
+        }
+        let target = directory.join(&entry.path);
+        if entry.is_directory {
+            create_directories(&target)?;
+            continue;
+        }
+        if let Some(parent) = target.parent() {
+            create_directories(parent)?;
+        }
+        // `create_new`: a second entry of the same name is refused, never merged.
+        let mut output = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&target)
+            .map_err(|source| FmuError::Io {
+                path: target.clone(),
+                action: "create a file of the unpacked FMU",
+                source,
+            })?;
+        let mut checked = Interruptible {
+            output: &mut output,
+            stop: &stop,
+            since_check: 0,
+        };
+        let written = copy_entry(&mut zip, entry, &archive_path, &mut checked, remaining).map_err(
+            |e| match e {
+                FmuError::Zip { .. } if stop() => FmuError::Interrupted {
+                    archive: archive_path.clone(),
+                },
+                e => e,
+            },
+        )?;
+        remaining -= written;
+    }
+    // Named inside the archive (`X.fmu/binaries/…`), as its model description is.
+    crate::elf::check(&directory.join(&binary)).map_err(|e| match e {
+        FmuError::ForeignBinary { found, needed, .. } => FmuError::ForeignBinary {
+            library: archive_path.join(&binary),
+            found,
+            needed,
+        },
+        e => e,
+    })?;
+    Ok((description, binary))
 }
 
 /// An entry of the archive, checked: where it goes and what it is.

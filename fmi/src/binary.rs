@@ -117,12 +117,27 @@ fn open(path: &Path) -> Result<Library, FmuError> {
     // SAFETY: loading runs the library's initialisers; running the FMU's code is what
     // importing an FMU means, and the caller chose the FMU.
     let library = unsafe { unix::Library::open(Some(path), unix::RTLD_NOW | unix::RTLD_LOCAL) };
-    library
-        .map(Library::from)
-        .map_err(|error| FmuError::LoadLibrary {
-            library: path.to_path_buf(),
-            message: error.to_string(),
-        })
+    library.map(Library::from).map_err(|error| {
+        let message = error.to_string();
+        if let Some(symbol) = crate::elf::python_symbol(&message) {
+            return FmuError::NeedsPython {
+                library: path.to_path_buf(),
+                symbol: symbol.to_string(),
+            };
+        }
+        // `dlopen` says "cannot open shared object file" of a file of another machine.
+        match crate::elf::foreign(path) {
+            Some(found) => FmuError::ForeignBinary {
+                library: path.to_path_buf(),
+                found,
+                needed: crate::elf::NEEDED,
+            },
+            None => FmuError::LoadLibrary {
+                library: path.to_path_buf(),
+                message,
+            },
+        }
+    })
 }
 
 #[cfg(not(unix))]

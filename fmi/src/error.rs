@@ -134,6 +134,16 @@ pub enum FmuError {
     },
     /// The shared library could not be loaded (a missing dependency, a wrong architecture).
     LoadLibrary { library: PathBuf, message: String },
+    /// The binary in this platform's folder is not a shared object for this machine (read
+    /// from its ELF header): `found` says what it is, `needed` what this machine runs.
+    ForeignBinary {
+        library: PathBuf,
+        found: String,
+        needed: &'static str,
+    },
+    /// The library leaves Python's C API undefined (`symbol`): it was made to be loaded
+    /// into a Python process (pythonfmu and similar tools make such FMUs).
+    NeedsPython { library: PathBuf, symbol: String },
     /// The shared library lacks a function the standard requires.
     MissingFunction {
         library: PathBuf,
@@ -296,6 +306,23 @@ impl fmt::Display for FmuError {
             FmuError::LoadLibrary { library, message } => {
                 write!(f, "{}: cannot load: {message}", library.display())
             }
+            FmuError::ForeignBinary {
+                library,
+                found,
+                needed,
+            } => write!(
+                f,
+                "{}: is {found}; this machine needs an {needed} shared object",
+                library.display()
+            ),
+            FmuError::NeedsPython { library, symbol } => write!(
+                f,
+                "{}: cannot load: it needs the Python interpreter's symbol {symbol}: the FMU \
+                 was made by pythonfmu or a similar tool and expects to be loaded into a \
+                 Python process; the bench loads FMUs into processes of its own, without \
+                 Python (run it with FMPy, or export it as a self-contained FMU)",
+                library.display()
+            ),
             FmuError::MissingFunction { library, function } => write!(
                 f,
                 "{}: the library does not export {function}",

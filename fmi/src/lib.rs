@@ -68,6 +68,7 @@ mod archive;
 mod attributes;
 mod binary;
 mod description;
+mod elf;
 mod error;
 mod fmi2;
 mod fmi3;
