@@ -12,7 +12,5 @@ fn main() {
     // memory) is for this user only.
     nix::sys::stat::umask(nix::sys::stat::Mode::from_bits_truncate(0o077));
     let code = cli::main();
-    // Every scenario is dropped by now, and with it every FMU it unpacked.
-    kind_fmu::remove_own_unpacks();
     std::process::exit(code);
 }

@@ -109,8 +109,8 @@ fn a_signal_during_start_up_is_an_interruption() {
 }
 
 /// Ctrl-C while a large FMU is unpacked (1.5 GB of resources, seconds to write): the
-/// unpacking stops, nothing was run, the exit is 130, and the half-unpacked folder is
-/// gone.
+/// unpacking stops, nothing was run, the exit is 130, and the half-unpacked folder (the
+/// cache's fill) is gone.
 #[test]
 fn ctrl_c_during_an_fmu_s_unpacking_stops_it() {
     let _machine = crate::support::timed();
@@ -124,10 +124,19 @@ fn ctrl_c_during_an_fmu_s_unpacking_stops_it() {
             fmu.display().to_string()
         ),
     );
-    let run = start(&config, &dir.join("run"), &[]);
+    // A cache of this test's own: the FMU is unpacked into it (a fill folder), never
+    // found there from an earlier run.
+    let cache = dir.join("cache");
+    let mut command = crate::common::orchestrator();
+    command
+        .env("SIMBENCH_FMU_CACHE", &cache)
+        .arg(&config)
+        .arg("--out")
+        .arg(dir.join("run"));
+    let run = crate::support::spawn(command, &dir.join("run"));
     let pid = run.pid();
     // Into the unpacking: its folder holds part of the large file.
-    let unpacked = std::env::temp_dir().join(format!("simbench-fmu-{pid}"));
+    let unpacked = cache.clone();
     let large_file_growing = || {
         walk_files(&unpacked)
             .iter()

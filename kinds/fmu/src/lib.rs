@@ -1,13 +1,14 @@
 //! FMI 2.0 and 3.0 Co-Simulation FMUs as components of a run (`kind = "fmu"`).
 //!
-//! The orchestrator unpacks an FMU once, when it loads the scenario, into a private
-//! temporary folder removed when the run ends (or, if the orchestrator is killed, by the
-//! next run's sweep of what dead runs left); its model description becomes the
-//! component's ([`description`]), checked like any built-in kind's. Under process hosting
-//! the FMU's library is loaded in the component's own process — an FMU that crashes ends
-//! that process, not the run's log — which opens the same unpacked folder; `--in-process`
+//! The orchestrator takes an FMU from the unpack cache ([`cache`]) when it loads the
+//! scenario — unpacking it there once, the first time — and holds the cache entry for
+//! as long as the scenario lives; its model description becomes the component's
+//! ([`description`]), checked like any built-in kind's. Under process hosting the FMU's
+//! library is loaded in the component's own process — an FMU that crashes ends that
+//! process, not the run's log — which opens the same unpacked folder; `--in-process`
 //! loads it in the orchestrator.
 
+pub mod cache;
 pub mod component;
 pub mod description;
 pub mod units;
@@ -21,10 +22,6 @@ use scenario::{join, Context, Entry, Table};
 
 pub use component::FmuComponent;
 pub use description::{FmuDescription, FMU_KIND};
-
-/// The folder prefix of FMUs the orchestrator unpacked, `<temp>/simbench-fmu-<pid>-…`:
-/// what a killed orchestrator leaves is found by its pid.
-pub const UNPACK_PREFIX: &str = "simbench-fmu-";
 
 /// What `kind = "fmu"` takes before its FMU is known: the file. Its variables are then
 /// the FMU's own (`orchestrator describe PATH.fmu`).
@@ -46,11 +43,21 @@ pub fn kind_description() -> cosim::ModelDescription {
 /// An FMU could not be made ready.
 #[derive(Debug, thiserror::Error)]
 pub enum FmuKindError {
-    #[error("cannot make a folder to unpack into: {0}")]
-    UnpackFolder(std::io::Error),
+    /// The unpack cache: its folder, a signal while the FMU was read.
+    #[error("{0}")]
+    Cache(#[from] cache::CacheError),
     /// The FMU itself: unpacking, its model description, its folder.
     #[error("{0}")]
     Fmu(#[from] fmi::FmuError),
+}
+
+impl From<cache::UnpackError> for FmuKindError {
+    fn from(e: cache::UnpackError) -> Self {
+        match e {
+            cache::UnpackError::Cache(e) => FmuKindError::Cache(e),
+            cache::UnpackError::Fmu(e) => FmuKindError::Fmu(e),
+        }
+    }
 }
 
 /// An FMU ready to be instantiated: unpacked, its description mapped.
@@ -62,30 +69,36 @@ pub struct FmuKind {
     pub map: Arc<FmuDescription>,
     /// How long unpacking it took (zero for a folder another process unpacked).
     pub unpacked_in: std::time::Duration,
+    /// Keeps the cache entry from eviction while any clone lives.
+    pub lease: Option<Arc<cache::Lease>>,
 }
 
 impl FmuKind {
-    /// Unpacks `path` into a folder of this orchestrator's and maps its description;
-    /// refuses what the bench cannot run, with the reason.
+    /// Takes `path` from the unpack cache (unpacking it there if it is not yet) and maps
+    /// its description; refuses what the bench cannot run, with the reason.
     pub fn unpack(path: &Path) -> Result<FmuKind, FmuKindError> {
-        let parent = unpack_parent().map_err(FmuKindError::UnpackFolder)?;
         let options = fmi::UnpackOptions {
-            parent_directory: Some(parent),
             interrupted: Some(hosting::signals::interrupted),
             ..Default::default()
         };
         let started = std::time::Instant::now();
-        let fmu = fmi::Fmu::unpack_with(path, &options)?;
+        let cached = cache::Cache::open()?.unpack(path, &options)?;
         Ok(FmuKind {
             unpacked_in: started.elapsed(),
-            ..Self::from_fmu(fmu, path)
+            lease: Some(Arc::new(cached.lease)),
+            ..Self::from_fmu(cached.fmu, path)
         })
     }
 
-    /// Opens the folder another process unpacked `source` into (a component process).
+    /// Opens the folder another process unpacked `source` into (a component process),
+    /// holding its cache entry while it is used.
     pub fn open_unpacked(directory: &Path, source: &Path) -> Result<FmuKind, FmuKindError> {
+        let lease = cache::Lease::of_directory(directory)?;
         let fmu = fmi::Fmu::open_unpacked(directory, source)?;
-        Ok(Self::from_fmu(fmu, source))
+        Ok(FmuKind {
+            lease: lease.map(Arc::new),
+            ..Self::from_fmu(fmu, source)
+        })
     }
 
     fn from_fmu(fmu: fmi::Fmu, source: &Path) -> FmuKind {
@@ -99,6 +112,7 @@ impl FmuKind {
             source: source.to_path_buf(),
             map,
             unpacked_in: std::time::Duration::ZERO,
+            lease: None,
         }
     }
 
@@ -116,39 +130,6 @@ impl FmuKind {
     }
 }
 
-/// `<temp>/simbench-fmu-<pid>`, made private: where this orchestrator unpacks its FMUs.
-fn unpack_parent() -> std::io::Result<PathBuf> {
-    use std::os::unix::fs::DirBuilderExt;
-    let dir = std::env::temp_dir().join(format!("{UNPACK_PREFIX}{}", std::process::id()));
-    match std::fs::DirBuilder::new().mode(0o700).create(&dir) {
-        Ok(()) => Ok(dir),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(dir),
-        Err(e) => Err(e),
-    }
-}
-
-/// Removes the unpack folders of orchestrators that are gone (killed before they could
-/// remove theirs).
-pub fn sweep_dead_unpacks(is_alive: impl Fn(u32) -> bool) {
-    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
-        return;
-    };
-    for entry in entries.flatten().take(100_000) {
-        let name = entry.file_name();
-        let Some(pid) = name
-            .to_str()
-            .and_then(|n| n.strip_prefix(UNPACK_PREFIX))
-            .and_then(|p| p.parse::<u32>().ok())
-        else {
-            continue;
-        };
-        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
-        if is_dir && !is_alive(pid) {
-            let _ = std::fs::remove_dir_all(entry.path());
-        }
-    }
-}
-
 /// The key of an FMU component's file (`fmu = "models/X.fmu"`), relative to its config.
 const FMU_KEY: &str = "fmu";
 /// The arguments that tell a component process where its FMU was unpacked.
@@ -160,10 +141,6 @@ const FMU_ARG: &str = "--fmu";
 pub struct FmuKinds;
 
 impl KindProvider for FmuKinds {
-    fn sweep_dead_runs(&self, is_alive: &dyn Fn(u32) -> bool) {
-        sweep_dead_unpacks(is_alive);
-    }
-
     fn names(&self) -> Vec<String> {
         vec![FMU_KIND.to_string()]
     }
@@ -264,10 +241,4 @@ impl ComponentKind for FmuKind {
             ],
         }
     }
-}
-
-/// Removes this orchestrator's unpack folder once no FMU of it is in use.
-pub fn remove_own_unpacks() {
-    let dir = std::env::temp_dir().join(format!("{UNPACK_PREFIX}{}", std::process::id()));
-    let _ = std::fs::remove_dir(&dir);
 }
