@@ -125,3 +125,35 @@ pub fn build_with_resource(dir: &Path, bytes: usize) -> PathBuf {
     zip.finish().unwrap();
     fmu
 }
+
+/// The same FMU made as pythonfmu makes one: its library uses Python's C API
+/// (`_Py_NoneStruct`) without linking libpython, to be loaded into a Python process.
+pub fn build_needing_python(dir: &Path) -> PathBuf {
+    let source = dir.join("python.c");
+    let library = dir.join("Crashing.so");
+    let python =
+        "\nextern char _Py_NoneStruct;\nvoid *simbench_none(void) { return &_Py_NoneStruct; }\n";
+    std::fs::write(&source, format!("{CRASHING}{python}")).unwrap();
+    let output = Command::new("cc")
+        .args(["-shared", "-fPIC", "-O1", "-o"])
+        .arg(&library)
+        .arg(&source)
+        .bounded_output()
+        .expect("the C compiler runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let fmu = dir.join("NeedsPython.fmu");
+    let file = std::fs::File::create(&fmu).unwrap();
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default();
+    zip.start_file("modelDescription.xml", options).unwrap();
+    std::io::Write::write_all(&mut zip, CRASHING_DESCRIPTION.as_bytes()).unwrap();
+    zip.start_file("binaries/x86_64-linux/Crashing.so", options)
+        .unwrap();
+    std::io::Write::write_all(&mut zip, &std::fs::read(&library).unwrap()).unwrap();
+    zip.finish().unwrap();
+    fmu
+}
