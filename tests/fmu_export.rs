@@ -378,6 +378,7 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
     let mut jobs = Vec::new();
     let mut checks = Vec::new();
     let mut plan: Vec<(&Case, &'static str, bool)> = Vec::new();
+    let mut alone_jobs: Vec<(String, PathBuf, PathBuf, usize)> = Vec::new();
     for case in CASES {
         plan.push((case, "2", false));
         plan.push((case, "3", false));
@@ -436,6 +437,28 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
             })
             .map(|v| v.name.clone())
             .collect();
+        if !exact {
+            assert_ranges(&fmu, spec, &name);
+            // The FMU alone, every input at the start it declares (none NaN): it simulates.
+            let own: Vec<String> = settings_of(spec)
+                .into_iter()
+                .filter(|s| {
+                    !spec
+                        .description
+                        .inputs()
+                        .any(|v| s.starts_with(&format!("start.{}=", v.name)))
+                })
+                .collect();
+            let alone = stem.with_extension("alone.fmu");
+            export(kind, fmi, &own, &alone);
+            let alone_result = stem.with_extension("alone.csv");
+            alone_jobs.push((
+                format!("{name}, inputs at their start"),
+                alone,
+                alone_result,
+                r,
+            ));
+        }
         let result = stem.with_extension("result.csv");
         jobs.push(
             Job {
@@ -459,6 +482,21 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
             result,
             exact,
         });
+    }
+    for (name, fmu, result, r) in &alone_jobs {
+        jobs.push(
+            Job {
+                name,
+                fmu,
+                inputs: None,
+                run: &runs[*r],
+                outputs: &[],
+                start_values: &BTreeMap::new(),
+                result,
+                expect_error: None,
+            }
+            .json(),
+        );
     }
     // Errors of the component reach the importer as fmiError with the message logged:
     // a parameter it refuses (set through the FMI API), and an input it refuses in a step.
@@ -549,6 +587,56 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
         "beyond {TOLERANCE:e}:\n{}\n{table}",
         failures.join("\n")
     );
+}
+
+/// Every real parameter, input and state of the kind with a plausible range carries its
+/// finite ends as `min` / `max`; every input has a finite start.
+fn assert_ranges(fmu: &Path, spec: &ComponentSpec, name: &str) {
+    let bytes = std::fs::read(fmu).expect("the FMU");
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).expect("a zip");
+    let mut xml = String::new();
+    archive
+        .by_name("modelDescription.xml")
+        .expect("modelDescription.xml")
+        .read_to_string(&mut xml)
+        .expect("UTF-8");
+    let document = roxmltree::Document::parse(&xml).expect("XML");
+    let attribute = |variable: &str, key: &str| -> Option<f64> {
+        let node = document
+            .descendants()
+            .find(|n| n.attribute("name") == Some(variable) && n.has_attribute("valueReference"))?;
+        // FMI 2 keeps the typed attributes on the child element, FMI 3 on the variable.
+        let typed = node.children().find(|c| c.is_element()).unwrap_or(node);
+        let text = typed.attribute(key).or_else(|| node.attribute(key))?;
+        Some(text.parse().expect("a number"))
+    };
+    for v in &spec.description.variables {
+        let ranged = matches!(v.causality, Causality::Input)
+            || (v.causality == Causality::Parameter && v.ty == cosim::VariableType::Real)
+            || v.start_settable;
+        if let (true, Some((low, high))) = (ranged, v.range) {
+            assert_eq!(
+                attribute(&v.name, "min"),
+                Some(low),
+                "{name}: {} min",
+                v.name
+            );
+            assert_eq!(
+                attribute(&v.name, "max"),
+                Some(high),
+                "{name}: {} max",
+                v.name
+            );
+        }
+        if v.causality == Causality::Input {
+            let start = attribute(&v.name, "start").expect("an input's start");
+            assert!(
+                start.is_finite(),
+                "{name}: input {} starts at {start}",
+                v.name
+            );
+        }
+    }
 }
 
 fn entries(fmu: &[u8]) -> Vec<(String, zip::DateTime, Vec<u8>)> {
