@@ -295,8 +295,10 @@ fn misbehaving_config(fault: &str, at_step: u64, stop_time: f64) -> String {
     format!(
         "extends = \"{}\"\n[run]\nstop_time = {stop_time}\nstep_timeout = 0.5\n\
          [components.controller]\nkind = \"external\"\n\
-         command = [\"python3\", \"{}\"]\nsurface = \"s1\"\nfault = \"{fault}\"\nat_step = {at_step}\n",
-        repo.join("configs/base/hw4_stability_control.toml").display(),
+         command = [\"python3\", \"{}\"]\nparameters_from = \"plant\"\nsurface = \"s1\"\n\
+         fault = \"{fault}\"\nat_step = {at_step}\n",
+        repo.join("configs/base/hw4_stability_control.toml")
+            .display(),
         repo.join("tests/python/misbehaving_component.py").display(),
     )
 }
@@ -408,7 +410,7 @@ fn a_program_that_describes_itself_wrongly_is_refused_at_load() {
     ];
     for (i, (program, expected)) in cases.iter().enumerate() {
         let text = format!(
-            "extends = \"{}\"\n[components.controller]\nkind = \"external\"\ncommand = [\"python3\", \"-c\", {}]\n",
+            "extends = \"{}\"\n[components.controller]\nkind = \"external\"\ncommand = [\"python3\", \"-c\", {}]\nparameters_from = \"plant\"\n",
             repo().join("configs/base/hw4_stability_control.toml").display(),
             toml_string(program)
         );

@@ -571,8 +571,9 @@ mod tests {
         let mut scc = SmartCruiseControl::from_parameters(&hw5(false)).unwrap();
         let out = scc.step(0.0, 1e-3, inputs(None, None, None)).unwrap();
         assert_eq!(out.mode, 0.0);
+        // Without a preceding vehicle its inputs are not read, whatever they hold.
         let wired = inputs(Some(0.0), Some(40.0), Some(20.0));
-        assert!(scc.step(0.0, 1e-3, wired).is_err());
+        assert_eq!(scc.step(0.0, 1e-3, wired).unwrap().mode, 0.0);
         let mut scc = SmartCruiseControl::from_parameters(&hw5(true)).unwrap();
         assert!(scc.step(0.0, 1e-3, inputs(Some(0.0), None, None)).is_err());
         let following = Inputs {

@@ -229,6 +229,7 @@ impl Table {
                         node: Node::Table(Table::default()),
                         origin: component.item.origin,
                     };
+                    old.key_origin = component.key_origin;
                 }
             }
         }
