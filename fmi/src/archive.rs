@@ -200,7 +200,7 @@ impl Fmu {
         let description = ModelDescription::from_xml(utf8(&xml, &file)?, &file)?;
         let relative = Path::new("binaries")
             .join(platform_folder(description.fmi_version)?)
-            .join(format!("{}.so", description.co_simulation.model_identifier));
+            .join(format!("{}.so", description.model_identifier()));
         let binary_path = directory.join(&relative);
         if !binary_path.is_file() {
             return Err(FmuError::MissingBinary {
@@ -256,7 +256,7 @@ impl Fmu {
         }
         let binary = Arc::new(Binary::load(
             &self.inner.binary_path,
-            self.inner.description.fmi_version,
+            &self.inner.description,
         )?);
         *loaded = Some(Arc::clone(&binary));
         Ok(binary)
@@ -467,7 +467,7 @@ fn binary_entry(
 ) -> Result<PathBuf, FmuError> {
     let relative = Path::new("binaries")
         .join(platform_folder(description.fmi_version)?)
-        .join(format!("{}.so", description.co_simulation.model_identifier));
+        .join(format!("{}.so", description.model_identifier()));
     if entries
         .iter()
         .any(|entry| !entry.is_directory && entry.path == relative)

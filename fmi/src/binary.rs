@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use libloading::Library;
 
-use crate::description::FmiVersion;
+use crate::description::{FmiVersion, ModelDescription};
 use crate::error::FmuError;
 use crate::{fmi2, fmi3};
 
@@ -19,6 +19,13 @@ use crate::{fmi2, fmi3};
 pub(crate) enum Api {
     Fmi2(fmi2::Api),
     Fmi3(fmi3::Api),
+}
+
+/// Which interfaces' functions a binary must export (those its description declares).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Interfaces {
+    pub co_simulation: bool,
+    pub model_exchange: bool,
 }
 
 pub(crate) struct Binary {
@@ -32,15 +39,20 @@ pub(crate) struct Binary {
 }
 
 impl Binary {
-    /// Loads the library at `path` and looks up the functions of `version`.
-    pub(crate) fn load(path: &Path, version: FmiVersion) -> Result<Binary, FmuError> {
+    /// Loads the library at `path` and looks up the functions of the description's FMI
+    /// version and interfaces.
+    pub(crate) fn load(path: &Path, description: &ModelDescription) -> Result<Binary, FmuError> {
         let library = open(path)?;
+        let interfaces = Interfaces {
+            co_simulation: description.co_simulation.is_some(),
+            model_exchange: description.model_exchange.is_some(),
+        };
         // SAFETY: the binary is the one the model description names for this FMI version,
         // so its functions have the standard's types.
         let api = unsafe {
-            match version {
-                FmiVersion::Fmi2 => Api::Fmi2(fmi2::Api::load(&library, path)?),
-                FmiVersion::Fmi3 => Api::Fmi3(fmi3::Api::load(&library, path)?),
+            match description.fmi_version {
+                FmiVersion::Fmi2 => Api::Fmi2(fmi2::Api::load(&library, path, interfaces)?),
+                FmiVersion::Fmi3 => Api::Fmi3(fmi3::Api::load(&library, path, interfaces)?),
             }
         };
         Ok(Binary {

@@ -192,6 +192,26 @@ pub struct CoSimulation {
     pub recommended_intermediate_input_smoothness: i32,
 }
 
+/// The `<ModelExchange>` element: the model identifier, the capability flags the
+/// importer acts on, and the sizes of the continuous part (from `<ModelStructure>`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelExchange {
+    /// The binary's file name without extension.
+    pub model_identifier: String,
+    pub needs_execution_tool: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub provides_directional_derivatives: bool,
+    /// Whether `completedIntegratorStep` must be called after every integrator step
+    /// (FMI 2: not `completedIntegratorStepNotNeeded`; FMI 3: `needsCompletedIntegratorStep`).
+    pub needs_completed_integrator_step: bool,
+    /// The continuous states: FMI 2 `<Derivatives>` unknowns, FMI 3
+    /// `<ContinuousStateDerivative>` elements (an FMI 3 instance is asked again).
+    pub number_of_continuous_states: usize,
+    /// FMI 2 `numberOfEventIndicators`, FMI 3 `<EventIndicator>` elements.
+    pub number_of_event_indicators: usize,
+}
+
 /// A `<LogCategories>` entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogCategory {
@@ -272,8 +292,11 @@ pub struct ModelDescription {
     pub instantiation_token: String,
     pub description: Option<String>,
     pub generation_tool: Option<String>,
-    pub co_simulation: CoSimulation,
-    /// Whether the FMU also offers Model Exchange (not supported by this crate).
+    /// The Co-Simulation interface, if the FMU has one.
+    pub co_simulation: Option<CoSimulation>,
+    /// The Model Exchange interface, if the FMU has one.
+    pub model_exchange: Option<ModelExchange>,
+    /// Whether the FMU offers Model Exchange (`model_exchange.is_some()`).
     pub has_model_exchange: bool,
     pub default_experiment: DefaultExperiment,
     pub unit_definitions: Vec<Unit>,
@@ -287,7 +310,8 @@ pub struct ModelDescription {
 impl ModelDescription {
     /// Reads a model description. `file` only names the source in error messages.
     ///
-    /// Refuses FMI versions other than 2.0 and 3.0 and FMUs without Co-Simulation.
+    /// Refuses FMI versions other than 2.0 and 3.0 and FMUs with neither Co-Simulation nor
+    /// Model Exchange.
     pub fn from_xml(text: &str, file: impl Into<PathBuf>) -> Result<ModelDescription, FmuError> {
         let file = file.into();
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -331,6 +355,33 @@ impl ModelDescription {
         })?;
         let text = utf8(&bytes, path)?;
         ModelDescription::from_xml(text, path)
+    }
+
+    /// The identifier that names the binary: the Co-Simulation interface's, else the
+    /// Model Exchange interface's (one binary per FMU: an FMU whose interfaces name
+    /// different binaries is run through the one named here).
+    pub fn model_identifier(&self) -> &str {
+        match (&self.co_simulation, &self.model_exchange) {
+            (Some(cs), _) => &cs.model_identifier,
+            (None, Some(me)) => &me.model_identifier,
+            (None, None) => "",
+        }
+    }
+
+    /// The interfaces it has, for messages: `Co-Simulation, Model Exchange`.
+    pub fn interfaces(&self) -> String {
+        let mut names = Vec::new();
+        if self.co_simulation.is_some() {
+            names.push("Co-Simulation");
+        }
+        if self.model_exchange.is_some() {
+            names.push("Model Exchange");
+        }
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
     }
 
     /// Every variable, in the order of the XML.
@@ -417,8 +468,9 @@ impl ModelDescription {
             instantiation_token: header.instantiation_token,
             description: header.description,
             generation_tool: header.generation_tool,
+            has_model_exchange: header.model_exchange.is_some(),
             co_simulation: header.co_simulation,
-            has_model_exchange: header.has_model_exchange,
+            model_exchange: header.model_exchange,
             default_experiment: header.default_experiment,
             unit_definitions: header.unit_definitions,
             type_definitions: header.type_definitions,
@@ -446,8 +498,8 @@ struct Header {
     instantiation_token: String,
     description: Option<String>,
     generation_tool: Option<String>,
-    co_simulation: CoSimulation,
-    has_model_exchange: bool,
+    co_simulation: Option<CoSimulation>,
+    model_exchange: Option<ModelExchange>,
     default_experiment: DefaultExperiment,
     unit_definitions: Vec<Unit>,
     type_definitions: Vec<TypeDefinition>,

@@ -122,8 +122,13 @@ pub enum FmuError {
     },
     /// `fmiVersion` is neither 2.0 nor 3.0.
     UnsupportedFmiVersion { file: PathBuf, version: String },
-    /// The FMU has no Co-Simulation interface (Model Exchange or Scheduled Execution only).
+    /// The FMU has neither a Co-Simulation nor a Model Exchange interface (Scheduled
+    /// Execution only, or none).
+    NoSupportedInterface { file: PathBuf, interfaces: String },
+    /// A Co-Simulation instance of an FMU without that interface.
     NotCoSimulation { file: PathBuf, interfaces: String },
+    /// A Model Exchange instance of an FMU without that interface.
+    NotModelExchange { file: PathBuf, interfaces: String },
     /// This crate runs FMUs on linux x86_64 only.
     UnsupportedPlatform { platform: String },
     /// The FMU has no binary for this platform.
@@ -263,10 +268,20 @@ impl fmt::Display for FmuError {
                 "{}: fmiVersion \"{version}\" is not supported (only 2.0 and 3.0)",
                 file.display()
             ),
+            FmuError::NoSupportedInterface { file, interfaces } => write!(
+                f,
+                "{}: the FMU has neither a Co-Simulation nor a Model Exchange interface \
+                 (it has: {interfaces}); only those two are supported",
+                file.display()
+            ),
             FmuError::NotCoSimulation { file, interfaces } => write!(
                 f,
-                "{}: the FMU has no Co-Simulation interface (it has: {interfaces}); \
-                 only Co-Simulation is supported",
+                "{}: the FMU has no Co-Simulation interface (it has: {interfaces})",
+                file.display()
+            ),
+            FmuError::NotModelExchange { file, interfaces } => write!(
+                f,
+                "{}: the FMU has no Model Exchange interface (it has: {interfaces})",
                 file.display()
             ),
             FmuError::UnsupportedPlatform { platform } => {

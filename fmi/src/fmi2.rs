@@ -1,4 +1,4 @@
-//! The FMI 2.0 C API that Co-Simulation needs, declared by hand from
+//! The FMI 2.0 C API that Co-Simulation and Model Exchange need, declared by hand from
 //! `fmi2FunctionTypes.h` and `fmi2TypesPlatform.h` (no bindgen), and the table of those
 //! functions looked up in a binary.
 
@@ -7,6 +7,7 @@ use std::path::Path;
 
 use libloading::Library;
 
+use crate::binary::Interfaces;
 use crate::error::FmuError;
 use crate::symbols::{optional, required};
 
@@ -22,6 +23,8 @@ pub(crate) type ValueReference = c_uint;
 
 pub(crate) const TRUE: Boolean = Boolean(1);
 pub(crate) const FALSE: Boolean = Boolean(0);
+/// `fmi2Type::fmi2ModelExchange`.
+pub(crate) const MODEL_EXCHANGE: c_int = 0;
 /// `fmi2Type::fmi2CoSimulation`.
 pub(crate) const CO_SIMULATION: c_int = 1;
 
@@ -95,8 +98,53 @@ pub(crate) type SetFn<T> = unsafe extern "C" fn(
     values: *const T,
 ) -> Status;
 
-/// The functions of one FMI 2 binary. The lifecycle is required; a getter or setter
-/// family may be missing, which fails only when it is used.
+/// `fmi2EventInfo`; packed to 8 bytes by the header, which is the natural layout: five
+/// `int`s, four bytes of padding, a `double`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct EventInfo {
+    pub new_discrete_states_needed: Boolean,
+    pub terminate_simulation: Boolean,
+    pub nominals_of_continuous_states_changed: Boolean,
+    pub values_of_continuous_states_changed: Boolean,
+    pub next_event_time_defined: Boolean,
+    pub next_event_time: f64,
+}
+
+pub(crate) type NewDiscreteStatesFn =
+    unsafe extern "C" fn(component: Component, event_info: *mut EventInfo) -> Status;
+pub(crate) type CompletedIntegratorStepFn = unsafe extern "C" fn(
+    component: Component,
+    no_set_fmu_state_prior_to_current_point: Boolean,
+    enter_event_mode: *mut Boolean,
+    terminate_simulation: *mut Boolean,
+) -> Status;
+pub(crate) type SetTimeFn = unsafe extern "C" fn(component: Component, time: f64) -> Status;
+/// `fmi2SetContinuousStates`.
+pub(crate) type SetRealsFn =
+    unsafe extern "C" fn(component: Component, values: *const f64, count: usize) -> Status;
+/// `fmi2GetContinuousStates`, `fmi2GetDerivatives`, `fmi2GetEventIndicators`,
+/// `fmi2GetNominalsOfContinuousStates`.
+pub(crate) type GetRealsFn =
+    unsafe extern "C" fn(component: Component, values: *mut f64, count: usize) -> Status;
+
+/// The Model Exchange functions of an FMI 2 binary, all required by the standard.
+pub(crate) struct ModelExchangeApi {
+    pub enter_event_mode: ComponentFn,
+    pub new_discrete_states: NewDiscreteStatesFn,
+    pub enter_continuous_time_mode: ComponentFn,
+    pub completed_integrator_step: CompletedIntegratorStepFn,
+    pub set_time: SetTimeFn,
+    pub set_continuous_states: SetRealsFn,
+    pub get_derivatives: GetRealsFn,
+    pub get_event_indicators: GetRealsFn,
+    pub get_continuous_states: GetRealsFn,
+    pub get_nominals_of_continuous_states: GetRealsFn,
+}
+
+/// The functions of one FMI 2 binary. The lifecycle is required, and the functions of
+/// each interface the description declares; a getter or setter family may be missing,
+/// which fails only when it is used.
 pub(crate) struct Api {
     pub instantiate: InstantiateFn,
     pub free_instance: FreeInstanceFn,
@@ -104,7 +152,10 @@ pub(crate) struct Api {
     pub enter_initialization_mode: ComponentFn,
     pub exit_initialization_mode: ComponentFn,
     pub terminate: ComponentFn,
-    pub do_step: DoStepFn,
+    /// Co-Simulation: there when the description declares it.
+    pub do_step: Option<DoStepFn>,
+    /// Model Exchange: there when the description declares it.
+    pub model_exchange: Option<ModelExchangeApi>,
     pub get_real: Option<GetFn<f64>>,
     pub get_integer: Option<GetFn<c_int>>,
     pub get_boolean: Option<GetFn<Boolean>>,
@@ -125,9 +176,46 @@ impl Api {
     /// # Safety
     /// `library` must be an FMI 2 binary, so that each function has the type its header
     /// declares, which is the type given here.
-    pub(crate) unsafe fn load(library: &Library, path: &Path) -> Result<Api, FmuError> {
+    pub(crate) unsafe fn load(
+        library: &Library,
+        path: &Path,
+        interfaces: Interfaces,
+    ) -> Result<Api, FmuError> {
         // SAFETY: every name is looked up with the type `fmi2FunctionTypes.h` gives it.
         unsafe {
+            let model_exchange = if interfaces.model_exchange {
+                Some(ModelExchangeApi {
+                    enter_event_mode: required(library, path, "fmi2EnterEventMode")?,
+                    new_discrete_states: required(library, path, "fmi2NewDiscreteStates")?,
+                    enter_continuous_time_mode: required(
+                        library,
+                        path,
+                        "fmi2EnterContinuousTimeMode",
+                    )?,
+                    completed_integrator_step: required(
+                        library,
+                        path,
+                        "fmi2CompletedIntegratorStep",
+                    )?,
+                    set_time: required(library, path, "fmi2SetTime")?,
+                    set_continuous_states: required(library, path, "fmi2SetContinuousStates")?,
+                    get_derivatives: required(library, path, "fmi2GetDerivatives")?,
+                    get_event_indicators: required(library, path, "fmi2GetEventIndicators")?,
+                    get_continuous_states: required(library, path, "fmi2GetContinuousStates")?,
+                    get_nominals_of_continuous_states: required(
+                        library,
+                        path,
+                        "fmi2GetNominalsOfContinuousStates",
+                    )?,
+                })
+            } else {
+                None
+            };
+            let do_step = if interfaces.co_simulation {
+                Some(required(library, path, "fmi2DoStep")?)
+            } else {
+                None
+            };
             Ok(Api {
                 instantiate: required(library, path, "fmi2Instantiate")?,
                 free_instance: required(library, path, "fmi2FreeInstance")?,
@@ -135,7 +223,8 @@ impl Api {
                 enter_initialization_mode: required(library, path, "fmi2EnterInitializationMode")?,
                 exit_initialization_mode: required(library, path, "fmi2ExitInitializationMode")?,
                 terminate: required(library, path, "fmi2Terminate")?,
-                do_step: required(library, path, "fmi2DoStep")?,
+                do_step,
+                model_exchange,
                 get_real: optional(library, "fmi2GetReal"),
                 get_integer: optional(library, "fmi2GetInteger"),
                 get_boolean: optional(library, "fmi2GetBoolean"),

@@ -1,4 +1,4 @@
-//! The FMI 3.0 C API that Co-Simulation needs, declared by hand from
+//! The FMI 3.0 C API that Co-Simulation and Model Exchange need, declared by hand from
 //! `fmi3FunctionTypes.h` and `fmi3PlatformTypes.h` (no bindgen), and the table of those
 //! functions looked up in a binary.
 
@@ -7,6 +7,7 @@ use std::path::Path;
 
 use libloading::Library;
 
+use crate::binary::Interfaces;
 use crate::error::FmuError;
 use crate::symbols::{optional, required};
 
@@ -48,6 +49,15 @@ pub(crate) type InstantiateCoSimulationFn = unsafe extern "C" fn(
     log_message: Option<LogMessageCallback>,
     intermediate_update: Option<IntermediateUpdateCallback>,
 ) -> Instance;
+pub(crate) type InstantiateModelExchangeFn = unsafe extern "C" fn(
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
+    resource_path: *const c_char,
+    visible: bool,
+    logging_on: bool,
+    instance_environment: *mut c_void,
+    log_message: Option<LogMessageCallback>,
+) -> Instance;
 pub(crate) type FreeInstanceFn = unsafe extern "C" fn(instance: Instance);
 pub(crate) type EnterInitializationModeFn = unsafe extern "C" fn(
     instance: Instance,
@@ -57,7 +67,8 @@ pub(crate) type EnterInitializationModeFn = unsafe extern "C" fn(
     stop_time_defined: bool,
     stop_time: f64,
 ) -> Status;
-/// `fmi3ExitInitializationMode`, `fmi3Terminate`.
+/// `fmi3ExitInitializationMode`, `fmi3Terminate`, `fmi3EnterEventMode`,
+/// `fmi3EnterContinuousTimeMode`.
 pub(crate) type InstanceFn = unsafe extern "C" fn(instance: Instance) -> Status;
 pub(crate) type DoStepFn = unsafe extern "C" fn(
     instance: Instance,
@@ -100,15 +111,62 @@ pub(crate) type SetBinaryFn = unsafe extern "C" fn(
     n_values: usize,
 ) -> Status;
 
-/// The functions of one FMI 3 binary. The lifecycle is required; a getter or setter may
-/// be missing, which fails only when it is used.
+pub(crate) type UpdateDiscreteStatesFn = unsafe extern "C" fn(
+    instance: Instance,
+    discrete_states_need_update: *mut bool,
+    terminate_simulation: *mut bool,
+    nominals_of_continuous_states_changed: *mut bool,
+    values_of_continuous_states_changed: *mut bool,
+    next_event_time_defined: *mut bool,
+    next_event_time: *mut f64,
+) -> Status;
+pub(crate) type CompletedIntegratorStepFn = unsafe extern "C" fn(
+    instance: Instance,
+    no_set_fmu_state_prior_to_current_point: bool,
+    enter_event_mode: *mut bool,
+    terminate_simulation: *mut bool,
+) -> Status;
+pub(crate) type SetTimeFn = unsafe extern "C" fn(instance: Instance, time: f64) -> Status;
+/// `fmi3SetContinuousStates`.
+pub(crate) type SetFloatsFn =
+    unsafe extern "C" fn(instance: Instance, values: *const f64, count: usize) -> Status;
+/// `fmi3GetContinuousStates`, `fmi3GetContinuousStateDerivatives`,
+/// `fmi3GetEventIndicators`, `fmi3GetNominalsOfContinuousStates`.
+pub(crate) type GetFloatsFn =
+    unsafe extern "C" fn(instance: Instance, values: *mut f64, count: usize) -> Status;
+/// `fmi3GetNumberOfContinuousStates`, `fmi3GetNumberOfEventIndicators`.
+pub(crate) type GetCountFn = unsafe extern "C" fn(instance: Instance, count: *mut usize) -> Status;
+
+/// The Model Exchange functions of an FMI 3 binary, all required by the standard.
+pub(crate) struct ModelExchangeApi {
+    pub instantiate: InstantiateModelExchangeFn,
+    pub enter_event_mode: InstanceFn,
+    pub update_discrete_states: UpdateDiscreteStatesFn,
+    pub enter_continuous_time_mode: InstanceFn,
+    pub completed_integrator_step: CompletedIntegratorStepFn,
+    pub set_time: SetTimeFn,
+    pub set_continuous_states: SetFloatsFn,
+    pub get_continuous_state_derivatives: GetFloatsFn,
+    pub get_event_indicators: GetFloatsFn,
+    pub get_continuous_states: GetFloatsFn,
+    pub get_nominals_of_continuous_states: GetFloatsFn,
+    pub get_number_of_continuous_states: GetCountFn,
+    pub get_number_of_event_indicators: GetCountFn,
+}
+
+/// The functions of one FMI 3 binary. The lifecycle is required, and the functions of
+/// each interface the description declares; a getter or setter may be missing, which
+/// fails only when it is used.
 pub(crate) struct Api {
-    pub instantiate_co_simulation: InstantiateCoSimulationFn,
+    /// Co-Simulation: there when the description declares it (with `do_step`).
+    pub instantiate_co_simulation: Option<InstantiateCoSimulationFn>,
+    /// Model Exchange: there when the description declares it.
+    pub model_exchange: Option<ModelExchangeApi>,
     pub free_instance: FreeInstanceFn,
     pub enter_initialization_mode: EnterInitializationModeFn,
     pub exit_initialization_mode: InstanceFn,
     pub terminate: InstanceFn,
-    pub do_step: DoStepFn,
+    pub do_step: Option<DoStepFn>,
     pub get_float32: Option<GetFn<f32>>,
     pub get_float64: Option<GetFn<f64>>,
     pub get_int8: Option<GetFn<i8>>,
@@ -143,16 +201,72 @@ impl Api {
     /// # Safety
     /// `library` must be an FMI 3 binary, so that each function has the type its header
     /// declares, which is the type given here.
-    pub(crate) unsafe fn load(library: &Library, path: &Path) -> Result<Api, FmuError> {
+    pub(crate) unsafe fn load(
+        library: &Library,
+        path: &Path,
+        interfaces: Interfaces,
+    ) -> Result<Api, FmuError> {
         // SAFETY: every name is looked up with the type `fmi3FunctionTypes.h` gives it.
         unsafe {
+            let model_exchange = if interfaces.model_exchange {
+                Some(ModelExchangeApi {
+                    instantiate: required(library, path, "fmi3InstantiateModelExchange")?,
+                    enter_event_mode: required(library, path, "fmi3EnterEventMode")?,
+                    update_discrete_states: required(library, path, "fmi3UpdateDiscreteStates")?,
+                    enter_continuous_time_mode: required(
+                        library,
+                        path,
+                        "fmi3EnterContinuousTimeMode",
+                    )?,
+                    completed_integrator_step: required(
+                        library,
+                        path,
+                        "fmi3CompletedIntegratorStep",
+                    )?,
+                    set_time: required(library, path, "fmi3SetTime")?,
+                    set_continuous_states: required(library, path, "fmi3SetContinuousStates")?,
+                    get_continuous_state_derivatives: required(
+                        library,
+                        path,
+                        "fmi3GetContinuousStateDerivatives",
+                    )?,
+                    get_event_indicators: required(library, path, "fmi3GetEventIndicators")?,
+                    get_continuous_states: required(library, path, "fmi3GetContinuousStates")?,
+                    get_nominals_of_continuous_states: required(
+                        library,
+                        path,
+                        "fmi3GetNominalsOfContinuousStates",
+                    )?,
+                    get_number_of_continuous_states: required(
+                        library,
+                        path,
+                        "fmi3GetNumberOfContinuousStates",
+                    )?,
+                    get_number_of_event_indicators: required(
+                        library,
+                        path,
+                        "fmi3GetNumberOfEventIndicators",
+                    )?,
+                })
+            } else {
+                None
+            };
+            let (instantiate_co_simulation, do_step) = if interfaces.co_simulation {
+                (
+                    Some(required(library, path, "fmi3InstantiateCoSimulation")?),
+                    Some(required(library, path, "fmi3DoStep")?),
+                )
+            } else {
+                (None, None)
+            };
             Ok(Api {
-                instantiate_co_simulation: required(library, path, "fmi3InstantiateCoSimulation")?,
+                instantiate_co_simulation,
+                model_exchange,
                 free_instance: required(library, path, "fmi3FreeInstance")?,
                 enter_initialization_mode: required(library, path, "fmi3EnterInitializationMode")?,
                 exit_initialization_mode: required(library, path, "fmi3ExitInitializationMode")?,
                 terminate: required(library, path, "fmi3Terminate")?,
-                do_step: required(library, path, "fmi3DoStep")?,
+                do_step,
                 get_float32: optional(library, "fmi3GetFloat32"),
                 get_float64: optional(library, "fmi3GetFloat64"),
                 get_int8: optional(library, "fmi3GetInt8"),

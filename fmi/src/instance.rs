@@ -1,4 +1,5 @@
-//! A safe Co-Simulation instance of an FMU, FMI 2 or FMI 3 alike.
+//! A safe instance of an FMU, FMI 2 or FMI 3 alike, Co-Simulation or Model Exchange (whose
+//! own calls are in `model_exchange`).
 //!
 //! The instance keeps the standard's state machine itself, so that a call the standard
 //! forbids is refused here with an error that says why, instead of being passed to the FMU
@@ -20,12 +21,33 @@ use crate::fmi2;
 use crate::logger::{log_fmi3, simbench_fmi2_logger, Fmi2Environment, LogContext, LogMessage};
 use crate::state::InstanceState;
 
+mod model_exchange;
 mod values;
+
+pub use model_exchange::{DiscreteStatesUpdate, IntegratorStep};
 
 extern "C" {
     // The C library's, given to FMI 2 FMUs as allocateMemory / freeMemory.
     fn calloc(count: usize, size: usize) -> *mut c_void;
     fn free(pointer: *mut c_void);
+}
+
+/// Which of the FMU's interfaces an instance runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// The FMU steps itself (`doStep`).
+    CoSimulation,
+    /// The importer integrates the FMU's equations and handles its events.
+    ModelExchange,
+}
+
+impl std::fmt::Display for Interface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        })
+    }
 }
 
 /// The experiment an instance is initialised for.
@@ -64,13 +86,22 @@ pub struct StepOutcome {
 }
 
 impl Fmu {
-    /// Instantiates the FMU; see [`Instance::new`].
+    /// Instantiates the FMU for Co-Simulation; see [`Instance::new`].
     pub fn instantiate(
         &self,
         instance_name: &str,
         logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
     ) -> Result<Instance, FmuError> {
         Instance::new(self, instance_name, logger)
+    }
+
+    /// Instantiates the FMU for Model Exchange; see [`Instance::with_interface`].
+    pub fn instantiate_model_exchange(
+        &self,
+        instance_name: &str,
+        logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
+    ) -> Result<Instance, FmuError> {
+        Instance::with_interface(self, instance_name, Interface::ModelExchange, logger)
     }
 }
 
@@ -81,15 +112,17 @@ struct Callbacks {
     _fmi2: Option<(Box<Fmi2Environment>, Box<fmi2::CallbackFunctions>)>,
 }
 
-/// A Co-Simulation instance. Freed (`freeInstance`) exactly once when dropped, in any state
-/// but Fatal.
+/// A Co-Simulation or Model Exchange instance. Freed (`freeInstance`) exactly once when
+/// dropped, in any state but Fatal.
 pub struct Instance {
     /// The `fmi2Component` / `fmi3Instance`; which one the binary's API says.
     handle: *mut c_void,
+    interface: Interface,
     state: InstanceState,
     /// The current communication point, for messages and errors.
     time: f64,
-    /// FMI 3 `doStep` set `terminateSimulation`.
+    /// FMI 3 `doStep`, or a Model Exchange event update or integrator step, set
+    /// `terminateSimulation`.
     terminate_requested: bool,
     /// Not dropped after Fatal, when the FMU may still use them.
     callbacks: ManuallyDrop<Callbacks>,
@@ -111,12 +144,57 @@ impl Instance {
         instance_name: &str,
         logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
     ) -> Result<Instance, FmuError> {
+        Instance::with_interface(fmu, instance_name, Interface::CoSimulation, logger)
+    }
+
+    /// Instantiates the FMU for `interface`: Co-Simulation as [`Instance::new`] does,
+    /// Model Exchange with `fmi2Instantiate(fmi2ModelExchange, …)` or
+    /// `fmi3InstantiateModelExchange`; refused if the FMU lacks the interface.
+    pub fn with_interface(
+        fmu: &Fmu,
+        instance_name: &str,
+        interface: Interface,
+        logger: impl FnMut(&LogMessage<'_>) + Send + 'static,
+    ) -> Result<Instance, FmuError> {
         let description = fmu.description();
-        let binary = fmu.binary()?;
-        let function = match description.fmi_version {
-            FmiVersion::Fmi2 => "fmi2Instantiate",
-            FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
+        let function = match (description.fmi_version, interface) {
+            (FmiVersion::Fmi2, _) => "fmi2Instantiate",
+            (FmiVersion::Fmi3, Interface::CoSimulation) => "fmi3InstantiateCoSimulation",
+            (FmiVersion::Fmi3, Interface::ModelExchange) => "fmi3InstantiateModelExchange",
         };
+        let file = || fmu.archive().join("modelDescription.xml");
+        let only_once_per_process = match interface {
+            Interface::CoSimulation => match &description.co_simulation {
+                Some(cs) => cs.can_be_instantiated_only_once_per_process,
+                None => {
+                    return Err(FmuError::NotCoSimulation {
+                        file: file(),
+                        interfaces: description.interfaces(),
+                    })
+                }
+            },
+            Interface::ModelExchange => match &description.model_exchange {
+                Some(me) if me.model_identifier != description.model_identifier() => {
+                    return Err(FmuError::InvalidArgument {
+                        operation: function,
+                        message: format!(
+                            "the Model Exchange interface names the binary '{}', the \
+                             Co-Simulation interface '{}'; only FMUs with one binary are supported",
+                            me.model_identifier,
+                            description.model_identifier()
+                        ),
+                    })
+                }
+                Some(me) => me.can_be_instantiated_only_once_per_process,
+                None => {
+                    return Err(FmuError::NotModelExchange {
+                        file: file(),
+                        interfaces: description.interfaces(),
+                    })
+                }
+            },
+        };
+        let binary = fmu.binary()?;
         if binary.is_fatal() {
             return Err(FmuError::InvalidState {
                 operation: function,
@@ -124,13 +202,7 @@ impl Instance {
                 reason: "an instance of this FMU returned Fatal".to_string(),
             });
         }
-        let slot = InstanceSlot::take(
-            &binary,
-            description
-                .co_simulation
-                .can_be_instantiated_only_once_per_process,
-            &description.model_name,
-        )?;
+        let slot = InstanceSlot::take(&binary, only_once_per_process, &description.model_name)?;
         if instance_name.trim().is_empty() {
             return Err(FmuError::InvalidArgument {
                 operation: function,
@@ -149,6 +221,10 @@ impl Instance {
             function,
             instance: instance_name.to_string(),
             message: log.failure_since(mark),
+        };
+        let missing = || FmuError::MissingFunction {
+            library: binary.path.clone(),
+            function,
         };
 
         let (handle, callbacks) = match &slot.binary().api {
@@ -173,7 +249,10 @@ impl Instance {
                 let component = unsafe {
                     (api.instantiate)(
                         name.as_ptr(),
-                        fmi2::CO_SIMULATION,
+                        match interface {
+                            Interface::CoSimulation => fmi2::CO_SIMULATION,
+                            Interface::ModelExchange => fmi2::MODEL_EXCHANGE,
+                        },
                         token.as_ptr(),
                         location.as_ptr(),
                         &*functions,
@@ -202,23 +281,44 @@ impl Instance {
                         message: "the resource path contains a NUL character".to_string(),
                     })?;
                 let environment: *const LogContext = &*log;
-                // SAFETY: the strings are NUL-terminated and outlive the call; the
-                // environment is the boxed context, alive until after `fmi3FreeInstance`.
-                let instance = unsafe {
-                    (api.instantiate_co_simulation)(
-                        name.as_ptr(),
-                        token.as_ptr(),
-                        resource_path.as_ptr(),
-                        false, // visible
-                        true,  // loggingOn
-                        false, // eventModeUsed
-                        false, // earlyReturnAllowed
-                        ptr::null(),
-                        0,
-                        environment.cast_mut().cast(),
-                        Some(log_fmi3),
-                        None,
-                    )
+                let instance = match interface {
+                    Interface::CoSimulation => {
+                        let instantiate = api.instantiate_co_simulation.ok_or_else(missing)?;
+                        // SAFETY: the strings are NUL-terminated and outlive the call; the
+                        // environment is the boxed context, alive until after
+                        // `fmi3FreeInstance`.
+                        unsafe {
+                            instantiate(
+                                name.as_ptr(),
+                                token.as_ptr(),
+                                resource_path.as_ptr(),
+                                false, // visible
+                                true,  // loggingOn
+                                false, // eventModeUsed
+                                false, // earlyReturnAllowed
+                                ptr::null(),
+                                0,
+                                environment.cast_mut().cast(),
+                                Some(log_fmi3),
+                                None,
+                            )
+                        }
+                    }
+                    Interface::ModelExchange => {
+                        let api = api.model_exchange.as_ref().ok_or_else(missing)?;
+                        // SAFETY: as above.
+                        unsafe {
+                            (api.instantiate)(
+                                name.as_ptr(),
+                                token.as_ptr(),
+                                resource_path.as_ptr(),
+                                false, // visible
+                                true,  // loggingOn
+                                environment.cast_mut().cast(),
+                                Some(log_fmi3),
+                            )
+                        }
+                    }
                 };
                 if instance.is_null() {
                     return Err(failed(&log));
@@ -228,6 +328,7 @@ impl Instance {
         };
         Ok(Instance {
             handle,
+            interface,
             state: InstanceState::Instantiated,
             time: description.default_experiment.start_time.unwrap_or(0.0),
             terminate_requested: false,
@@ -239,6 +340,11 @@ impl Instance {
 
     pub fn state(&self) -> InstanceState {
         self.state
+    }
+
+    /// The interface it was instantiated for.
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// The current communication point: the start time, then `t + h` after each step.
@@ -316,7 +422,8 @@ impl Instance {
         Ok(())
     }
 
-    /// Leaves initialisation mode for step mode.
+    /// Leaves initialisation mode: for Step Mode (Co-Simulation) or Event Mode (Model
+    /// Exchange, where the initial event iteration follows).
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         let operation = self.pick(("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"));
         self.expect_state(operation, &[InstanceState::InitializationMode])?;
@@ -328,7 +435,10 @@ impl Instance {
             Api::Fmi3(api) => unsafe { (api.exit_initialization_mode)(self.handle) },
         };
         self.check(operation, status, mark)?;
-        self.state = InstanceState::StepMode;
+        self.state = match self.interface {
+            Interface::CoSimulation => InstanceState::StepMode,
+            Interface::ModelExchange => InstanceState::EventMode,
+        };
         Ok(())
     }
 
@@ -358,22 +468,29 @@ impl Instance {
             early_return: false,
             last_successful_time: t + h,
         };
-        let status = match &self.slot.binary().api {
-            // SAFETY: a live component in step mode.
-            Api::Fmi2(api) => unsafe { (api.do_step)(self.handle, t, h, fmi2::TRUE) },
-            // SAFETY: a live instance in step mode; the out-arguments point to locals.
-            Api::Fmi3(api) => unsafe {
-                (api.do_step)(
-                    self.handle,
-                    t,
-                    h,
-                    true,
-                    &mut outcome.event_handling_needed,
-                    &mut outcome.terminate_simulation,
-                    &mut outcome.early_return,
-                    &mut outcome.last_successful_time,
-                )
-            },
+        let binary = Arc::clone(self.slot.binary());
+        let status = match &binary.api {
+            Api::Fmi2(api) => {
+                let do_step = api.do_step.ok_or_else(|| self.missing(operation))?;
+                // SAFETY: a live component in step mode.
+                unsafe { do_step(self.handle, t, h, fmi2::TRUE) }
+            }
+            Api::Fmi3(api) => {
+                let do_step = api.do_step.ok_or_else(|| self.missing(operation))?;
+                // SAFETY: a live instance in step mode; the out-arguments point to locals.
+                unsafe {
+                    do_step(
+                        self.handle,
+                        t,
+                        h,
+                        true,
+                        &mut outcome.event_handling_needed,
+                        &mut outcome.terminate_simulation,
+                        &mut outcome.early_return,
+                        &mut outcome.last_successful_time,
+                    )
+                }
+            }
         };
         let result = self.check(operation, status, mark);
         if let Err(error) = result {
@@ -434,7 +551,12 @@ impl Instance {
         let operation = self.pick(("fmi2Terminate", "fmi3Terminate"));
         self.expect_state(
             operation,
-            &[InstanceState::StepMode, InstanceState::StepDiscarded],
+            &[
+                InstanceState::StepMode,
+                InstanceState::StepDiscarded,
+                InstanceState::EventMode,
+                InstanceState::ContinuousTimeMode,
+            ],
         )?;
         let mark = self.callbacks.log.mark();
         let status = match &self.slot.binary().api {

@@ -1,4 +1,5 @@
-//! Import of FMI 2.0 and FMI 3.0 **Co-Simulation** FMUs on linux x86_64.
+//! Import of FMI 2.0 and FMI 3.0 **Co-Simulation** and **Model Exchange** FMUs on linux
+//! x86_64.
 //!
 //! An FMU is a zip archive with a `modelDescription.xml` and a shared library per
 //! platform. This crate unpacks it, reads the description into Rust types, loads the
@@ -44,6 +45,14 @@
 //! | [`Instance::terminate`] | `fmi2Terminate` | `fmi3Terminate` |
 //! | drop | `fmi2FreeInstance` (not after Fatal) | `fmi3FreeInstance` (not after Fatal) |
 //!
+//! Model Exchange ([`Fmu::instantiate_model_exchange`]): the same instantiation and
+//! initialisation, after which the instance is in Event Mode; the caller integrates
+//! (a solver is not this crate's business) with [`Instance::update_discrete_states`],
+//! [`Instance::enter_continuous_time_mode`], [`Instance::set_time`],
+//! [`Instance::set_continuous_states`], [`Instance::get_derivatives`],
+//! [`Instance::get_event_indicators`], [`Instance::completed_integrator_step`] and
+//! [`Instance::enter_event_mode`], each checked against the Model Exchange state machine.
+//!
 //! Calls the standard forbids in a state (a `do_step` before initialisation, setting an
 //! output, anything after Fatal) are refused with an [`FmuError`] before they reach the
 //! FMU. OK and Warning succeed (a Warning is also logged under [`IMPORTER_CATEGORY`]);
@@ -57,7 +66,8 @@
 //!
 //! # Not supported (yet)
 //!
-//! Model Exchange and Scheduled Execution; arrays as signals (they are parsed and
+//! Scheduled Execution; an FMU whose Model Exchange and Co-Simulation interfaces name
+//! different binaries (it is run through one); arrays as signals (they are parsed and
 //! flagged by [`Variable::is_array`]); clocks; FMI 3 event mode, early return and
 //! intermediate update; Configuration Mode (structural parameters); FMU state
 //! get/set/serialise; directional derivatives; FMI 2 input derivatives and asynchronous
@@ -80,11 +90,13 @@ mod value;
 pub use archive::{Fmu, UnpackOptions};
 pub use description::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, Dimension, DisplayUnit, EnumerationItem,
-    FmiVersion, Initial, LogCategory, ModelDescription, TypeDefinition, Unit, Variability,
-    Variable, VariableType,
+    FmiVersion, Initial, LogCategory, ModelDescription, ModelExchange, TypeDefinition, Unit,
+    Variability, Variable, VariableType,
 };
 pub use error::{FmuError, Status};
-pub use instance::{Experiment, Instance, StepOutcome};
+pub use instance::{
+    DiscreteStatesUpdate, Experiment, Instance, IntegratorStep, Interface, StepOutcome,
+};
 pub use logger::{LogCallback, LogMessage, IMPORTER_CATEGORY};
 pub use state::InstanceState;
 pub use value::Value;

@@ -1,16 +1,17 @@
-//! The standard's state machine for a Co-Simulation instance: its states, which calls
-//! each allows, and which variables may be set in each.
+//! The standard's state machines for Co-Simulation and Model Exchange instances: their
+//! states, which calls each allows, and which variables may be set in each.
 //!
 //! FMI 2 Co-Simulation and FMI 3 Co-Simulation without event mode have the same machine,
-//! so one set of rules serves both. The instance checks them before every call, because
+//! and FMI 2 and FMI 3 Model Exchange the same one (Event Mode, Continuous-Time Mode), so
+//! one set of rules serves both versions. The instance checks them before every call, because
 //! an FMU that sees a forbidden call may answer Error, which ends the instance.
 
 use std::fmt;
 
 use crate::attributes::{Causality, Initial, Variability};
 
-/// Where an instance is in the standard's state machine (FMI 2 Co-Simulation and FMI 3
-/// Co-Simulation without event mode, which here are the same).
+/// Where an instance is in the standard's state machine (Co-Simulation: FMI 2, and FMI 3
+/// without event mode, which here are the same; Model Exchange: FMI 2 and FMI 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InstanceState {
     /// After instantiation: parameters and start values may be set.
@@ -21,6 +22,12 @@ pub enum InstanceState {
     StepMode,
     /// `doStep` returned Discard: values may be read, then the instance terminated.
     StepDiscarded,
+    /// Model Exchange: events are handled (discrete states updated); inputs, tunable
+    /// parameters may be set.
+    EventMode,
+    /// Model Exchange: time and continuous states are set, derivatives and event
+    /// indicators read; continuous inputs may be set.
+    ContinuousTimeMode,
     /// After `terminate`: values may be read.
     Terminated,
     /// A call returned Error: values may be read for diagnostics only; then drop it.
@@ -36,6 +43,8 @@ impl fmt::Display for InstanceState {
             InstanceState::InitializationMode => "Initialization Mode",
             InstanceState::StepMode => "Step Mode",
             InstanceState::StepDiscarded => "Step Discarded",
+            InstanceState::EventMode => "Event Mode",
+            InstanceState::ContinuousTimeMode => "Continuous-Time Mode",
             InstanceState::Terminated => "Terminated",
             InstanceState::Error => "Error",
             InstanceState::Fatal => "Fatal",
@@ -48,6 +57,8 @@ pub(crate) const READABLE: &[InstanceState] = &[
     InstanceState::InitializationMode,
     InstanceState::StepMode,
     InstanceState::StepDiscarded,
+    InstanceState::EventMode,
+    InstanceState::ContinuousTimeMode,
     InstanceState::Terminated,
     InstanceState::Error,
 ];
@@ -57,12 +68,14 @@ pub(crate) const WRITABLE: &[InstanceState] = &[
     InstanceState::Instantiated,
     InstanceState::InitializationMode,
     InstanceState::StepMode,
+    InstanceState::EventMode,
+    InstanceState::ContinuousTimeMode,
 ];
 
 /// Whether a variable of these attributes may be set in `state`, or why not (FMI 2
 /// section 4.2.4, FMI 3 section 4.2: before initialisation those with initial exact or
-/// approx, during it those with initial exact, while stepping tunable parameters; inputs
-/// always).
+/// approx, during it those with initial exact, while stepping and in Event Mode tunable
+/// parameters and inputs, in Continuous-Time Mode continuous inputs; inputs always before).
 pub(crate) fn settable(
     causality: Causality,
     variability: Variability,
@@ -97,7 +110,14 @@ pub(crate) fn settable(
                 Err("in initialisation mode only inputs and variables with initial exact can be set")
             }
         }
-        InstanceState::StepMode => {
+        InstanceState::ContinuousTimeMode => {
+            if is_input && variability == Variability::Continuous {
+                Ok(())
+            } else {
+                Err("in Continuous-Time Mode only continuous inputs can be set (discrete ones in Event Mode)")
+            }
+        }
+        InstanceState::StepMode | InstanceState::EventMode => {
             let tunable_parameter =
                 causality == Causality::Parameter && variability == Variability::Tunable;
             if is_input || tunable_parameter {

@@ -385,6 +385,8 @@ fn an_fmu_instantiable_once_per_process_is_instantiated_once() {
     assert!(
         fmu.description()
             .co_simulation
+            .as_ref()
+            .expect("CS")
             .can_be_instantiated_only_once_per_process
     );
     let first = fmu.instantiate("first", |_| {}).expect("first");
@@ -407,10 +409,21 @@ fn reference_descriptions_are_read_completely() {
         d.instantiation_token,
         "{1AE5E10D-9521-4DE3-80B9-D0EAAA7D5AF1}"
     );
-    assert_eq!(d.co_simulation.model_identifier, "BouncingBall");
-    assert!(d.co_simulation.can_handle_variable_communication_step_size);
-    assert!(d.co_simulation.can_get_and_set_fmu_state);
+    let cs = d.co_simulation.as_ref().expect("CS");
+    assert_eq!(cs.model_identifier, "BouncingBall");
+    assert!(cs.can_handle_variable_communication_step_size);
+    assert!(cs.can_get_and_set_fmu_state);
     assert!(d.has_model_exchange);
+    let me = d.model_exchange.as_ref().expect("ME");
+    assert_eq!(me.model_identifier, "BouncingBall");
+    assert!(me.needs_completed_integrator_step);
+    assert_eq!(
+        (
+            me.number_of_continuous_states,
+            me.number_of_event_indicators
+        ),
+        (2, 1)
+    );
     assert_eq!(d.default_experiment.step_size, Some(0.01));
     let acceleration = d.unit("m/s2").expect("m/s2").base_unit.expect("base");
     assert_eq!(
@@ -450,8 +463,9 @@ fn reference_descriptions_are_read_completely() {
     let feed3 = Fmu::unpack(fmu_path("fmi3", "Feedthrough")).expect("unpack");
     let d = feed3.description();
     assert_eq!(d.fmi_version, FmiVersion::Fmi3);
-    assert_eq!(d.co_simulation.fixed_internal_step_size, Some(0.1));
-    assert!(d.co_simulation.has_event_mode && d.co_simulation.provides_intermediate_update);
+    let cs = d.co_simulation.as_ref().expect("CS");
+    assert_eq!(cs.fixed_internal_step_size, Some(0.1));
+    assert!(cs.has_event_mode && cs.provides_intermediate_update);
     for (name, variable_type) in [
         ("Float32_continuous_input", VariableType::Float32),
         ("Int8_input", VariableType::Int8),

@@ -22,7 +22,10 @@ fn reference_setup(fmu: &Fmu, reference: &Csv) -> Setup {
     let times = reference.times();
     let step_size = experiment
         .step_size
-        .or(description.co_simulation.fixed_internal_step_size)
+        .or(description
+            .co_simulation
+            .as_ref()
+            .and_then(|cs| cs.fixed_internal_step_size))
         .unwrap_or(times[1] - times[0]);
     Setup {
         start_time: experiment.start_time.unwrap_or(0.0),

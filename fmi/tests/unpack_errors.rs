@@ -168,7 +168,7 @@ fn a_missing_platform_binary_names_the_expected_path_and_the_platforms_there_are
 }
 
 #[test]
-fn a_model_exchange_only_fmu_is_refused_before_it_is_unpacked() {
+fn a_model_exchange_only_fmu_unpacks_and_is_refused_as_co_simulation() {
     let parent = tempfile::tempdir().expect("temp");
     let archives = tempfile::tempdir().expect("temp");
     let fmu = archives.path().join("me.fmu");
@@ -177,10 +177,33 @@ fn a_model_exchange_only_fmu_is_refused_before_it_is_unpacked() {
         let end = xml.find("</CoSimulation>").expect("CS end") + "</CoSimulation>".len();
         format!("{}{}", &xml[..start], &xml[end..])
     });
-    match unpack_into(parent.path(), &fmu) {
+    let unpacked = unpack_into(parent.path(), &fmu).expect("Model Exchange only");
+    match unpacked.instantiate("cs", |_| {}) {
         Err(FmuError::NotCoSimulation { file, interfaces }) => {
             assert_eq!(file, fmu.join("modelDescription.xml"));
             assert_eq!(interfaces, "Model Exchange");
+        }
+        Err(other) => panic!("{other:?}"),
+        Ok(_) => panic!("a Co-Simulation instance of a Model Exchange FMU"),
+    }
+    unpacked
+        .instantiate_model_exchange("me", |_| {})
+        .expect("a Model Exchange instance");
+}
+
+#[test]
+fn an_fmu_with_neither_interface_is_refused_before_it_is_unpacked() {
+    let parent = tempfile::tempdir().expect("temp");
+    let archives = tempfile::tempdir().expect("temp");
+    let fmu = archives.path().join("se.fmu");
+    fmu_with_description("fmi3", "Dahlquist", &fmu, |xml| {
+        xml.replace("<CoSimulation", "<ScheduledExecution")
+            .replace("<ModelExchange", "<ScheduledExecution")
+    });
+    match unpack_into(parent.path(), &fmu) {
+        Err(FmuError::NoSupportedInterface { file, interfaces }) => {
+            assert_eq!(file, fmu.join("modelDescription.xml"));
+            assert_eq!(interfaces, "Scheduled Execution");
         }
         other => panic!("{other:?}"),
     }

@@ -6,8 +6,8 @@ use roxmltree::Node;
 use super::common::{declared_type, default_experiment, log_categories, unit_definitions};
 use super::xml::{child, children, text, Source};
 use super::{
-    default_initial, CoSimulation, EnumerationItem, FmiVersion, Header, ModelDescription, Parts,
-    TypeDefinition, Variability, Variable, VariableType,
+    default_initial, CoSimulation, EnumerationItem, FmiVersion, Header, ModelDescription,
+    ModelExchange, Parts, TypeDefinition, Variability, Variable, VariableType,
 };
 use crate::error::FmuError;
 
@@ -23,17 +23,14 @@ pub(super) fn parse(
     source: &Source<'_, '_>,
     root: Node<'_, '_>,
 ) -> Result<ModelDescription, FmuError> {
-    let has_model_exchange = child(root, "ModelExchange").is_some();
-    let Some(co_simulation) = child(root, "CoSimulation") else {
-        return Err(FmuError::NotCoSimulation {
+    let co_simulation = child(root, "CoSimulation");
+    let model_exchange = child(root, "ModelExchange");
+    if co_simulation.is_none() && model_exchange.is_none() {
+        return Err(FmuError::NoSupportedInterface {
             file: source.file().to_path_buf(),
-            interfaces: if has_model_exchange {
-                "Model Exchange".to_string()
-            } else {
-                "none".to_string()
-            },
+            interfaces: "none".to_string(),
         });
-    };
+    }
     let type_definitions = type_definitions(source, root)?;
     let header = Header {
         fmi_version: FmiVersion::Fmi2,
@@ -41,8 +38,12 @@ pub(super) fn parse(
         instantiation_token: source.required(root, "guid")?.to_string(),
         description: text(root, "description"),
         generation_tool: text(root, "generationTool"),
-        co_simulation: co_simulation_capabilities(source, co_simulation)?,
-        has_model_exchange,
+        co_simulation: co_simulation
+            .map(|node| co_simulation_capabilities(source, node))
+            .transpose()?,
+        model_exchange: model_exchange
+            .map(|node| model_exchange_capabilities(source, root, node))
+            .transpose()?,
         default_experiment: default_experiment(source, root)?,
         unit_definitions: unit_definitions(source, root)?,
         log_categories: log_categories(source, root)?,
@@ -85,6 +86,27 @@ fn co_simulation_capabilities(
         can_run_asynchronously: flag("canRunAsynchronuously")?,
         can_not_use_memory_management_functions: flag("canNotUseMemoryManagementFunctions")?,
         ..CoSimulation::default()
+    })
+}
+
+fn model_exchange_capabilities(
+    source: &Source<'_, '_>,
+    root: Node<'_, '_>,
+    node: Node<'_, '_>,
+) -> Result<ModelExchange, FmuError> {
+    let flag = |name: &str| source.boolean(node, name, false);
+    let states = child(root, "ModelStructure")
+        .and_then(|structure| child(structure, "Derivatives"))
+        .map_or(0, |derivatives| children(derivatives, "Unknown").count());
+    Ok(ModelExchange {
+        model_identifier: source.required(node, "modelIdentifier")?.to_string(),
+        needs_execution_tool: flag("needsExecutionTool")?,
+        can_be_instantiated_only_once_per_process: flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_get_and_set_fmu_state: flag("canGetAndSetFMUstate")?,
+        provides_directional_derivatives: flag("providesDirectionalDerivative")?,
+        needs_completed_integrator_step: !flag("completedIntegratorStepNotNeeded")?,
+        number_of_continuous_states: states,
+        number_of_event_indicators: source.number(root, "numberOfEventIndicators")?.unwrap_or(0),
     })
 }
 

@@ -8,7 +8,7 @@ use super::common::{declared_type, default_experiment, log_categories, unit_defi
 use super::xml::{child, children, text, Source};
 use super::{
     default_initial, CoSimulation, Dimension, EnumerationItem, FmiVersion, Header,
-    ModelDescription, Parts, TypeDefinition, Variability, Variable, VariableType,
+    ModelDescription, ModelExchange, Parts, TypeDefinition, Variability, Variable, VariableType,
 };
 use crate::error::FmuError;
 use crate::value::Value;
@@ -35,33 +35,30 @@ pub(super) fn parse(
     source: &Source<'_, '_>,
     root: Node<'_, '_>,
 ) -> Result<ModelDescription, FmuError> {
-    let has_model_exchange = child(root, "ModelExchange").is_some();
-    let Some(co_simulation) = child(root, "CoSimulation") else {
-        let interfaces: Vec<&str> = [
-            ("ModelExchange", "Model Exchange"),
-            ("ScheduledExecution", "Scheduled Execution"),
-        ]
-        .iter()
-        .filter(|(element, _)| child(root, element).is_some())
-        .map(|&(_, name)| name)
-        .collect();
-        return Err(FmuError::NotCoSimulation {
+    let co_simulation = child(root, "CoSimulation");
+    let model_exchange = child(root, "ModelExchange");
+    if co_simulation.is_none() && model_exchange.is_none() {
+        return Err(FmuError::NoSupportedInterface {
             file: source.file().to_path_buf(),
-            interfaces: if interfaces.is_empty() {
-                "none".to_string()
+            interfaces: if child(root, "ScheduledExecution").is_some() {
+                "Scheduled Execution".to_string()
             } else {
-                interfaces.join(", ")
+                "none".to_string()
             },
         });
-    };
+    }
     let header = Header {
         fmi_version: FmiVersion::Fmi3,
         model_name: source.required(root, "modelName")?.to_string(),
         instantiation_token: source.required(root, "instantiationToken")?.to_string(),
         description: text(root, "description"),
         generation_tool: text(root, "generationTool"),
-        co_simulation: co_simulation_capabilities(source, co_simulation)?,
-        has_model_exchange,
+        co_simulation: co_simulation
+            .map(|node| co_simulation_capabilities(source, node))
+            .transpose()?,
+        model_exchange: model_exchange
+            .map(|node| model_exchange_capabilities(source, root, node))
+            .transpose()?,
         default_experiment: default_experiment(source, root)?,
         unit_definitions: unit_definitions(source, root)?,
         log_categories: log_categories(source, root)?,
@@ -112,6 +109,27 @@ fn co_simulation_capabilities(
             .number(node, "recommendedIntermediateInputSmoothness")?
             .unwrap_or(0),
         ..CoSimulation::default()
+    })
+}
+
+fn model_exchange_capabilities(
+    source: &Source<'_, '_>,
+    root: Node<'_, '_>,
+    node: Node<'_, '_>,
+) -> Result<ModelExchange, FmuError> {
+    let flag = |name: &str| source.boolean(node, name, false);
+    let count = |element: &str| {
+        child(root, "ModelStructure").map_or(0, |structure| children(structure, element).count())
+    };
+    Ok(ModelExchange {
+        model_identifier: source.required(node, "modelIdentifier")?.to_string(),
+        needs_execution_tool: flag("needsExecutionTool")?,
+        can_be_instantiated_only_once_per_process: flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_get_and_set_fmu_state: flag("canGetAndSetFMUState")?,
+        provides_directional_derivatives: flag("providesDirectionalDerivatives")?,
+        needs_completed_integrator_step: flag("needsCompletedIntegratorStep")?,
+        number_of_continuous_states: count("ContinuousStateDerivative"),
+        number_of_event_indicators: count("EventIndicator"),
     })
 }
 

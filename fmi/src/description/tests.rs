@@ -66,7 +66,7 @@ fn fmi2_description_reads_into_owned_types() {
     assert_eq!(description.instantiation_token, "{123}");
     assert_eq!(description.description.as_deref(), Some("a car"));
     assert!(!description.has_model_exchange);
-    let cs = &description.co_simulation;
+    let cs = description.co_simulation.as_ref().expect("CS");
     assert_eq!(cs.model_identifier, "car");
     assert!(cs.can_handle_variable_communication_step_size);
     assert!(cs.can_be_instantiated_only_once_per_process);
@@ -192,7 +192,7 @@ fn fmi3_description_reads_every_type_and_flags_arrays() {
     assert_eq!(description.fmi_version, FmiVersion::Fmi3);
     assert_eq!(description.instantiation_token, "{abc}");
     assert!(description.has_model_exchange);
-    let cs = &description.co_simulation;
+    let cs = description.co_simulation.as_ref().expect("CS");
     assert_eq!(cs.fixed_internal_step_size, Some(1e-3));
     assert!(
         cs.has_event_mode && cs.might_return_early_from_do_step && cs.can_get_and_set_fmu_state
@@ -346,7 +346,7 @@ fn unknown_values_are_refused_where_they_are() {
 }
 
 #[test]
-fn only_fmi_2_and_3_co_simulation_are_accepted() {
+fn only_fmi_2_and_3_with_co_simulation_or_model_exchange_are_accepted() {
     for version in ["1.0", "2.1", "3.1", "3.0-beta.2", ""] {
         let xml = FMI2.replace(r#"fmiVersion="2.0""#, &format!(r#"fmiVersion="{version}""#));
         match parse(&xml) {
@@ -363,11 +363,17 @@ fn only_fmi_2_and_3_co_simulation_are_accepted() {
                 mightReturnEarlyFromDoStep="true" canGetAndSetFMUState="true"/>"#,
         "",
     );
-    match parse(&model_exchange_only) {
-        Err(error @ FmuError::NotCoSimulation { .. }) => assert_eq!(
+    let description = parse(&model_exchange_only).expect("Model Exchange only");
+    assert!(description.co_simulation.is_none());
+    assert_eq!(description.interfaces(), "Model Exchange");
+    assert_eq!(description.model_identifier(), "arrays");
+
+    let neither = model_exchange_only.replace("<ModelExchange", "<ScheduledExecution");
+    match parse(&neither) {
+        Err(error @ FmuError::NoSupportedInterface { .. }) => assert_eq!(
             error.to_string(),
-            "test/modelDescription.xml: the FMU has no Co-Simulation interface \
-             (it has: Model Exchange); only Co-Simulation is supported"
+            "test/modelDescription.xml: the FMU has neither a Co-Simulation nor a Model \
+             Exchange interface (it has: Scheduled Execution); only those two are supported"
         ),
         other => panic!("{other:?}"),
     }

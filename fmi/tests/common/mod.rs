@@ -252,7 +252,8 @@ pub fn simulate(fmu: &Fmu, setup: &Setup, inputs: Option<&Inputs>, record: &[&st
     let mut rows = vec![sample(&mut instance, &recorded, start_time)];
     let variable_step = description
         .co_simulation
-        .can_handle_variable_communication_step_size;
+        .as_ref()
+        .is_some_and(|cs| cs.can_handle_variable_communication_step_size);
     let mut time = start_time;
     let mut steps: u32 = 0;
     loop {
