@@ -118,7 +118,7 @@ impl<'a> Context<'a> {
     }
 
     /// An optional word among `choices`: `Some(None)` when absent, `None` when wrong.
-    pub(crate) fn word<'t>(
+    pub fn word<'t>(
         &mut self,
         table: &'t Table,
         key: &str,
@@ -132,12 +132,7 @@ impl<'a> Context<'a> {
     }
 
     /// A word among `choices`.
-    pub(crate) fn choice<'t>(
-        &mut self,
-        item: &'t Item,
-        key: &str,
-        choices: &[&str],
-    ) -> Option<&'t str> {
+    pub fn choice<'t>(&mut self, item: &'t Item, key: &str, choices: &[&str]) -> Option<&'t str> {
         let text = self.string(item, key)?;
         if choices.contains(&text) {
             Some(text)

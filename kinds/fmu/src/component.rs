@@ -35,39 +35,95 @@ impl FmuComponent {
     }
 
     fn instance(&mut self) -> Result<&mut fmi::Instance, ComponentError> {
-        self.instance.as_mut().ok_or_else(|| {
-            ComponentError::new("the FMU is not instantiated (parameters were not set)")
-        })
+        self.instance.as_mut().ok_or_else(not_instantiated)
     }
 
     fn set_inputs(&mut self, inputs: &[f64]) -> Result<(), ComponentError> {
-        // Handles, not copies: the FMU and the map are shared, their variables borrowed.
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
-        let variables = fmu.description().variables();
-        let instance = self.instance()?;
-        for (mapped, &x) in map.inputs.iter().zip(inputs) {
-            instance
-                .set_f64(&variables[mapped.fmi], mapped.unit.from_si(x))
-                .map_err(fmu_error)?;
-        }
-        Ok(())
+        set_inputs(self.instance()?, &fmu, &map, inputs, |_| true)
     }
 
     fn get_outputs(&mut self, outputs: &mut [f64]) -> Result<(), ComponentError> {
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
-        let variables = fmu.description().variables();
-        let instance = self.instance()?;
-        for (mapped, out) in map.outputs.iter().zip(outputs) {
-            let value = instance
-                .get_f64(&variables[mapped.fmi])
-                .map_err(fmu_error)?;
-            *out = mapped.unit.to_si(value);
-        }
-        Ok(())
+        get_outputs(self.instance()?, &fmu, &map, outputs)
     }
 }
 
-fn fmu_error(e: fmi::FmuError) -> ComponentError {
+pub(crate) fn not_instantiated() -> ComponentError {
+    ComponentError::new("the FMU is not instantiated (parameters were not set)")
+}
+
+/// Sets the inputs `pick` chooses, converted from SI to the FMU's units.
+pub(crate) fn set_inputs(
+    instance: &mut fmi::Instance,
+    fmu: &fmi::Fmu,
+    map: &FmuDescription,
+    inputs: &[f64],
+    pick: impl Fn(&fmi::Variable) -> bool,
+) -> Result<(), ComponentError> {
+    // Handles, not copies: the FMU and the map are shared, their variables borrowed.
+    let variables = fmu.description().variables();
+    for (mapped, &x) in map.inputs.iter().zip(inputs) {
+        let variable = &variables[mapped.fmi];
+        if pick(variable) {
+            instance
+                .set_f64(variable, mapped.unit.from_si(x))
+                .map_err(fmu_error)?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads the outputs, converted to SI.
+pub(crate) fn get_outputs(
+    instance: &mut fmi::Instance,
+    fmu: &fmi::Fmu,
+    map: &FmuDescription,
+    outputs: &mut [f64],
+) -> Result<(), ComponentError> {
+    let variables = fmu.description().variables();
+    for (mapped, out) in map.outputs.iter().zip(outputs) {
+        let value = instance
+            .get_f64(&variables[mapped.fmi])
+            .map_err(fmu_error)?;
+        *out = mapped.unit.to_si(value);
+    }
+    Ok(())
+}
+
+/// Sets the parameters and start values the config gives, in the FMU's units.
+pub(crate) fn set_parameters(
+    instance: &mut fmi::Instance,
+    fmu: &fmi::Fmu,
+    map: &FmuDescription,
+    parameters: &Parameters,
+) -> Result<(), ComponentError> {
+    let variables = fmu.description().variables();
+    for (key, mapped) in &map.settable {
+        let variable = &variables[mapped.fmi];
+        let set = match parameters.get(key) {
+            None => continue,
+            Some(Value::Real(x)) => instance.set_f64(variable, mapped.unit.from_si(*x)),
+            Some(Value::Integer(i)) => instance.set_f64(variable, *i as f64),
+            Some(Value::Boolean(b)) => instance.set_value(variable, &fmi::Value::Boolean(*b)),
+            Some(Value::Text(item)) => {
+                let (_, v) = mapped
+                    .items
+                    .iter()
+                    .find(|(n, _)| n == item)
+                    .ok_or_else(|| {
+                        ComponentError::new(format!("'{item}' is not an item of {key}"))
+                    })?;
+                instance.set_value(variable, &fmi::Value::Enumeration(*v))
+            }
+            Some(Value::Table(_)) => continue,
+        };
+        set.map_err(|e| ComponentError::new(format!("{key}: {e}")))?;
+    }
+    Ok(())
+}
+
+pub(crate) fn fmu_error(e: fmi::FmuError) -> ComponentError {
     ComponentError::new(e.to_string())
 }
 
@@ -80,30 +136,7 @@ impl Component for FmuComponent {
             .map_err(fmu_error)?;
         self.instance = Some(instance);
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
-        let variables = fmu.description().variables();
-        let instance = self.instance()?;
-        for (key, mapped) in &map.settable {
-            let variable = &variables[mapped.fmi];
-            let set = match parameters.get(key) {
-                None => continue,
-                Some(Value::Real(x)) => instance.set_f64(variable, mapped.unit.from_si(*x)),
-                Some(Value::Integer(i)) => instance.set_f64(variable, *i as f64),
-                Some(Value::Boolean(b)) => instance.set_value(variable, &fmi::Value::Boolean(*b)),
-                Some(Value::Text(item)) => {
-                    let (_, v) = mapped
-                        .items
-                        .iter()
-                        .find(|(n, _)| n == item)
-                        .ok_or_else(|| {
-                            ComponentError::new(format!("'{item}' is not an item of {key}"))
-                        })?;
-                    instance.set_value(variable, &fmi::Value::Enumeration(*v))
-                }
-                Some(Value::Table(_)) => continue,
-            };
-            set.map_err(|e| ComponentError::new(format!("{key}: {e}")))?;
-        }
-        Ok(())
+        set_parameters(self.instance()?, &fmu, &map, parameters)
     }
 
     fn initialize(

@@ -1,4 +1,6 @@
-//! FMI 2.0 and 3.0 Co-Simulation FMUs as components of a run (`kind = "fmu"`).
+//! FMI 2.0 and 3.0 FMUs as components of a run (`kind = "fmu"`): Co-Simulation FMUs step
+//! themselves ([`component`]), Model Exchange FMUs are integrated by the bench
+//! ([`model_exchange`], with [`solver`] and [`events`]); [`settings`] reads which.
 //!
 //! The orchestrator unpacks an FMU once, when it loads the scenario, into a private
 //! temporary folder removed when the run ends (or, if the orchestrator is killed, by the
@@ -10,6 +12,10 @@
 
 pub mod component;
 pub mod description;
+pub mod events;
+pub mod model_exchange;
+pub mod settings;
+pub mod solver;
 pub mod units;
 
 use std::ffi::OsString;
@@ -21,6 +27,8 @@ use scenario::{join, Context, Entry, Table};
 
 pub use component::FmuComponent;
 pub use description::{FmuDescription, FMU_KIND};
+pub use model_exchange::ModelExchangeComponent;
+pub use settings::Run;
 
 /// The folder prefix of FMUs the orchestrator unpacked, `<temp>/simbench-fmu-<pid>-…`:
 /// what a killed orchestrator leaves is found by its pid.
@@ -33,14 +41,62 @@ pub fn kind_description() -> cosim::ModelDescription {
         kind: FMU_KIND.into(),
         role: cosim::Role::Fmu,
         timing: cosim::StepTiming::Continuous,
-        summary:
-            "an FMI 2.0 or 3.0 Co-Simulation FMU; its variables are the FMU's (describe PATH.fmu)"
-                .into(),
-        variables: vec![cosim::Variable::file(
-            "fmu",
-            "the .fmu file, relative to the config that names it",
-        )],
+        summary: "an FMI 2.0 or 3.0 FMU, Co-Simulation or Model Exchange; its variables are the \
+             FMU's (describe PATH.fmu)"
+            .into(),
+        variables: kind_variables(),
     }
+}
+
+/// The kind's own keys as `describe fmu` lists them (an FMU variable of the same name is
+/// shadowed by them).
+fn kind_variables() -> Vec<cosim::Variable> {
+    use cosim::Variable;
+    let mut interface = Variable::choice(
+        settings::INTERFACE_KEY,
+        &settings::INTERFACES,
+        "co-simulation",
+        "which interface runs: Co-Simulation when the FMU has it, else Model Exchange",
+    );
+    interface.start = None;
+    interface.optional = true;
+    vec![
+        Variable::file("fmu", "the .fmu file, relative to the config that names it"),
+        interface,
+        Variable::choice(
+            settings::SOLVER_KEY,
+            &settings::SOLVERS,
+            settings::DEFAULT_SOLVER,
+            "Model Exchange: the bench's integrator (adaptive Dormand-Prince 5(4), or fixed-step)",
+        ),
+        Variable {
+            ty: cosim::VariableType::Integer,
+            ..Variable::parameter(
+                settings::SUBSTEPS_KEY,
+                "1",
+                "Model Exchange, rk4 and euler: equal steps per communication step",
+            )
+            .default(1.0)
+            .range(
+                settings::SUBSTEPS_RANGE.0 as f64,
+                settings::SUBSTEPS_RANGE.1 as f64,
+            )
+        },
+        Variable::parameter(
+            settings::RTOL_KEY,
+            "1",
+            "Model Exchange, dopri5: relative tolerance per step",
+        )
+        .default(settings::DEFAULT_RTOL)
+        .range(settings::RTOL_RANGE.0, settings::RTOL_RANGE.1),
+        Variable::parameter(
+            settings::ATOL_KEY,
+            "1",
+            "Model Exchange, dopri5: absolute tolerance per step, in the states' units",
+        )
+        .default(settings::DEFAULT_ATOL)
+        .range(settings::ATOL_RANGE.0, settings::ATOL_RANGE.1),
+    ]
 }
 
 /// An FMU could not be made ready.
@@ -62,6 +118,8 @@ pub struct FmuKind {
     pub map: Arc<FmuDescription>,
     /// How long unpacking it took (zero for a folder another process unpacked).
     pub unpacked_in: std::time::Duration,
+    /// Which interface runs, and for Model Exchange how it is integrated.
+    pub run: Run,
 }
 
 impl FmuKind {
@@ -95,6 +153,7 @@ impl FmuKind {
         );
         let map = Arc::new(description::map(fmu.description(), &shown));
         FmuKind {
+            run: Run::default_for(fmu.description()),
             fmu,
             source: source.to_path_buf(),
             map,
@@ -104,15 +163,28 @@ impl FmuKind {
 
     /// `FMU BouncingBall`, for messages and process listings.
     pub fn label(&self) -> String {
-        format!("FMU {}", self.fmu.description().model_name)
+        match self.run {
+            Run::CoSimulation => format!("FMU {}", self.fmu.description().model_name),
+            Run::ModelExchange(_) => {
+                format!("FMU {} (Model Exchange)", self.fmu.description().model_name)
+            }
+        }
     }
 
     pub fn instantiate(&self, instance: &str) -> Box<dyn cosim::Component> {
-        Box::new(FmuComponent::new(
-            self.fmu.clone(),
-            self.map.clone(),
-            instance,
-        ))
+        match self.run {
+            Run::CoSimulation => Box::new(FmuComponent::new(
+                self.fmu.clone(),
+                self.map.clone(),
+                instance,
+            )),
+            Run::ModelExchange(method) => Box::new(ModelExchangeComponent::new(
+                self.fmu.clone(),
+                self.map.clone(),
+                instance,
+                method,
+            )),
+        }
     }
 }
 
@@ -151,6 +223,15 @@ pub fn sweep_dead_unpacks(is_alive: impl Fn(u32) -> bool) {
 
 /// The key of an FMU component's file (`fmu = "models/X.fmu"`), relative to its config.
 const FMU_KEY: &str = "fmu";
+/// Every key of an FMU component's table that is the kind's, not the FMU's.
+const KEYS: [&str; 6] = [
+    FMU_KEY,
+    settings::INTERFACE_KEY,
+    settings::SOLVER_KEY,
+    settings::SUBSTEPS_KEY,
+    settings::RTOL_KEY,
+    settings::ATOL_KEY,
+];
 /// The arguments that tell a component process where its FMU was unpacked.
 const FMU_DIR_ARG: &str = "--fmu-dir";
 const FMU_ARG: &str = "--fmu";
@@ -169,7 +250,7 @@ impl KindProvider for FmuKinds {
     }
 
     fn keys(&self) -> &[&'static str] {
-        &[FMU_KEY]
+        &KEYS
     }
 
     fn read(
@@ -188,7 +269,10 @@ impl KindProvider for FmuKinds {
             "a component of kind 'fmu' names its file: fmu = \"models/X.fmu\"",
         )?;
         match FmuKind::unpack(&fmu_path) {
-            Ok(kind) => Some(Arc::new(kind)),
+            Ok(kind) => {
+                let run = settings::read(cx, table, path, kind.fmu.description())?;
+                Some(Arc::new(FmuKind { run, ..kind }))
+            }
             Err(e) => {
                 cx.error(origin, &join(path, FMU_KEY), e.to_string());
                 None
@@ -223,8 +307,9 @@ impl KindProvider for FmuKinds {
                 .map(PathBuf::from)
                 .ok_or_else(|| KindError(format!("missing {key}")))
         };
+        let run = Run::from_arguments(arguments).map_err(|e| KindError(e.to_string()))?;
         FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?)
-            .map(|kind| Arc::new(kind) as Arc<dyn ComponentKind>)
+            .map(|kind| Arc::new(FmuKind { run, ..kind }) as Arc<dyn ComponentKind>)
             .map_err(|e| KindError(e.to_string()))
     }
 }
@@ -255,14 +340,14 @@ impl ComponentKind for FmuKind {
     }
 
     fn process(&self) -> ProcessEntry {
-        ProcessEntry::Own {
-            arguments: vec![
-                FMU_DIR_ARG.into(),
-                self.fmu.directory().into(),
-                FMU_ARG.into(),
-                self.source.clone().into(),
-            ],
-        }
+        let mut arguments = vec![
+            FMU_DIR_ARG.into(),
+            self.fmu.directory().into(),
+            FMU_ARG.into(),
+            self.source.clone().into(),
+        ];
+        arguments.extend(self.run.to_arguments());
+        ProcessEntry::Own { arguments }
     }
 }
 
