@@ -394,3 +394,65 @@ fn model_exchange_settings_are_checked_at_their_keys() {
         );
     }
 }
+
+#[test]
+fn inputs_reach_a_model_exchange_fmu_continuous_ones_held_discrete_ones_as_events() {
+    let dir = scratch("fmu-me-inputs");
+    for version in ["fmi2", "fmi3"] {
+        let config = write(
+            &dir,
+            &format!("{version}.toml"),
+            &format!(
+                r#"connections = [
+    "road.mu -> m.Float64_continuous_input",
+    "road.mu -> m.Float64_discrete_input",
+    "road.mu -> m.Int32_input",
+]
+[run]
+stop_time = 0.01
+step_size = 0.001
+[components.m]
+kind = "fmu"
+fmu = {:?}
+interface = "model-exchange"
+[components.road]
+kind = "road_friction"
+form = "table"
+table = [[0, 1], [0.004, 5]]
+"#,
+                fixture(version, "Feedthrough").display().to_string()
+            ),
+        );
+        let mut logs = Vec::new();
+        for hosting in [&[][..], &["--in-process"][..]] {
+            let out = dir.join(format!("{version}-{}", hosting.len()));
+            let output = orchestrator()
+                .arg(&config)
+                .arg("--out")
+                .arg(&out)
+                .args(hosting)
+                .bounded_output()
+                .expect("runs");
+            assert!(
+                output.status.success(),
+                "{version}: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            logs.push(std::fs::read(out.join("log.csv")).expect("log"));
+            let log = Log::read(&out.join("log.csv"));
+            let mu = log.column("road.mu");
+            for name in [
+                "m.Float64_continuous_output",
+                "m.Float64_discrete_output",
+                "m.Int32_output",
+            ] {
+                // Held over the step: the output of t_{k+1} is the input of t_k.
+                let column = log.column(name);
+                for k in 0..mu.len() - 1 {
+                    assert_eq!(column[k + 1], mu[k], "{version} {name} at row {}", k + 1);
+                }
+            }
+        }
+        assert!(logs[0] == logs[1], "{version}: the logs differ");
+    }
+}
