@@ -3,19 +3,22 @@
 
 use crate::common::*;
 
-/// The orchestrator's peak resident memory [KiB] over a run of `stop_time` seconds.
-///
-/// Linux counts the memory of the forked test process before `exec` into the child's
-/// peak, so the test reads no log before both runs are measured.
+/// The orchestrator's peak resident memory [KiB] over a run of `stop_time` seconds: the
+/// largest `VmHWM` its `/proc/<pid>/status` shows while it runs. (Not the `rusage` of a
+/// reaped child, whose peak counts the memory of the forked test process before `exec` —
+/// a test binary whose other tests hold large logs would inflate it.)
 fn peak_rss_kib(dir: &std::path::Path, name: &str, stop_time: f64) -> i64 {
-    use nix::libc;
+    // Without the scenario's settling verdict, which keeps its window's samples by design
+    // (to the final value, bounded by the config check): what is measured is the bench.
     let config = variant(
         dir,
         "hw1_step_50kph",
-        &format!("[run]\nstop_time = {stop_time:?}\n"),
+        &format!(
+            "[run]\nstop_time = {stop_time:?}\n[verdicts.yaw_rate_settles]\nenabled = false\n"
+        ),
     );
     let out = dir.join(name);
-    let child = orchestrator()
+    let mut child = orchestrator()
         .arg(&config)
         .arg("--out")
         .arg(&out)
@@ -24,31 +27,44 @@ fn peak_rss_kib(dir: &std::path::Path, name: &str, stop_time: f64) -> i64 {
         .stderr(std::fs::File::create(dir.join(format!("{name}.stderr"))).unwrap())
         .spawn()
         .unwrap();
-    let pid = child.id() as libc::pid_t;
-    // `wait4` below reaps the child (std's `wait` cannot report its rusage).
-    std::mem::forget(child);
-    // A bound on the wait: a hung run is killed and the test fails. The watchdog is
-    // told when the child is reaped, so it never signals a reused pid.
-    let (reaped, reaped_rx) = std::sync::mpsc::channel::<()>();
-    let watchdog = std::thread::spawn(move || {
-        if reaped_rx.recv_timeout(crate::support::RUN_BOUND).is_err() {
-            // SAFETY: plain syscall; the child is not reaped yet, so the pid is ours.
-            unsafe { libc::kill(pid, libc::SIGKILL) };
+    let status_file = format!("/proc/{}/status", child.id());
+    let deadline = std::time::Instant::now() + crate::support::RUN_BOUND;
+    let mut peak = 0;
+    let mut samples = 0;
+    let status = loop {
+        if let Some(hwm) = std::fs::read_to_string(&status_file)
+            .ok()
+            .as_deref()
+            .and_then(vm_hwm_kib)
+        {
+            peak = peak.max(hwm);
+            samples += 1;
         }
-    });
-    let mut status = 0;
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: `pid` is our child, not yet waited for; `status` and `usage` are valid.
-    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    let _ = reaped.send(());
-    watchdog.join().unwrap();
-    assert_eq!(waited, pid);
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{name}: no end within {:?}", crate::support::RUN_BOUND);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
     assert!(
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        status.success(),
         "{name}: {}",
         std::fs::read_to_string(dir.join(format!("{name}.stderr"))).unwrap_or_default()
     );
-    usage.ru_maxrss
+    assert!(samples > 0, "{name}: its memory was never read");
+    peak
+}
+
+/// `VmHWM` of a `/proc/<pid>/status` text [KiB] (a zombie has none).
+fn vm_hwm_kib(status: &str) -> Option<i64> {
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|rest| rest.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
 /// The number of rows in a run's log.
