@@ -166,7 +166,10 @@ fn soak(options: &RealtimeOptions, priority: &str) -> Result<(), BenchError> {
             progress: None,
         },
     )
-    .map_err(BenchError::Io)?;
+    .map_err(|e| BenchError::Variant {
+        name: format!("{} (realtime_priority = {priority})", scenario.name),
+        message: e.to_string(),
+    })?;
     // A verdict the scenario fails by design does not stop the soak: only the timing
     // is measured here.
     if report.ending != Ending::Completed {

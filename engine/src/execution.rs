@@ -160,10 +160,10 @@ pub fn load_to_run(
 /// What a run command tells of a run [`execute`] ended — its summary and verdicts unless
 /// `quiet`, then the real-time privileges not granted, its error, the verdicts failed and
 /// its folder — and its exit code.
-pub fn conclude(report: std::io::Result<RunReport>, quiet: bool) -> i32 {
+pub fn conclude(report: Result<RunReport, ExecuteError>, quiet: bool) -> i32 {
     let report = match report {
         Ok(r) => r,
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+        Err(e) if e.folder_in_use() => {
             eprintln!("error: --out {e}");
             return exit::CONFIG;
         }
@@ -208,6 +208,31 @@ pub fn conclude(report: std::io::Result<RunReport>, quiet: bool) -> i32 {
     }
 }
 
+/// Why a run could not be given its results folder or its summary: nothing was run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExecuteError {
+    /// The folder could not be made (or, named with `--out`, holds files already).
+    #[error(transparent)]
+    RunFolder(#[from] crate::run_dir::RunDirError),
+    /// Its summary's room could not be reserved.
+    #[error("{}: {source}", path.display())]
+    SummaryFile {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl ExecuteError {
+    /// Whether the folder named holds files already: the command line's mistake.
+    pub fn folder_in_use(&self) -> bool {
+        matches!(
+            self,
+            ExecuteError::RunFolder(crate::run_dir::RunDirError::NotEmpty { .. })
+        )
+    }
+}
+
 pub struct RunReport {
     pub run_dir: PathBuf,
     pub summary: Summary,
@@ -218,7 +243,7 @@ pub struct RunReport {
 
 /// Runs a validated scenario. Fails only when the run folder cannot be written; every
 /// failure of the run itself is in the report.
-pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<RunReport> {
+pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, ExecuteError> {
     let unpack: std::time::Duration = scenario
         .components
         .iter()
@@ -232,7 +257,13 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> std::io::Result<Run
     let run_dir =
         crate::run_dir::create_with(options.out_dir.as_deref(), &scenario.name, options.existing)?;
     // From here on every way the run ends is told in its summary, a crash too.
-    let summary_file = SummaryFile::reserve(&run_dir.join(SUMMARY_FILE), &scenario.name)?;
+    let summary_path = run_dir.join(SUMMARY_FILE);
+    let summary_file = SummaryFile::reserve(&summary_path, &scenario.name).map_err(|source| {
+        ExecuteError::SummaryFile {
+            path: summary_path.clone(),
+            source,
+        }
+    })?;
     signals::arm_crash_summary(
         summary_file.fd(),
         |signal| crash_summary(scenario, signal),

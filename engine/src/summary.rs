@@ -246,9 +246,8 @@ impl SummaryFile {
     /// Bytes set aside: a summary takes a few KiB (more with many components).
     const RESERVED_BYTES: usize = 16 << 10;
 
+    /// Creates `path` holding a reservation; the error is the file's (the caller names it).
     pub fn reserve(path: &Path, scenario: &str) -> std::io::Result<SummaryFile> {
-        let named =
-            |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
         let reservation = Reservation {
             scenario: Some(scenario.to_string()),
             owner: Owner::this_process(),
@@ -264,11 +263,11 @@ impl SummaryFile {
         }
         text.push_str(&" ".repeat(Self::RESERVED_BYTES.saturating_sub(text.len() + 1)));
         text.push('\n');
-        let mut file = File::create(path).map_err(named)?;
+        let mut file = File::create(path)?;
         if let Err(e) = file.write_all(text.as_bytes()) {
             // A full disk: no half-written reservation is left to pass for a summary.
             let _ = std::fs::remove_file(path);
-            return Err(named(e));
+            return Err(e);
         }
         Ok(SummaryFile {
             file,

@@ -138,7 +138,7 @@ pub enum SectionError {
     },
     PhasePlane(PhasePlaneError),
     /// The run could not be started or its files written.
-    Run(std::io::Error),
+    Run(engine::execution::ExecuteError),
     /// The run ended with an error.
     RunFailed(String),
     /// The figures or a run's log.
