@@ -168,33 +168,40 @@ impl RunPrefix {
 /// A folder this user may trust as a run's root: a directory (not a link to one), owned
 /// by this user, that no one else may enter.
 fn check_private(root: &Path) -> Result<(), TransportError> {
-    let refused = |why: String| {
-        TransportError::setup(format!(
+    match not_private(root) {
+        None => Ok(()),
+        Some(why) => Err(TransportError::setup(format!(
             "the run's iceoryx2 root {} is not a private folder of this user's: {why}",
             root.display()
-        ))
+        ))),
+    }
+}
+
+/// Why `folder` is not one this user may trust — a directory (not a link to one) owned
+/// by this user that no one else may enter — if it is not.
+pub fn not_private(folder: &Path) -> Option<String> {
+    use std::os::unix::fs::MetadataExt;
+    let metadata = match std::fs::symlink_metadata(folder) {
+        Ok(m) => m,
+        Err(e) => return Some(e.to_string()),
     };
-    let metadata = std::fs::symlink_metadata(root).map_err(|e| refused(e.to_string()))?;
     let uid = nix::unistd::getuid().as_raw();
     if metadata.file_type().is_symlink() {
-        return Err(refused("it is a symbolic link".into()));
+        return Some("it is a symbolic link".into());
     }
     if !metadata.is_dir() {
-        return Err(refused("it is not a folder".into()));
+        return Some("it is not a folder".into());
     }
     if metadata.uid() != uid {
-        return Err(refused(format!(
-            "it belongs to uid {}, not {uid}",
-            metadata.uid()
-        )));
+        return Some(format!("it belongs to uid {}, not {uid}", metadata.uid()));
     }
     if metadata.mode() & 0o077 != 0 {
-        return Err(refused(format!(
+        return Some(format!(
             "its mode is {:o}, not 700",
             metadata.mode() & 0o777
-        )));
+        ));
     }
-    Ok(())
+    None
 }
 
 /// 48 random bits (the prefix must not be guessable: another user who knew it could take

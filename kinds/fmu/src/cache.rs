@@ -402,34 +402,15 @@ fn owner_pid(name: &str, start: &str) -> Option<u32> {
         .flatten()
 }
 
-/// A folder this user may trust: a directory (not a link to one), owned by this user,
-/// that no one else may enter.
+/// A folder this user may trust (see [`transport::prefix::not_private`]).
 fn check_private(root: &Path) -> Result<(), CacheError> {
-    let refused = |why: String| CacheError::NotPrivate {
-        path: root.to_path_buf(),
-        why,
-    };
-    let metadata = fs::symlink_metadata(root).map_err(|e| refused(e.to_string()))?;
-    let uid = nix::unistd::getuid().as_raw();
-    if metadata.file_type().is_symlink() {
-        return Err(refused("it is a symbolic link".into()));
+    match transport::prefix::not_private(root) {
+        None => Ok(()),
+        Some(why) => Err(CacheError::NotPrivate {
+            path: root.to_path_buf(),
+            why,
+        }),
     }
-    if !metadata.is_dir() {
-        return Err(refused("it is not a folder".into()));
-    }
-    if metadata.uid() != uid {
-        return Err(refused(format!(
-            "it belongs to uid {}, not {uid}",
-            metadata.uid()
-        )));
-    }
-    if metadata.mode() & 0o077 != 0 {
-        return Err(refused(format!(
-            "its mode is {:o}, not 700",
-            metadata.mode() & 0o777
-        )));
-    }
-    Ok(())
 }
 
 /// The SHA-256 of the file's bytes in hex, read a megabyte at a time, stopping when
