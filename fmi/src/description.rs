@@ -436,6 +436,46 @@ impl ModelDescription {
     }
 
     /// Whether `variable` is this description's (not a copy from another FMU).
+    /// The element count of each dimension of an FMI 3 array variable (empty for a
+    /// scalar): `<Dimension start>`, or the start value of the structural parameter (or
+    /// constant) a `<Dimension valueReference>` names, as the FMU is instantiated (before
+    /// any Configuration Mode). The reason when a dimension names no such variable.
+    pub fn shape(&self, variable: &Variable) -> Result<Vec<usize>, String> {
+        variable
+            .dimensions
+            .iter()
+            .map(|dimension| match *dimension {
+                Dimension::Fixed(n) => usize::try_from(n)
+                    .map_err(|_| format!("a dimension of {n} elements is too large")),
+                Dimension::Variable(vr) => {
+                    let size = self
+                        .variables
+                        .iter()
+                        .find(|v| v.value_reference == vr && !v.is_array())
+                        .ok_or_else(|| {
+                            format!("its dimension names value reference {vr}, which no scalar variable has")
+                        })?;
+                    size.start
+                        .first()
+                        .and_then(Value::to_f64)
+                        .filter(|x| x.fract() == 0.0 && *x >= 0.0 && *x <= 1e9)
+                        .map(|x| x as usize)
+                        .ok_or_else(|| {
+                            format!(
+                                "its dimension is '{}', which has no whole start value",
+                                size.name
+                            )
+                        })
+                }
+            })
+            .collect()
+    }
+
+    /// The number of elements of an array variable (1 for a scalar).
+    pub fn element_count(&self, variable: &Variable) -> Result<usize, String> {
+        Ok(self.shape(variable)?.iter().product())
+    }
+
     pub(crate) fn owns(&self, variable: &Variable) -> bool {
         self.variables.get(variable.index).is_some_and(|own| {
             own.name == variable.name

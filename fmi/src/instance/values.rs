@@ -86,6 +86,75 @@ impl Instance {
         self.set_value(variable, &typed)
     }
 
+    /// All elements of an FMI 3 array variable of Float64 or Float32, row-major, in one
+    /// call: `values` has as many elements as the array.
+    pub fn get_f64_array(
+        &mut self,
+        variable: &Variable,
+        values: &mut [f64],
+    ) -> Result<(), FmuError> {
+        self.check_array(variable, values.len())?;
+        let vr = [variable.value_reference];
+        match variable.variable_type {
+            VariableType::Float64 => self.read::<f64>(&vr, values),
+            _ => {
+                let mut narrow = vec![0f32; values.len()];
+                self.read::<f32>(&vr, &mut narrow)?;
+                for (out, x) in values.iter_mut().zip(narrow) {
+                    *out = f64::from(x);
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Sets all elements of an FMI 3 array variable of Float64 or Float32 (rounded to
+    /// Float32 for a Float32), row-major, in one call.
+    pub fn set_f64_array(&mut self, variable: &Variable, values: &[f64]) -> Result<(), FmuError> {
+        self.check_array(variable, values.len())?;
+        self.check_settable(variable)?;
+        let vr = [variable.value_reference];
+        match variable.variable_type {
+            VariableType::Float64 => self.write::<f64>(&vr, values),
+            _ => {
+                let narrow: Vec<f32> = values.iter().map(|&x| x as f32).collect();
+                self.write::<f32>(&vr, &narrow)
+            }
+        }
+    }
+
+    /// An FMI 3 array of this FMU, of Float64 or Float32, with `count` elements.
+    fn check_array(&self, variable: &Variable, count: usize) -> Result<(), FmuError> {
+        if !self.description().owns(variable) {
+            return Err(FmuError::ForeignVariable {
+                variable: variable.name.clone(),
+            });
+        }
+        if !variable.is_array() || self.description().fmi_version != FmiVersion::Fmi3 {
+            return Err(type_mismatch(variable, "an array of f64"));
+        }
+        if !matches!(
+            variable.variable_type,
+            VariableType::Float64 | VariableType::Float32
+        ) {
+            return Err(type_mismatch(variable, "an array of f64"));
+        }
+        let elements = self
+            .description()
+            .element_count(variable)
+            .map_err(|message| FmuError::InvalidArgument {
+                operation: "array",
+                message: format!("{}: {message}", variable.name),
+            })?;
+        if elements != count {
+            return Err(FmuError::InvalidArgument {
+                operation: "array",
+                message: format!("{} has {elements} elements, not {count}", variable.name),
+            });
+        }
+        Ok(())
+    }
+
     /// The value of a scalar variable in its own type.
     pub fn get_value(&mut self, variable: &Variable) -> Result<Value, FmuError> {
         self.check_variable(variable)?;
@@ -198,7 +267,8 @@ impl Instance {
             }
             Api::Fmi3(api) => {
                 let getter = T::fmi3_get(api).ok_or_else(|| self.missing(operation))?;
-                // SAFETY: as above; scalars only, so nValues equals the count.
+                // SAFETY: as above; nValues is `values.len()`: the count for scalars, the
+                // element count (checked by `check_array`) for one array.
                 unsafe {
                     getter(
                         self.handle,
@@ -227,7 +297,8 @@ impl Instance {
             }
             Api::Fmi3(api) => {
                 let setter = T::fmi3_set(api).ok_or_else(|| self.missing(operation))?;
-                // SAFETY: as above; scalars only, so nValues equals the count.
+                // SAFETY: as above; nValues is `values.len()`: the count for scalars, the
+                // element count (checked by `check_array`) for one array.
                 unsafe {
                     setter(
                         self.handle,
