@@ -53,7 +53,21 @@ pub(crate) fn not_instantiated() -> ComponentError {
     ComponentError::new("the FMU is not instantiated (parameters were not set)")
 }
 
-/// Sets the inputs `pick` chooses, converted from SI to the FMU's units.
+/// The mapped variables grouped by FMI variable: a scalar alone, an array's elements
+/// together (they are consecutive), with their position in `mapped`.
+fn by_variable<M>(mapped: &[M], fmi: impl Fn(&M) -> usize) -> impl Iterator<Item = (usize, &[M])> {
+    let mut offset = 0;
+    mapped
+        .chunk_by(move |a, b| fmi(a) == fmi(b))
+        .map(move |group| {
+            let start = offset;
+            offset += group.len();
+            (start, group)
+        })
+}
+
+/// Sets the inputs `pick` chooses, converted from SI to the FMU's units; an array whole,
+/// in one call.
 pub(crate) fn set_inputs(
     instance: &mut fmi::Instance,
     fmu: &fmi::Fmu,
@@ -63,18 +77,37 @@ pub(crate) fn set_inputs(
 ) -> Result<(), ComponentError> {
     // Handles, not copies: the FMU and the map are shared, their variables borrowed.
     let variables = fmu.description().variables();
-    for (mapped, &x) in map.inputs.iter().zip(inputs) {
-        let variable = &variables[mapped.fmi];
-        if pick(variable) {
-            instance
-                .set_f64(variable, mapped.unit.from_si(x))
-                .map_err(fmu_error)?;
+    for (start, group) in by_variable(&map.inputs, |m| m.fmi) {
+        let variable = &variables[group[0].fmi];
+        if !pick(variable) {
+            continue;
+        }
+        let values = inputs.get(start..start + group.len()).unwrap_or_default();
+        match group[0].element {
+            None => {
+                if let Some(&x) = values.first() {
+                    instance
+                        .set_f64(variable, group[0].unit.from_si(x))
+                        .map_err(fmu_error)?;
+                }
+            }
+            Some(element) => {
+                let mut array = vec![0.0; element.count];
+                for (mapped, &x) in group.iter().zip(values) {
+                    if let Some(e) = mapped.element {
+                        array[e.index] = mapped.unit.from_si(x);
+                    }
+                }
+                instance
+                    .set_f64_array(variable, &array)
+                    .map_err(fmu_error)?;
+            }
         }
     }
     Ok(())
 }
 
-/// Reads the outputs, converted to SI.
+/// Reads the outputs, converted to SI; an array whole, in one call.
 pub(crate) fn get_outputs(
     instance: &mut fmi::Instance,
     fmu: &fmi::Fmu,
@@ -82,16 +115,37 @@ pub(crate) fn get_outputs(
     outputs: &mut [f64],
 ) -> Result<(), ComponentError> {
     let variables = fmu.description().variables();
-    for (mapped, out) in map.outputs.iter().zip(outputs) {
-        let value = instance
-            .get_f64(&variables[mapped.fmi])
-            .map_err(fmu_error)?;
-        *out = mapped.unit.to_si(value);
+    for (start, group) in by_variable(&map.outputs, |m| m.fmi) {
+        let variable = &variables[group[0].fmi];
+        let end = (start + group.len()).min(outputs.len());
+        let Some(out) = outputs.get_mut(start..end) else {
+            continue;
+        };
+        match group[0].element {
+            None => {
+                let value = instance.get_f64(variable).map_err(fmu_error)?;
+                if let Some(slot) = out.first_mut() {
+                    *slot = group[0].unit.to_si(value);
+                }
+            }
+            Some(element) => {
+                let mut array = vec![0.0; element.count];
+                instance
+                    .get_f64_array(variable, &mut array)
+                    .map_err(fmu_error)?;
+                for (mapped, slot) in group.iter().zip(out) {
+                    if let Some(e) = mapped.element {
+                        *slot = mapped.unit.to_si(array[e.index]);
+                    }
+                }
+            }
+        }
     }
     Ok(())
 }
 
-/// Sets the parameters and start values the config gives, in the FMU's units.
+/// Sets the parameters and start values the config gives, in the FMU's units; an array
+/// whole, its elements the config does not give at their start values.
 pub(crate) fn set_parameters(
     instance: &mut fmi::Instance,
     fmu: &fmi::Fmu,
@@ -99,8 +153,13 @@ pub(crate) fn set_parameters(
     parameters: &Parameters,
 ) -> Result<(), ComponentError> {
     let variables = fmu.description().variables();
-    for (key, mapped) in &map.settable {
+    for (_, group) in by_variable(&map.settable, |(_, m)| m.fmi) {
+        let (key, mapped) = &group[0];
         let variable = &variables[mapped.fmi];
+        if let Some(element) = mapped.element {
+            set_array_parameter(instance, variable, element, group, parameters)?;
+            continue;
+        }
         let set = match parameters.get(key) {
             None => continue,
             Some(Value::Real(x)) => instance.set_f64(variable, mapped.unit.from_si(*x)),
@@ -121,6 +180,48 @@ pub(crate) fn set_parameters(
         set.map_err(|e| ComponentError::new(format!("{key}: {e}")))?;
     }
     Ok(())
+}
+
+/// An array parameter (or array of states) set whole: the elements given, the others at
+/// their start values; not set when no element is given.
+fn set_array_parameter(
+    instance: &mut fmi::Instance,
+    variable: &fmi::Variable,
+    element: super::description::Element,
+    group: &[(String, super::description::Mapped)],
+    parameters: &Parameters,
+) -> Result<(), ComponentError> {
+    let start = |index: usize| {
+        let value = if variable.start.len() > 1 {
+            variable.start.get(index)
+        } else {
+            variable.start.first()
+        };
+        value.and_then(fmi::Value::to_f64).unwrap_or(0.0)
+    };
+    let mut array: Vec<f64> = (0..element.count).map(start).collect();
+    let mut given = false;
+    for (key, mapped) in group {
+        let Some(e) = mapped.element else { continue };
+        let x = match parameters.get(key) {
+            None => continue,
+            Some(Value::Real(x)) => mapped.unit.from_si(*x),
+            Some(Value::Integer(i)) => *i as f64,
+            Some(other) => {
+                return Err(ComponentError::new(format!(
+                    "{key}: an array element takes a number, not {other:?}"
+                )))
+            }
+        };
+        array[e.index] = x;
+        given = true;
+    }
+    if !given {
+        return Ok(());
+    }
+    instance
+        .set_f64_array(variable, &array)
+        .map_err(|e| ComponentError::new(format!("{}: {e}", variable.name)))
 }
 
 pub(crate) fn fmu_error(e: fmi::FmuError) -> ComponentError {

@@ -1,7 +1,12 @@
 //! An FMU's model description in the bench's terms: which FMI variables are the
 //! component's parameters, inputs, outputs and calculated parameters, in which SI unit,
-//! and which it leaves out, with the reason (strings and binaries are not signals, arrays
-//! and clocks are not supported yet).
+//! and which it leaves out, with the reason (strings and binaries are not signals, clocks
+//! are not supported yet).
+//!
+//! An FMI 3 array of Float64 or Float32 is one bench variable per element, named with
+//! 1-based indices (`y[1]`, `A[1,2]` for a matrix, row-major); its dimensions are fixed
+//! or the start values of structural parameters (which cannot be changed: Configuration
+//! Mode is not supported). The component reads and writes each array whole.
 
 use cosim::{Causality, ModelDescription, Role, StepTiming, Value, Variable, VariableType};
 use fmi::{Causality as FmiCausality, Initial, VariableType as FmiType};
@@ -16,6 +21,29 @@ pub struct Mapped {
     pub unit: UnitMap,
     /// For an enumeration shown as a choice: `(item name, item value)`.
     pub items: Vec<(String, i64)>,
+    /// For an element of an FMI 3 array: where it is in the array.
+    pub element: Option<Element>,
+}
+
+/// An element of an FMI 3 array variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Element {
+    /// Row-major position in the array.
+    pub index: usize,
+    /// How many elements the array has.
+    pub count: usize,
+}
+
+/// The bench name of an array element: `y[1]`, `A[2,3]` (1-based, row-major).
+pub fn element_name(name: &str, shape: &[usize], index: usize) -> String {
+    let mut indices = vec![0; shape.len()];
+    let mut rest = index;
+    for (slot, &size) in indices.iter_mut().zip(shape).rev() {
+        *slot = rest % size.max(1) + 1;
+        rest /= size.max(1);
+    }
+    let list: Vec<String> = indices.iter().map(usize::to_string).collect();
+    format!("{name}[{}]", list.join(","))
 }
 
 /// The bench's view of an FMU.
@@ -49,8 +77,11 @@ fn dimension(unit: &fmi::Unit) -> Option<(Dimension, f64, f64)> {
 
 /// Why an FMI variable cannot be a bench variable, if it cannot.
 fn unsupported(v: &fmi::Variable) -> Option<String> {
-    if v.is_array() {
-        return Some("an array: arrays are not signals yet".into());
+    if v.is_array() && !matches!(v.variable_type, FmiType::Float64 | FmiType::Float32) {
+        return Some(format!(
+            "an array of {}: only arrays of Float64 and Float32 are signals",
+            v.variable_type
+        ));
     }
     match v.variable_type {
         FmiType::String | FmiType::Binary => Some(format!(
@@ -105,6 +136,19 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
             ));
             continue;
         }
+        let shape = match fmu.shape(v) {
+            Ok(shape) => shape,
+            Err(why) => {
+                unsupported_list.push((
+                    v.name.clone(),
+                    format!(
+                        "{} {} is an array of unknown size: {why}",
+                        v.causality, v.name
+                    ),
+                ));
+                continue;
+            }
+        };
         let unit_name = v.unit.clone().or_else(|| {
             v.declared_type
                 .as_deref()
@@ -137,69 +181,101 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                 format!("{text} ({note})")
             };
         }
-        let start = v.start.first();
-        let start_si = start.and_then(|s| s.to_f64()).map(|x| unit.to_si(x));
-        let range = plausible_range(v, &unit);
-        let mapped = Mapped {
-            fmi: i,
-            unit: unit.clone(),
-            items: items.clone(),
+        let elements: Vec<(String, Option<Element>)> = if v.is_array() {
+            let count = shape.iter().product();
+            (0..count)
+                .map(|index| {
+                    (
+                        element_name(&v.name, &shape, index),
+                        Some(Element { index, count }),
+                    )
+                })
+                .collect()
+        } else {
+            vec![(v.name.clone(), None)]
         };
-        match v.causality {
-            FmiCausality::Parameter => {
-                let mut var =
-                    Variable::new(v.name.clone(), Causality::Parameter, unit.si.clone(), text);
-                if v.variable_type == FmiType::Boolean {
-                    var.ty = VariableType::Boolean;
-                    var.start = start.and_then(|s| match s {
-                        fmi::Value::Boolean(b) => Some(Value::Boolean(*b)),
-                        _ => None,
-                    });
-                } else if !items.is_empty() {
-                    var.ty = VariableType::Choice(items.iter().map(|(n, _)| n.clone()).collect());
-                    let default = start.and_then(|s| match s {
-                        fmi::Value::Enumeration(x) => items.iter().find(|(_, v)| v == x),
-                        _ => None,
-                    });
-                    var.start = default.map(|(n, _)| Value::Text(n.clone()));
-                } else {
-                    var.start = start_si.map(Value::Real);
-                }
-                var.range = range;
-                settable.push((v.name.clone(), mapped));
-                variables.push(var);
-            }
-            FmiCausality::CalculatedParameter => {
-                let var = Variable::new(
-                    v.name.clone(),
-                    Causality::CalculatedParameter,
-                    unit.si.clone(),
-                    text,
-                );
-                calculated.push((v.name.clone(), mapped));
-                variables.push(var);
-            }
-            FmiCausality::Input => {
-                let mut var =
-                    Variable::new(v.name.clone(), Causality::Input, unit.si.clone(), text);
-                var.start = Some(Value::Real(start_si.unwrap_or(0.0)));
-                var.range = range;
-                inputs.push(mapped);
-                variables.push(var);
-            }
-            FmiCausality::Output => {
-                let mut var =
-                    Variable::new(v.name.clone(), Causality::Output, unit.si.clone(), text);
-                // An output with an exact start value is a state the config may start.
-                if let (Some(Initial::Exact), Some(x)) = (v.initial, start_si) {
-                    var = var.state(x);
+        for (name, element) in elements {
+            let start = match element {
+                Some(e) if v.start.len() > 1 => v.start.get(e.index),
+                _ => v.start.first(),
+            };
+            let start_si = start.and_then(|s| s.to_f64()).map(|x| unit.to_si(x));
+            let range = plausible_range(v, &unit);
+            let mapped = Mapped {
+                fmi: i,
+                unit: unit.clone(),
+                items: items.clone(),
+                element,
+            };
+            match v.causality {
+                FmiCausality::Parameter => {
+                    let mut var = Variable::new(
+                        name.clone(),
+                        Causality::Parameter,
+                        unit.si.clone(),
+                        text.clone(),
+                    );
+                    if v.variable_type == FmiType::Boolean {
+                        var.ty = VariableType::Boolean;
+                        var.start = start.and_then(|s| match s {
+                            fmi::Value::Boolean(b) => Some(Value::Boolean(*b)),
+                            _ => None,
+                        });
+                    } else if !items.is_empty() {
+                        var.ty =
+                            VariableType::Choice(items.iter().map(|(n, _)| n.clone()).collect());
+                        let default = start.and_then(|s| match s {
+                            fmi::Value::Enumeration(x) => items.iter().find(|(_, v)| v == x),
+                            _ => None,
+                        });
+                        var.start = default.map(|(n, _)| Value::Text(n.clone()));
+                    } else {
+                        var.start = start_si.map(Value::Real);
+                    }
                     var.range = range;
-                    settable.push((v.name.clone(), mapped.clone()));
+                    settable.push((name.clone(), mapped));
+                    variables.push(var);
                 }
-                outputs.push(mapped);
-                variables.push(var);
+                FmiCausality::CalculatedParameter => {
+                    let var = Variable::new(
+                        name.clone(),
+                        Causality::CalculatedParameter,
+                        unit.si.clone(),
+                        text.clone(),
+                    );
+                    calculated.push((name.clone(), mapped));
+                    variables.push(var);
+                }
+                FmiCausality::Input => {
+                    let mut var = Variable::new(
+                        name.clone(),
+                        Causality::Input,
+                        unit.si.clone(),
+                        text.clone(),
+                    );
+                    var.start = Some(Value::Real(start_si.unwrap_or(0.0)));
+                    var.range = range;
+                    inputs.push(mapped);
+                    variables.push(var);
+                }
+                FmiCausality::Output => {
+                    let mut var = Variable::new(
+                        name.clone(),
+                        Causality::Output,
+                        unit.si.clone(),
+                        text.clone(),
+                    );
+                    // An output with an exact start value is a state the config may start.
+                    if let (Some(Initial::Exact), Some(x)) = (v.initial, start_si) {
+                        var = var.state(x);
+                        var.range = range;
+                        settable.push((name.clone(), mapped.clone()));
+                    }
+                    outputs.push(mapped);
+                    variables.push(var);
+                }
+                _ => {}
             }
-            _ => {}
         }
     }
     let description = ModelDescription {
