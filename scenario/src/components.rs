@@ -441,7 +441,8 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
     let mut references: Vec<Reference> = Vec::new();
     let mut hosting = None;
 
-    for e in &table.entries {
+    let entries = expand_arrays(cx, &description.variables, &path, &table.entries);
+    for e in &entries {
         let key = join(&path, &e.key);
         match e.key.as_str() {
             KIND => {}
@@ -464,8 +465,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                 let Some(starts) = cx.table(e, &key) else {
                     continue;
                 };
-                for s in &starts.entries {
-                    let key = join(&join(&path, START), &s.key);
+                let start_path = join(&path, START);
+                let starts =
+                    expand_arrays(cx, &description.variables, &start_path, &starts.entries);
+                for s in &starts {
+                    let key = join(&start_path, &s.key);
                     let Some((var, unit, factor)) = resolve_key(&description.variables, &s.key)
                     else {
                         let message = format!(
@@ -513,6 +517,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             }
             other => {
                 let Some((var, unit, factor)) = resolve_key(&description.variables, other) else {
+                    if let Some((_, why)) = kind.unsupported().iter().find(|(n, _)| n == other) {
+                        let message = format!("'{other}' cannot be set: {why}");
+                        cx.error(e.key_origin, &key, message);
+                        continue;
+                    }
                     let message = format!(
                         "'{kind_name}' has no parameter '{other}'{}",
                         listing(&description.variables, |v| v.causality
@@ -618,6 +627,115 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         faulty: cx.errors.len() != errors_before,
         references,
     })
+}
+
+/// The elements of an array a kind shows element-wise (`A[1,1]`, `A[1,2]`, …) that `key`
+/// names, with the array's shape: `None` if no variable's name is `key[…]`.
+fn array_shape(variables: &[Variable], key: &str) -> Option<Vec<usize>> {
+    let mut shape: Vec<usize> = Vec::new();
+    for v in variables {
+        let Some(inner) = v
+            .name
+            .strip_prefix(key)
+            .and_then(|rest| rest.strip_prefix('['))
+            .and_then(|rest| rest.strip_suffix(']'))
+        else {
+            continue;
+        };
+        let indices: Option<Vec<usize>> = inner.split(',').map(|i| i.parse().ok()).collect();
+        let indices = indices?;
+        if shape.is_empty() {
+            shape = vec![0; indices.len()];
+        }
+        if shape.len() != indices.len() {
+            return None;
+        }
+        for (size, index) in shape.iter_mut().zip(indices) {
+            *size = (*size).max(index);
+        }
+    }
+    (!shape.is_empty()).then_some(shape)
+}
+
+/// The numbers of a TOML array, nested as `shape` or flat, row-major.
+fn flatten<'a>(item: &'a Item, shape: &[usize], out: &mut Vec<&'a Item>) -> Result<(), String> {
+    match &item.node {
+        Node::Array(items) => {
+            let Some((&size, inner)) = shape.split_first() else {
+                return Err("an array element must be a number, not an array".into());
+            };
+            let flat = items.iter().all(|i| !matches!(i.node, Node::Array(_)));
+            if flat && !inner.is_empty() && out.is_empty() {
+                // The whole array written flat.
+                out.extend(items);
+                return Ok(());
+            }
+            if items.len() != size {
+                return Err(format!("a row has {} elements, not {size}", items.len()));
+            }
+            items.iter().try_for_each(|i| flatten(i, inner, out))
+        }
+        _ if shape.is_empty() => {
+            out.push(item);
+            Ok(())
+        }
+        _ => Err(format!("expected an array of {} elements", shape[0])),
+    }
+}
+
+/// Entries as they are, except an array a kind shows element-wise given as a TOML array
+/// (`A = [[1, 0], [0, 1]]` or flat `A = [1, 0, 0, 1]`, row-major): one entry per element
+/// (`A[1,1]` …), each where the array was written; a wrong shape or length is an error.
+fn expand_arrays(
+    cx: &mut Context,
+    variables: &[Variable],
+    path: &str,
+    entries: &[Entry],
+) -> Vec<Entry> {
+    let mut expanded = Vec::with_capacity(entries.len());
+    for e in entries {
+        let shape = match resolve_key(variables, &e.key) {
+            Some(_) => None,
+            None => array_shape(variables, &e.key),
+        };
+        let Some(shape) = shape else {
+            expanded.push(e.clone());
+            continue;
+        };
+        let count: usize = shape.iter().product();
+        let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+        let mut items = Vec::new();
+        let outcome = flatten(&e.item, &shape, &mut items);
+        let problem = match outcome {
+            Err(why) => Some(why),
+            Ok(()) if items.len() != count => Some(format!("got {} numbers", items.len())),
+            Ok(()) => None,
+        };
+        if let Some(why) = problem {
+            let message = format!(
+                "'{}' is an array of {} ({count} elements): give it as nested arrays or a flat array of {count} numbers in row-major order ({why})",
+                e.key,
+                dims.join("×"),
+            );
+            cx.error(e.item.origin, &join(path, &e.key), message);
+            continue;
+        }
+        for (index, item) in items.into_iter().enumerate() {
+            let mut rest = index;
+            let mut indices = vec![0; shape.len()];
+            for (slot, &size) in indices.iter_mut().zip(&shape).rev() {
+                *slot = rest % size + 1;
+                rest /= size;
+            }
+            let list: Vec<String> = indices.iter().map(usize::to_string).collect();
+            expanded.push(Entry {
+                key: format!("{}[{}]", e.key, list.join(",")),
+                key_origin: e.key_origin,
+                item: item.clone(),
+            });
+        }
+    }
+    expanded
 }
 
 fn is_startable(v: &Variable) -> bool {
