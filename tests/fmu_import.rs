@@ -594,3 +594,98 @@ fn an_fmus_electrical_units_keep_their_names_and_are_matched_by_dimension() {
         "{stdout}"
     );
 }
+
+/// The Reference FMU `StateSpace` (FMI 3) has arrays whose dimensions are structural
+/// parameters: its output `y` is logged element-wise (`m.y[1]` …) and reproduces the
+/// reference result (whose `y` cell holds the elements space-separated) bit for bit,
+/// both hostings alike.
+#[test]
+fn statespace_arrays_are_element_wise_signals_and_reproduce_the_reference_result() {
+    let dir = scratch("fmu-statespace");
+    let (header, rows) = reference("StateSpace");
+    assert_eq!(header, ["time", "y"]);
+    for hosting in [&[][..], &["--in-process"][..]] {
+        let log = run_reference(&dir, "fmi3", "StateSpace", hosting);
+        assert_eq!(log.rows.len(), rows.len(), "rows");
+        for element in 1..=3 {
+            let logged = log.column(&format!("m.y[{element}]"));
+            for (r, row) in rows.iter().enumerate() {
+                let expected: f64 = row[1]
+                    .split(' ')
+                    .nth(element - 1)
+                    .and_then(number)
+                    .expect("three numbers");
+                assert_eq!(
+                    logged[r].to_bits(),
+                    expected.to_bits(),
+                    "{hosting:?}: y[{element}] at row {r}: {} vs {expected}",
+                    logged[r]
+                );
+            }
+        }
+    }
+}
+
+/// Array parameters are set as TOML arrays, nested or flat in row-major order, and
+/// array inputs element-wise; a wrong length is refused naming file, line and key, and
+/// a structural parameter cannot be set.
+#[test]
+fn array_parameters_are_set_as_toml_arrays_and_a_wrong_length_is_refused() {
+    let dir = scratch("fmu-arrays");
+    let fmu = fixture("fmi3", "StateSpace").display().to_string();
+    // D = 2·I (nested) and C = 0 (flat): y = C x + D u = 2 u, u = (1, 2, 3) held, with
+    // u[3] started at 5 instead.
+    let config = write(
+        &dir,
+        "set.toml",
+        &format!(
+            "[run]\nstop_time = 1.0\nstep_size = 0.5\n\n[components.m]\nkind = \"fmu\"\nfmu = {fmu:?}\nD = [[2, 0, 0], [0, 2, 0], [0, 0, 2]]\nC = [0, 0, 0, 0, 0, 0, 0, 0, 0]\n\n[components.m.start]\n\"u[3]\" = 5\n"
+        ),
+    );
+    let out = dir.join("set");
+    let output = orchestrator()
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .bounded_output()
+        .expect("orchestrator runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let log = Log::read(&out.join("log.csv"));
+    for (element, expected) in [(1, 2.0), (2, 4.0), (3, 10.0)] {
+        let column = log.column(&format!("m.y[{element}]"));
+        assert!(
+            column.iter().all(|&y| y == expected),
+            "y[{element}]: {column:?}"
+        );
+    }
+    let cases = [
+        (
+            "short",
+            "A = [1, 0, 0, 1]\n",
+            "'A' is an array of 3×3 (9 elements)",
+        ),
+        (
+            "row",
+            "A = [[1, 0], [0, 1], [0, 0]]\n",
+            "a row has 2 elements, not 3",
+        ),
+        ("scalar", "x0 = 1.0\n", "'x0' is an array of 3"),
+        ("structural", "n = 2\n", "Configuration Mode"),
+    ];
+    for (name, line, expected) in cases {
+        let text = format!(
+            "[run]\nstop_time = 1.0\n[components.m]\nkind = \"fmu\"\nfmu = {fmu:?}\n{line}"
+        );
+        let (code, stderr) = check(&dir, &format!("{name}.toml"), &text);
+        assert_eq!(code, Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{name}.toml:")),
+            "{name}: {stderr}"
+        );
+    }
+}
