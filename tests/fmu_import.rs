@@ -689,3 +689,49 @@ fn array_parameters_are_set_as_toml_arrays_and_a_wrong_length_is_refused() {
         );
     }
 }
+
+/// Array elements connect like any signal, and arrays work under Model Exchange too:
+/// `a` (Co-Simulation, A = B = 0, D = I) passes its input start u = (1, 2, 3) through as
+/// y; `b` (Model Exchange, A = B = C = D = I, x0 = 0) takes `a.y[3] -> b.u[1]` and
+/// `a.y[1] -> b.u[3]`, so y_b = e^t u_b with u_b = (3, 2, 1) held: dopri5 at its default
+/// tolerances gives it to 1e-5, relative, both hostings alike.
+#[test]
+fn array_elements_connect_and_arrays_run_under_model_exchange() {
+    let dir = scratch("fmu-array-wiring");
+    let fmu = fixture("fmi3", "StateSpace").display().to_string();
+    let config = write(
+        &dir,
+        "wired.toml",
+        &format!(
+            "connections = [\"a.y[3] -> b.u[1]\", \"a.y[1] -> b.u[3]\"]\n\n[run]\nstop_time = 2.0\nstep_size = 0.25\n\n[components.a]\nkind = \"fmu\"\nfmu = {fmu:?}\nA = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nB = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nC = [0, 0, 0, 0, 0, 0, 0, 0, 0]\n\n[components.b]\nkind = \"fmu\"\nfmu = {fmu:?}\ninterface = \"model-exchange\"\n\n[components.b.start]\n\"u[2]\" = 2\n"
+        ),
+    );
+    for hosting in [&[][..], &["--in-process"][..]] {
+        let out = dir.join(format!("wired-{}", hosting.len()));
+        let output = orchestrator()
+            .arg(&config)
+            .arg("--out")
+            .arg(&out)
+            .args(hosting)
+            .bounded_output()
+            .expect("orchestrator runs");
+        assert!(
+            output.status.success(),
+            "{hosting:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let log = Log::read(&out.join("log.csv"));
+        let time = log.column("time");
+        for (element, u) in [(1, 3.0), (2, 2.0), (3, 1.0)] {
+            let y = log.column(&format!("b.y[{element}]"));
+            // The connected inputs reach b from the first step on (at t_0 its start).
+            for (r, (&t, &y)) in time.iter().zip(&y).enumerate().skip(1) {
+                let expected = u * t.exp();
+                assert!(
+                    ((y - expected) / expected).abs() < 1e-5,
+                    "{hosting:?}: b.y[{element}] at t = {t} (row {r}): {y} vs {expected}"
+                );
+            }
+        }
+    }
+}

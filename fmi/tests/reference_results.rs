@@ -224,3 +224,38 @@ fn int64_values_beyond_f64_are_refused_as_f64_in_both_directions() {
     );
     assert!(description.variables_with(Causality::Input).count() > 10);
 }
+
+/// An FMI 3 array is one value reference read and written whole: StateSpace's `u`
+/// (3 elements, from the structural parameter `m`) set at once reaches `y` (D = I,
+/// C x = 0 at t_0); a slice of the wrong length, a scalar or an array of another FMU
+/// through the array calls, are refused before the FMU sees them.
+#[test]
+fn fmi3_arrays_are_read_and_written_whole() {
+    let fmu = Fmu::unpack(fmu_path("fmi3", "StateSpace")).expect("unpack");
+    let description = fmu.description();
+    let variable = |name: &str| description.variable(name).expect(name).clone();
+    let (u, y, a, m) = (variable("u"), variable("y"), variable("A"), variable("m"));
+    assert_eq!(description.shape(&a), Ok(vec![3, 3]));
+    assert_eq!(description.element_count(&u), Ok(3));
+    let mut instance = fmu.instantiate("statespace", |_| {}).expect("instantiate");
+    instance
+        .enter_initialization_mode(&fmi::Experiment::from_default(
+            &description.default_experiment,
+        ))
+        .expect("enter");
+    instance.set_f64_array(&u, &[4.0, 5.0, 6.0]).expect("set u");
+    instance.exit_initialization_mode().expect("exit");
+    let mut out = [0.0; 3];
+    instance.get_f64_array(&y, &mut out).expect("get y");
+    assert_eq!(out, [4.0, 5.0, 6.0]);
+
+    let error = instance
+        .set_f64_array(&u, &[1.0, 2.0])
+        .expect_err("two of three");
+    assert!(error.to_string().contains("3 elements, not 2"), "{error}");
+    let mut nine = [0.0; 9];
+    let error = instance.get_f64_array(&m, &mut nine).expect_err("a scalar");
+    assert!(matches!(error, FmuError::TypeMismatch { .. }), "{error}");
+    let error = instance.get_f64(&y).expect_err("an array as a scalar");
+    assert!(matches!(error, FmuError::ArrayVariable { .. }), "{error}");
+}

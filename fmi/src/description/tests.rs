@@ -234,6 +234,11 @@ fn fmi3_description_reads_every_type_and_flags_arrays() {
     );
     assert_eq!(matrix.start.len(), 6);
     assert_eq!(matrix.start[5], Value::Float64(6.0));
+    // The second dimension is the structural parameter n's start value.
+    assert_eq!(description.shape(matrix), Ok(vec![2, 3]));
+    assert_eq!(description.element_count(matrix), Ok(6));
+    assert_eq!(description.shape(x), Ok(vec![]));
+    assert_eq!(description.element_count(x), Ok(1));
 
     assert_eq!(
         description.variable("s").expect("s").start,
@@ -386,4 +391,16 @@ fn text_that_is_not_utf8_is_refused_with_its_position() {
         Err(FmuError::Xml { line, column, .. }) => assert_eq!((line, column), (2, 6)),
         other => panic!("{other:?}"),
     }
+}
+
+#[test]
+fn an_array_dimension_naming_no_scalar_variable_has_no_shape() {
+    let description = parse(&FMI3.replace(
+        r#"<Dimension valueReference="6"/>"#,
+        r#"<Dimension valueReference="99"/>"#,
+    ))
+    .expect("a valid description");
+    let matrix = description.variable("matrix").expect("matrix");
+    let why = description.shape(matrix).expect_err("no shape");
+    assert!(why.contains("value reference 99"), "{why}");
 }

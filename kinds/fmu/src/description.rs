@@ -302,3 +302,19 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
         calculated,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::element_name;
+
+    #[test]
+    fn elements_are_named_with_one_based_row_major_indices() {
+        assert_eq!(element_name("y", &[3], 0), "y[1]");
+        assert_eq!(element_name("y", &[3], 2), "y[3]");
+        let names: Vec<String> = (0..6).map(|i| element_name("A", &[2, 3], i)).collect();
+        assert_eq!(
+            names,
+            ["A[1,1]", "A[1,2]", "A[1,3]", "A[2,1]", "A[2,2]", "A[2,3]"]
+        );
+    }
+}
