@@ -22,6 +22,8 @@ pub struct FmuComponent {
     map: Arc<FmuDescription>,
     name: String,
     instance: Option<fmi::Instance>,
+    /// One array's values between the bench and the FMU (kept: no allocation per step).
+    scratch: Vec<f64>,
 }
 
 impl FmuComponent {
@@ -31,6 +33,7 @@ impl FmuComponent {
             map,
             name: name.to_string(),
             instance: None,
+            scratch: Vec::new(),
         }
     }
 
@@ -39,13 +42,20 @@ impl FmuComponent {
     }
 
     fn set_inputs(&mut self, inputs: &[f64]) -> Result<(), ComponentError> {
-        let (fmu, map) = (self.fmu.clone(), self.map.clone());
-        set_inputs(self.instance()?, &fmu, &map, inputs, |_| true)
+        let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
+        set_inputs(
+            instance,
+            &self.fmu,
+            &self.map,
+            inputs,
+            &mut self.scratch,
+            |_| true,
+        )
     }
 
     fn get_outputs(&mut self, outputs: &mut [f64]) -> Result<(), ComponentError> {
-        let (fmu, map) = (self.fmu.clone(), self.map.clone());
-        get_outputs(self.instance()?, &fmu, &map, outputs)
+        let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
+        get_outputs(instance, &self.fmu, &self.map, outputs, &mut self.scratch)
     }
 }
 
@@ -73,6 +83,7 @@ pub(crate) fn set_inputs(
     fmu: &fmi::Fmu,
     map: &FmuDescription,
     inputs: &[f64],
+    scratch: &mut Vec<f64>,
     pick: impl Fn(&fmi::Variable) -> bool,
 ) -> Result<(), ComponentError> {
     // Handles, not copies: the FMU and the map are shared, their variables borrowed.
@@ -92,14 +103,15 @@ pub(crate) fn set_inputs(
                 }
             }
             Some(element) => {
-                let mut array = vec![0.0; element.count];
+                scratch.clear();
+                scratch.resize(element.count, 0.0);
                 for (mapped, &x) in group.iter().zip(values) {
                     if let Some(e) = mapped.element {
-                        array[e.index] = mapped.unit.from_si(x);
+                        scratch[e.index] = mapped.unit.from_si(x);
                     }
                 }
                 instance
-                    .set_f64_array(variable, &array)
+                    .set_f64_array(variable, scratch)
                     .map_err(fmu_error)?;
             }
         }
@@ -113,6 +125,7 @@ pub(crate) fn get_outputs(
     fmu: &fmi::Fmu,
     map: &FmuDescription,
     outputs: &mut [f64],
+    scratch: &mut Vec<f64>,
 ) -> Result<(), ComponentError> {
     let variables = fmu.description().variables();
     for (start, group) in by_variable(&map.outputs, |m| m.fmi) {
@@ -129,13 +142,14 @@ pub(crate) fn get_outputs(
                 }
             }
             Some(element) => {
-                let mut array = vec![0.0; element.count];
+                scratch.clear();
+                scratch.resize(element.count, 0.0);
                 instance
-                    .get_f64_array(variable, &mut array)
+                    .get_f64_array(variable, scratch)
                     .map_err(fmu_error)?;
                 for (mapped, slot) in group.iter().zip(out) {
                     if let Some(e) = mapped.element {
-                        *slot = mapped.unit.to_si(array[e.index]);
+                        *slot = mapped.unit.to_si(scratch[e.index]);
                     }
                 }
             }

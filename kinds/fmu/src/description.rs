@@ -89,9 +89,12 @@ fn unsupported(v: &fmi::Variable) -> Option<String> {
             v.variable_type
         )),
         FmiType::Clock => Some("a clock: clocks are not supported yet".into()),
-        _ if v.causality == FmiCausality::StructuralParameter => {
-            Some("a structural parameter: Configuration Mode is not supported yet".into())
-        }
+        _ if v.causality == FmiCausality::StructuralParameter => Some(
+            "a structural parameter: its start value fixes the sizes of the arrays it \
+                 dimensions, and changing it needs Configuration Mode, which the bench does \
+                 not enter"
+                .into(),
+        ),
         _ => None,
     }
 }

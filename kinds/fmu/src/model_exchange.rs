@@ -91,6 +91,8 @@ pub struct ModelExchangeComponent {
     discrete_inputs: Vec<Option<f64>>,
     /// The FMU asked to end at this time during the initial event iteration.
     end_at_start: Option<f64>,
+    /// One array's values between the bench and the FMU (kept: no allocation per step).
+    scratch: Vec<f64>,
 }
 
 impl ModelExchangeComponent {
@@ -104,6 +106,7 @@ impl ModelExchangeComponent {
             state: None,
             discrete_inputs: Vec::new(),
             end_at_start: None,
+            scratch: Vec::new(),
         }
     }
 
@@ -284,12 +287,21 @@ impl ModelExchangeComponent {
         let (Some(instance), Some(state)) = (self.instance.as_mut(), self.state.as_mut()) else {
             return Err(not_instantiated());
         };
-        set_inputs(instance, &fmu, &map, inputs, Self::is_continuous)?;
+        set_inputs(
+            instance,
+            &fmu,
+            &map,
+            inputs,
+            &mut self.scratch,
+            Self::is_continuous,
+        )?;
         state.t = t;
         if discrete_changed {
             instance.set_time(t).map_err(fmu_error)?;
             instance.enter_event_mode().map_err(fmu_error)?;
-            set_inputs(instance, &fmu, &map, inputs, |v| !Self::is_continuous(v))?;
+            set_inputs(instance, &fmu, &map, inputs, &mut self.scratch, |v| {
+                !Self::is_continuous(v)
+            })?;
             if Self::event_iteration(instance, state)? {
                 return Ok(Some(t));
             }
@@ -328,7 +340,7 @@ impl Component for ModelExchangeComponent {
     ) -> Result<(), ComponentError> {
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
         let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
-        set_inputs(instance, &fmu, &map, inputs, |_| true)?;
+        set_inputs(instance, &fmu, &map, inputs, &mut self.scratch, |_| true)?;
         let experiment = fmi::Experiment {
             start_time: t0,
             stop_time: None,
@@ -357,7 +369,7 @@ impl Component for ModelExchangeComponent {
         self.state = Some(state);
         self.remember_discrete_inputs(inputs);
         let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
-        get_outputs(instance, &fmu, &map, outputs)
+        get_outputs(instance, &fmu, &map, outputs, &mut self.scratch)
     }
 
     fn do_step(
@@ -377,7 +389,7 @@ impl Component for ModelExchangeComponent {
         };
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
         let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
-        get_outputs(instance, &fmu, &map, outputs)?;
+        get_outputs(instance, &fmu, &map, outputs, &mut self.scratch)?;
         Ok(ended.map_or(Stepped::Done, Self::end))
     }
 
