@@ -642,7 +642,11 @@ fn array_shape(variables: &[Variable], key: &str) -> Option<Vec<usize>> {
         else {
             continue;
         };
-        let indices: Option<Vec<usize>> = inner.split(',').map(|i| i.parse().ok()).collect();
+        // 1-based indices only (a name such as `buf[0]` is not such an element).
+        let indices: Option<Vec<usize>> = inner
+            .split(',')
+            .map(|i| i.parse().ok().filter(|&i: &usize| i > 0))
+            .collect();
         let indices = indices?;
         if shape.is_empty() {
             shape = vec![0; indices.len()];
