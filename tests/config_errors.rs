@@ -890,3 +890,110 @@ fn in_process_on_the_command_line_hosts_every_component_in_process() {
     assert!(summary.contains("\"hosting\": \"in-process\""), "{summary}");
     assert!(!summary.contains("\"hosting\": \"processes\""), "{summary}");
 }
+
+/// A mistyped key gets the nearest known key suggested, after the message it always had:
+/// at the top, in [run], a component's parameters and start values, [log], a verdict,
+/// [sweep] and [phase_plane]; a key far from every known one gets none.
+#[test]
+fn a_mistyped_key_gets_the_nearest_suggested() {
+    let cases = [
+        (
+            "top",
+            format!("{VALID}\n[logg]\nsignals = [\"plant.beta\"]\n"),
+            "[logg]",
+            "logg",
+            "unknown key; expected one of: run, components, connections, log, phase_plane, sweep, verdicts; did you mean 'log'?",
+        ),
+        (
+            "run",
+            broken("stop_time = 1.0", "stop_time = 1.0\nstep_sise = 0.001"),
+            "step_sise",
+            "run.step_sise",
+            "did you mean 'step_size'?",
+        ),
+        (
+            "parameter",
+            broken("v_x_kph = 50", "v_x_kp = 50"),
+            "v_x_kp",
+            "components.plant.v_x_kp",
+            "'linear_bicycle' has no parameter 'v_x_kp' (it has: ",
+        ),
+        (
+            "parameter-suffix",
+            broken("v_x_kph = 50", "v_x_kp = 50"),
+            "v_x_kp",
+            "components.plant.v_x_kp",
+            "; did you mean 'v_x_kph'?",
+        ),
+        (
+            "parameter-case",
+            broken("I_z = 4175", "I_Z = 4175"),
+            "I_Z",
+            "components.plant.I_Z",
+            "; did you mean 'I_z'?",
+        ),
+        (
+            "start",
+            format!("{VALID}\n[components.plant.start]\nbeat = 0.1\n"),
+            "beat",
+            "components.plant.start.beat",
+            "has no variable 'beat'",
+        ),
+        (
+            "start-suggested",
+            format!("{VALID}\n[components.plant.start]\nbeat = 0.1\n"),
+            "beat",
+            "components.plant.start.beat",
+            "; did you mean 'beta'?",
+        ),
+        (
+            "log",
+            format!("{VALID}\n[log]\nsignal = [\"plant.beta\"]\n"),
+            "signal =",
+            "log.signal",
+            "; did you mean 'signals'?",
+        ),
+        (
+            "verdict",
+            format!(
+                "{VALID}\n[verdicts.small]\ncheck = \"abs_max\"\nsignal = \"plant.beta\"\nmxa_deg = 5\n"
+            ),
+            "mxa_deg",
+            "verdicts.small.mxa_deg",
+            "; did you mean 'max_deg'?",
+        ),
+        (
+            "sweep",
+            format!("{VALID}\n[sweep]\nkey = \"components.plant.v_x_kph\"\nvalues = [30]\nvalue = [40]\n"),
+            "value = [40]",
+            "sweep.value",
+            "; did you mean 'values'?",
+        ),
+        (
+            "phase-plane",
+            format!("{VALID}\n[phase_plane]\nbeta_rang = [-1, 1]\n"),
+            "beta_rang",
+            "phase_plane.beta_rang",
+            "; did you mean 'beta_range'?",
+        ),
+        (
+            "kind",
+            broken("kind = \"steering_maneuver\"", "kind = \"steering_manuever\""),
+            "steering_manuever",
+            "components.driver.kind",
+            "; did you mean 'steering_maneuver'?",
+        ),
+    ];
+    for (name, text, line, key, message) in &cases {
+        assert_refused(name, text, line, key, message);
+    }
+    // Nothing near: no suggestion.
+    let text = broken("stop_time = 1.0", "stop_time = 1.0\nbanana = 1");
+    let c = check("far", &text);
+    assert_eq!(c.code, Some(2), "{}", c.stderr);
+    assert!(
+        c.stderr.contains("key 'run.banana': unknown key") && !c.stderr.contains("did you mean"),
+        "{}",
+        c.stderr
+    );
+}

@@ -416,9 +416,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
     };
     let kind_name = cx.string(&kind_entry.item, &join(&path, KIND))?;
     let Some(provider) = kinds::find(kind_name) else {
+        let known = kinds::names();
         let message = format!(
-            "unknown component kind '{kind_name}'; known kinds: {}",
-            kinds::names().join(", ")
+            "unknown component kind '{kind_name}'; known kinds: {}{}",
+            known.join(", "),
+            crate::suggest::did_you_mean(kind_name, known.iter().map(String::as_str))
         );
         cx.error(kind_entry.item.origin, &join(&path, KIND), message);
         return None;
@@ -469,10 +471,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     let Some((var, unit, factor)) = resolve_key(&description.variables, &s.key)
                     else {
                         let message = format!(
-                            "'{}' has no variable '{}'{}",
+                            "'{}' has no variable '{}'{}{}",
                             name,
                             s.key,
-                            listing(&description.variables, is_startable)
+                            listing(&description.variables, is_startable),
+                            suggestion(&description.variables, &s.key, is_startable)
                         );
                         cx.error(s.key_origin, &key, message);
                         continue;
@@ -513,10 +516,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             }
             other => {
                 let Some((var, unit, factor)) = resolve_key(&description.variables, other) else {
+                    let is_parameter = |v: &Variable| v.causality == Causality::Parameter;
                     let message = format!(
-                        "'{kind_name}' has no parameter '{other}'{}",
-                        listing(&description.variables, |v| v.causality
-                            == Causality::Parameter)
+                        "'{kind_name}' has no parameter '{other}'{}{}",
+                        listing(&description.variables, is_parameter),
+                        suggestion(&description.variables, other, is_parameter)
                     );
                     cx.error(e.key_origin, &key, message);
                     continue;
@@ -642,6 +646,26 @@ fn listing(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> String {
     } else {
         format!(" (it has: {})", names.join(", "))
     }
+}
+
+/// `; did you mean 'v_x_kph'?` for a `key` no variable kept by `keep` is named by: the
+/// nearest of their names, aliases, and either with a unit suffix their unit takes.
+fn suggestion(variables: &[Variable], key: &str, keep: impl Fn(&Variable) -> bool) -> String {
+    let mut names: Vec<String> = Vec::new();
+    for v in variables.iter().filter(|v| keep(v)) {
+        let bases =
+            std::iter::once(v.name.as_str()).chain(v.alias.as_ref().map(|(a, _)| a.as_str()));
+        for base in bases {
+            names.push(base.to_string());
+            for (suffix, unit) in KEY_SUFFIXES {
+                if matches!(v.ty, VariableType::Real) && units::factor_to_si(unit, &v.unit).is_ok()
+                {
+                    names.push(format!("{base}{suffix}"));
+                }
+            }
+        }
+    }
+    crate::suggest::did_you_mean(key, names.iter().map(String::as_str))
 }
 
 /// Finds the variable a config key names: its name, its alias, or either with a unit

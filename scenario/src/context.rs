@@ -46,7 +46,11 @@ impl<'a> Context<'a> {
         for entry in &table.entries {
             if !allowed.contains(&entry.key.as_str()) {
                 let key = join(path, &entry.key);
-                let message = format!("unknown key; expected one of: {}", allowed.join(", "));
+                let message = format!(
+                    "unknown key; expected one of: {}{}",
+                    allowed.join(", "),
+                    crate::suggest::did_you_mean(&entry.key, allowed.iter().copied())
+                );
                 self.error(entry.key_origin, &key, message);
             }
         }

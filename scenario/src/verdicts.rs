@@ -86,14 +86,24 @@ impl<'t> Keys<'t> {
                     })
                 });
             let Some((name, suffix)) = name else {
+                let suffixed: Vec<String> = allowed
+                    .iter()
+                    .filter(|a| is_quantity(a))
+                    .flat_map(|a| KEY_SUFFIXES.iter().map(move |(s, _)| format!("{a}{s}")))
+                    .collect();
+                let candidates = allowed
+                    .iter()
+                    .copied()
+                    .chain(suffixed.iter().map(String::as_str));
                 let message = format!(
-                    "unknown key; expected one of: {} (a number may carry a unit suffix: {})",
+                    "unknown key; expected one of: {} (a number may carry a unit suffix: {}){}",
                     allowed.join(", "),
                     KEY_SUFFIXES
                         .iter()
                         .map(|(s, _)| *s)
                         .collect::<Vec<_>>()
-                        .join(", ")
+                        .join(", "),
+                    crate::suggest::did_you_mean(&entry.key, candidates)
                 );
                 cx.error(entry.key_origin, &key, message);
                 continue;
@@ -648,7 +658,11 @@ fn read_verdict(
         cx.error(
             check_entry.item.origin,
             &check_key,
-            format!("unknown check '{check_name}'; checks: {}", names.join(", ")),
+            format!(
+                "unknown check '{check_name}'; checks: {}{}",
+                names.join(", "),
+                crate::suggest::did_you_mean(check_name, names.iter().copied())
+            ),
         );
         return None;
     };

@@ -121,8 +121,12 @@ fn endpoint(
     };
     let Some(c) = cx.component(component) else {
         let message = format!(
-            "unknown component '{component}' (components: {})",
-            listed(components.iter().map(|c| c.spec.name.as_str()))
+            "unknown component '{component}' (components: {}){}",
+            listed(components.iter().map(|c| c.spec.name.as_str())),
+            crate::suggest::did_you_mean(
+                component,
+                components.iter().map(|c| c.spec.name.as_str())
+            )
         );
         cx.error(item.origin, key, message);
         return None;
@@ -143,8 +147,8 @@ fn endpoint(
             "unknown variable '{variable}' of component '{component}' ({} {}s: {})",
             description.kind,
             wanted.as_str(),
-            names.join(", ")
-        );
+            names.join(", "),
+        ) + &crate::suggest::did_you_mean(variable, names.iter().copied());
         cx.error(item.origin, key, message);
         return None;
     };
