@@ -480,3 +480,167 @@ fn a_parameter_takes_another_components_calculated_parameter() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("(a cycle)"), "{stderr}");
 }
+
+/// The time of a run folder's last logged row.
+fn last_time(dir: &Path) -> f64 {
+    Log::read(&dir.join("log.csv")).last("time")
+}
+
+/// `--set` reaches every scenario `sweep`, `test`, `phase-plane` and `report` load: the
+/// base config before a variant's own overrides (so the variant's value wins), each
+/// config of a campaign, each section of a report.
+#[test]
+fn set_reaches_every_command_that_loads_a_scenario() {
+    let dir = scratch("set-everywhere");
+    // 0.1 s ends before the step the settling verdict judges: it is switched off.
+    let stop = [
+        "--set",
+        "run.stop_time=0.1",
+        "--set",
+        "verdicts.yaw_rate_settles.enabled=false",
+    ];
+    // sweep: the variants' own speeds win over the command line's.
+    let sweep = dir.join("sweep");
+    succeed(
+        orchestrator()
+            .arg("sweep")
+            .arg(config("hw1_step_sweep"))
+            .args(["--in-process", "--set", "components.plant.v_x_kph=99"])
+            .args(stop)
+            .arg("--out")
+            .arg(&sweep),
+    );
+    for kph in [30.0, 50.0, 70.0] {
+        let variant = sweep.join(format!("v_x_kph={kph}"));
+        assert!((last_time(&variant) - 0.1).abs() < 1e-9, "{kph}");
+        assert!((v_x_given(&variant) - kph / 3.6).abs() < 1e-9, "{kph}");
+    }
+    // test: each config.
+    let test = dir.join("test");
+    succeed(
+        orchestrator()
+            .arg("test")
+            .arg(config("hw1_step_30kph"))
+            .arg(config("hw1_step_70kph"))
+            .args(["--in-process", "--set", "components.plant.v_x_kph=40"])
+            .args(stop)
+            .arg("--out")
+            .arg(&test),
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(test.join("results.json")).unwrap()).unwrap();
+    let cases = results["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2, "{results}");
+    for case in cases {
+        let run = test.join(case["run_dir"].as_str().unwrap());
+        assert!((last_time(&run) - 0.1).abs() < 1e-9, "{}", run.display());
+        assert!(
+            (v_x_given(&run) - 40.0 / 3.6).abs() < 1e-9,
+            "{}",
+            run.display()
+        );
+    }
+    // phase-plane: a coarser grid and a shorter horizon.
+    let plane = dir.join("plane");
+    succeed(
+        orchestrator()
+            .arg("phase-plane")
+            .arg(config("hw3_100kph_0deg"))
+            .args(["--set", "phase_plane.beta_spacing=1.5"])
+            .args(["--set", "phase_plane.gamma_spacing=1.5"])
+            .args(["--set", "phase_plane.horizon=0.5", "--out"])
+            .arg(&plane),
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(plane.join("phase_plane.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["total"], 9, "a 3 x 3 grid");
+    assert_eq!(report["horizon_s"], 0.5);
+    // report: the scenarios its sections run, and the page says so.
+    let page = write(
+        &dir,
+        "report.toml",
+        &format!(
+            "[report]\ntitle = \"Short\"\nhomework = \"hw1\"\n\n[[report.sections]]\ntitle = \"Step\"\nconfig = \"{}\"\n",
+            config("hw1_step_50kph").display()
+        ),
+    );
+    let out = dir.join("report");
+    succeed(
+        orchestrator()
+            .arg("report")
+            .arg(&page)
+            .args(stop)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!((last_time(&out.join("section-1")) - 0.1).abs() < 1e-9);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("--set 'run.stop_time=0.1' --set 'verdicts.yaw_rate_settles.enabled=false'`"),
+        "{md}"
+    );
+}
+
+/// A wrong `--set` is named as `--set #N` by every command that takes it, and nothing
+/// runs.
+#[test]
+fn a_wrong_set_is_named_by_every_command() {
+    let dir = scratch("set-wrong");
+    let page = write(
+        &dir,
+        "report.toml",
+        &format!(
+            "[report]\ntitle = \"Short\"\nhomework = \"hw1\"\n\n[[report.sections]]\ntitle = \"Step\"\nconfig = \"{}\"\n",
+            config("hw1_step_50kph").display()
+        ),
+    );
+    let commands: [(&str, std::path::PathBuf); 6] = [
+        ("sweep", config("hw1_step_sweep")),
+        ("test", config("hw1_step_30kph")),
+        ("phase-plane", config("hw3_100kph_0deg")),
+        ("report", page),
+        ("check", config("hw1_step_30kph")),
+        ("analyze", config("hw1_step_30kph")),
+    ];
+    for (command, path) in commands {
+        let mut line = orchestrator();
+        line.arg(command).arg(&path).args([
+            "--set",
+            "run.stop_time=0.1",
+            "--set",
+            "run.stop_tme=1",
+        ]);
+        if !matches!(command, "check" | "analyze") {
+            line.arg("--out").arg(dir.join(command));
+        }
+        let output = line.bounded_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+        assert!(
+            stderr.contains("--set #2:1:")
+                && stderr.contains("key 'run.stop_tme': unknown key")
+                && stderr.contains("did you mean 'stop_time'?"),
+            "{command}: {stderr}"
+        );
+    }
+}
+
+/// `export-fmu --set` with a mistyped parameter gets the nearest one suggested.
+#[test]
+fn export_fmu_suggests_a_mistyped_setting() {
+    let dir = scratch("export-typo");
+    let output = orchestrator()
+        .args(["export-fmu", "linear_bicycle", "--set", "vx=3", "--out"])
+        .arg(dir.join("x.fmu"))
+        .bounded_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--set vx=3: 'linear_bicycle' has no parameter 'vx'")
+            && stderr.contains("did you mean 'v_x'?"),
+        "{stderr}"
+    );
+    assert!(!dir.join("x.fmu").exists());
+}

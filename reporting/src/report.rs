@@ -41,6 +41,9 @@ pub struct ReportOptions {
     pub config: PathBuf,
     /// Folder for the page, its figures and its runs.
     pub out: PathBuf,
+    /// The command line's `--set` overrides, laid over every scenario a section (and the
+    /// steady-state analysis) loads, before a sweep variant's own.
+    pub overrides: Vec<String>,
 }
 
 /// Why a page could not be made.
@@ -100,6 +103,9 @@ pub enum SpecError {
     NoHomework { path: PathBuf },
     /// A file the config names does not exist.
     MissingFile { path: PathBuf },
+    /// The command line's `--set` overrides are wrong for a scenario the report runs
+    /// (each error once, at its `--set #N`).
+    Overrides(Vec<scenario::ConfigError>),
 }
 
 impl std::fmt::Display for SpecError {
@@ -118,6 +124,15 @@ impl std::fmt::Display for SpecError {
             }
             SpecError::MissingFile { path } => {
                 write!(f, "file '{}' does not exist", path.display())
+            }
+            SpecError::Overrides(errors) => {
+                for (i, e) in errors.iter().enumerate() {
+                    if i > 0 {
+                        write!(f, "\nerror: ")?;
+                    }
+                    e.fmt(f)?;
+                }
+                Ok(())
             }
         }
     }
@@ -245,6 +260,7 @@ enum Block {
 /// the page, which is written all the same, and the error is [`ReportError::Sections`].
 pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
     let spec = read_spec(&options.config).map_err(ReportError::Config)?;
+    check_overrides(&spec, &options.overrides).map_err(ReportError::Config)?;
     let out = &options.out;
     std::fs::create_dir_all(out).map_err(|source| ReportError::Io {
         path: out.clone(),
@@ -258,8 +274,13 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
     })?;
     let mut blocks = vec![Block::Heading(1, spec.title.clone())];
     blocks.push(Block::Text(format!(
-        "Made by `orchestrator report {}`; every figure and number below comes from the runs in this folder.",
-        shown_path(&options.config, &spec.root)
+        "Made by `orchestrator report {}{}`; every figure and number below comes from the runs in this folder.",
+        shown_path(&options.config, &spec.root),
+        options
+            .overrides
+            .iter()
+            .map(|o| format!(" --set '{o}'"))
+            .collect::<String>()
     )));
     if let Some(notes) = &spec.notes {
         blocks.push(Block::Text(notes.clone()));
@@ -268,7 +289,7 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
     if let Some(config) = &spec.analyze {
         let title = "Steady-state analysis";
         blocks.push(Block::Heading(2, title.into()));
-        let analysis = Scenario::load(config)
+        let analysis = Scenario::load_with(config, &options.overrides)
             .map_err(|e| e.to_string())
             .and_then(|scenario| {
                 studies::steady_state::analyse(&scenario, &Default::default())
@@ -474,6 +495,39 @@ fn render_section(
     (blocks, outcome)
 }
 
+/// Refuses, before anything runs, `overrides` that are wrong for a scenario the report
+/// loads: the errors located at a `--set #N` (a section's own mistakes are the section's,
+/// marked on the page).
+fn check_overrides(spec: &ReportSpec, overrides: &[String]) -> Result<(), SpecError> {
+    if overrides.is_empty() {
+        return Ok(());
+    }
+    let configs = spec
+        .analyze
+        .iter()
+        .chain(spec.sections.iter().map(|s| &s.config));
+    let mut found: Vec<scenario::ConfigError> = Vec::new();
+    for config in configs {
+        let Err(errors) = Scenario::load_with(config, overrides) else {
+            continue;
+        };
+        for e in errors.0 {
+            let at_set = e
+                .location
+                .as_ref()
+                .is_some_and(|at| at.file.to_string_lossy().starts_with("--set #"));
+            if at_set && !found.contains(&e) {
+                found.push(e);
+            }
+        }
+    }
+    if found.is_empty() {
+        Ok(())
+    } else {
+        Err(SpecError::Overrides(found))
+    }
+}
+
 fn section_body(
     section: &Section,
     dir: &Path,
@@ -487,7 +541,8 @@ fn section_body(
     if let Some(notes) = &section.notes {
         blocks.push(Block::Text(notes.clone()));
     }
-    let scenario = Scenario::load(&section.config).map_err(SectionError::Config)?;
+    let scenario =
+        Scenario::load_with(&section.config, &options.overrides).map_err(SectionError::Config)?;
     blocks.push(Block::Text(format!(
         "Config `{config}` ({}).",
         scenario.name
@@ -501,6 +556,7 @@ fn section_body(
             jobs: studies::parallel::default_jobs(),
             out: dir.to_path_buf(),
             in_process: false,
+            overrides: options.overrides.clone(),
         };
         let outcomes = studies::sweep::run(&section.config, &scenario, &sweep, |_| {})
             .map_err(SectionError::Sweep)?;
@@ -516,8 +572,9 @@ fn section_body(
             .collect();
         plot_inputs = runs.iter().map(|(_, d)| d.clone()).collect();
     } else if scenario.phase_plane.is_some() {
-        let planes = studies::phase_plane::planes_of(&section.config, &scenario)
-            .map_err(SectionError::Config)?;
+        let planes =
+            studies::phase_plane::planes_of(&section.config, &scenario, &options.overrides)
+                .map_err(SectionError::Config)?;
         let reports =
             studies::phase_plane::analyse_planes(&planes, dir).map_err(SectionError::PhasePlane)?;
         let text: String = reports.iter().map(|r| r.text()).collect();

@@ -289,14 +289,16 @@ pub enum MergeError {
     Cases { held: usize, campaign: usize },
 }
 
-/// Every case of `configs`, sorted by name, each config validated (and every variant of
-/// its sweep that does not need a measurement: the others are validated once measured).
-pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
+/// Every case of `configs`, sorted by name, each config validated with the command line's
+/// `overrides` laid over it (and every variant of its sweep that does not need a
+/// measurement, with its own overrides after those: the others are validated once
+/// measured).
+pub fn cases(configs: &[PathBuf], overrides: &[String]) -> Result<Vec<Case>, CampaignError> {
     let mut cases = Vec::new();
     let mut errors = Vec::new();
     let mut suites: BTreeMap<String, PathBuf> = BTreeMap::new();
     for path in configs {
-        let scenario = match Scenario::load(path) {
+        let scenario = match Scenario::load_with(path, overrides) {
             Ok(s) => s,
             Err(e) => {
                 errors.push(e);
@@ -329,7 +331,8 @@ pub fn cases(configs: &[PathBuf]) -> Result<Vec<Case>, CampaignError> {
         }
         for v in &scenario.sweep {
             if v.scaled.is_none() {
-                if let Err(e) = Scenario::load_with(path, &v.overrides) {
+                let all: Vec<String> = overrides.iter().chain(&v.overrides).cloned().collect();
+                if let Err(e) = Scenario::load_with(path, &all) {
                     errors.push(e.in_variant(&v.name));
                 }
             }
@@ -360,6 +363,9 @@ pub struct CampaignOptions {
     pub out: PathBuf,
     pub in_process: bool,
     pub shard: Option<Shard>,
+    /// The command line's `--set` overrides, laid over every config (before a variant's
+    /// own overrides).
+    pub overrides: Vec<String>,
 }
 
 /// Runs the cases of `configs` (this shard's, if cut), writes `results.json`, and returns
@@ -369,7 +375,7 @@ pub fn run(
     options: &CampaignOptions,
     done: impl Fn(&str) + Sync,
 ) -> Result<CampaignResults, CampaignError> {
-    let all = cases(configs)?;
+    let all = cases(configs, &options.overrides)?;
     let campaign_cases: Vec<String> = all.iter().map(|c| c.name.clone()).collect();
     let mine: Vec<Case> = all
         .into_iter()
@@ -435,7 +441,8 @@ fn resolve(
                 },
             };
             if c.variant.as_ref().is_some_and(|v| v.scaled.is_some()) {
-                if let Err(e) = Scenario::load_with(&c.config, &r.overrides) {
+                let all = sweep_options.overrides_of(&r.overrides);
+                if let Err(e) = Scenario::load_with(&c.config, &all) {
                     errors.push(e.in_variant(&r.name));
                 }
             }
@@ -464,6 +471,7 @@ fn sweep_options(options: &CampaignOptions, suite: &str) -> SweepOptions {
         jobs: 1,
         out: options.out.join(suite),
         in_process: options.in_process,
+        overrides: options.overrides.clone(),
     }
 }
 

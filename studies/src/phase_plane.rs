@@ -233,10 +233,13 @@ fn write_trajectories(
 }
 
 /// The phase planes a config asks for: its own, or one per variant of its `[sweep]` (a
-/// steering angle, a speed …), each with the name of its results subfolder.
+/// steering angle, a speed …), each with the name of its results subfolder. `overrides`
+/// (the command line's `--set`, with which `scenario` was loaded) come before each
+/// variant's own.
 pub fn planes_of(
     path: &Path,
     scenario: &Scenario,
+    overrides: &[String],
 ) -> Result<Vec<(String, Scenario)>, ConfigErrors> {
     if scenario.sweep.is_empty() {
         return Ok(vec![(scenario.name.clone(), scenario.clone())]);
@@ -253,8 +256,12 @@ pub fn planes_of(
                 ),
             )]));
         }
-        let mut s = Scenario::load_with(path, &variant.overrides)
-            .map_err(|e| e.in_variant(&variant.name))?;
+        let all: Vec<String> = overrides
+            .iter()
+            .chain(&variant.overrides)
+            .cloned()
+            .collect();
+        let mut s = Scenario::load_with(path, &all).map_err(|e| e.in_variant(&variant.name))?;
         s.name = format!("{} ({})", scenario.name, variant.name);
         planes.push((format!("{}/{}", scenario.name, variant.name), s));
     }

@@ -26,6 +26,16 @@ pub struct SweepOptions {
     pub out: PathBuf,
     /// Host each variant's components in-process.
     pub in_process: bool,
+    /// The command line's `--set` overrides, laid over the config before each variant's
+    /// own (so a variant's own override of the same key wins).
+    pub overrides: Vec<String>,
+}
+
+impl SweepOptions {
+    /// Every override of a variant with `own` overrides: the command line's, then its own.
+    pub fn overrides_of(&self, own: &[String]) -> Vec<String> {
+        self.overrides.iter().chain(own).cloned().collect()
+    }
 }
 
 /// How one variant ended.
@@ -348,7 +358,7 @@ pub fn run(
     let invalid: Vec<ConfigErrors> = variants
         .iter()
         .filter_map(|v| {
-            Scenario::load_with(config, &v.overrides)
+            Scenario::load_with(config, &options.overrides_of(&v.overrides))
                 .err()
                 .map(|e| e.in_variant(&v.name))
         })
@@ -373,7 +383,7 @@ pub fn run_one(config: &Path, variant: &ResolvedVariant, options: &SweepOptions)
     let dir = options.out.join(&variant.name);
     let request = VariantRequest {
         config: config.to_path_buf(),
-        overrides: variant.overrides.clone(),
+        overrides: options.overrides_of(&variant.overrides),
         out: dir.clone(),
         in_process: options.in_process,
     };

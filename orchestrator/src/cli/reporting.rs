@@ -55,6 +55,9 @@ pub struct ReportArgs {
     /// With --out: clear the folder first if it holds files.
     #[arg(long)]
     force: bool,
+    /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over every scenario the report's sections run (before a [sweep] variant's own overrides).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 /// `WIDTHxHEIGHT` in pixels, each 200 to 8000.
@@ -146,6 +149,7 @@ pub fn report(args: &ReportArgs) -> i32 {
     let options = ReportOptions {
         config: args.config.clone(),
         out: out.clone(),
+        overrides: args.overrides.clone(),
     };
     match report::run(&options) {
         Ok(page) => {

@@ -31,6 +31,9 @@ pub struct SweepArgs {
     /// With --out: clear the folder first if it holds files.
     #[arg(long)]
     force: bool,
+    /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over the base config, before each variant's own overrides.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -46,6 +49,9 @@ pub struct PhasePlaneArgs {
     /// With --out: clear the folder first if it holds files.
     #[arg(long)]
     force: bool,
+    /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over every config (before a [sweep] variant's own overrides).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -82,6 +88,9 @@ pub struct AnalyzeArgs {
     /// Also write the JSON report to this file.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Override a config value, in TOML syntax, as `run` takes it (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 impl AnalyzeArgs {
@@ -104,7 +113,7 @@ impl AnalyzeArgs {
 }
 
 pub fn sweep(args: &SweepArgs) -> i32 {
-    let Some(scenario) = load(&args.config, &[], &RunFlags::default()) else {
+    let Some(scenario) = load(&args.config, &args.overrides, &RunFlags::default()) else {
         return EXIT_CONFIG;
     };
     let out = match &args.out {
@@ -127,6 +136,7 @@ pub fn sweep(args: &SweepArgs) -> i32 {
         jobs: args.jobs.unwrap_or_else(studies::parallel::default_jobs),
         out: out.clone(),
         in_process: args.in_process,
+        overrides: args.overrides.clone(),
     };
     let progress = progress_bar(scenario.sweep.len(), "variants");
     let outcomes = sweeps::run(&args.config, &scenario, &options, |variant| {
@@ -208,14 +218,14 @@ pub(super) fn progress_bar(total: usize, what: &str) -> Option<indicatif::Progre
 pub fn phase_plane(args: &PhasePlaneArgs) -> i32 {
     let mut planes = Vec::new();
     for path in &args.configs {
-        let Some(scenario) = load(path, &[], &RunFlags::default()) else {
+        let Some(scenario) = load(path, &args.overrides, &RunFlags::default()) else {
             return EXIT_CONFIG;
         };
         if scenario.phase_plane.is_none() {
             eprintln!("error: {}: no [phase_plane] table", path.display());
             return EXIT_CONFIG;
         }
-        match studies::phase_plane::planes_of(path, &scenario) {
+        match studies::phase_plane::planes_of(path, &scenario, &args.overrides) {
             Ok(more) => planes.extend(more),
             Err(errors) => {
                 eprintln!("{errors}");
@@ -246,7 +256,7 @@ pub fn phase_plane(args: &PhasePlaneArgs) -> i32 {
 }
 
 pub fn analyze(args: &AnalyzeArgs) -> i32 {
-    let Some(scenario) = load(&args.config, &[], &RunFlags::default()) else {
+    let Some(scenario) = load(&args.config, &args.overrides, &RunFlags::default()) else {
         return EXIT_CONFIG;
     };
     let report = match steady_state::analyse(&scenario, &args.options()) {

@@ -45,6 +45,9 @@ pub struct TestArgs {
     /// Host each case's components in-process.
     #[arg(long)]
     in_process: bool,
+    /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over every config (before a [sweep] variant's own overrides).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -87,6 +90,7 @@ fn run(args: &TestArgs) -> i32 {
         out: out.clone(),
         in_process: args.in_process,
         shard,
+        overrides: args.overrides.clone(),
     };
     let progress = super::studies::progress_bar(0, "cases");
     let results = campaign::run(&args.configs, &options, |case| {
