@@ -987,6 +987,37 @@ fn a_mistyped_key_gets_the_nearest_suggested() {
     for (name, text, line, key, message) in &cases {
         assert_refused(name, text, line, key, message);
     }
+    // Names of variables and components, in connections and verdicts.
+    let text = broken("-> plant.delta_f", "-> plant.delta_F");
+    let c = check("variable-case", &text);
+    assert!(
+        c.stderr
+            .contains("unknown variable 'delta_F' of component 'plant'")
+            && c.stderr.contains("; did you mean 'delta_f'?"),
+        "{}",
+        c.stderr
+    );
+    let text = broken(
+        "\"driver.delta_f -> plant.delta_f\"",
+        "\"drivr.delta_f -> plant.delta_f\"",
+    );
+    let c = check("component-near", &text);
+    assert!(
+        c.stderr.contains("unknown component 'drivr'")
+            && c.stderr.contains("did you mean 'driver'?"),
+        "{}",
+        c.stderr
+    );
+    let text = format!(
+        "{VALID}\n[verdicts.small]\ncheck = \"abs_max\"\nsignal = \"plant.btea\"\nmax_deg = 5\n"
+    );
+    let c = check("verdict-signal", &text);
+    assert!(
+        c.stderr.contains("'plant' has no variable 'btea'")
+            && c.stderr.contains("did you mean 'beta'?"),
+        "{}",
+        c.stderr
+    );
     // Nothing near: no suggestion.
     let text = broken("stop_time = 1.0", "stop_time = 1.0\nbanana = 1");
     let c = check("far", &text);

@@ -266,10 +266,14 @@ fn source(
     };
     let Some(c) = cx.component(component) else {
         let names = crate::context::listed(components.iter().map(|c| c.spec.name.as_str()));
+        let nearest = crate::suggest::did_you_mean(
+            component,
+            components.iter().map(|c| c.spec.name.as_str()),
+        );
         cx.error(
             origin,
             key,
-            format!("no component '{component}' (the scenario has: {names})"),
+            format!("no component '{component}' (the scenario has: {names}){nearest}"),
         );
         return None;
     };
@@ -284,8 +288,12 @@ fn source(
             origin,
             key,
             format!(
-                "'{component}' has no variable '{variable}' (its outputs: {})",
-                outputs.join(", ")
+                "'{component}' has no variable '{variable}' (its outputs: {}){}",
+                outputs.join(", "),
+                crate::suggest::did_you_mean(
+                    variable,
+                    spec.description.variables.iter().map(|v| v.name.as_str())
+                )
             ),
         );
         return None;

@@ -23,6 +23,7 @@ use std::path::Path;
 use clap::{CommandFactory, Parser, Subcommand};
 
 use common::EXIT_CONFIG;
+use scenario::suggest::edit_distance;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -234,22 +235,6 @@ fn unknown_subcommand(args: &[OsString]) -> Option<i32> {
     );
     let _ = error.print();
     Some(EXIT_CONFIG)
-}
-
-/// Levenshtein distance between two words.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let substituted = diagonal + usize::from(ca != *cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substituted.min(row[j] + 1).min(diagonal + 1);
-        }
-    }
-    row[b.len()]
 }
 
 #[cfg(test)]
