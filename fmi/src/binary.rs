@@ -13,19 +13,13 @@ use libloading::Library;
 
 use crate::description::{FmiVersion, ModelDescription};
 use crate::error::FmuError;
+use crate::symbols::Interfaces;
 use crate::{fmi2, fmi3};
 
 /// The C functions of a binary, by FMI version.
 pub(crate) enum Api {
     Fmi2(fmi2::Api),
     Fmi3(fmi3::Api),
-}
-
-/// Which interfaces' functions a binary must export (those its description declares).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Interfaces {
-    pub co_simulation: bool,
-    pub model_exchange: bool,
 }
 
 pub(crate) struct Binary {

@@ -15,7 +15,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 pub use crate::attributes::{Causality, Initial, Variability, VariableType};
-use crate::error::FmuError;
+use crate::error::{FmuError, ShapeError};
 use crate::value::Value;
 
 /// The FMI version of an FMU.
@@ -440,39 +440,31 @@ impl ModelDescription {
     /// scalar): `<Dimension start>`, or the start value of the structural parameter (or
     /// constant) a `<Dimension valueReference>` names, as the FMU is instantiated (before
     /// any Configuration Mode). The reason when a dimension names no such variable.
-    pub fn shape(&self, variable: &Variable) -> Result<Vec<usize>, String> {
+    pub fn shape(&self, variable: &Variable) -> Result<Vec<usize>, ShapeError> {
         variable
             .dimensions
             .iter()
             .map(|dimension| match *dimension {
-                Dimension::Fixed(n) => usize::try_from(n)
-                    .map_err(|_| format!("a dimension of {n} elements is too large")),
+                Dimension::Fixed(n) => usize::try_from(n).map_err(|_| ShapeError::TooLarge(n)),
                 Dimension::Variable(vr) => {
                     let size = self
                         .variables
                         .iter()
                         .find(|v| v.value_reference == vr && !v.is_array())
-                        .ok_or_else(|| {
-                            format!("its dimension names value reference {vr}, which no scalar variable has")
-                        })?;
+                        .ok_or(ShapeError::NoSuchDimension(vr))?;
                     size.start
                         .first()
                         .and_then(Value::to_f64)
                         .filter(|x| x.fract() == 0.0 && *x >= 0.0 && *x <= 1e9)
                         .map(|x| x as usize)
-                        .ok_or_else(|| {
-                            format!(
-                                "its dimension is '{}', which has no whole start value",
-                                size.name
-                            )
-                        })
+                        .ok_or_else(|| ShapeError::NoWholeStart(size.name.clone()))
                 }
             })
             .collect()
     }
 
     /// The number of elements of an array variable (1 for a scalar).
-    pub fn element_count(&self, variable: &Variable) -> Result<usize, String> {
+    pub fn element_count(&self, variable: &Variable) -> Result<usize, ShapeError> {
         Ok(self.shape(variable)?.iter().product())
     }
 

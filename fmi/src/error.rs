@@ -74,6 +74,38 @@ impl fmt::Display for Status {
 }
 
 /// Why an FMU could not be unpacked, read, loaded or driven.
+/// Why an array variable's shape is not known.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ShapeError {
+    /// A fixed dimension too large for this machine.
+    TooLarge(u64),
+    /// A dimension names a value reference no scalar variable has.
+    NoSuchDimension(u32),
+    /// A dimension names a variable without a whole start value.
+    NoWholeStart(String),
+}
+
+impl std::fmt::Display for ShapeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShapeError::TooLarge(n) => write!(f, "a dimension of {n} elements is too large"),
+            ShapeError::NoSuchDimension(vr) => write!(
+                f,
+                "its dimension names value reference {vr}, which no scalar variable has"
+            ),
+            ShapeError::NoWholeStart(name) => {
+                write!(
+                    f,
+                    "its dimension is '{name}', which has no whole start value"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for ShapeError {}
+
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum FmuError {

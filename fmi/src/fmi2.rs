@@ -7,9 +7,8 @@ use std::path::Path;
 
 use libloading::Library;
 
-use crate::binary::Interfaces;
 use crate::error::FmuError;
-use crate::symbols::{optional, required};
+use crate::symbols::{optional, required, Interfaces};
 
 pub(crate) type Component = *mut c_void;
 /// `fmi2Status`, an `enum` (an `int` in the C ABI).

@@ -94,7 +94,7 @@ pub use description::{
     FmiVersion, Initial, LogCategory, ModelDescription, ModelExchange, TypeDefinition, Unit,
     Variability, Variable, VariableType,
 };
-pub use error::{FmuError, Status};
+pub use error::{FmuError, ShapeError, Status};
 pub use instance::{
     DiscreteStatesUpdate, Experiment, Instance, IntegratorStep, Interface, StepOutcome,
 };

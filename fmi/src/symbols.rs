@@ -7,6 +7,13 @@ use libloading::Library;
 
 use crate::error::FmuError;
 
+/// Which interfaces' functions a binary must export (those its description declares).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Interfaces {
+    pub co_simulation: bool,
+    pub model_exchange: bool,
+}
+
 /// The function `name` of `library`, if it exports it.
 ///
 /// # Safety

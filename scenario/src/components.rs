@@ -665,12 +665,29 @@ fn array_shape(variables: &[Variable], key: &str) -> Option<Vec<usize>> {
     (!shape.is_empty()).then_some(shape)
 }
 
+/// Why a TOML array does not have an array variable's shape.
+#[derive(Debug, thiserror::Error)]
+enum ShapeMismatch {
+    #[error("an array element must be a number, not an array")]
+    Nested,
+    #[error("a row has {got} elements, not {size}")]
+    Row { got: usize, size: usize },
+    #[error("expected an array of {0} elements")]
+    NotAnArray(usize),
+    #[error("got {0} numbers")]
+    Count(usize),
+}
+
 /// The numbers of a TOML array, nested as `shape` or flat, row-major.
-fn flatten<'a>(item: &'a Item, shape: &[usize], out: &mut Vec<&'a Item>) -> Result<(), String> {
+fn flatten<'a>(
+    item: &'a Item,
+    shape: &[usize],
+    out: &mut Vec<&'a Item>,
+) -> Result<(), ShapeMismatch> {
     match &item.node {
         Node::Array(items) => {
             let Some((&size, inner)) = shape.split_first() else {
-                return Err("an array element must be a number, not an array".into());
+                return Err(ShapeMismatch::Nested);
             };
             let flat = items.iter().all(|i| !matches!(i.node, Node::Array(_)));
             if flat && !inner.is_empty() && out.is_empty() {
@@ -679,7 +696,10 @@ fn flatten<'a>(item: &'a Item, shape: &[usize], out: &mut Vec<&'a Item>) -> Resu
                 return Ok(());
             }
             if items.len() != size {
-                return Err(format!("a row has {} elements, not {size}", items.len()));
+                return Err(ShapeMismatch::Row {
+                    got: items.len(),
+                    size,
+                });
             }
             items.iter().try_for_each(|i| flatten(i, inner, out))
         }
@@ -687,7 +707,7 @@ fn flatten<'a>(item: &'a Item, shape: &[usize], out: &mut Vec<&'a Item>) -> Resu
             out.push(item);
             Ok(())
         }
-        _ => Err(format!("expected an array of {} elements", shape[0])),
+        _ => Err(ShapeMismatch::NotAnArray(shape[0])),
     }
 }
 
@@ -716,7 +736,7 @@ fn expand_arrays(
         let outcome = flatten(&e.item, &shape, &mut items);
         let problem = match outcome {
             Err(why) => Some(why),
-            Ok(()) if items.len() != count => Some(format!("got {} numbers", items.len())),
+            Ok(()) if items.len() != count => Some(ShapeMismatch::Count(items.len())),
             Ok(()) => None,
         };
         if let Some(why) = problem {

@@ -402,5 +402,5 @@ fn an_array_dimension_naming_no_scalar_variable_has_no_shape() {
     .expect("a valid description");
     let matrix = description.variable("matrix").expect("matrix");
     let why = description.shape(matrix).expect_err("no shape");
-    assert!(why.contains("value reference 99"), "{why}");
+    assert!(why.to_string().contains("value reference 99"), "{why}");
 }
