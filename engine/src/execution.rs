@@ -18,7 +18,7 @@ use master::pacing;
 use master::timing::{SlackPercentiles, WorstStep};
 use master::{self, ObserverError, Outcome, StepObserver, Stop};
 use observers::csv_log::CsvLog;
-use observers::verdicts::{RunEnd, VerdictObserver};
+use observers::verdicts::{Outcome as Verdict, RunEnd, VerdictObserver};
 use scenario::{inputs_file, params_file};
 use scenario::{CpuPlacement, Hosting, Scenario};
 
@@ -191,16 +191,35 @@ pub fn conclude(report: Result<RunReport, ExecuteError>, quiet: bool) -> i32 {
     if let Some(error) = &report.summary.error {
         eprintln!("error: {error}");
     }
-    let failed: Vec<&str> = report
-        .summary
-        .verdicts
-        .iter()
-        .filter(|v| v.failed())
-        .map(|v| v.name.as_str())
-        .collect();
+    let verdicts = &report.summary.verdicts;
+    let named = |pick: fn(&Verdict) -> bool| -> Vec<&str> {
+        verdicts
+            .iter()
+            .filter(|v| pick(v))
+            .map(|v| v.name.as_str())
+            .collect()
+    };
+    // An expected failure does not fail the run; a verdict that passes where it was
+    // expected to fail does.
+    let failed = named(Verdict::unexpected_failure);
+    let unexpected_passes = named(Verdict::unexpected_pass);
+    let expected = named(Verdict::expected_failure);
     if !failed.is_empty() {
         eprintln!("verdicts failed: {}", failed.join(", "));
     }
+    if !unexpected_passes.is_empty() {
+        eprintln!(
+            "verdicts passed that were expected to fail: {}",
+            unexpected_passes.join(", ")
+        );
+    }
+    if !expected.is_empty() && failed.is_empty() && unexpected_passes.is_empty() {
+        println!(
+            "verdicts failed as expected (by design): {}; the run passes",
+            expected.join(", ")
+        );
+    }
+    let failed = [failed, unexpected_passes].concat();
     println!("results: {}", report.run_dir.display());
     match report.ending {
         Ending::Completed if !failed.is_empty() => exit::VERDICT,

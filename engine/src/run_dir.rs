@@ -206,8 +206,21 @@ fn prepare(dir: &Path, existing: Existing) -> Result<(), RunDirError> {
     }
 }
 
-/// `YYYYmmdd-HHMMSS` of a Unix time, UTC (civil-from-days, proleptic Gregorian).
+/// `YYYYmmdd-HHMMSS` of a Unix time, UTC.
 fn utc_stamp(unix_seconds: u64) -> String {
+    let (year, month, day, h, m, s) = utc_civil(unix_seconds);
+    format!("{year:04}{month:02}{day:02}-{h:02}{m:02}{s:02}")
+}
+
+/// `YYYY-mm-ddTHH:MM:SS` of a Unix time, UTC: ISO 8601 as JUnit's `timestamp` takes it
+/// (its schema has no zone designator).
+pub fn utc_iso8601(unix_seconds: u64) -> String {
+    let (year, month, day, h, m, s) = utc_civil(unix_seconds);
+    format!("{year:04}-{month:02}-{day:02}T{h:02}:{m:02}:{s:02}")
+}
+
+/// The UTC date and time of a Unix time (civil-from-days, proleptic Gregorian).
+fn utc_civil(unix_seconds: u64) -> (i64, i64, i64, u64, u64, u64) {
     let days = (unix_seconds / 86_400) as i64;
     let secs = unix_seconds % 86_400;
     let z = days + 719_468;
@@ -219,12 +232,7 @@ fn utc_stamp(unix_seconds: u64) -> String {
     let day = doy - (153 * mp + 2) / 5 + 1;
     let month = if mp < 10 { mp + 3 } else { mp - 9 };
     let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
-        secs / 3600,
-        secs % 3600 / 60,
-        secs % 60
-    )
+    (year, month, day, secs / 3600, secs % 3600 / 60, secs % 60)
 }
 
 #[cfg(test)]
@@ -250,5 +258,7 @@ mod tests {
         assert_eq!(utc_stamp(0), "19700101-000000");
         assert_eq!(utc_stamp(951_782_400), "20000229-000000");
         assert_eq!(utc_stamp(1_797_059_723), "20261212-071523");
+        assert_eq!(utc_iso8601(951_782_400), "2000-02-29T00:00:00");
+        assert_eq!(utc_iso8601(1_797_059_723), "2026-12-12T07:15:23");
     }
 }

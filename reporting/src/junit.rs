@@ -1,27 +1,43 @@
 //! A test campaign's results as JUnit XML, the format CI servers render: one
-//! `<testsuite>` per config, one `<testcase>` per config or sweep variant, each verdict a
-//! `<property>` of its case, a failed verdict a `<failure>`, a run that did not complete
-//! an `<error>`, a case none of whose verdicts could be evaluated `<skipped>`.
+//! `<testsuite>` per config (or sweep variant), one `<testcase>` per verdict.
+//!
+//! - `classname` is `<config>` or `<config>.<variant>`, `name` the verdict's name;
+//! - a verdict that failed: `<failure type="verdict">`, its message
+//!   `<value> vs <limit>: <message>`;
+//! - a verdict that failed as the scenario expects (`expect = "fail"`): a passing case
+//!   with the property `expected` = `fail: <reason>` and a `<system-out>` saying so;
+//! - a verdict that passed where it was expected to fail: `<failure type="unexpected-pass">`;
+//! - a verdict not evaluated: `<skipped>`;
+//! - a run that did not complete: one case `run` with an `<error>`;
+//! - a scenario without verdicts: one case `completed`, which passes when the run completed.
+//!
+//! Each suite has `timestamp` (when its run started, ISO 8601 in UTC, without a zone as
+//! JUnit's schema has it) and `hostname`, and the properties `config`, `run_folder` and one
+//! `set` per override. Verdicts are judged as the run goes, so the run's wall time is
+//! shared evenly among its cases (the suite's time is the run's).
 //!
 //! ```xml
-//! <testsuites name="simbench" tests="2" failures="1" errors="0" skipped="0" time="0.612">
-//!   <testsuite name="hw4_sweep" tests="2" failures="1" errors="0" skipped="0" time="0.612">
-//!     <testcase name="s1" classname="hw4_sweep" time="0.305">
+//! <testsuites name="simbench" tests="3" failures="0" errors="0" skipped="0" time="0.612">
+//!   <testsuite name="hw4_sweep.s1" tests="3" failures="0" errors="0" skipped="0"
+//!              time="0.612" timestamp="2026-12-24T03:59:14" hostname="bench">
+//!     <properties>
+//!       <property name="config" value="configs/hw4_sweep.toml"/>
+//!       <property name="run_folder" value="runs/test/…/hw4_sweep/s1"/>
+//!     </properties>
+//!     <testcase classname="hw4_sweep.s1" name="beta_small" time="0.204">
 //!       <properties>
-//!         <property name="config" value="configs/hw4_sweep.toml"/>
-//!         <property name="run_folder" value="runs/test/…/hw4_sweep/s1"/>
-//!         <property name="verdict.beta_small" value="fail: largest |plant.beta| … above 10 deg"/>
+//!         <property name="expected" value="fail: s1 lets beta drift"/>
 //!       </properties>
-//!       <failure type="verdict" message="1 verdict failed: beta_small">…</failure>
+//!       <system-out>failed as expected (s1 lets beta drift): …</system-out>
 //!     </testcase>
+//!     …
 //!   </testsuite>
 //! </testsuites>
 //! ```
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use observers::verdicts::Status;
+use observers::verdicts::{Outcome, Status};
 use studies::campaign::{CampaignResults, CaseResult, CaseStatus};
 
 /// Text safe inside an XML element or attribute (XML 1.0): the five special characters
@@ -55,7 +71,86 @@ fn seconds(t: f64) -> String {
     format!("{t:.3}")
 }
 
-/// The tallies of a group of cases.
+/// How one JUnit test case ended.
+enum Verdict<'a> {
+    Passed,
+    /// Failed as the scenario expects, for this reason.
+    ExpectedFailure(&'a str),
+    /// `type`, message, body.
+    Failure(&'static str, String, String),
+    Skipped(String),
+    /// The run did not complete: message, body.
+    Error(String, String),
+}
+
+/// One `<testcase>`.
+struct TestCase<'a> {
+    name: &'a str,
+    end: Verdict<'a>,
+}
+
+/// The test cases of one campaign case (a config or a variant).
+fn test_cases(case: &CaseResult) -> Vec<TestCase<'_>> {
+    let folder = format!("run folder: {}", case.run_dir.display());
+    if case.status == CaseStatus::Error {
+        let error = case.error.as_deref().unwrap_or("the run did not complete");
+        let first = error.lines().next().unwrap_or(error).to_string();
+        return vec![TestCase {
+            name: "run",
+            end: Verdict::Error(first, format!("{error}\n{folder}")),
+        }];
+    }
+    if case.verdicts.is_empty() {
+        return vec![TestCase {
+            name: "completed",
+            end: Verdict::Passed,
+        }];
+    }
+    case.verdicts
+        .iter()
+        .map(|v| TestCase {
+            name: &v.name,
+            end: verdict_end(v, &folder),
+        })
+        .collect()
+}
+
+fn verdict_end<'a>(v: &'a Outcome, folder: &str) -> Verdict<'a> {
+    let value = if v.shown.is_empty() { "-" } else { &v.shown };
+    let limit = if v.limit.is_empty() { "-" } else { &v.limit };
+    let body = |what: &str| {
+        let mut text = format!("{what}\n");
+        if let Some(d) = &v.description {
+            let _ = writeln!(text, "{}: {d}", v.name);
+        }
+        text + folder
+    };
+    if v.expected_failure() {
+        Verdict::ExpectedFailure(v.reason.as_deref().unwrap_or(""))
+    } else if v.unexpected_pass() {
+        let reason = v.reason.as_deref().unwrap_or("");
+        Verdict::Failure(
+            "unexpected-pass",
+            format!(
+                "{value} vs {limit}: passed, but is expected to fail ({reason}): {}",
+                v.message
+            ),
+            body(&v.message),
+        )
+    } else if v.failed() {
+        Verdict::Failure(
+            "verdict",
+            format!("{value} vs {limit}: {}", v.message),
+            body(&v.message),
+        )
+    } else if v.status == Status::NotEvaluated {
+        Verdict::Skipped(format!("not evaluated: {}", v.message))
+    } else {
+        Verdict::Passed
+    }
+}
+
+/// The tallies of a group of test cases.
 #[derive(Default)]
 struct Counts {
     tests: usize,
@@ -66,15 +161,29 @@ struct Counts {
 }
 
 impl Counts {
-    fn add(&mut self, case: &CaseResult) {
-        self.tests += 1;
-        self.time += case.time_s;
-        match case.status {
-            CaseStatus::Failed => self.failures += 1,
-            CaseStatus::Error => self.errors += 1,
-            CaseStatus::Skipped => self.skipped += 1,
-            CaseStatus::Passed => {}
+    fn of(cases: &[TestCase], time: f64) -> Counts {
+        let mut counts = Counts {
+            time,
+            ..Counts::default()
+        };
+        for c in cases {
+            counts.tests += 1;
+            match c.end {
+                Verdict::Failure(..) => counts.failures += 1,
+                Verdict::Error(..) => counts.errors += 1,
+                Verdict::Skipped(_) => counts.skipped += 1,
+                Verdict::Passed | Verdict::ExpectedFailure(_) => {}
+            }
         }
+        counts
+    }
+
+    fn add(&mut self, other: &Counts) {
+        self.tests += other.tests;
+        self.failures += other.failures;
+        self.errors += other.errors;
+        self.skipped += other.skipped;
+        self.time += other.time;
     }
 
     fn attributes(&self) -> String {
@@ -89,13 +198,23 @@ impl Counts {
     }
 }
 
+/// `hw4_sweep.s1` for a variant, `hw4_s1` for a config without a sweep.
+fn class_name(case: &CaseResult) -> String {
+    match case.name.strip_prefix(&format!("{}/", case.suite)) {
+        Some(variant) => format!("{}.{variant}", case.suite),
+        None => case.name.clone(),
+    }
+}
+
 /// The campaign's results as a JUnit XML document.
 pub fn write(results: &CampaignResults) -> String {
-    let mut suites: BTreeMap<&str, Vec<&CaseResult>> = BTreeMap::new();
     let mut total = Counts::default();
+    let mut suites = String::new();
     for case in &results.cases {
-        suites.entry(case.suite.as_str()).or_default().push(case);
-        total.add(case);
+        let tests = test_cases(case);
+        let counts = Counts::of(&tests, case.time_s);
+        total.add(&counts);
+        write_suite(&mut suites, case, &tests, &counts);
     }
     let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
@@ -104,41 +223,34 @@ pub fn write(results: &CampaignResults) -> String {
         attribute("name", "simbench"),
         total.attributes()
     );
-    for (suite, cases) in suites {
-        let mut counts = Counts::default();
-        cases.iter().for_each(|c| counts.add(c));
-        let _ = writeln!(
-            xml,
-            "  <testsuite{}{}>",
-            attribute("name", suite),
-            counts.attributes()
-        );
-        for case in cases {
-            write_case(&mut xml, case);
-        }
-        xml.push_str("  </testsuite>\n");
-    }
+    xml.push_str(&suites);
     xml.push_str("</testsuites>\n");
     xml
 }
 
-fn write_case(xml: &mut String, case: &CaseResult) {
-    let short = case
-        .name
-        .strip_prefix(&format!("{}/", case.suite))
-        .unwrap_or(&case.name);
-    let _ = writeln!(
-        xml,
-        "    <testcase{}{}{}>",
-        attribute("name", short),
-        attribute("classname", &case.suite),
-        attribute("time", &seconds(case.time_s))
+fn write_suite(xml: &mut String, case: &CaseResult, tests: &[TestCase], counts: &Counts) {
+    let class = class_name(case);
+    let hostname = if case.hostname.is_empty() {
+        "localhost"
+    } else {
+        &case.hostname
+    };
+    let mut suite = format!(
+        "  <testsuite{}{}",
+        attribute("name", &class),
+        counts.attributes()
     );
-    xml.push_str("      <properties>\n");
+    // Results written before timestamps were kept have none to give.
+    if !case.timestamp.is_empty() {
+        suite.push_str(&attribute("timestamp", &case.timestamp));
+    }
+    suite.push_str(&attribute("hostname", hostname));
+    let _ = writeln!(xml, "{suite}>");
+    xml.push_str("    <properties>\n");
     let mut property = |name: &str, value: &str| {
         let _ = writeln!(
             xml,
-            "        <property{}{}/>",
+            "      <property{}{}/>",
             attribute("name", name),
             attribute("value", value)
         );
@@ -148,68 +260,67 @@ fn write_case(xml: &mut String, case: &CaseResult) {
     for o in &case.overrides {
         property("set", o);
     }
-    for v in &case.verdicts {
-        let status = match v.status {
-            Status::Pass => "pass",
-            Status::Fail => "fail",
-            Status::NotEvaluated => "not evaluated",
-            Status::Measured => "measured",
-        };
-        property(
-            &format!("verdict.{}", v.name),
-            &format!("{status}: {}", v.message),
+    xml.push_str("    </properties>\n");
+    let time = seconds(case.time_s / tests.len().max(1) as f64);
+    for t in tests {
+        let _ = write!(
+            xml,
+            "    <testcase{}{}{}",
+            attribute("classname", &class),
+            attribute("name", t.name),
+            attribute("time", &time)
         );
-    }
-    xml.push_str("      </properties>\n");
-    let folder = format!("run folder: {}", case.run_dir.display());
-    match case.status {
-        CaseStatus::Failed => {
-            let failed: Vec<&str> = case
-                .verdicts
-                .iter()
-                .filter(|v| v.failed())
-                .map(|v| v.name.as_str())
-                .collect();
-            let message = format!(
-                "{} verdict{} failed: {}",
-                failed.len(),
-                if failed.len() == 1 { "" } else { "s" },
-                failed.join(", ")
-            );
-            let mut body = String::new();
-            for v in case.verdicts.iter().filter(|v| v.failed()) {
-                let _ = writeln!(body, "{}: {}", v.name, v.message);
+        match &t.end {
+            Verdict::Passed => xml.push_str("/>\n"),
+            Verdict::ExpectedFailure(reason) => {
+                xml.push_str(">\n      <properties>\n");
+                let _ = writeln!(
+                    xml,
+                    "        <property{}{}/>",
+                    attribute("name", "expected"),
+                    attribute("value", &format!("fail: {reason}"))
+                );
+                xml.push_str("      </properties>\n");
+                let message = case
+                    .verdicts
+                    .iter()
+                    .find(|v| v.name == t.name)
+                    .map_or("", |v| v.message.as_str());
+                let _ = writeln!(
+                    xml,
+                    "      <system-out>{}</system-out>",
+                    escape(&format!("failed as expected ({reason}): {message}"), false)
+                );
+                xml.push_str("    </testcase>\n");
             }
-            body.push_str(&folder);
-            let _ = writeln!(
-                xml,
-                "      <failure{}{}>{}</failure>",
-                attribute("type", "verdict"),
-                attribute("message", &message),
-                escape(&body, false)
-            );
+            Verdict::Failure(kind, message, body) => {
+                let _ = writeln!(
+                    xml,
+                    ">\n      <failure{}{}>{}</failure>\n    </testcase>",
+                    attribute("message", message),
+                    attribute("type", kind),
+                    escape(body, false)
+                );
+            }
+            Verdict::Skipped(message) => {
+                let _ = writeln!(
+                    xml,
+                    ">\n      <skipped{}/>\n    </testcase>",
+                    attribute("message", message)
+                );
+            }
+            Verdict::Error(message, body) => {
+                let _ = writeln!(
+                    xml,
+                    ">\n      <error{}{}>{}</error>\n    </testcase>",
+                    attribute("message", message),
+                    attribute("type", "run"),
+                    escape(body, false)
+                );
+            }
         }
-        CaseStatus::Error => {
-            let error = case.error.as_deref().unwrap_or("the run did not complete");
-            let first = error.lines().next().unwrap_or(error);
-            let _ = writeln!(
-                xml,
-                "      <error{}{}>{}</error>",
-                attribute("type", "run"),
-                attribute("message", first),
-                escape(&format!("{error}\n{folder}"), false)
-            );
-        }
-        CaseStatus::Skipped => {
-            let _ = writeln!(
-                xml,
-                "      <skipped{}/>",
-                attribute("message", "no verdict could be evaluated")
-            );
-        }
-        CaseStatus::Passed => {}
     }
-    xml.push_str("    </testcase>\n");
+    xml.push_str("  </testsuite>\n");
 }
 
 #[cfg(test)]

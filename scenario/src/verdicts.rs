@@ -31,7 +31,14 @@ const ROOT: &str = "verdicts";
 /// Keys every verdict takes besides its check's ([`checks::CheckKind::keys`]). Keys that
 /// are numbers with a unit may carry a unit suffix (`max_deg`, `from_s`): see
 /// [`is_quantity`].
-const COMMON: &[&str] = &["check", "description", "enabled", "unit"];
+const COMMON: &[&str] = &[
+    "check",
+    "description",
+    "enabled",
+    "expect",
+    "reason",
+    "unit",
+];
 
 /// The keys whose value is a number with a unit (and so may have a unit suffix) that
 /// this reader reads itself: the bounds, the window, an event's level, a time's offset.
@@ -690,6 +697,7 @@ fn read_verdict(
             }
         },
     };
+    let expect_failure = expectation(cx, &keys);
     let run = run?;
 
     let signal = if allowed.contains(&"signal") {
@@ -801,6 +809,7 @@ fn read_verdict(
     let spec = VerdictSpec {
         name: name.to_string(),
         description,
+        expect_failure,
         check,
         quantity: signal,
         from,
@@ -813,6 +822,41 @@ fn read_verdict(
         step_size: run.step_size,
     };
     Some((spec, enabled))
+}
+
+/// `expect = "pass" | "fail"` and its `reason`: the reason when the verdict is expected
+/// to fail (a criterion the scenario fails by design), which it must give.
+fn expectation(cx: &mut Context, keys: &Keys) -> Option<String> {
+    let reason = keys.string(cx, "reason").map(str::to_string);
+    let expect = match keys.get("expect") {
+        None => "pass",
+        Some(_) => keys.string(cx, "expect")?,
+    };
+    match expect {
+        "pass" => None,
+        "fail" => match reason {
+            Some(r) if !r.trim().is_empty() => Some(r),
+            _ => {
+                cx.error(
+                    keys.origin("expect"),
+                    &keys.key("reason"),
+                    "expect = \"fail\" needs a reason = \"...\": why the verdict fails by design",
+                );
+                None
+            }
+        },
+        other => {
+            cx.error(
+                keys.origin("expect"),
+                &keys.key("expect"),
+                format!(
+                    "expect must be \"pass\" or \"fail\", not '{other}'{}",
+                    crate::suggest::did_you_mean(other, ["pass", "fail"])
+                ),
+            );
+            None
+        }
+    }
 }
 
 /// Reports a time before the run's start.

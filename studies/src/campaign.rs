@@ -11,7 +11,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use engine::execution::exit;
 use engine::run_dir::{MEASURES_FOLDER, RESULTS_FILE};
@@ -76,9 +76,11 @@ pub struct Case {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CaseStatus {
-    /// The run completed and no verdict failed.
+    /// The run completed and every verdict ended as expected (a failure by design is
+    /// expected).
     Passed,
-    /// The run completed and a verdict failed.
+    /// The run completed and a verdict failed unexpectedly, or passed where it was
+    /// expected to fail.
     Failed,
     /// The run did not complete (a component failed, a variant's config is wrong …).
     Error,
@@ -114,6 +116,12 @@ pub struct CaseResult {
     /// Why the run did not complete.
     pub error: Option<String>,
     pub verdicts: Vec<Outcome>,
+    /// When the case started: ISO 8601, UTC (empty in results written before it was kept).
+    #[serde(default)]
+    pub timestamp: String,
+    /// The machine that ran it (shards may run on several).
+    #[serde(default)]
+    pub hostname: String,
 }
 
 /// What a campaign (or a shard) wrote.
@@ -150,8 +158,12 @@ impl CampaignResults {
             .cases
             .iter()
             .map(|c| {
-                let failed = c.verdicts.iter().filter(|v| v.failed()).count();
-                let verdicts = if c.verdicts.is_empty() {
+                let count =
+                    |pick: fn(&Outcome) -> bool| c.verdicts.iter().filter(|v| pick(v)).count();
+                let failed = count(Outcome::unexpected_failure);
+                let unexpected = count(Outcome::unexpected_pass);
+                let expected = count(Outcome::expected_failure);
+                let mut verdicts = if c.verdicts.is_empty() {
                     "no verdicts".to_string()
                 } else if failed > 0 {
                     format!("{failed} of {} failed", c.verdicts.len())
@@ -160,6 +172,12 @@ impl CampaignResults {
                 } else {
                     format!("{} verdicts", c.verdicts.len())
                 };
+                if unexpected > 0 {
+                    verdicts.push_str(&format!(", {unexpected} passed unexpectedly"));
+                }
+                if expected > 0 {
+                    verdicts.push_str(&format!(", {expected} failed as expected"));
+                }
                 [
                     c.name.clone(),
                     c.status.as_str().to_string(),
@@ -195,15 +213,32 @@ impl CampaignResults {
             if let Some(e) = &c.error {
                 out.push_str(&format!("  {}: {}\n", c.name, first_line(e)));
             }
-            for v in c.verdicts.iter().filter(|v| v.failed()) {
+            for v in c.verdicts.iter().filter(|v| v.unexpected_failure()) {
                 out.push_str(&format!("  {}: {}: {}\n", c.name, v.name, v.message));
+            }
+            for v in c.verdicts.iter().filter(|v| v.unexpected_pass()) {
+                let reason = v.reason.as_deref().unwrap_or("");
+                out.push_str(&format!(
+                    "  {}: {}: passed, but is expected to fail ({reason}): {}\n",
+                    c.name, v.name, v.message
+                ));
             }
         }
         let shard = self.shard.map_or_else(String::new, |s| {
             format!(" (shard {s} of {} cases)", self.campaign_cases.len())
         });
+        let expected: usize = self
+            .cases
+            .iter()
+            .map(|c| c.verdicts.iter().filter(|v| v.expected_failure()).count())
+            .sum();
+        let expected = match expected {
+            0 => String::new(),
+            1 => " (1 verdict failed as expected)".to_string(),
+            n => format!(" ({n} verdicts failed as expected)"),
+        };
         out.push_str(&format!(
-            "{} cases{shard}: {} passed, {} failed, {} errors, {} skipped\n",
+            "{} cases{shard}: {} passed{expected}, {} failed, {} errors, {} skipped\n",
             self.cases.len(),
             self.count(CaseStatus::Passed),
             self.count(CaseStatus::Failed),
@@ -483,6 +518,11 @@ fn run_case(case: &Case, variant: &ResolvedVariant, options: &CampaignOptions) -
             ..sweep_options(options, &case.suite)
         },
     };
+    let timestamp = engine::run_dir::utc_iso8601(
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
+    );
     let started = Instant::now();
     let outcome = sweep::run_one(&case.config, variant, &sweep_options);
     let time_s = started.elapsed().as_secs_f64();
@@ -524,7 +564,22 @@ fn run_case(case: &Case, variant: &ResolvedVariant, options: &CampaignOptions) -
         time_s,
         error,
         verdicts,
+        timestamp,
+        hostname: hostname(),
     }
+}
+
+/// This machine's name, as the kernel has it ("localhost" when it cannot be read).
+fn hostname() -> String {
+    ["/proc/sys/kernel/hostname", "/etc/hostname"]
+        .iter()
+        .find_map(|p| {
+            std::fs::read_to_string(p)
+                .ok()
+                .map(|t| t.trim().to_string())
+                .filter(|t| !t.is_empty())
+        })
+        .unwrap_or_else(|| "localhost".to_string())
 }
 
 fn write_results(results: &CampaignResults, dir: &Path) -> Result<(), CampaignError> {

@@ -84,7 +84,10 @@ impl VerdictObserver {
         let last = self.last_time;
         self.running
             .into_iter()
-            .map(|r| r.finish(last, end))
+            .map(|r| {
+                let reason = r.spec.expect_failure.clone();
+                r.finish(last, end).expecting(reason.as_deref())
+            })
             .collect()
     }
 }
@@ -127,6 +130,9 @@ impl Running {
             max: spec.max,
             limit: spec.limit_text(),
             message: String::new(),
+            expect: Default::default(),
+            reason: None,
+            as_expected: true,
         };
         if let Some(reason) = self.missing_data(last, end) {
             outcome.message = reason;
@@ -290,6 +296,7 @@ mod tests {
         VerdictSpec {
             name: "v".into(),
             description: None,
+            expect_failure: None,
             check: Box::new(check),
             quantity: Some(Quantity {
                 name: "c.x".into(),

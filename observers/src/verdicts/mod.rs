@@ -15,5 +15,5 @@ pub mod evaluate;
 pub mod outcome;
 
 pub use evaluate::{RunEnd, VerdictObserver};
-pub use outcome::{any_failed, Outcome, Status};
+pub use outcome::{any_failed, Expect, Outcome, Status};
 pub use scenario::verdict::VerdictSpec;

@@ -14,6 +14,9 @@ pub struct VerdictSpec {
     /// The key of its table: `[verdicts.<name>]`.
     pub name: String,
     pub description: Option<String>,
+    /// `expect = "fail"`: the verdict fails by design, for this reason; `None`: it is
+    /// expected to pass.
+    pub expect_failure: Option<String>,
     pub check: Box<dyn Check>,
     /// What is sampled (every check but `sequence`).
     pub quantity: Option<Quantity>,
