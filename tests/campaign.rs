@@ -8,14 +8,30 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::Bounded;
-use common::{config, orchestrator, scratch, write, EXIT_VERDICT};
+use common::{config, orchestrator, repo, scratch, write, EXIT_VERDICT};
 use serde_json::Value;
 
-/// A campaign of five cases: one that passes, a sweep whose variants pass and fail, a run
-/// that fails, and one whose verdicts cannot be evaluated (skipped).
+/// A campaign of seven cases: one that passes, a sweep whose variants pass and fail, a run
+/// that fails, one whose verdicts cannot be evaluated (skipped), one whose verdict fails
+/// as expected (hw2_lp5's overshoot, by design) and one whose verdict passes where it is
+/// expected to fail.
 fn campaign(dir: &Path) -> Vec<PathBuf> {
     let extend = |base: &str| format!("extends = {:?}\n", config(base).display().to_string());
     vec![
+        write(
+            dir,
+            "expected.toml",
+            &format!("{}[run]\nstop_time = 12.0\n", extend("hw2_lp5")),
+        ),
+        write(
+            dir,
+            "unexpected.toml",
+            &format!(
+                "{}[run]\nstop_time = 12.0\n\n[verdicts.overshoot]\nexpect = \"fail\"\n\
+                 reason = \"a wrong expectation\"\n",
+                extend("hw2_lp10")
+            ),
+        ),
         write(
             dir,
             "passes.toml",
@@ -48,7 +64,15 @@ fn campaign(dir: &Path) -> Vec<PathBuf> {
     ]
 }
 
-const CASES: [&str; 5] = ["fails", "passes", "skipped", "swept/L_p=10", "swept/L_p=5"];
+const CASES: [&str; 7] = [
+    "expected",
+    "fails",
+    "passes",
+    "skipped",
+    "swept/L_p=10",
+    "swept/L_p=5",
+    "unexpected",
+];
 
 fn test(configs: &[PathBuf], out: &Path, extra: &[&str]) -> (Option<i32>, String, String) {
     let output = orchestrator()
@@ -82,6 +106,7 @@ fn comparable(results: &Value) -> Vec<Value> {
             let mut c = c.clone();
             c["time_s"] = Value::Null;
             c["run_dir"] = Value::Null;
+            c["timestamp"] = Value::Null;
             c
         })
         .collect()
@@ -105,7 +130,7 @@ fn normalised(xml: &str, base: &Path) -> String {
             out.push_str(&format!("<{}", node.tag_name().name()));
             for a in node.attributes() {
                 let value = match (node.tag_name().name(), a.name(), node.attribute("name")) {
-                    (_, "time", _) => "T".to_string(),
+                    (_, "time" | "timestamp", _) => "T".to_string(),
                     ("property", "value", Some("run_folder")) => last_parts(a.value()),
                     _ => a.value().replace('\n', "\\n"),
                 };
@@ -131,6 +156,40 @@ fn normalised(xml: &str, base: &Path) -> String {
     out
 }
 
+/// Validates JUnit files against tests/python/junit.xsd (the Ant/Jenkins layout, with
+/// timestamp and hostname) with lxml, in the tests' Python environment (lxml is pinned
+/// there for FMPy).
+fn assert_valid_junit(files: &[&Path]) {
+    let python = common::python::venv("python-venv", "requirements.txt", "lxml")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let output = std::process::Command::new(python)
+        .arg(repo().join("tests/python/validate_junit.py"))
+        .args(files)
+        .bounded_output()
+        .expect("python runs");
+    assert!(
+        output.status.success(),
+        "JUnit not valid against tests/python/junit.xsd:\n{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// The elements among a node's children.
+fn elements<'a, 'i>(node: roxmltree::Node<'a, 'i>) -> Vec<roxmltree::Node<'a, 'i>> {
+    node.children().filter(|n| n.is_element()).collect()
+}
+
+/// The `<properties>` of a suite or case, as (name, value).
+fn properties<'a>(node: roxmltree::Node<'a, '_>) -> Vec<(&'a str, &'a str)> {
+    elements(node)
+        .into_iter()
+        .filter(|n| n.tag_name().name() == "properties")
+        .flat_map(elements)
+        .map(|p| (p.attribute("name").unwrap(), p.attribute("value").unwrap()))
+        .collect()
+}
+
 #[test]
 fn a_campaign_is_judged_by_its_verdicts_and_written_as_junit() {
     let dir = scratch("campaign");
@@ -140,123 +199,299 @@ fn a_campaign_is_judged_by_its_verdicts_and_written_as_junit() {
     let (code, stdout, stderr) = test(&configs, &out, &["--junit", junit.to_str().unwrap()]);
     assert_eq!(code, Some(1), "a run failed: exit 1\n{stdout}\n{stderr}");
     assert!(
-        stdout.contains("5 cases: 2 passed, 1 failed, 1 errors, 1 skipped"),
+        stdout.contains(
+            "7 cases: 3 passed (1 verdict failed as expected), 2 failed, 1 errors, 1 skipped"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(
+            "unexpected: overshoot: passed, but is expected to fail (a wrong expectation)"
+        ),
         "{stdout}"
     );
     let r = results(&out);
-    let names: Vec<&str> = r["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap())
-        .collect();
+    let cases = r["cases"].as_array().unwrap();
+    let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
     assert_eq!(names, CASES, "cases sorted by name");
-    let status = |name: &str| {
-        r["cases"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["name"] == name)
-            .map(|c| c["status"].as_str().unwrap().to_string())
-            .unwrap()
-    };
+    let case = |name: &str| cases.iter().find(|c| c["name"] == name).unwrap();
+    let status = |name: &str| case(name)["status"].as_str().unwrap().to_string();
     assert_eq!(status("passes"), "passed");
     assert_eq!(status("swept/L_p=10"), "passed");
     assert_eq!(status("swept/L_p=5"), "failed");
     assert_eq!(status("fails"), "error");
     assert_eq!(status("skipped"), "skipped");
-    for c in r["cases"].as_array().unwrap() {
+    assert_eq!(status("expected"), "passed");
+    assert_eq!(status("unexpected"), "failed");
+    for c in cases {
         let folder = out.join(c["run_dir"].as_str().unwrap());
         assert!(
             folder.join("summary.json").is_file(),
             "{}",
             folder.display()
         );
+        assert!(!c["hostname"].as_str().unwrap().is_empty());
     }
 
-    // The JUnit shape every CI server reads.
+    // The JUnit shape every CI server reads: one suite per case, one test case per
+    // verdict (or `run` for a run that did not complete).
+    assert_valid_junit(&[&junit]);
     let xml = std::fs::read_to_string(&junit).expect("the JUnit file");
     let doc = roxmltree::Document::parse(&xml).expect("well-formed XML");
     let root = doc.root_element();
     assert_eq!(root.tag_name().name(), "testsuites");
-    for (attribute, value) in [
-        ("tests", "5"),
-        ("failures", "1"),
-        ("errors", "1"),
-        ("skipped", "1"),
-    ] {
-        assert_eq!(root.attribute(attribute), Some(value), "{attribute}");
-    }
-    let suites: Vec<_> = root.children().filter(|n| n.is_element()).collect();
+    let suites = elements(root);
     let suite_names: Vec<&str> = suites.iter().filter_map(|s| s.attribute("name")).collect();
-    assert_eq!(suite_names, ["fails", "passes", "skipped", "swept"]);
-    let mut cases = 0;
-    for suite in &suites {
-        assert_eq!(suite.tag_name().name(), "testsuite");
-        let mut tests = 0;
-        for case in suite.children().filter(|n| n.is_element()) {
-            assert_eq!(case.tag_name().name(), "testcase");
-            assert_eq!(case.attribute("classname"), suite.attribute("name"));
-            assert!(case
-                .attribute("time")
-                .is_some_and(|t| t.parse::<f64>().is_ok()));
-            let children: Vec<_> = case.children().filter(|n| n.is_element()).collect();
-            assert_eq!(children[0].tag_name().name(), "properties");
-            let properties: Vec<(&str, &str)> = children[0]
-                .children()
-                .filter(|n| n.is_element())
-                .map(|p| {
-                    assert_eq!(p.tag_name().name(), "property");
-                    (p.attribute("name").unwrap(), p.attribute("value").unwrap())
-                })
-                .collect();
-            assert!(properties.iter().any(|(n, _)| *n == "run_folder"));
-            let outcome: Vec<&str> = children[1..].iter().map(|n| n.tag_name().name()).collect();
-            match (suite.attribute("name"), case.attribute("name")) {
-                (Some("swept"), Some("L_p=5")) => {
-                    assert_eq!(outcome, ["failure"]);
-                    let failure = children[1];
-                    assert_eq!(failure.attribute("type"), Some("verdict"));
-                    assert_eq!(
-                        failure.attribute("message"),
-                        Some("1 verdict failed: overshoot")
-                    );
-                    let text = failure.text().unwrap_or_default();
-                    assert!(text.contains("above 10 %"), "{text}");
-                    assert!(text.contains("run folder: "), "{text}");
-                    // Escaped on the way in, the same text on the way out.
-                    let verdict = properties
-                        .iter()
-                        .find(|(n, _)| *n == "verdict.overshoot")
-                        .unwrap();
-                    assert!(verdict.1.starts_with("fail: "), "{}", verdict.1);
-                    assert!(properties.contains(&("set", "components.tracking.L_p=5")));
-                }
-                (Some("fails"), _) => {
-                    assert_eq!(outcome, ["error"]);
-                    assert!(children[1].attribute("message").unwrap().contains("is inf"));
-                }
-                (Some("skipped"), _) => assert_eq!(outcome, ["skipped"]),
-                _ => assert!(outcome.is_empty(), "{outcome:?}"),
-            }
-            tests += 1;
+    assert_eq!(
+        suite_names,
+        [
+            "expected",
+            "fails",
+            "passes",
+            "skipped",
+            "swept.L_p=10",
+            "swept.L_p=5",
+            "unexpected"
+        ]
+    );
+    let (mut tests, mut failures, mut errors, mut skipped) = (0, 0, 0, 0);
+    for (suite, c) in suites.iter().zip(cases) {
+        let class = suite.attribute("name").unwrap();
+        let suite_properties = properties(*suite);
+        assert!(suite_properties.contains(&("config", c["config"].as_str().unwrap())));
+        assert!(suite_properties
+            .iter()
+            .any(|(n, v)| *n == "run_folder" && v.ends_with(c["run_dir"].as_str().unwrap())));
+        let stamp = suite.attribute("timestamp").unwrap();
+        assert_eq!(stamp, c["timestamp"].as_str().unwrap());
+        assert_eq!(suite.attribute("hostname"), c["hostname"].as_str());
+        let testcases: Vec<_> = elements(*suite)
+            .into_iter()
+            .filter(|n| n.tag_name().name() == "testcase")
+            .collect();
+        let verdict_names: Vec<&str> = c["verdicts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v["name"].as_str().unwrap())
+            .collect();
+        let case_names: Vec<&str> = testcases
+            .iter()
+            .filter_map(|t| t.attribute("name"))
+            .collect();
+        if c["status"] == "error" {
+            assert_eq!(case_names, ["run"], "{class}");
+        } else {
+            assert_eq!(case_names, verdict_names, "{class}");
         }
-        assert_eq!(suite.attribute("tests"), Some(tests.to_string().as_str()));
-        cases += tests;
+        let mut suite_counts = (0, 0, 0, 0);
+        for t in &testcases {
+            assert_eq!(t.attribute("classname"), Some(class));
+            let outcome: Vec<&str> = elements(*t)
+                .iter()
+                .map(|n| n.tag_name().name())
+                .filter(|n| *n != "properties" && *n != "system-out")
+                .collect();
+            suite_counts.0 += 1;
+            match outcome.as_slice() {
+                ["failure"] => suite_counts.1 += 1,
+                ["error"] => suite_counts.2 += 1,
+                ["skipped"] => suite_counts.3 += 1,
+                [] => {}
+                other => panic!("{class}: {other:?}"),
+            }
+        }
+        let count = |a: &str| suite.attribute(a).unwrap().parse::<usize>().unwrap();
+        assert_eq!(
+            (
+                count("tests"),
+                count("failures"),
+                count("errors"),
+                count("skipped")
+            ),
+            suite_counts,
+            "{class}"
+        );
+        tests += suite_counts.0;
+        failures += suite_counts.1;
+        errors += suite_counts.2;
+        skipped += suite_counts.3;
     }
-    assert_eq!(cases, 5);
-    // The description with < & " ' made it through the summary into the results.
-    let overshoot = r["cases"].as_array().unwrap()[4]["verdicts"]
+    let count = |a: &str| root.attribute(a).unwrap().parse::<usize>().unwrap();
+    assert_eq!(
+        (
+            count("tests"),
+            count("failures"),
+            count("errors"),
+            count("skipped")
+        ),
+        (tests, failures, errors, skipped)
+    );
+    assert_eq!((failures, errors, skipped), (2, 1, 1));
+
+    let testcase = |class: &str, name: &str| {
+        let suite = suites
+            .iter()
+            .find(|s| s.attribute("name") == Some(class))
+            .unwrap();
+        elements(*suite)
+            .into_iter()
+            .find(|t| t.tag_name().name() == "testcase" && t.attribute("name") == Some(name))
+            .unwrap_or_else(|| panic!("no test case {class} {name}"))
+    };
+    // A child's type, message and text.
+    let child = |t: roxmltree::Node<'_, '_>, tag: &str| {
+        let own = |x: Option<&str>| x.map(str::to_string);
+        elements(t)
+            .into_iter()
+            .find(|n| n.tag_name().name() == tag)
+            .map(|n| {
+                (
+                    own(n.attribute("type")),
+                    own(n.attribute("message")),
+                    own(n.text()),
+                )
+            })
+    };
+    // A verdict failed: its value vs its limit, and its message.
+    let (kind, message, text) = child(testcase("swept.L_p=5", "overshoot"), "failure").unwrap();
+    assert_eq!(kind.as_deref(), Some("verdict"));
+    let message = message.unwrap();
+    assert!(
+        message.starts_with("35.63 % vs <= 10 %: ") && message.contains("above 10 %"),
+        "{message}"
+    );
+    let text = text.unwrap_or_default();
+    // Escaped on the way in, the same text on the way out.
+    assert!(
+        text.contains("crosses <the> path & \"more\" 'than' 10 %") && text.contains("run folder: "),
+        "{text}"
+    );
+    assert!(properties(suites[5]).contains(&("set", "components.tracking.L_p=5")));
+    // The same verdict expected to fail: a passing case that says so.
+    let expected = testcase("expected", "overshoot");
+    assert_eq!(child(expected, "failure"), None);
+    let reason = case("expected")["verdicts"]
         .as_array()
         .unwrap()
         .iter()
         .find(|v| v["name"] == "overshoot")
+        .unwrap()["reason"]
+        .as_str()
         .unwrap()
-        .clone();
+        .to_string();
+    assert!(reason.contains("short preview"), "{reason}");
     assert_eq!(
-        overshoot["description"],
-        "crosses <the> path & \"more\" 'than' 10 %"
+        properties(expected),
+        [("expected", format!("fail: {reason}").as_str())]
     );
+    let (_, _, out_text) = child(expected, "system-out").unwrap();
+    assert!(
+        out_text
+            .as_deref()
+            .unwrap()
+            .starts_with(&format!("failed as expected ({reason}): ")),
+        "{out_text:?}"
+    );
+    // Passing where it is expected to fail: a failure of its own type.
+    let (kind, message, _) = child(testcase("unexpected", "overshoot"), "failure").unwrap();
+    assert_eq!(kind.as_deref(), Some("unexpected-pass"));
+    assert!(
+        message
+            .as_deref()
+            .unwrap()
+            .contains("passed, but is expected to fail (a wrong expectation)"),
+        "{message:?}"
+    );
+    // Not evaluated: skipped, saying why.
+    let (_, message, _) = child(testcase("skipped", "later"), "skipped").unwrap();
+    assert!(
+        message.as_deref().unwrap().starts_with("not evaluated: "),
+        "{message:?}"
+    );
+    // A run that did not complete: one case `run` with the error.
+    let (kind, message, _) = child(testcase("fails", "run"), "error").unwrap();
+    assert_eq!(kind.as_deref(), Some("run"));
+    assert!(
+        message.as_deref().unwrap().contains("is inf"),
+        "{message:?}"
+    );
+}
+
+/// `orchestrator test configs/*.toml` is green exactly when the bench behaves as
+/// documented: every failure by design is expected (tests/common FAILING_BY_DESIGN, as
+/// docs/SCENARIOS.md lists them), the rest pass, and a config without verdicts is one
+/// passing test case `completed`.
+#[test]
+fn every_shipped_config_passes_with_its_failures_by_design_expected() {
+    let dir = scratch("campaign-shipped");
+    let mut configs: Vec<PathBuf> = std::fs::read_dir(repo().join("configs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    configs.sort();
+    let junit = dir.join("shipped.xml");
+    let (code, stdout, stderr) = test(
+        &configs,
+        &dir.join("out"),
+        &["--junit", junit.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(0), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains(" 0 failed, 0 errors, 0 skipped"),
+        "{stdout}"
+    );
+    assert_valid_junit(&[&junit]);
+    let r = results(&dir.join("out"));
+    for c in r["cases"].as_array().unwrap() {
+        let suite = c["suite"].as_str().unwrap();
+        let failed: Vec<&str> = c["verdicts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|v| v["status"] == "fail")
+            .map(|v| {
+                assert_eq!(v["expect"], "fail", "{}: {}", c["name"], v["name"]);
+                v["name"].as_str().unwrap()
+            })
+            .collect();
+        // Every failure is one the docs list for the config (a sweep's variant fails a
+        // subset of what the docs list for its family).
+        let documented: Vec<&str> = common::FAILING_BY_DESIGN
+            .iter()
+            .filter(|(n, _)| suite.starts_with(n.split('_').next().unwrap()))
+            .flat_map(|(_, v)| v.iter().copied())
+            .collect();
+        for f in &failed {
+            assert!(documented.contains(f), "{}: {f} fails", c["name"]);
+        }
+    }
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let suite = |name: &str| {
+        elements(doc.root_element())
+            .into_iter()
+            .find(|s| s.attribute("name") == Some(name))
+            .unwrap_or_else(|| panic!("no suite {name}"))
+    };
+    let names = |s: roxmltree::Node<'_, '_>| -> Vec<String> {
+        elements(s)
+            .into_iter()
+            .filter(|t| t.tag_name().name() == "testcase")
+            .map(|t| t.attribute("name").unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(names(suite("hw3_70kph_0deg")), ["completed"]);
+    let beta = elements(suite("hw4_s1"))
+        .into_iter()
+        .find(|t| t.attribute("name") == Some("beta_small"))
+        .unwrap();
+    assert!(properties(beta)
+        .iter()
+        .any(|(n, v)| *n == "expected" && v.starts_with("fail: s1 holds gamma")));
+    assert!(names(suite("hw2_sweep.L_p=5")).contains(&"overshoot".to_string()));
 }
 
 #[test]
@@ -310,7 +545,9 @@ fn shards_merged_equal_the_unsharded_campaign() {
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(1), "{stdout}");
     assert!(
-        stdout.contains("5 cases: 2 passed, 1 failed, 1 errors, 1 skipped"),
+        stdout.contains(
+            "7 cases: 3 passed (1 verdict failed as expected), 2 failed, 1 errors, 1 skipped"
+        ),
         "{stdout}"
     );
     assert_eq!(comparable(&results(&merged)), comparable(&results(&whole)));
@@ -344,13 +581,18 @@ fn shards_merged_equal_the_unsharded_campaign() {
 }
 
 #[test]
-fn failed_verdicts_exit_4_and_a_wrong_config_runs_nothing() {
+fn failed_verdicts_exit_4_expected_ones_0_and_a_wrong_config_runs_nothing() {
     let dir = scratch("campaign-codes");
     let configs = campaign(&dir);
+    // An unexpected pass fails the campaign; a failure by design alone does not.
     let (code, stdout, _) = test(&configs[..2], &dir.join("a"), &[]);
     assert_eq!(code, Some(EXIT_VERDICT), "{stdout}");
     let (code, stdout, _) = test(&configs[..1], &dir.join("b"), &[]);
     assert_eq!(code, Some(0), "{stdout}");
+    assert!(
+        stdout.contains("1 cases: 1 passed (1 verdict failed as expected), 0 failed"),
+        "{stdout}"
+    );
     let bad = write(
         &dir,
         "bad.toml",
@@ -362,7 +604,7 @@ fn failed_verdicts_exit_4_and_a_wrong_config_runs_nothing() {
     let (code, _, stderr) = test(&[configs[0].clone(), bad], &dir.join("c"), &[]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("bad.toml:3:"), "{stderr}");
-    assert!(!dir.join("c").join("passes").exists(), "nothing ran");
+    assert!(!dir.join("c").join("expected").exists(), "nothing ran");
     let (code, _, stderr) = test(&configs[..1], &dir.join("d"), &["--shard", "3/2"]);
     assert_eq!(code, Some(2), "{stderr}");
 }

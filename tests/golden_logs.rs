@@ -12,7 +12,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use common::{config, failing_by_design, repo, run, EXIT_VERDICT};
+use common::{config, failing_by_design, repo, run};
 use sha2::{Digest, Sha256};
 
 fn golden() -> BTreeMap<String, String> {
@@ -44,14 +44,11 @@ fn shipped_configs() -> Vec<String> {
 fn log_hash(name: &str, extra: &[&str]) -> String {
     let r = run(&config(name), extra);
     let by_design = failing_by_design(name);
-    let expected_code = if by_design.is_empty() {
-        0
-    } else {
-        EXIT_VERDICT
-    };
+    // A shipped config expects its failures by design (`expect = "fail"`): every one
+    // exits 0.
     assert_eq!(
         r.code(),
-        Some(expected_code),
+        Some(0),
         "{name} {extra:?}:\n{}\n{}",
         r.stdout(),
         r.stderr()
@@ -60,6 +57,11 @@ fn log_hash(name: &str, extra: &[&str]) -> String {
         r.failed_verdicts(),
         by_design,
         "{name} {extra:?}: the verdicts that fail are not those failing by design"
+    );
+    assert_eq!(
+        r.expected_failures(),
+        by_design,
+        "{name} {extra:?}: the verdicts the config expects to fail are not those failing by design"
     );
     let digest = Sha256::digest(r.log_bytes());
     let _ = std::fs::remove_dir_all(&r.dir);

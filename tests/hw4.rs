@@ -190,17 +190,18 @@ fn the_first_command_runs_plant_and_controller_as_separate_processes() {
     });
     let output = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
-    // The run completes; its verdict beta_small fails by design (s1 lets beta drift).
+    // The run completes; its verdict beta_small fails by design (s1 lets beta drift), as
+    // the config expects: the run passes.
     assert_eq!(
         output.status.code(),
-        Some(EXIT_VERDICT),
+        Some(0),
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(
-        String::from_utf8_lossy(&output.stderr).contains("verdicts failed: beta_small"),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+        stdout.contains("verdicts failed as expected (by design): beta_small; the run passes")
+            && stdout.contains("fail (expected: s1 holds gamma on gamma_des"),
+        "{stdout}"
     );
     assert!(
         seen.contains(&("plant".to_string(), false)),
@@ -239,9 +240,12 @@ fn sine_with_dwell_series_for_open_loop_s1_and_s2() {
         .bounded_output()
         .expect("orchestrator runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert_eq!(output.status.code(), Some(EXIT_VERDICT), "{stdout}");
+    // Open loop fails both yaw-rate criteria from 4 A on, as its config expects.
+    assert_eq!(output.status.code(), Some(0), "{stdout}");
     assert!(
-        stdout.contains("33 cases: 27 passed, 6 failed, 0 errors, 0 skipped"),
+        stdout.contains(
+            "33 cases: 33 passed (12 verdicts failed as expected), 0 failed, 0 errors, 0 skipped"
+        ),
         "{stdout}"
     );
     let results: serde_json::Value =
@@ -297,6 +301,9 @@ fn sine_with_dwell_series_for_open_loop_s1_and_s2() {
         };
         for v in ["yaw_rate_1s", "yaw_rate_1_75s"] {
             assert_eq!(status(v).as_deref(), Some(yaw), "{name} {v}");
+            let verdict = verdicts.iter().find(|x| x["name"] == v).unwrap();
+            assert_eq!(verdict["expect"], yaw, "{name} {v}");
+            assert_eq!(verdict["as_expected"], true, "{name} {v}");
         }
     }
 }

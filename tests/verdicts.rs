@@ -545,7 +545,8 @@ fn verdicts_evaluated_as_the_run_goes_agree_with_its_log() {
 #[test]
 fn a_verdict_without_a_unit_is_shown_in_the_sheets_unit() {
     let r = run(&common::config("hw4_s2"), &["--in-process"]);
-    assert_eq!(r.code(), Some(EXIT_VERDICT), "{}", r.stderr());
+    // hw4_s2 fails tracks_gamma_des by design, as its config expects.
+    assert_eq!(r.code(), Some(0), "{}", r.stderr());
     let summary = r.summary();
     let verdict = summary["verdicts"]
         .as_array()
@@ -563,4 +564,119 @@ fn a_verdict_without_a_unit_is_shown_in_the_sheets_unit() {
     let number: f64 = shown.trim_end_matches(" deg/s").parse().unwrap();
     assert!((number - value.to_degrees()).abs() <= 5e-4 * number.abs());
     assert!(r.stdout().contains("<= 2.865 deg/s"), "{}", r.stdout());
+}
+
+/// `expect = "fail"` with its reason: a verdict that fails as expected leaves the run
+/// passing (exit 0, the table says why), one that passes where it should fail fails it
+/// (exit 4), and summary.json records the expectation and whether it held.
+#[test]
+fn expected_failures_pass_the_run_and_unexpected_passes_fail_it() {
+    let dir = scratch("verdict-expect");
+    // The steering-wheel angle peaks at 10 deg: above 5 deg, below 20 deg.
+    let verdict = |max: u32| {
+        format!(
+            "{SCENARIO}\n[verdicts.peak]\nsignal = \"driver.delta_sw\"\ncheck = \"max\"\n\
+             max_deg = {max}\nexpect = \"fail\"\nreason = \"the table peaks at 10 deg\"\n\n\
+             [verdicts.holds]\nsignal = \"driver.delta_sw\"\ncheck = \"max\"\nmax_deg = 20\n"
+        )
+    };
+    let entry = |r: &common::Run, name: &str| find(&verdicts(&r.summary()), name).clone();
+
+    let failing = run(&write(&dir, "expected.toml", &verdict(5)), &[]);
+    assert_eq!(failing.code(), Some(0), "{}", failing.stderr());
+    let stdout = failing.stdout();
+    assert!(
+        stdout.contains("fail (expected: the table peaks at 10 deg)")
+            && stdout.contains("1 failed (1 as expected)")
+            && stdout.contains("verdicts failed as expected (by design): peak; the run passes"),
+        "{stdout}"
+    );
+    let peak = entry(&failing, "peak");
+    assert_eq!(peak["status"], "fail");
+    assert_eq!(peak["expect"], "fail");
+    assert_eq!(peak["reason"], "the table peaks at 10 deg");
+    assert_eq!(peak["as_expected"], true);
+    let holds = entry(&failing, "holds");
+    assert_eq!(holds["expect"], "pass");
+    assert_eq!(holds["as_expected"], true);
+    assert!(holds.get("reason").is_none(), "{holds}");
+
+    let passing = run(&write(&dir, "unexpected.toml", &verdict(20)), &[]);
+    assert_eq!(passing.code(), Some(EXIT_VERDICT), "{}", passing.stderr());
+    assert!(
+        passing
+            .stderr()
+            .contains("verdicts passed that were expected to fail: peak"),
+        "{}",
+        passing.stderr()
+    );
+    assert!(
+        passing.stdout().contains("PASS (expected to fail)"),
+        "{}",
+        passing.stdout()
+    );
+    let peak = entry(&passing, "peak");
+    assert_eq!(peak["status"], "pass");
+    assert_eq!(peak["as_expected"], false);
+
+    // An override makes it expected to pass again.
+    let overridden = run(
+        &dir.join("unexpected.toml"),
+        &["--set", "verdicts.peak.expect=\"pass\""],
+    );
+    assert_eq!(overridden.code(), Some(0), "{}", overridden.stderr());
+}
+
+/// A wrong expectation is a config error with its key: `expect = "fail"` without a reason,
+/// a value other than pass or fail, a misspelt key.
+#[test]
+fn a_wrong_expectation_is_a_config_error() {
+    let dir = scratch("verdict-expect-errors");
+    let bad = r#"
+[verdicts.no_reason]
+signal = "driver.delta_sw"
+check = "max"
+expect = "fail"
+
+[verdicts.misspelt_value]
+signal = "driver.delta_sw"
+check = "max"
+expect = "fial"
+reason = "x"
+
+[verdicts.misspelt_key]
+signal = "driver.delta_sw"
+check = "max"
+exepct = "fail"
+"#;
+    let config = write(&dir, "bad.toml", &format!("{SCENARIO}{bad}"));
+    let output = orchestrator()
+        .arg("check")
+        .arg(&config)
+        .bounded_output()
+        .expect("orchestrator runs");
+    let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    for (key, message) in [
+        (
+            "verdicts.no_reason.reason",
+            "expect = \"fail\" needs a reason",
+        ),
+        (
+            "verdicts.misspelt_value.expect",
+            "expect must be \"pass\" or \"fail\", not 'fial'; did you mean 'fail'?",
+        ),
+        (
+            "verdicts.misspelt_key.exepct",
+            "unknown key; expected one of: check, description, enabled, expect, reason",
+        ),
+    ] {
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.contains(&format!("key '{key}'")) && l.contains(message)),
+            "no error for key '{key}': {message} in:\n{stderr}"
+        );
+    }
+    assert!(stderr.contains("did you mean 'expect'?"), "{stderr}");
 }

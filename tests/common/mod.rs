@@ -48,8 +48,9 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 pub const EXIT_VERDICT: i32 = 4;
 
 /// The shipped configs whose verdicts fail by design, run alone, with the verdicts that
-/// fail (docs/SCENARIOS.md says why). Every other shipped config passes all of its
-/// verdicts. `tests/golden_logs.rs` checks this list against every shipped config.
+/// fail (docs/SCENARIOS.md says why), each marked `expect = "fail"` in its config. Every
+/// other shipped config passes all of its verdicts. `tests/golden_logs.rs` checks this
+/// list against every shipped config (they fail, as expected, and the run exits 0).
 pub const FAILING_BY_DESIGN: &[(&str, &[&str])] = &[
     // A short preview overshoots the path, a long one creeps in.
     ("hw2_lp5", &["overshoot"]),
@@ -123,6 +124,20 @@ impl Run {
             .map(|list| {
                 list.iter()
                     .filter(|v| v["status"] == "fail")
+                    .filter_map(|v| v["name"].as_str().map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// The names of the verdicts the config expects to fail (`expect = "fail"`), from
+    /// the summary.
+    pub fn expected_failures(&self) -> Vec<String> {
+        self.summary()["verdicts"]
+            .as_array()
+            .map(|list| {
+                list.iter()
+                    .filter(|v| v["expect"] == "fail")
                     .filter_map(|v| v["name"].as_str().map(str::to_string))
                     .collect()
             })
