@@ -128,8 +128,9 @@ pub mod exit {
     pub const CONFIG: i32 = 2;
     /// The results could not be written.
     pub const IO: i32 = 3;
-    /// The run completed, but a verdict failed (or `test` found a failure, or a replay
-    /// differs): not a crashed run.
+    /// The run completed, but a verdict failed unexpectedly or passed where it was
+    /// expected to fail (or `test` found such a case, or a replay differs): not a crashed
+    /// run. A failure the config expects (`expect = "fail"`) does not give it.
     pub const VERDICT: i32 = 4;
 
     /// Stopped by signal `signal` (130 for Ctrl-C, 143 for SIGTERM).
