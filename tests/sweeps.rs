@@ -133,7 +133,11 @@ fn a_report_page_holds_figures_numbers_and_parameters() {
         .expect("a row for the tracking component");
     assert!(!shared.contains("L_p"), "L_p differs per variant: {shared}");
     assert!(
-        md.contains("| L_p=30 | tracking.L_p = 30 m | components.tracking.L_p=30 |"),
+        // L_p = 30 m also says what it expects: its converges fails by design.
+        md.contains(
+            "| L_p=30 | tracking.L_p = 30 m | components.tracking.L_p=30, \
+             verdicts.converges.expect=\"fail\", verdicts.converges.reason=\"a long preview"
+        ),
         "{md}"
     );
     // Calculated parameters with their unit, K_us in deg/g, once as every variant has it.

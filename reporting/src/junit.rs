@@ -72,7 +72,7 @@ fn seconds(t: f64) -> String {
 }
 
 /// How one JUnit test case ended.
-enum Verdict<'a> {
+enum End<'a> {
     Passed,
     /// Failed as the scenario expects, for this reason.
     ExpectedFailure(&'a str),
@@ -86,7 +86,7 @@ enum Verdict<'a> {
 /// One `<testcase>`.
 struct TestCase<'a> {
     name: &'a str,
-    end: Verdict<'a>,
+    end: End<'a>,
 }
 
 /// The test cases of one campaign case (a config or a variant).
@@ -97,13 +97,25 @@ fn test_cases(case: &CaseResult) -> Vec<TestCase<'_>> {
         let first = error.lines().next().unwrap_or(error).to_string();
         return vec![TestCase {
             name: "run",
-            end: Verdict::Error(first, format!("{error}\n{folder}")),
+            end: End::Error(first, format!("{error}\n{folder}")),
         }];
     }
     if case.verdicts.is_empty() {
+        // A failed case whose summary gave no verdicts must not turn green here.
+        let end = match case.status {
+            CaseStatus::Failed => End::Failure(
+                "verdict",
+                format!(
+                    "the run ended with exit code {:?} but its summary holds no verdicts",
+                    case.exit_code
+                ),
+                folder,
+            ),
+            _ => End::Passed,
+        };
         return vec![TestCase {
             name: "completed",
-            end: Verdict::Passed,
+            end,
         }];
     }
     case.verdicts
@@ -115,7 +127,7 @@ fn test_cases(case: &CaseResult) -> Vec<TestCase<'_>> {
         .collect()
 }
 
-fn verdict_end<'a>(v: &'a Outcome, folder: &str) -> Verdict<'a> {
+fn verdict_end<'a>(v: &'a Outcome, folder: &str) -> End<'a> {
     let value = if v.shown.is_empty() { "-" } else { &v.shown };
     let limit = if v.limit.is_empty() { "-" } else { &v.limit };
     let body = |what: &str| {
@@ -126,10 +138,10 @@ fn verdict_end<'a>(v: &'a Outcome, folder: &str) -> Verdict<'a> {
         text + folder
     };
     if v.expected_failure() {
-        Verdict::ExpectedFailure(v.reason.as_deref().unwrap_or(""))
+        End::ExpectedFailure(v.reason.as_deref().unwrap_or(""))
     } else if v.unexpected_pass() {
         let reason = v.reason.as_deref().unwrap_or("");
-        Verdict::Failure(
+        End::Failure(
             "unexpected-pass",
             format!(
                 "{value} vs {limit}: passed, but is expected to fail ({reason}): {}",
@@ -138,15 +150,15 @@ fn verdict_end<'a>(v: &'a Outcome, folder: &str) -> Verdict<'a> {
             body(&v.message),
         )
     } else if v.failed() {
-        Verdict::Failure(
+        End::Failure(
             "verdict",
             format!("{value} vs {limit}: {}", v.message),
             body(&v.message),
         )
     } else if v.status == Status::NotEvaluated {
-        Verdict::Skipped(format!("not evaluated: {}", v.message))
+        End::Skipped(format!("not evaluated: {}", v.message))
     } else {
-        Verdict::Passed
+        End::Passed
     }
 }
 
@@ -169,10 +181,10 @@ impl Counts {
         for c in cases {
             counts.tests += 1;
             match c.end {
-                Verdict::Failure(..) => counts.failures += 1,
-                Verdict::Error(..) => counts.errors += 1,
-                Verdict::Skipped(_) => counts.skipped += 1,
-                Verdict::Passed | Verdict::ExpectedFailure(_) => {}
+                End::Failure(..) => counts.failures += 1,
+                End::Error(..) => counts.errors += 1,
+                End::Skipped(_) => counts.skipped += 1,
+                End::Passed | End::ExpectedFailure(_) => {}
             }
         }
         counts
@@ -271,8 +283,8 @@ fn write_suite(xml: &mut String, case: &CaseResult, tests: &[TestCase], counts: 
             attribute("time", &time)
         );
         match &t.end {
-            Verdict::Passed => xml.push_str("/>\n"),
-            Verdict::ExpectedFailure(reason) => {
+            End::Passed => xml.push_str("/>\n"),
+            End::ExpectedFailure(reason) => {
                 xml.push_str(">\n      <properties>\n");
                 let _ = writeln!(
                     xml,
@@ -293,7 +305,7 @@ fn write_suite(xml: &mut String, case: &CaseResult, tests: &[TestCase], counts: 
                 );
                 xml.push_str("    </testcase>\n");
             }
-            Verdict::Failure(kind, message, body) => {
+            End::Failure(kind, message, body) => {
                 let _ = writeln!(
                     xml,
                     ">\n      <failure{}{}>{}</failure>\n    </testcase>",
@@ -302,14 +314,14 @@ fn write_suite(xml: &mut String, case: &CaseResult, tests: &[TestCase], counts: 
                     escape(body, false)
                 );
             }
-            Verdict::Skipped(message) => {
+            End::Skipped(message) => {
                 let _ = writeln!(
                     xml,
                     ">\n      <skipped{}/>\n    </testcase>",
                     attribute("message", message)
                 );
             }
-            Verdict::Error(message, body) => {
+            End::Error(message, body) => {
                 let _ = writeln!(
                     xml,
                     ">\n      <error{}{}>{}</error>\n    </testcase>",
@@ -325,7 +337,99 @@ fn write_suite(xml: &mut String, case: &CaseResult, tests: &[TestCase], counts: 
 
 #[cfg(test)]
 mod tests {
-    use super::escape;
+    use super::*;
+    use std::path::PathBuf;
+
+    fn outcome(name: &str, status: Status, expect_failure: Option<&str>) -> Outcome {
+        Outcome {
+            name: name.into(),
+            description: None,
+            check: "max".into(),
+            signal: "plant.beta".into(),
+            status,
+            value: Some(0.28),
+            unit: "rad".into(),
+            shown: "16.26 deg".into(),
+            time: Some(10.0),
+            min: None,
+            max: Some(0.17),
+            limit: "<= 10 deg".into(),
+            message: "largest plant.beta = 16.26 deg".into(),
+            expect: Default::default(),
+            reason: None,
+            as_expected: true,
+        }
+        .expecting(expect_failure)
+    }
+
+    fn case(name: &str, status: CaseStatus, verdicts: Vec<Outcome>) -> CaseResult {
+        CaseResult {
+            name: name.into(),
+            suite: name.split('/').next().unwrap().into(),
+            config: PathBuf::from("configs/x.toml"),
+            overrides: Vec::new(),
+            status,
+            exit_code: Some(if status == CaseStatus::Failed { 4 } else { 0 }),
+            run_dir: PathBuf::from("runs/test/x"),
+            time_s: 1.0,
+            error: None,
+            verdicts,
+            timestamp: "2026-12-24T03:59:14".into(),
+            hostname: "bench".into(),
+        }
+    }
+
+    #[test]
+    fn one_test_case_per_verdict_with_expectations() {
+        let results = CampaignResults {
+            shard: None,
+            campaign_cases: Vec::new(),
+            cases: vec![
+                case(
+                    "sweep/s1",
+                    CaseStatus::Passed,
+                    vec![
+                        outcome("beta_small", Status::Fail, Some("s1 drifts")),
+                        outcome("holds", Status::Pass, None),
+                    ],
+                ),
+                case(
+                    "wrong",
+                    CaseStatus::Failed,
+                    vec![outcome("beta_small", Status::Pass, Some("s1 drifts"))],
+                ),
+                case("lost", CaseStatus::Failed, Vec::new()),
+                case("plane", CaseStatus::Passed, Vec::new()),
+            ],
+        };
+        let xml = write(&results);
+        assert!(xml.contains(
+            "<testsuites name=\"simbench\" tests=\"5\" failures=\"2\" errors=\"0\" skipped=\"0\" time=\"4.000\">"
+        ), "{xml}");
+        assert!(xml.contains(
+            "<testsuite name=\"sweep.s1\" tests=\"2\" failures=\"0\" errors=\"0\" skipped=\"0\" time=\"1.000\" timestamp=\"2026-12-24T03:59:14\" hostname=\"bench\">"
+        ), "{xml}");
+        assert!(xml.contains(
+            "<testcase classname=\"sweep.s1\" name=\"beta_small\" time=\"0.500\">\n      <properties>\n        <property name=\"expected\" value=\"fail: s1 drifts\"/>"
+        ), "{xml}");
+        assert!(xml.contains(
+            "<system-out>failed as expected (s1 drifts): largest plant.beta = 16.26 deg</system-out>"
+        ), "{xml}");
+        assert!(xml.contains(
+            "<failure message=\"16.26 deg vs &lt;= 10 deg: passed, but is expected to fail (s1 drifts): largest plant.beta = 16.26 deg\" type=\"unexpected-pass\">"
+        ), "{xml}");
+        // A failed case without verdicts stays a failure; a passed one is `completed`.
+        assert!(
+            xml.contains(
+                "<testcase classname=\"lost\" name=\"completed\" time=\"1.000\">\n      <failure"
+            ),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<testcase classname=\"plane\" name=\"completed\" time=\"1.000\"/>"),
+            "{xml}"
+        );
+    }
 
     #[test]
     fn special_characters_are_escaped() {
