@@ -8,6 +8,8 @@
 //!   [`HEIGHT`].
 //! * Dahlquist (x' = −k x, x(0) = 1, k = 1) against x(t) = e^(−t) over 10 s at h = 0.1 s:
 //!   each solver within its stated error.
+//! * Van der Pol (our own FMI 2 ME-only FMU, tests/common/fmus/van_der_pol.c), dopri5
+//!   and rk4, x0 and x1 at every output point within [`VAN_DER_POL`] of FMPy's.
 //! * Stair (time events each second, the end asked for at 9 s): the counter steps at the
 //!   right communication points, the run ends cleanly with the t = 9 s row, exit 0.
 //!
@@ -16,12 +18,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::OnceLock;
+use std::path::Path;
 
-use common::Bounded;
-use common::{orchestrator, repo, scratch, write, Log};
+use common::fmu::{check, fixture, fmpy_model_exchange as fmpy, run_ok, HOSTINGS};
+use common::{scratch, write, Log};
 
 /// The largest difference of a bounce time from FMPy's and from the closed form [s]:
 /// the bench locates each to 1e-10 s; FMPy's CVode at rtol 1e-10 is within 6e-9 s.
@@ -35,92 +35,22 @@ const HEIGHT: f64 = 1e-8;
 const G: f64 = 9.81;
 const E: f64 = 0.7;
 
-fn fixture(version: &str, model: &str) -> PathBuf {
-    repo()
-        .join("tests/fixtures/fmus")
-        .join(version)
-        .join(format!("{model}.fmu"))
-}
-
-fn python() -> PathBuf {
-    static PYTHON: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    PYTHON
-        .get_or_init(|| common::python::venv("python-venv", "requirements.txt", "FMPy"))
-        .clone()
-        .unwrap_or_else(|e| {
-            panic!("FMPy is needed to check Model Exchange and could not be set up:\n{e}")
-        })
-}
-
-/// FMPy's Model Exchange result: rows of (time, values…), two rows at each event.
-fn fmpy(dir: &Path, fmu: &Path, stop: f64, interval: f64) -> Vec<Vec<f64>> {
-    let result = dir.join(format!(
-        "fmpy-{}.csv",
-        fmu.to_string_lossy().replace('/', "_")
-    ));
-    let output = Command::new(python())
-        .arg(repo().join("tests/python/fmu_me_simulate.py"))
-        .arg(fmu)
-        .arg(&result)
-        .args([
-            stop.to_string(),
-            interval.to_string(),
-            "CVode".into(),
-            "1e-10".into(),
-        ])
-        .bounded_output()
-        .expect("python runs");
-    assert!(
-        output.status.success(),
-        "FMPy: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    std::fs::read_to_string(&result)
-        .expect("FMPy's result")
-        .lines()
-        .skip(1)
-        .map(|line| {
-            line.split(',')
-                .map(|c| c.parse().expect("a number"))
-                .collect()
-        })
-        .collect()
-}
-
-/// Runs `model` as Model Exchange with `settings`, in its own process and in-process;
+/// Runs `fmu` as Model Exchange with `settings`, in its own process and in-process;
 /// checks that both logs are the same bytes and returns one, with stdout.
-fn run_both(
-    dir: &Path,
-    name: &str,
-    version: &str,
-    model: &str,
-    run: &str,
-    settings: &str,
-) -> (Log, String) {
+fn run_both(dir: &Path, name: &str, fmu: &Path, run: &str, settings: &str) -> (Log, String) {
     let config = write(
         dir,
         &format!("{name}.toml"),
         &format!(
             "[run]\n{run}\n[components.m]\nkind = \"fmu\"\nfmu = {:?}\ninterface = \"model-exchange\"\n{settings}\n",
-            fixture(version, model).display().to_string()
+            fmu.display().to_string()
         ),
     );
     let mut logs = Vec::new();
     let mut stdout = String::new();
-    for hosting in [&[][..], &["--in-process"][..]] {
+    for hosting in HOSTINGS {
         let out = dir.join(format!("{name}-{}", hosting.len()));
-        let output = orchestrator()
-            .arg(&config)
-            .arg("--out")
-            .arg(&out)
-            .args(hosting)
-            .bounded_output()
-            .expect("orchestrator runs");
-        assert!(
-            output.status.success(),
-            "{name} {hosting:?}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        let output = run_ok(&config, &out, hosting, name);
         stdout = String::from_utf8_lossy(&output.stdout).into_owned();
         logs.push(std::fs::read(out.join("log.csv")).expect("log"));
     }
@@ -186,8 +116,7 @@ fn bouncing_ball_bounces_where_fmpy_and_the_closed_form_say_fmi_2_and_3() {
             let (log, _) = run_both(
                 &dir,
                 &name,
-                version,
-                "BouncingBall",
+                &fixture(version, "BouncingBall"),
                 "stop_time = 3.0\nstep_size = 0.01",
                 settings,
             );
@@ -250,8 +179,7 @@ fn dahlquist_follows_its_closed_form_with_each_solver() {
             let (log, _) = run_both(
                 &dir,
                 &name,
-                version,
-                "Dahlquist",
+                &fixture(version, "Dahlquist"),
                 "stop_time = 10.0\nstep_size = 0.1",
                 settings,
             );
@@ -267,6 +195,70 @@ fn dahlquist_follows_its_closed_form_with_each_solver() {
     }
 }
 
+/// The largest difference of Van der Pol's x0 or x1 from FMPy's at an output point over
+/// 20 s. FMPy's CVode at rtol 1e-10 is within 1.3e-7 of the bench (as measured) and is
+/// the larger error: the bench's dopri5 at rtol 1e-10 and rk4 at h = 1 ms agree with each
+/// other to 5e-11. 1e-6 leaves a margin for CVode; a mu of 1.01 instead of 1 is off by 0.1.
+const VAN_DER_POL: f64 = 1e-6;
+/// The largest difference of the bench's two solvers from each other there (measured
+/// 4.3e-11).
+const VAN_DER_POL_SOLVERS: f64 = 1e-9;
+
+/// Van der Pol (an FMU of our own making, FMI 2.0 Model Exchange only, mu = 1, x0 = 2,
+/// x1 = 0) over 20 s at 10 ms: dopri5 with tight tolerances and rk4 with 10 substeps
+/// follow FMPy's Model Exchange simulation within [`VAN_DER_POL`], and the same check
+/// fails a run with mu = 1.01.
+#[test]
+fn van_der_pol_follows_fmpys_model_exchange_simulation() {
+    let dir = scratch("fmu-me-van-der-pol");
+    let fmu = common::fmu::van_der_pol(&dir);
+    let peer = fmpy(&dir, &fmu, 20.0, 0.01);
+    assert_eq!(
+        peer.len(),
+        2001,
+        "FMPy's rows (no events, one at each point)"
+    );
+    // The largest difference of x0 or x1 from `reference`'s at the same times.
+    let deviation = |log: &Log, reference: &[Vec<f64>]| -> f64 {
+        let (time, x0, x1) = (log.column("time"), log.column("m.x0"), log.column("m.x1"));
+        assert_eq!(time.len(), reference.len(), "rows");
+        let mut largest: f64 = 0.0;
+        for (k, row) in reference.iter().enumerate() {
+            assert!((time[k] - row[0]).abs() < 1e-9, "{} vs {}", time[k], row[0]);
+            largest = largest
+                .max((x0[k] - row[1]).abs())
+                .max((x1[k] - row[2]).abs());
+        }
+        largest
+    };
+    let rows = |log: &Log| -> Vec<Vec<f64>> {
+        let (time, x0, x1) = (log.column("time"), log.column("m.x0"), log.column("m.x1"));
+        (0..time.len())
+            .map(|k| vec![time[k], x0[k], x1[k]])
+            .collect()
+    };
+    let run = "stop_time = 20.0\nstep_size = 0.01";
+    let tight = "rtol = 1e-10\natol = 1e-12";
+    let (dopri5, _) = run_both(&dir, "dopri5", &fmu, run, tight);
+    let (rk4, _) = run_both(&dir, "rk4", &fmu, run, "solver = \"rk4\"\nsubsteps = 10");
+    for (solver, log) in [("dopri5", &dopri5), ("rk4", &rk4)] {
+        let d = deviation(log, &peer);
+        assert!(
+            d <= VAN_DER_POL,
+            "{solver}: {d:e} from FMPy's, more than {VAN_DER_POL:e}"
+        );
+    }
+    let d = deviation(&rk4, &rows(&dopri5));
+    assert!(d <= VAN_DER_POL_SOLVERS, "rk4 is {d:e} from dopri5");
+    // A wrong mu is caught: far outside the bound.
+    let (wrong, _) = run_both(&dir, "mu", &fmu, run, &format!("{tight}\nmu = 1.01"));
+    let d = deviation(&wrong, &peer);
+    assert!(
+        d > 1000.0 * VAN_DER_POL,
+        "mu = 1.01 is only {d:e} from FMPy's mu = 1"
+    );
+}
+
 #[test]
 fn stair_steps_at_its_time_events_and_ends_cleanly_at_9_s() {
     let dir = scratch("fmu-me-stair");
@@ -274,8 +266,7 @@ fn stair_steps_at_its_time_events_and_ends_cleanly_at_9_s() {
         let (log, stdout) = run_both(
             &dir,
             version,
-            version,
-            "Stair",
+            &fixture(version, "Stair"),
             "stop_time = 10.0\nstep_size = 0.2",
             "",
         );
@@ -376,14 +367,8 @@ fn model_exchange_settings_are_checked_at_their_keys() {
         ),
     ];
     for (name, text, key, expected) in cases {
-        let path = write(&dir, &format!("{name}.toml"), &text);
-        let output = orchestrator()
-            .arg("check")
-            .arg(&path)
-            .bounded_output()
-            .expect("runs");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{name}: {stderr}");
+        let (code, stderr) = check(&dir, &format!("{name}.toml"), &text);
+        assert_eq!(code, Some(2), "{name}: {stderr}");
         assert!(
             stderr.contains(expected) && stderr.contains(key),
             "{name}: {stderr}"
@@ -424,20 +409,9 @@ table = [[0, 1], [0.004, 5]]
             ),
         );
         let mut logs = Vec::new();
-        for hosting in [&[][..], &["--in-process"][..]] {
+        for hosting in HOSTINGS {
             let out = dir.join(format!("{version}-{}", hosting.len()));
-            let output = orchestrator()
-                .arg(&config)
-                .arg("--out")
-                .arg(&out)
-                .args(hosting)
-                .bounded_output()
-                .expect("runs");
-            assert!(
-                output.status.success(),
-                "{version}: {}",
-                String::from_utf8_lossy(&output.stderr)
-            );
+            run_ok(&config, &out, hosting, version);
             logs.push(std::fs::read(out.join("log.csv")).expect("log"));
             let log = Log::read(&out.join("log.csv"));
             let mu = log.column("road.mu");

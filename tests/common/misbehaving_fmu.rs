@@ -3,9 +3,8 @@
 //! (asleep), 3 never returns (a busy loop). Built from C with the machine's compiler.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use super::Bounded;
+use super::fmu::OwnFmu;
 
 const CRASHING: &str = r#"
 #include <stdbool.h>
@@ -80,6 +79,16 @@ const CRASHING_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 </fmiModelDescription>
 "#;
 
+fn crashing<'a>(name: &'a str, source: &'a str) -> OwnFmu<'a> {
+    OwnFmu {
+        name,
+        source,
+        description: CRASHING_DESCRIPTION,
+        platform: "binaries/x86_64-linux",
+        library: "Crashing.so",
+    }
+}
+
 /// Compiles the misbehaving FMU with the machine's C compiler and zips it into `dir`.
 pub fn build(dir: &Path) -> PathBuf {
     build_with_resource(dir, 0)
@@ -88,72 +97,14 @@ pub fn build(dir: &Path) -> PathBuf {
 /// The same FMU with a resource file of `bytes` zeros besides (a large FMU, seconds to
 /// unpack).
 pub fn build_with_resource(dir: &Path, bytes: usize) -> PathBuf {
-    let source = dir.join("crashing.c");
-    let library = dir.join("Crashing.so");
-    std::fs::write(&source, CRASHING).unwrap();
-    let output = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-o"])
-        .arg(&library)
-        .arg(&source)
-        .bounded_output()
-        .expect("the C compiler runs");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let fmu = dir.join(if bytes > 0 {
-        "Large.fmu"
-    } else {
-        "Crashing.fmu"
-    });
-    let file = std::fs::File::create(&fmu).unwrap();
-    let mut zip = zip::ZipWriter::new(file);
-    let options = zip::write::SimpleFileOptions::default();
-    zip.start_file("modelDescription.xml", options).unwrap();
-    std::io::Write::write_all(&mut zip, CRASHING_DESCRIPTION.as_bytes()).unwrap();
-    zip.start_file("binaries/x86_64-linux/Crashing.so", options)
-        .unwrap();
-    std::io::Write::write_all(&mut zip, &std::fs::read(&library).unwrap()).unwrap();
-    if bytes > 0 {
-        zip.start_file("resources/large.bin", options).unwrap();
-        let block = vec![0u8; 1 << 20];
-        for _ in 0..bytes.div_ceil(block.len()) {
-            std::io::Write::write_all(&mut zip, &block).unwrap();
-        }
-    }
-    zip.finish().unwrap();
-    fmu
+    let name = if bytes > 0 { "Large" } else { "Crashing" };
+    crashing(name, CRASHING).build(dir, bytes)
 }
 
 /// The same FMU made as pythonfmu makes one: its library uses Python's C API
 /// (`_Py_NoneStruct`) without linking libpython, to be loaded into a Python process.
 pub fn build_needing_python(dir: &Path) -> PathBuf {
-    let source = dir.join("python.c");
-    let library = dir.join("Crashing.so");
     let python =
         "\nextern char _Py_NoneStruct;\nvoid *simbench_none(void) { return &_Py_NoneStruct; }\n";
-    std::fs::write(&source, format!("{CRASHING}{python}")).unwrap();
-    let output = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-o"])
-        .arg(&library)
-        .arg(&source)
-        .bounded_output()
-        .expect("the C compiler runs");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let fmu = dir.join("NeedsPython.fmu");
-    let file = std::fs::File::create(&fmu).unwrap();
-    let mut zip = zip::ZipWriter::new(file);
-    let options = zip::write::SimpleFileOptions::default();
-    zip.start_file("modelDescription.xml", options).unwrap();
-    std::io::Write::write_all(&mut zip, CRASHING_DESCRIPTION.as_bytes()).unwrap();
-    zip.start_file("binaries/x86_64-linux/Crashing.so", options)
-        .unwrap();
-    std::io::Write::write_all(&mut zip, &std::fs::read(&library).unwrap()).unwrap();
-    zip.finish().unwrap();
-    fmu
+    crashing("NeedsPython", &format!("{CRASHING}{python}")).build(dir, 0)
 }

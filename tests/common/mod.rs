@@ -2,6 +2,7 @@
 //! real configs and read the files it writes.
 #![allow(dead_code)]
 
+pub mod fmu;
 pub mod misbehaving_fmu;
 pub mod python;
 
