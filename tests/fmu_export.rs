@@ -11,7 +11,6 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
 use common::Bounded;
 use common::{orchestrator, repo, scratch, Log};
@@ -27,18 +26,6 @@ const DYADIC_STEP: f64 = 0.0009765625;
 /// largest magnitude: FMPy steps by `t_{k+1} − t_k`, which differs from `h` in its last
 /// bits at most steps, and a plant integrates with the step it is given.
 const TOLERANCE: f64 = 1e-12;
-
-/// The virtual environment with FMPy (tests/python/requirements.txt, in
-/// target/python-venv); without PyPI this fails the test, saying so.
-fn python() -> PathBuf {
-    static PYTHON: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    PYTHON
-        .get_or_init(|| common::python::venv("python-venv", "requirements.txt", "FMPy"))
-        .clone()
-        .unwrap_or_else(|e| {
-            panic!("FMPy is needed to check the FMUs and could not be set up:\n{e}")
-        })
-}
 
 /// One component of a shipped scenario, exported and simulated by FMPy with the inputs
 /// it had in the bench.
@@ -371,7 +358,7 @@ impl Job<'_> {
 
 #[test]
 fn fmpy_validates_every_kind_and_matches_the_bench() {
-    let python = python();
+    let python = common::fmu::fmpy_python();
     let dir = scratch("fmu-fmpy");
     let mut runs: Vec<BenchRun> = Vec::new();
     let mut run_index: BTreeMap<(String, bool), usize> = BTreeMap::new();

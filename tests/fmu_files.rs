@@ -6,17 +6,11 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use common::fmu::fixture;
 use common::Bounded;
 use common::{orchestrator, repo, scratch, write};
-
-fn fixture(version: &str, model: &str) -> PathBuf {
-    repo()
-        .join("tests/fixtures/fmus")
-        .join(version)
-        .join(format!("{model}.fmu"))
-}
 
 /// `orchestrator ARGS` with the FMU cache in `cache`: (exit code, stderr).
 fn orchestrate(cache: &Path, args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {

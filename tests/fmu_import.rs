@@ -7,17 +7,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::fmu::{assert_refused, fixture, run_ok, HOSTINGS};
 use common::Bounded;
 use common::{orchestrator, repo, scratch, write, Log};
 
 const MODELS: [&str; 3] = ["BouncingBall", "Dahlquist", "Feedthrough"];
-
-fn fixture(version: &str, model: &str) -> PathBuf {
-    repo()
-        .join("tests/fixtures/fmus")
-        .join(version)
-        .join(format!("{model}.fmu"))
-}
 
 /// The reference result: header names and rows of text cells.
 fn reference(model: &str) -> (Vec<String>, Vec<Vec<String>>) {
@@ -62,18 +56,7 @@ fn run_reference(dir: &Path, version: &str, model: &str, extra: &[&str]) -> Log 
         ),
     );
     let out = dir.join(format!("{version}-{model}-{}", extra.len()));
-    let output = orchestrator()
-        .arg(&config)
-        .arg("--out")
-        .arg(&out)
-        .args(extra)
-        .bounded_output()
-        .expect("orchestrator runs");
-    assert!(
-        output.status.success(),
-        "{version} {model}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    run_ok(&config, &out, extra, &format!("{version} {model}"));
     Log::read(&out.join("log.csv"))
 }
 
@@ -83,7 +66,7 @@ fn reference_fmus_reproduce_their_reference_results_exactly() {
     for version in ["fmi2", "fmi3"] {
         for model in MODELS {
             let (header, rows) = reference(model);
-            for hosting in [&[][..], &["--in-process"][..]] {
+            for hosting in HOSTINGS {
                 let log = run_reference(&dir, version, model, hosting);
                 assert_eq!(log.rows.len(), rows.len(), "{version} {model}: rows");
                 let mut compared = 0;
@@ -132,7 +115,7 @@ fn an_fmu_that_asks_to_end_the_simulation_ends_the_run_cleanly() {
                 fixture(version, "Stair").display().to_string()
             ),
         );
-        for hosting in [&[][..], &["--in-process"][..]] {
+        for hosting in HOSTINGS {
             let out = dir.join(format!("{version}-{}", hosting.len()));
             let output = orchestrator()
                 .arg(&config)
@@ -197,20 +180,9 @@ table = [[0, 1], [0.004, 5]]
             fixture("fmi3", "Feedthrough").display().to_string()
         ),
     );
-    for hosting in [&[][..], &["--in-process"][..]] {
+    for hosting in HOSTINGS {
         let out = dir.join(format!("run-{}", hosting.len()));
-        let output = orchestrator()
-            .arg(&config)
-            .arg("--out")
-            .arg(&out)
-            .args(hosting)
-            .bounded_output()
-            .expect("runs");
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        run_ok(&config, &out, hosting, "feedthrough");
         let log = Log::read(&out.join("log.csv"));
         let mu = log.column("road.mu");
         for (name, column) in [
@@ -260,20 +232,6 @@ initial = 0.5
     );
 }
 
-/// `orchestrator check` on a config text; the exit code and stderr.
-fn check(dir: &Path, name: &str, text: &str) -> (Option<i32>, String) {
-    let path = write(dir, name, text);
-    let output = orchestrator()
-        .arg("check")
-        .arg(&path)
-        .bounded_output()
-        .expect("runs");
-    (
-        output.status.code(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn what_the_bench_cannot_take_is_refused_before_anything_starts() {
     let dir = scratch("fmu-refused");
@@ -316,13 +274,7 @@ fn what_the_bench_cannot_take_is_refused_before_anything_starts() {
         ),
     ];
     for (name, text, expected) in cases {
-        let (code, stderr) = check(&dir, &format!("{name}.toml"), &text);
-        assert_eq!(code, Some(2), "{name}: {stderr}");
-        assert!(stderr.contains(expected), "{name}: {stderr}");
-        assert!(
-            stderr.contains(&format!("{name}.toml:")),
-            "{name}: {stderr}"
-        );
+        assert_refused(&dir, name, &text, &[expected]);
     }
 }
 
@@ -437,7 +389,7 @@ sat_table = {:?}
     );
     let built_in = common::run(&common::config("hw4_s1"), &["--in-process"]);
     built_in.assert_ok();
-    for hosting in [&[][..], &["--in-process"][..]] {
+    for hosting in HOSTINGS {
         let imported = common::run(&config, hosting);
         imported.assert_ok();
         assert!(
@@ -604,7 +556,7 @@ fn statespace_arrays_are_element_wise_signals_and_reproduce_the_reference_result
     let dir = scratch("fmu-statespace");
     let (header, rows) = reference("StateSpace");
     assert_eq!(header, ["time", "y"]);
-    for hosting in [&[][..], &["--in-process"][..]] {
+    for hosting in HOSTINGS {
         let log = run_reference(&dir, "fmi3", "StateSpace", hosting);
         assert_eq!(log.rows.len(), rows.len(), "rows");
         for element in 1..=3 {
@@ -643,17 +595,7 @@ fn array_parameters_are_set_as_toml_arrays_and_a_wrong_length_is_refused() {
         ),
     );
     let out = dir.join("set");
-    let output = orchestrator()
-        .arg(&config)
-        .arg("--out")
-        .arg(&out)
-        .bounded_output()
-        .expect("orchestrator runs");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    run_ok(&config, &out, &[], "set");
     let log = Log::read(&out.join("log.csv"));
     for (element, expected) in [(1, 2.0), (2, 4.0), (3, 10.0)] {
         let column = log.column(&format!("m.y[{element}]"));
@@ -680,13 +622,7 @@ fn array_parameters_are_set_as_toml_arrays_and_a_wrong_length_is_refused() {
         let text = format!(
             "[run]\nstop_time = 1.0\n[components.m]\nkind = \"fmu\"\nfmu = {fmu:?}\n{line}"
         );
-        let (code, stderr) = check(&dir, &format!("{name}.toml"), &text);
-        assert_eq!(code, Some(2), "{name}: {stderr}");
-        assert!(stderr.contains(expected), "{name}: {stderr}");
-        assert!(
-            stderr.contains(&format!("{name}.toml:")),
-            "{name}: {stderr}"
-        );
+        assert_refused(&dir, name, &text, &[expected]);
     }
 }
 
@@ -706,20 +642,9 @@ fn array_elements_connect_and_arrays_run_under_model_exchange() {
             "connections = [\"a.y[3] -> b.u[1]\", \"a.y[1] -> b.u[3]\"]\n\n[run]\nstop_time = 2.0\nstep_size = 0.25\n\n[components.a]\nkind = \"fmu\"\nfmu = {fmu:?}\nA = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nB = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nC = [0, 0, 0, 0, 0, 0, 0, 0, 0]\n\n[components.b]\nkind = \"fmu\"\nfmu = {fmu:?}\ninterface = \"model-exchange\"\n\n[components.b.start]\n\"u[2]\" = 2\n"
         ),
     );
-    for hosting in [&[][..], &["--in-process"][..]] {
+    for hosting in HOSTINGS {
         let out = dir.join(format!("wired-{}", hosting.len()));
-        let output = orchestrator()
-            .arg(&config)
-            .arg("--out")
-            .arg(&out)
-            .args(hosting)
-            .bounded_output()
-            .expect("orchestrator runs");
-        assert!(
-            output.status.success(),
-            "{hosting:?}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        run_ok(&config, &out, hosting, "wired");
         let log = Log::read(&out.join("log.csv"));
         let time = log.column("time");
         for (element, u) in [(1, 3.0), (2, 2.0), (3, 1.0)] {

@@ -20,7 +20,7 @@ mod common;
 
 use std::path::Path;
 
-use common::fmu::{check, fixture, fmpy_model_exchange as fmpy, run_ok, HOSTINGS};
+use common::fmu::{assert_refused, fixture, fmpy_model_exchange as fmpy, run_ok, HOSTINGS};
 use common::{scratch, write, Log};
 
 /// The largest difference of a bounce time from FMPy's and from the closed form [s]:
@@ -367,16 +367,7 @@ fn model_exchange_settings_are_checked_at_their_keys() {
         ),
     ];
     for (name, text, key, expected) in cases {
-        let (code, stderr) = check(&dir, &format!("{name}.toml"), &text);
-        assert_eq!(code, Some(2), "{name}: {stderr}");
-        assert!(
-            stderr.contains(expected) && stderr.contains(key),
-            "{name}: {stderr}"
-        );
-        assert!(
-            stderr.contains(&format!("{name}.toml:")),
-            "{name}: {stderr}"
-        );
+        assert_refused(&dir, name, &text, &[expected, key]);
     }
 }
 

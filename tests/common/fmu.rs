@@ -161,3 +161,17 @@ pub fn van_der_pol(dir: &Path) -> PathBuf {
     }
     .build(dir, 0)
 }
+
+/// `orchestrator check` refuses the config text `name` (exit 2) with every one of
+/// `expected` in its message, which names the file and line.
+pub fn assert_refused(dir: &Path, name: &str, text: &str, expected: &[&str]) {
+    let (code, stderr) = check(dir, &format!("{name}.toml"), text);
+    assert_eq!(code, Some(2), "{name}: {stderr}");
+    for part in expected {
+        assert!(stderr.contains(part), "{name}: {part:?} in {stderr}");
+    }
+    assert!(
+        stderr.contains(&format!("{name}.toml:")),
+        "{name}: {stderr}"
+    );
+}
