@@ -122,6 +122,7 @@ impl Processes {
             local_of,
             calls: launch.calls.clone(),
             ended: Vec::new(),
+            step_order: super::step_orders(&wiring),
             wiring,
             strategy,
             step_timeout: scenario.run.step_timeout,

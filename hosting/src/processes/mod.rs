@@ -80,6 +80,9 @@ pub struct Processes {
     /// The requests to end the simulation of the step going on.
     ended: Vec<EndRequest>,
     wiring: Wiring,
+    /// The components of a step in the order they step: `[0]` a step without the
+    /// continuous ones, `[1]` a step with them (made once, at launch).
+    step_order: [Vec<usize>; 2],
     strategy: WaitStrategy,
     step_timeout: Duration,
     placement: Placement,
@@ -117,6 +120,18 @@ pub struct Launch<'a> {
     pub realtime: spawn::Realtime,
     /// Where the calls of components hosted in the orchestrator are noted.
     pub calls: Arc<Calls>,
+}
+
+/// The orders of a step (see [`Processes::step_order`]): the sequence without the
+/// continuous components, and the whole sequence.
+fn step_orders(wiring: &Wiring) -> [Vec<usize>; 2] {
+    let without_continuous = wiring
+        .sequence
+        .iter()
+        .copied()
+        .filter(|&c| wiring.components[c].timing != transport::wiring::Timing::Continuous)
+        .collect();
+    [without_continuous, wiring.sequence.clone()]
 }
 
 impl Processes {
@@ -231,17 +246,12 @@ impl Backend for Processes {
                 request.continuous,
             )
             .map_err(|e| vec![self.master_fault(e.to_string())])?;
-        let order: Vec<usize> = self
-            .wiring
-            .sequence
-            .iter()
-            .copied()
-            .filter(|&c| request.continuous || !self.is_continuous(c))
-            .collect();
+        let order = usize::from(request.continuous);
         // The processes of the step up to the next component the master steps: the last
         // of them wakes the master.
         let mut expected = Vec::new();
-        for (i, &c) in order.iter().enumerate() {
+        for i in 0..self.step_order[order].len() {
+            let c = self.step_order[order][i];
             let Some(l) = self.local_of[c] else {
                 let (instant, into_next) = if self.is_continuous(c) {
                     (k + 1, true)
@@ -257,7 +267,7 @@ impl Backend for Processes {
             }
             self.step_local(l, request, outputs, next)?;
             // The next of the sequence, if it has a process, has its turn now.
-            if let Some(&n) = order.get(i + 1) {
+            if let Some(&n) = self.step_order[order].get(i + 1) {
                 if self.local_of[n].is_none() && self.strategy.notifies() {
                     self.exchange
                         .wake(n)
