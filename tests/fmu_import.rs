@@ -660,3 +660,63 @@ fn array_elements_connect_and_arrays_run_under_model_exchange() {
         }
     }
 }
+
+/// FMI 3 arrays of integers and Booleans (an FMU of our own making) are element-wise
+/// signals like Float64 arrays: an Int32 array parameter set as a TOML array, array
+/// input starts set by element, Int32, Int64, UInt8 and Boolean array outputs logged
+/// per element with the values the FMU computes; an element that is not a whole number
+/// stops the run naming the variable.
+#[test]
+fn integer_and_boolean_arrays_are_element_wise_signals() {
+    let dir = scratch("fmu-integer-arrays");
+    let fmu = common::fmu::integer_arrays(&dir).display().to_string();
+    let config = |starts: &str| {
+        format!(
+            "[run]\nstop_time = 1.0\nstep_size = 0.1\n\n[components.m]\nkind = \"fmu\"\nfmu = {fmu:?}\nk = [2, 0, -3]\n\n[components.m.start]\n{starts}\n"
+        )
+    };
+    let path = write(&dir, "arrays.toml", &config("\"u[2]\" = 7\n\"b[1]\" = 1"));
+    for hosting in HOSTINGS {
+        let out = dir.join(format!("arrays-{}", hosting.len()));
+        run_ok(&path, &out, hosting, "arrays");
+        let log = Log::read(&out.join("log.csv"));
+        for (r, row_time) in log.column("time").iter().enumerate() {
+            // Row r is after r steps.
+            let s = r as f64;
+            let expected = [
+                ("m.n[1]", 2.0 * s),
+                ("m.n[2]", 0.0),
+                ("m.n[3]", -3.0 * s),
+                ("m.v[1]", 0.0),
+                ("m.v[2]", 7e12),
+                ("m.w[1]", s),
+                ("m.w[2]", 255.0 - s),
+                ("m.flags[1]", if r % 2 == 0 { 1.0 } else { 0.0 }),
+                ("m.flags[2]", if r >= 3 { 1.0 } else { 0.0 }),
+                ("m.nb[1]", 0.0),
+                ("m.nb[2]", 0.0),
+            ];
+            for (name, value) in expected {
+                assert_eq!(
+                    log.column(name)[r],
+                    value,
+                    "{hosting:?}: {name} at t = {row_time} (row {r})"
+                );
+            }
+        }
+    }
+    let path = write(&dir, "half.toml", &config("\"u[1]\" = 0.5"));
+    let output = orchestrator()
+        .arg(&path)
+        .arg("--out")
+        .arg(dir.join("half"))
+        .bounded_output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("component 'm' failed")
+            && stderr.contains("variable 'u': value 0.5 is not exactly representable as Int32"),
+        "{stderr}"
+    );
+}

@@ -175,3 +175,16 @@ pub fn assert_refused(dir: &Path, name: &str, text: &str, expected: &[&str]) {
         "{name}: {stderr}"
     );
 }
+
+/// An FMI 3.0 Co-Simulation FMU with arrays of Int32, Int64, UInt8 and Boolean
+/// (tests/common/fmus/integer_arrays.c says what each is).
+pub fn integer_arrays(dir: &Path) -> PathBuf {
+    OwnFmu {
+        name: "IntegerArrays",
+        source: include_str!("fmus/integer_arrays.c"),
+        description: include_str!("fmus/integer_arrays.xml"),
+        platform: "binaries/x86_64-linux",
+        library: "IntegerArrays.so",
+    }
+    .build(dir, 0)
+}

@@ -37,6 +37,12 @@ impl Instance {
     /// a Float32), integers and enumerations only if `value` is a whole number in the
     /// type's range, booleans only from 0 and 1.
     pub fn set_f64(&mut self, variable: &Variable, value: f64) -> Result<(), FmuError> {
+        let typed = self.typed(variable, value)?;
+        self.set_value(variable, &typed)
+    }
+
+    /// `value` as a value of `variable`'s type, if it is one exactly (see [`Self::set_f64`]).
+    fn typed(&self, variable: &Variable, value: f64) -> Result<Value, FmuError> {
         let not_representable = |target| FmuError::NotRepresentable {
             variable: variable.name.clone(),
             value: value.to_string(),
@@ -83,11 +89,12 @@ impl Instance {
                 return Err(type_mismatch(variable, "f64"));
             }
         };
-        self.set_value(variable, &typed)
+        Ok(typed)
     }
 
-    /// All elements of an FMI 3 array variable of Float64 or Float32, row-major, in one
-    /// call: `values` has as many elements as the array.
+    /// All elements of an FMI 3 array variable of a numeric or Boolean type as `f64`,
+    /// row-major, in one call: `values` has as many elements as the array. An Int64 or
+    /// UInt64 element beyond 2^53 is an error (see [`Value::to_f64`]).
     pub fn get_f64_array(
         &mut self,
         variable: &Variable,
@@ -95,35 +102,90 @@ impl Instance {
     ) -> Result<(), FmuError> {
         self.check_array(variable, values.len())?;
         let vr = [variable.value_reference];
-        match variable.variable_type {
-            VariableType::Float64 => self.read::<f64>(&vr, values),
-            _ => {
-                let mut narrow = vec![0f32; values.len()];
-                self.read::<f32>(&vr, &mut narrow)?;
-                for (out, x) in values.iter_mut().zip(narrow) {
-                    *out = f64::from(x);
-                }
-                Ok(())
-            }
+        let n = values.len();
+        // Float64 straight into `values`; the other types through their own values.
+        let typed: Vec<Value> = match variable.variable_type {
+            VariableType::Float64 => return self.read::<f64>(&vr, values),
+            VariableType::Float32 => self.read_array(&vr, n, Value::Float32)?,
+            VariableType::Int8 => self.read_array(&vr, n, Value::Int8)?,
+            VariableType::UInt8 => self.read_array(&vr, n, Value::UInt8)?,
+            VariableType::Int16 => self.read_array(&vr, n, Value::Int16)?,
+            VariableType::UInt16 => self.read_array(&vr, n, Value::UInt16)?,
+            VariableType::Int32 => self.read_array(&vr, n, Value::Int32)?,
+            VariableType::UInt32 => self.read_array(&vr, n, Value::UInt32)?,
+            VariableType::Int64 => self.read_array(&vr, n, Value::Int64)?,
+            VariableType::UInt64 => self.read_array(&vr, n, Value::UInt64)?,
+            VariableType::Boolean => self.read_array(&vr, n, Value::Boolean)?,
+            _ => return Err(type_mismatch(variable, "a numeric array")),
+        };
+        for (out, value) in values.iter_mut().zip(typed) {
+            *out = value.to_f64().ok_or_else(|| FmuError::NotRepresentable {
+                variable: variable.name.clone(),
+                value: value.to_string(),
+                target: "f64",
+            })?;
         }
+        Ok(())
     }
 
-    /// Sets all elements of an FMI 3 array variable of Float64 or Float32 (rounded to
-    /// Float32 for a Float32), row-major, in one call.
+    /// Sets all elements of an FMI 3 array variable of a numeric or Boolean type,
+    /// row-major, in one call: each element as [`Self::set_f64`] takes a scalar (rounded
+    /// to Float32 for a Float32; whole numbers in range for the integers, 0 or 1 for a
+    /// Boolean, else an error and nothing set).
     pub fn set_f64_array(&mut self, variable: &Variable, values: &[f64]) -> Result<(), FmuError> {
         self.check_array(variable, values.len())?;
         self.check_settable(variable)?;
         let vr = [variable.value_reference];
+        if variable.variable_type == VariableType::Float64 {
+            return self.write::<f64>(&vr, values);
+        }
+        let typed = values
+            .iter()
+            .map(|&x| self.typed(variable, x))
+            .collect::<Result<Vec<Value>, FmuError>>()?;
+        // `typed` gives every element the variable's own type, so each `pick` below
+        // keeps them all.
+        macro_rules! write_as {
+            ($variant:ident, $type:ty) => {{
+                let xs: Vec<$type> = typed
+                    .iter()
+                    .filter_map(|v| match v {
+                        Value::$variant(x) => Some(*x),
+                        _ => None,
+                    })
+                    .collect();
+                self.check_array(variable, xs.len())?;
+                self.write::<$type>(&vr, &xs)
+            }};
+        }
         match variable.variable_type {
-            VariableType::Float64 => self.write::<f64>(&vr, values),
-            _ => {
-                let narrow: Vec<f32> = values.iter().map(|&x| x as f32).collect();
-                self.write::<f32>(&vr, &narrow)
-            }
+            VariableType::Float32 => write_as!(Float32, f32),
+            VariableType::Int8 => write_as!(Int8, i8),
+            VariableType::UInt8 => write_as!(UInt8, u8),
+            VariableType::Int16 => write_as!(Int16, i16),
+            VariableType::UInt16 => write_as!(UInt16, u16),
+            VariableType::Int32 => write_as!(Int32, i32),
+            VariableType::UInt32 => write_as!(UInt32, u32),
+            VariableType::Int64 => write_as!(Int64, i64),
+            VariableType::UInt64 => write_as!(UInt64, u64),
+            VariableType::Boolean => write_as!(Boolean, bool),
+            _ => Err(type_mismatch(variable, "a numeric array")),
         }
     }
 
-    /// An FMI 3 array of this FMU, of Float64 or Float32, with `count` elements.
+    /// Reads one array of `n` elements through `T`'s getter, as values.
+    fn read_array<T: Scalar>(
+        &mut self,
+        vr: &[u32],
+        n: usize,
+        value: fn(T) -> Value,
+    ) -> Result<Vec<Value>, FmuError> {
+        let mut raw = vec![T::default(); n];
+        self.read(vr, &mut raw)?;
+        Ok(raw.into_iter().map(value).collect())
+    }
+
+    /// An FMI 3 array of this FMU, of a numeric or Boolean type, with `count` elements.
     fn check_array(&self, variable: &Variable, count: usize) -> Result<(), FmuError> {
         if !self.description().owns(variable) {
             return Err(FmuError::ForeignVariable {
@@ -131,13 +193,10 @@ impl Instance {
             });
         }
         if !variable.is_array() || self.description().fmi_version != FmiVersion::Fmi3 {
-            return Err(type_mismatch(variable, "an array of f64"));
+            return Err(type_mismatch(variable, "a numeric array"));
         }
-        if !matches!(
-            variable.variable_type,
-            VariableType::Float64 | VariableType::Float32
-        ) {
-            return Err(type_mismatch(variable, "an array of f64"));
+        if !array_type(variable.variable_type) {
+            return Err(type_mismatch(variable, "a numeric array"));
         }
         let elements = self
             .description()
@@ -777,4 +836,15 @@ unsafe fn c_text(pointer: *const c_char) -> String {
             .to_string_lossy()
             .into_owned()
     }
+}
+
+/// The types whose FMI 3 arrays are read and written as `f64` elements.
+fn array_type(variable_type: VariableType) -> bool {
+    !matches!(
+        variable_type,
+        VariableType::String
+            | VariableType::Binary
+            | VariableType::Clock
+            | VariableType::Enumeration
+    )
 }

@@ -3,7 +3,7 @@
 //! and which it leaves out, with the reason (strings and binaries are not signals, clocks
 //! are not supported yet).
 //!
-//! An FMI 3 array of Float64 or Float32 is one bench variable per element, named with
+//! An FMI 3 array of a float, integer or Boolean type is one bench variable per element, named with
 //! 1-based indices (`y[1]`, `A[1,2]` for a matrix, row-major); its dimensions are fixed
 //! or the start values of structural parameters (which cannot be changed: Configuration
 //! Mode is not supported). The component reads and writes each array whole.
@@ -77,11 +77,12 @@ fn dimension(unit: &fmi::Unit) -> Option<(Dimension, f64, f64)> {
 
 /// Why an FMI variable cannot be a bench variable, if it cannot.
 fn unsupported(v: &fmi::Variable) -> Option<String> {
-    if v.is_array() && !matches!(v.variable_type, FmiType::Float64 | FmiType::Float32) {
-        return Some(format!(
-            "an array of {}: only arrays of Float64 and Float32 are signals",
-            v.variable_type
-        ));
+    if v.is_array() && v.variable_type == FmiType::Enumeration {
+        return Some(
+            "an array of Enumeration: arrays of numbers and Booleans are signals, of \
+             enumerations not yet"
+                .into(),
+        );
     }
     match v.variable_type {
         FmiType::String | FmiType::Binary => Some(format!(
