@@ -209,10 +209,15 @@ fn inputs_csv(run: &BenchRun, c: usize, path: &Path) -> bool {
         .inputs
         .iter()
         .map(|source| match *source {
-            InputSource::Connected { component, output } => {
+            InputSource::Connected {
+                component,
+                output,
+                linear,
+            } => {
                 let from = &run.scenario.components[component];
                 let out = from.description.outputs().nth(output).expect("output");
-                run.log.column(&format!("{}.{}", from.name, out.name))
+                let column = run.log.column(&format!("{}.{}", from.name, out.name));
+                column.into_iter().map(|x| linear.apply(x)).collect()
             }
             InputSource::Fixed(x) => vec![x; time.len()],
         })

@@ -58,7 +58,11 @@ impl Local {
     pub fn gather(&mut self, outputs: &[Vec<f64>]) {
         for (value, source) in self.inputs.iter_mut().zip(&self.sources) {
             *value = match *source {
-                InputSource::Connected { component, output } => outputs[component][output],
+                InputSource::Connected {
+                    component,
+                    output,
+                    linear,
+                } => linear.apply(outputs[component][output]),
                 InputSource::Fixed(x) => x,
             };
         }

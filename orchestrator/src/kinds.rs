@@ -1,6 +1,7 @@
 //! The component kinds this binary knows, registered once at its start: the models of
-//! `plant` and `controllers`, FMUs, programs in other languages, recordings played back.
-//! A new kind is one more provider here.
+//! `plant` and `controllers`, FMUs, programs in other languages, recordings played back;
+//! and the system formats of other tools it reads (SSP). A new kind is one more provider
+//! here.
 
 use std::sync::{Arc, OnceLock};
 
@@ -23,6 +24,7 @@ pub fn register_all() -> Vec<String> {
             scenario::kinds::register(Arc::new(kind_fmu::FmuKinds));
             scenario::kinds::register(Arc::new(kind_external::ExternalKinds));
             scenario::kinds::register(Arc::new(kind_replay::ReplayKinds));
+            scenario::systems::register(Arc::new(system_ssp::Ssp));
             problems
         })
         .clone()

@@ -381,13 +381,17 @@ fn finish(cx: &mut Context, c: &mut Resolved) {
     }
 }
 
+/// A name of letters, digits and '_' (not first a digit), or such names joined by dots:
+/// a component of a nested system is named by its path (`SuT.mass`).
 fn valid_name(name: &str) -> bool {
-    let mut chars = name.chars();
-    chars
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
-        && name.len() <= 32
+    let valid_part = |part: &str| {
+        let mut chars = part.chars();
+        chars
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    name.split('.').all(valid_part) && name.len() <= 32
 }
 
 fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
@@ -397,7 +401,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
     let errors_before = cx.errors.len();
     if !valid_name(name) {
         let message =
-            "a component name is a letter or '_' followed by letters, digits or '_' (at most 32)";
+            "a component name is a letter or '_' followed by letters, digits or '_', or such names joined by dots (a nested system's path), at most 32 characters";
         cx.error(entry.key_origin, &path, message);
     } else if name == RESERVED {
         let message = format!("'{RESERVED}' is the orchestrator's name (its services are {RESERVED}/…): name the component otherwise");
@@ -549,7 +553,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     continue;
                 }
                 let reference = match (&var.ty, &e.item.node) {
-                    (VariableType::Real, Node::Str(text)) => match text.split_once('.') {
+                    (VariableType::Real, Node::Str(text)) => match cx.split_signal(text) {
                         Some((component, variable))
                             if !component.is_empty() && !variable.is_empty() && unit.is_none() =>
                         {

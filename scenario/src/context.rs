@@ -36,6 +36,26 @@ impl<'a> Context<'a> {
         self.components.get(name).copied()
     }
 
+    /// `component.variable` split where a component's name ends: the longest name of a
+    /// component read so far that `text` starts with (a system's nested component is
+    /// `SuT.mass`, and an FMU's variable may hold dots too), else at the first dot.
+    pub fn split_signal<'t>(&self, text: &'t str) -> Option<(&'t str, &'t str)> {
+        let known = self
+            .components
+            .keys()
+            .filter(|name| {
+                text.len() > name.len() + 1
+                    && text.starts_with(name.as_str())
+                    && text.as_bytes()[name.len()] == b'.'
+            })
+            .map(|name| name.len())
+            .max();
+        match known {
+            Some(n) => Some((&text[..n], &text[n + 1..])),
+            None => text.split_once('.'),
+        }
+    }
+
     pub fn error(&mut self, origin: Origin, key: &str, message: impl Into<String>) {
         let e = self.sources.error(origin, key, message);
         self.errors.push(e);

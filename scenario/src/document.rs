@@ -20,6 +20,9 @@ pub struct Sources {
     laid: Vec<usize>,
     /// Bytes read over every file, bounded by [`MAX_TOTAL_BYTES`].
     total_bytes: u64,
+    /// What a reader of the files noted without it being a mistake (an SSP's annotation
+    /// the bench does not use), for `check` and the run to say.
+    notes: Vec<(Origin, String)>,
     /// Per file, where its lines start: an error's line and column are found in
     /// logarithmic time, not by rescanning the file (100 000 errors in a 4 MB file took a
     /// minute that way).
@@ -116,6 +119,40 @@ impl Sources {
     pub fn error(&self, origin: Origin, key: &str, message: impl Into<String>) -> ConfigError {
         ConfigError::new(self.location(origin), key, message)
     }
+
+    /// Notes something read that is not a mistake but does not take effect.
+    pub fn note(&mut self, origin: Origin, message: String) {
+        self.notes.push((origin, message));
+    }
+
+    /// The notes, each with its place, as [`ConfigError`]s to print.
+    pub fn notes(&self) -> Vec<ConfigError> {
+        self.notes
+            .iter()
+            .map(|(origin, message)| self.error(*origin, "", message.clone()))
+            .collect()
+    }
+
+    /// Adds a file a [`crate::systems::SystemFormat`] read (an SSD, a parameter set) with
+    /// its text, laid under what comes after it; returns its index for [`Origin`]s.
+    pub fn add_file(&mut self, path: &Path, text: String) -> Result<usize, ConfigError> {
+        self.total_bytes += text.len() as u64;
+        if self.total_bytes > MAX_TOTAL_BYTES || self.files.len() >= MAX_FILES {
+            return Err(ConfigError::new(
+                None,
+                "",
+                format!(
+                    "cannot read '{}': a config and its files may hold at most {MAX_FILES} files and {MAX_TOTAL_BYTES} bytes in all",
+                    path.display()
+                ),
+            ));
+        }
+        let file = self.files.len();
+        self.lines.push(LineIndex::new(&text));
+        self.files.push((path.to_path_buf(), text));
+        self.laid.push(file);
+        Ok(file)
+    }
 }
 
 /// Where a value was written: file index and byte offset.
@@ -174,18 +211,19 @@ impl Table {
         self.entries.iter().find(|e| e.key == key)
     }
 
-    /// The value at a dotted key (`run.hosting`), through nested tables.
+    /// The value at a dotted key (`run.hosting`, `components."SuT.mass".m`), through
+    /// nested tables.
     pub fn lookup(&self, dotted: &str) -> Option<&Item> {
-        let (first, rest) = match dotted.split_once('.') {
-            Some((first, rest)) => (first, Some(rest)),
-            None => (dotted, None),
-        };
-        let item = &self.get(first)?.item;
-        match (rest, &item.node) {
-            (None, _) => Some(item),
-            (Some(rest), Node::Table(t)) => t.lookup(rest),
-            (Some(_), _) => None,
+        let parts = split_key(dotted)?;
+        let (last, path) = parts.split_last()?;
+        let mut table = self;
+        for part in path {
+            match &table.get(part)?.item.node {
+                Node::Table(t) => table = t,
+                _ => return None,
+            }
         }
+        Some(&table.get(last)?.item)
     }
 
     fn remove(&mut self, key: &str) -> Option<Entry> {
@@ -307,6 +345,9 @@ pub struct Replaced {
 }
 
 const EXTENDS: &str = "extends";
+/// The key naming a system description of another tool (an SSP) that a config is laid
+/// over, below its `extends` bases.
+const SYSTEM: &str = "system";
 /// The largest config file read [bytes].
 const MAX_CONFIG_BYTES: u64 = 4 << 20;
 /// The most a config and all its bases may hold together [bytes], and how many files.
@@ -314,10 +355,14 @@ const MAX_TOTAL_BYTES: u64 = 16 << 20;
 const MAX_FILES: usize = 512;
 
 impl Document {
-    /// Reads `path` and, first, every file its `extends` names (relative to it, in order).
+    /// Reads `path` and, first, every file its `extends` names (relative to it, in order);
+    /// a system description of another tool (`x.ssp`) is read by its format.
     pub fn load(path: &Path) -> Result<Document, ConfigError> {
         let mut sources = Sources::default();
-        let root = load_file(path, &mut sources, &mut Vec::new())?;
+        let root = match crate::systems::claiming(path) {
+            Some(format) => format.read(path, &mut sources)?,
+            None => load_file(path, &mut sources, &mut Vec::new())?,
+        };
         Ok(Document {
             root,
             sources,
@@ -394,14 +439,7 @@ impl Document {
                 ));
             };
             let key = key.trim();
-            let valid_key = !key.is_empty()
-                && key.split('.').all(|part| {
-                    !part.is_empty()
-                        && part
-                            .chars()
-                            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-                });
-            if !valid_key {
+            if split_key(key).is_none() {
                 return Err(ConfigError::new(
                     None,
                     "",
@@ -413,6 +451,40 @@ impl Document {
             self.lay_over(key, overlay, &name.to_string_lossy());
         }
         Ok(())
+    }
+}
+
+/// The parts of a dotted key as TOML writes them: bare parts of letters, digits, `_` and
+/// `-`, or quoted ones (`"y[1]"`, `"SuT.mass"`) holding anything but a quote; `None` if
+/// it is not such a key.
+pub fn split_key(key: &str) -> Option<Vec<String>> {
+    let mut parts = Vec::new();
+    let mut rest = key;
+    loop {
+        let (part, after) = match rest.strip_prefix('"') {
+            Some(quoted) => {
+                let end = quoted.find('"')?;
+                (&quoted[..end], &quoted[end + 1..])
+            }
+            None => {
+                let end = rest.find('.').unwrap_or(rest.len());
+                let bare = &rest[..end];
+                let valid = !bare.is_empty()
+                    && bare
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+                if !valid {
+                    return None;
+                }
+                (bare, &rest[end..])
+            }
+        };
+        parts.push(part.to_string());
+        match after.strip_prefix('.') {
+            Some(next) => rest = next,
+            None if after.is_empty() => return Some(parts),
+            None => return None,
+        }
     }
 }
 
@@ -479,6 +551,10 @@ fn parse_file(
     })?;
     let mut table = convert_table(parsed.get_ref(), file, sources)?;
     let mut merged = Table::default();
+    if let Some(system) = table.remove(SYSTEM) {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        merged.merge(read_system(&system, dir, sources)?);
+    }
     if let Some(extends) = table.remove(EXTENDS) {
         chain.push(canonical.clone());
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -507,6 +583,40 @@ fn parse_file(
     sources.merged.push(canonical);
     sources.laid.push(file);
     Ok(merged)
+}
+
+/// The system description `system = "x.ssp"` names (relative to the config's folder), as
+/// its format reads it.
+fn read_system(entry: &Entry, dir: &Path, sources: &mut Sources) -> Result<Table, ConfigError> {
+    let Node::Str(name) = &entry.item.node else {
+        return Err(sources.error(
+            entry.item.origin,
+            SYSTEM,
+            "must be the file name of a system description (an SSP)",
+        ));
+    };
+    let path = dir.join(name);
+    match crate::systems::claiming(&path) {
+        Some(format) => format.read(&path, sources).map_err(|mut e| {
+            if e.location.is_none() {
+                e.location = sources.location(entry.item.origin);
+                e.key = SYSTEM.to_string();
+            }
+            e
+        }),
+        None => {
+            let known = crate::systems::known();
+            let message = if known.is_empty() {
+                format!("'{name}': this build reads no system descriptions")
+            } else {
+                format!(
+                    "'{name}' is not a system description this build reads ({})",
+                    known.join("; ")
+                )
+            };
+            Err(sources.error(entry.item.origin, SYSTEM, message))
+        }
+    }
 }
 
 fn chain_text(chain: &[PathBuf]) -> String {

@@ -15,13 +15,17 @@
 use std::path::Path;
 
 use crate::model::Scenario;
-use crate::plan::InputSource;
+use crate::plan::{InputSource, Linear};
 
 /// Where one input's value came from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InputRecord {
-    /// Connected to `from` (`plant.beta`), starting at `start`.
-    Connected { from: String, start: f64 },
+    /// Connected to `from` (`plant.beta`) through `linear`, starting at `start`.
+    Connected {
+        from: String,
+        start: f64,
+        linear: Linear,
+    },
     /// Held at a value.
     Fixed(f64),
 }
@@ -37,7 +41,11 @@ pub fn records(scenario: &Scenario, index: usize) -> Vec<(String, InputRecord)> 
         .zip(&spec.input_starts)
         .map(|((v, source), &start)| {
             let record = match *source {
-                InputSource::Connected { component, output } => {
+                InputSource::Connected {
+                    component,
+                    output,
+                    linear,
+                } => {
                     let from = scenario.components.get(component).map_or_else(
                         || "?".to_string(),
                         |c| {
@@ -49,7 +57,11 @@ pub fn records(scenario: &Scenario, index: usize) -> Vec<(String, InputRecord)> 
                             format!("{}.{name}", c.name)
                         },
                     );
-                    InputRecord::Connected { from, start }
+                    InputRecord::Connected {
+                        from,
+                        start,
+                        linear,
+                    }
                 }
                 InputSource::Fixed(x) => InputRecord::Fixed(x),
             };
@@ -63,9 +75,18 @@ pub fn to_string(records: &[(String, InputRecord)]) -> String {
     for (name, record) in records {
         let mut entry = toml::Table::new();
         match record {
-            InputRecord::Connected { from, start } => {
+            InputRecord::Connected {
+                from,
+                start,
+                linear,
+            } => {
                 entry.insert("from".into(), toml::Value::String(from.clone()));
                 entry.insert("start".into(), toml::Value::Float(*start));
+                // Only a transformed connection says how (files stay as they were).
+                if !linear.is_identity() {
+                    entry.insert("factor".into(), toml::Value::Float(linear.factor));
+                    entry.insert("offset".into(), toml::Value::Float(linear.offset));
+                }
             }
             InputRecord::Fixed(x) => {
                 entry.insert("value".into(), toml::Value::Float(*x));
@@ -127,6 +148,16 @@ pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, Inp
                 Some(toml::Value::String(from)) => InputRecord::Connected {
                     from: from.clone(),
                     start: number(entry.get("start"), "start", name)?,
+                    linear: Linear {
+                        factor: match entry.get("factor") {
+                            None => 1.0,
+                            v => number(v, "factor", name)?,
+                        },
+                        offset: match entry.get("offset") {
+                            None => 0.0,
+                            v => number(v, "offset", name)?,
+                        },
+                    },
                 },
                 Some(_) => {
                     return Err(InputsFileError::FromNotAString {
@@ -152,6 +183,18 @@ mod tests {
                 InputRecord::Connected {
                     from: "plant.beta".into(),
                     start: 0.1 + 0.2,
+                    linear: Linear::IDENTITY,
+                },
+            ),
+            (
+                "v".to_string(),
+                InputRecord::Connected {
+                    from: "sensor.v".into(),
+                    start: 1.0,
+                    linear: Linear {
+                        factor: 1.0 / 3.6,
+                        offset: -0.1,
+                    },
                 },
             ),
             ("mu".to_string(), InputRecord::Fixed(f64::NAN)),

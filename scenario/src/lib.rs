@@ -19,6 +19,7 @@ pub mod run_folder;
 mod run_settings;
 pub mod suggest;
 pub mod sweep;
+pub mod systems;
 pub mod verdict;
 mod verdicts;
 mod wiring;
@@ -28,5 +29,5 @@ pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table
 pub use error::{ConfigError, ConfigErrors};
 pub use load::{component_settings, RunFlags, SettingError};
 pub use model::*;
-pub use plan::InputSource;
+pub use plan::{InputSource, Linear};
 pub use run_settings::usable_cpus;

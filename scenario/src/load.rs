@@ -182,6 +182,12 @@ impl Scenario {
             verdicts,
             log_mf4,
             load_time: std::time::Duration::ZERO,
+            notes: document
+                .sources
+                .notes()
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
         })
     }
 }

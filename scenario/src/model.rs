@@ -208,6 +208,9 @@ pub struct Scenario {
     /// How long reading and validating it took, FMUs unpacked included (zero for a
     /// scenario made in code).
     pub load_time: std::time::Duration,
+    /// What its files hold that does not take effect, each with its place (an SSP's
+    /// annotation of another tool), for `check` and the run to say.
+    pub notes: Vec<String>,
 }
 
 impl Scenario {

@@ -6,12 +6,17 @@
 //! read everything at `t_k` and integrate to `t_{k+1}`; they all step together.
 
 use cosim::StepTiming;
+pub use transport::wiring::Linear;
 
 /// Where an input's value comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum InputSource {
-    /// Output `output` of component `component`.
-    Connected { component: usize, output: usize },
+    /// Output `output` of component `component`, as `linear` transforms it.
+    Connected {
+        component: usize,
+        output: usize,
+        linear: Linear,
+    },
     /// A constant: the input's start value.
     Fixed(f64),
 }
@@ -110,6 +115,7 @@ mod tests {
         InputSource::Connected {
             component,
             output: 0,
+            linear: Linear::IDENTITY,
         }
     }
 

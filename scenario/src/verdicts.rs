@@ -209,7 +209,7 @@ impl<'t> Keys<'t> {
                         );
                         None
                     }
-                    Source::Output { .. } => {
+                    Source::Output { .. } | Source::Transformed { .. } => {
                         cx.error(
                             item.origin,
                             &key,
@@ -256,7 +256,7 @@ fn source(
     origin: Origin,
     key: &str,
 ) -> Option<(Source, String)> {
-    let Some((component, variable)) = text.split_once('.') else {
+    let Some((component, variable)) = cx.split_signal(text) else {
         cx.error(
             origin,
             key,
@@ -322,9 +322,19 @@ fn source(
         Causality::Input => {
             let i = spec.description.input_index(variable);
             match i.and_then(|i| spec.inputs.get(i)) {
-                Some(InputSource::Connected { component, output }) => Some(Source::Output {
-                    component: *component,
-                    output: *output,
+                Some(&InputSource::Connected {
+                    component,
+                    output,
+                    linear,
+                }) if linear.is_identity() => Some(Source::Output { component, output }),
+                Some(&InputSource::Connected {
+                    component,
+                    output,
+                    linear,
+                }) => Some(Source::Transformed {
+                    component,
+                    output,
+                    linear,
                 }),
                 Some(InputSource::Fixed(x)) => Some(Source::Constant(*x)),
                 None => None,

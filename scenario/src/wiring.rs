@@ -7,8 +7,9 @@ use cosim::Causality;
 use crate::components::Resolved;
 use crate::context::{join, listed, Context};
 use crate::document::{Entry, Item, Node};
+use crate::kinds::ProcessEntry;
 use crate::model::Signal;
-use crate::plan::InputSource;
+use crate::plan::{InputSource, Linear};
 
 pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
     let items: &[Item] = match entry.map(|e| &e.item) {
@@ -28,19 +29,11 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
     };
     for (i, item) in items.iter().enumerate() {
         let key = format!("connections[{i}]");
-        let Some(text) = cx.string(item, &key) else {
+        let Some(Connection { from, to, linear }) = connection(cx, item, &key) else {
             continue;
         };
-        let Some((from, to)) = text.split_once("->") else {
-            cx.error(
-                item.origin,
-                &key,
-                format!("'{text}' is not of the form \"component.output -> component.input\""),
-            );
-            continue;
-        };
-        let from = endpoint(cx, components, item, &key, from.trim(), Causality::Output);
-        let to = endpoint(cx, components, item, &key, to.trim(), Causality::Input);
+        let from = endpoint(cx, components, item, &key, &from, Causality::Output);
+        let to = endpoint(cx, components, item, &key, &to, Causality::Input);
         let (Some((fc, fv)), Some((tc, tv))) = (from, to) else {
             continue;
         };
@@ -82,9 +75,23 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
             continue;
         }
         components[tc].input_connected[tv] = true;
+        if !linear.is_identity()
+            && matches!(
+                components[tc].spec.kind.process(),
+                ProcessEntry::Program { .. }
+            )
+        {
+            let message = format!(
+                "{}.{} is an input of a program of its own, which reads its producers' samples itself: a transformation (factor, offset) cannot be applied to it",
+                components[tc].spec.name, inp.name
+            );
+            cx.error(item.origin, &key, message);
+            continue;
+        }
         components[tc].spec.inputs[tv] = InputSource::Connected {
             component: fc,
             output: fv,
+            linear,
         };
     }
     for c in components.iter() {
@@ -101,6 +108,79 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
     }
 }
 
+/// One entry of `connections`: `"a.y -> b.u"`, or a table `{ from = "a.y", to = "b.u",
+/// factor = 2.0, offset = 0.0 }` whose input is `factor · output + offset` (SI).
+struct Connection {
+    from: String,
+    to: String,
+    linear: Linear,
+}
+
+const CONNECTION_KEYS: &[&str] = &["from", "to", "factor", "offset"];
+
+fn connection(cx: &mut Context, item: &Item, key: &str) -> Option<Connection> {
+    let table = match &item.node {
+        Node::Str(text) => {
+            let Some((from, to)) = text.split_once("->") else {
+                cx.error(
+                    item.origin,
+                    key,
+                    format!("'{text}' is not of the form \"component.output -> component.input\""),
+                );
+                return None;
+            };
+            return Some(Connection {
+                from: from.trim().to_string(),
+                to: to.trim().to_string(),
+                linear: Linear::IDENTITY,
+            });
+        }
+        Node::Table(table) => table,
+        other => {
+            let message = format!(
+                "must be \"a.out -> b.in\" or {{ from = \"a.out\", to = \"b.in\", factor = …, offset = … }}, not {}",
+                other.kind()
+            );
+            cx.error(item.origin, key, message);
+            return None;
+        }
+    };
+    cx.check_keys(table, key, CONNECTION_KEYS);
+    let mut text = |name: &str| match table.get(name) {
+        Some(e) => cx
+            .string(&e.item, &join(key, name))
+            .map(|s| s.trim().to_string()),
+        None => {
+            cx.error(
+                item.origin,
+                key,
+                format!("a connection as a table needs '{name}'"),
+            );
+            None
+        }
+    };
+    let (from, to) = (text("from"), text("to"));
+    let mut number = |name: &str, default: f64| match table.get(name) {
+        Some(e) => cx.number(&e.item, &join(key, name)).filter(|x| {
+            if x.is_finite() {
+                return true;
+            }
+            cx.error(e.item.origin, &join(key, name), "must be a finite number");
+            false
+        }),
+        None => Some(default),
+    };
+    let (factor, offset) = (number("factor", 1.0), number("offset", 0.0));
+    Some(Connection {
+        from: from?,
+        to: to?,
+        linear: Linear {
+            factor: factor?,
+            offset: offset?,
+        },
+    })
+}
+
 /// Resolves `component.variable` and checks its causality; returns (component, index
 /// among that causality).
 fn endpoint(
@@ -111,7 +191,7 @@ fn endpoint(
     text: &str,
     wanted: Causality,
 ) -> Option<(usize, usize)> {
-    let Some((component, variable)) = text.split_once('.') else {
+    let Some((component, variable)) = cx.split_signal(text) else {
         cx.error(
             item.origin,
             key,
@@ -259,7 +339,7 @@ pub fn logged_signals(
         if !seen.insert(pattern.as_str()) {
             continue;
         }
-        let (cp, vp) = pattern.split_once('.').unwrap_or((pattern.as_str(), "*"));
+        let (cp, vp) = cx.split_signal(pattern).unwrap_or((pattern.as_str(), "*"));
         let candidates: Vec<usize> = if cp.contains('*') {
             (0..components.len())
                 .filter(|&ci| glob(cp, &components[ci].spec.name))

@@ -593,10 +593,15 @@ fn gather<S: Service>(
         return Ok(Readiness::InFlight);
     }
     for (value, wire) in inputs.iter_mut().zip(&wiring.inputs) {
-        if let InputWire::Connected { from, output } = wire {
+        if let InputWire::Connected {
+            from,
+            output,
+            linear,
+        } = wire
+        {
             if let Some(p) = ports.producers.iter().find(|p| &p.name == from) {
                 if let Some((_, _, values)) = p.pending.front() {
-                    *value = values[*output];
+                    *value = linear.apply(values[*output]);
                 }
             }
         }

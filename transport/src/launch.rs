@@ -125,6 +125,7 @@ mod tests {
                     InputWire::Connected {
                         from: "plant".into(),
                         output: 4,
+                        linear: crate::wiring::Linear::IDENTITY,
                     },
                     InputWire::Fixed { value: 0.85 },
                 ],

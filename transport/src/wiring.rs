@@ -47,10 +47,64 @@ impl From<cosim::StepTiming> for Timing {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "source", rename_all = "snake_case")]
 pub enum InputWire {
-    /// Output number `output` (from 0, in description order) of component `from`.
-    Connected { from: String, output: usize },
+    /// Output number `output` (from 0, in description order) of component `from`, as
+    /// `linear` transforms it (written only when it is not the identity).
+    Connected {
+        from: String,
+        output: usize,
+        #[serde(default, flatten, skip_serializing_if = "Linear::is_identity")]
+        linear: Linear,
+    },
     /// A constant: the input's start value, never sent.
     Fixed { value: f64 },
+}
+
+/// A connection's linear transformation (an SSP's `LinearTransformation`): the input is
+/// `factor · output + offset`, in SI. The identity hands the value on untouched (not
+/// even `-0.0 + 0.0`), so an untransformed connection is bit for bit what it was.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Linear {
+    #[serde(default = "one")]
+    pub factor: f64,
+    #[serde(default)]
+    pub offset: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for Linear {
+    fn default() -> Self {
+        Linear::IDENTITY
+    }
+}
+
+impl Linear {
+    pub const IDENTITY: Linear = Linear {
+        factor: 1.0,
+        offset: 0.0,
+    };
+
+    pub fn is_identity(&self) -> bool {
+        *self == Linear::IDENTITY
+    }
+
+    pub fn apply(&self, value: f64) -> f64 {
+        if self.is_identity() {
+            value
+        } else {
+            self.factor * value + self.offset
+        }
+    }
+
+    /// `self` after `first`: what a chain of two transformed connections does.
+    pub fn after(&self, first: Linear) -> Linear {
+        Linear {
+            factor: self.factor * first.factor,
+            offset: self.factor * first.offset + self.offset,
+        }
+    }
 }
 
 /// A component that reads another's outputs.
@@ -248,6 +302,7 @@ mod tests {
                 .map(|f| InputWire::Connected {
                     from: f.to_string(),
                     output: 0,
+                    linear: Linear::IDENTITY,
                 })
                 .collect(),
             input_starts: vec![0.0; from.len()],

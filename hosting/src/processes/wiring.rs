@@ -17,9 +17,14 @@ pub fn wiring_of(scenario: &Scenario) -> Wiring {
                 .inputs
                 .iter()
                 .map(|source| match *source {
-                    InputSource::Connected { component, output } => InputWire::Connected {
+                    InputSource::Connected {
+                        component,
+                        output,
+                        linear,
+                    } => InputWire::Connected {
                         from: scenario.components[component].name.clone(),
                         output,
+                        linear,
                     },
                     InputSource::Fixed(value) => InputWire::Fixed { value },
                 })

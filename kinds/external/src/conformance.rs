@@ -218,6 +218,7 @@ impl Session {
                 .map(|output| InputWire::Connected {
                     from: FEED.into(),
                     output,
+                    linear: transport::wiring::Linear::IDENTITY,
                 })
                 .collect(),
             input_starts: spec.input_starts.clone(),

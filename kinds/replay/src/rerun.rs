@@ -310,11 +310,16 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
     for v in description.inputs() {
         let record = records.iter().find(|(n, _)| *n == v.name).map(|(_, r)| r);
         match record {
-            Some(InputRecord::Connected { from, start }) => {
+            Some(InputRecord::Connected {
+                from,
+                start,
+                linear,
+            }) => {
                 let output = sources.iter().position(|s| s == from).unwrap_or(0);
                 inputs.push(InputSource::Connected {
                     component: 0,
                     output,
+                    linear: *linear,
                 });
                 input_starts.push(*start);
             }
@@ -400,6 +405,7 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
         verdicts: Vec::new(),
         log_mf4: false,
         load_time: std::time::Duration::ZERO,
+        notes: Vec::new(),
     };
     Ok(Rerun {
         scenario,

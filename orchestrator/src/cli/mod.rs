@@ -15,6 +15,7 @@ mod replay;
 mod reporting;
 mod run;
 mod studies;
+mod system;
 mod testing;
 
 use std::ffi::OsString;

@@ -11,7 +11,8 @@ use super::common::{load, EXIT_CONFIG};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Scenario config (TOML), e.g. configs/hw1_step_50kph.toml
+    /// Scenario config (TOML), e.g. configs/hw1_step_50kph.toml, or an SSP system
+    /// (x.ssp, a folder holding SystemStructure.ssd)
     #[arg(required = true)]
     config: Option<PathBuf>,
     /// Host every component inside the orchestrator's process.
@@ -71,7 +72,7 @@ impl RunArgs {
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct CheckArgs {
-    /// Scenario config (TOML) to validate.
+    /// Scenario config (TOML) or SSP system to validate.
     config: PathBuf,
     /// Override a config value, in TOML syntax, as `run` takes it.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -87,6 +88,11 @@ pub fn run(args: &RunArgs) -> i32 {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if !args.quiet {
+        for note in &scenario.notes {
+            eprintln!("note: {note}");
+        }
+    }
     transport::quiet_iceoryx_logging();
     // On a terminal only (not in CI, not piped, not with --quiet), like the sweep's.
     let bar = if args.quiet {
@@ -134,6 +140,9 @@ pub fn check(args: &CheckArgs) -> i32 {
         scenario.run.steps,
         scenario.run.step_size
     );
+    for note in &scenario.notes {
+        println!("note: {note}");
+    }
     let end = scenario.run.time(scenario.run.steps);
     for v in &scenario.verdicts {
         if let Some(t) = v.needs_until().filter(|t| *t > end + 1e-9) {
@@ -173,6 +182,9 @@ pub fn describe(kind: Option<&str>, json: bool) -> i32 {
     if let Some(description) = kinds::description(name) {
         show(&description, &[]);
         return 0;
+    }
+    if scenario::systems::claiming(std::path::Path::new(name)).is_some() {
+        return super::system::describe(std::path::Path::new(name), json);
     }
     // Something a provider can describe that is no kind's name: an FMU's file.
     match kinds::providers().iter().find_map(|p| p.describe(name)) {

@@ -11,6 +11,12 @@ pub const MAX_BUFFERED_SAMPLES: usize = 1 << 22;
 pub enum Source {
     /// Output `output` of component `component` (as the master observes it).
     Output { component: usize, output: usize },
+    /// An input connected through a transformation: that output, transformed.
+    Transformed {
+        component: usize,
+        output: usize,
+        linear: crate::plan::Linear,
+    },
     /// A constant of the run: a parameter, a calculated parameter, an unconnected input.
     Constant(f64),
 }
@@ -23,6 +29,11 @@ impl Source {
                 .and_then(|values| values.get(output))
                 .copied()
                 .unwrap_or(f64::NAN),
+            Source::Transformed {
+                component,
+                output,
+                linear,
+            } => linear.apply(Source::Output { component, output }.value(outputs)),
             Source::Constant(x) => x,
         }
     }

@@ -1,0 +1,386 @@
+//! A system with its nested systems as one flat list of components, named by their path
+//! below the top system (`SuT.mass`); every connection traced through the systems'
+//! connectors to the component output that feeds it, its transformations and unit
+//! conversions composed into one linear map in SI; every parameter binding resolved to
+//! the component variables it sets.
+//!
+//! Precedence of parameters: a component's own bindings first, then those of the systems
+//! around it from the innermost out, each in the order written; a later value wins, so the
+//! integrator's outer system has the last word.
+
+use std::collections::HashMap;
+
+use scenario::{Linear, Origin};
+
+use crate::error::SspError;
+use crate::parameters::{Binding, Value};
+use crate::ssd::{
+    Component, Connection, ConnectorKind, Element, Implementation, Ssd, System, Transformation,
+};
+
+#[derive(Debug, Clone)]
+pub struct Flat {
+    pub components: Vec<FlatComponent>,
+    pub connections: Vec<FlatConnection>,
+}
+
+#[derive(Debug, Clone)]
+pub struct FlatComponent {
+    pub name: String,
+    pub at: Origin,
+    pub fmu: String,
+    pub fmu_at: Origin,
+    pub implementation: Implementation,
+    /// The values its bindings give, by variable, in the order first set.
+    pub values: Vec<Assigned>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Assigned {
+    pub variable: String,
+    pub value: Value,
+    pub at: Origin,
+    /// The connector's kind when the SSD declares the variable as one.
+    pub kind: Option<ConnectorKind>,
+}
+
+#[derive(Debug, Clone)]
+pub struct FlatConnection {
+    pub from: (String, String),
+    pub to: (String, String),
+    pub linear: Linear,
+    pub at: Origin,
+}
+
+/// A connector by the path of its element below the top system (empty: the top system's
+/// own) and its name.
+type Node = (Vec<String>, String);
+
+struct Edge<'s> {
+    start: Node,
+    end: Node,
+    connection: &'s Connection,
+}
+
+pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
+    let mut components: Vec<(Vec<String>, &Component)> = Vec::new();
+    let mut systems: Vec<(Vec<String>, &System)> = Vec::new();
+    collect(&ssd.system, Vec::new(), &mut components, &mut systems);
+    let mut edges = Vec::new();
+    for (path, system) in &systems {
+        for c in &system.connections {
+            let node = |element: &Option<String>, connector: &str| -> Node {
+                let mut p = path.clone();
+                p.extend(element.iter().cloned());
+                (p, connector.to_string())
+            };
+            let mut start = node(&c.start_element, &c.start_connector);
+            let mut end = node(&c.end_element, &c.end_connector);
+            // Written from the input to the output: the data flows the other way.
+            let kind_of = |n: &Node| connector_kind(&components, n);
+            if kind_of(&start) == Some(ConnectorKind::Input)
+                || kind_of(&end) == Some(ConnectorKind::Output)
+            {
+                std::mem::swap(&mut start, &mut end);
+            }
+            for (n, element) in [(&start, &c.start_element), (&end, &c.end_element)] {
+                if element.is_some() && !is_element(&components, &systems, &n.0) {
+                    return Err(SspError::at(
+                        c.at,
+                        format!(
+                            "the connection names element '{}', which system '{}' does not have",
+                            element.as_deref().unwrap_or(""),
+                            shown(path, &system.name)
+                        ),
+                    ));
+                }
+            }
+            edges.push(Edge {
+                start,
+                end,
+                connection: c,
+            });
+        }
+    }
+    let is_component = |p: &[String]| components.iter().any(|(cp, _)| cp == p);
+    let mut connections = Vec::new();
+    for edge in edges.iter().filter(|e| is_component(&e.end.0)) {
+        let mut linear = edge_linear(ssd, &components, edge)?;
+        let mut start = &edge.start;
+        let mut hops = 0;
+        // Back through system connectors until a component's output.
+        while !is_component(&start.0) {
+            let Some(feeding) = edges.iter().find(|e| &e.end == start) else {
+                break;
+            };
+            hops += 1;
+            if hops > edges.len() {
+                return Err(SspError::at(
+                    edge.connection.at,
+                    "the connection is part of a loop of system connectors",
+                ));
+            }
+            linear = linear.after(edge_linear(ssd, &components, feeding)?);
+            start = &feeding.start;
+        }
+        if !is_component(&start.0) {
+            // Fed from the top system's input (or a parameter connector): no signal.
+            continue;
+        }
+        connections.push(FlatConnection {
+            from: (start.0.join("."), start.1.clone()),
+            to: (edge.end.0.join("."), edge.end.1.clone()),
+            linear,
+            at: edge.connection.at,
+        });
+    }
+    let mut flat: Vec<FlatComponent> = components
+        .iter()
+        .map(|(path, c)| FlatComponent {
+            name: path.join("."),
+            at: c.at,
+            fmu: c.source.clone(),
+            fmu_at: c.source_at,
+            implementation: c.implementation,
+            values: Vec::new(),
+        })
+        .collect();
+    // Bindings: the components' own, then the systems' from the innermost out.
+    for (i, (_, component)) in components.iter().enumerate() {
+        for binding in &component.bindings {
+            for (name, value, at) in bound(binding) {
+                assign(&mut flat[i], component, &name, value, at);
+            }
+        }
+    }
+    let mut by_depth: Vec<&(Vec<String>, &System)> = systems.iter().collect();
+    by_depth.sort_by_key(|(path, _)| std::cmp::Reverse(path.len()));
+    for (path, system) in by_depth {
+        for binding in &system.bindings {
+            for (name, value, at) in bound(binding) {
+                let target = resolve_parameter(&components, &edges, path, system, &name);
+                match target {
+                    Some(targets) => {
+                        for (i, variable) in targets {
+                            assign(&mut flat[i], components[i].1, &variable, value.clone(), at);
+                        }
+                    }
+                    None => {
+                        return Err(SspError::at(
+                            at,
+                            format!(
+                                "parameter '{name}' (bound to system '{}' from {}) names no connector of it nor a variable of a component in it",
+                                shown(path, &system.name),
+                                binding.from
+                            ),
+                        ))
+                    }
+                }
+            }
+        }
+    }
+    Ok(Flat {
+        components: flat,
+        connections,
+    })
+}
+
+fn shown(path: &[String], name: &str) -> String {
+    if path.is_empty() {
+        name.to_string()
+    } else {
+        path.join(".")
+    }
+}
+
+fn collect<'s>(
+    system: &'s System,
+    path: Vec<String>,
+    components: &mut Vec<(Vec<String>, &'s Component)>,
+    systems: &mut Vec<(Vec<String>, &'s System)>,
+) {
+    systems.push((path.clone(), system));
+    for element in &system.elements {
+        let mut p = path.clone();
+        p.push(element.name().to_string());
+        match element {
+            Element::Component(c) => components.push((p, c)),
+            Element::System(s) => collect(s, p, components, systems),
+        }
+    }
+}
+
+fn is_element(
+    components: &[(Vec<String>, &Component)],
+    systems: &[(Vec<String>, &System)],
+    path: &[String],
+) -> bool {
+    components.iter().any(|(p, _)| p == path) || systems.iter().any(|(p, _)| p == path)
+}
+
+fn connector_kind(components: &[(Vec<String>, &Component)], node: &Node) -> Option<ConnectorKind> {
+    let (_, c) = components.iter().find(|(p, _)| *p == node.0)?;
+    c.connectors
+        .iter()
+        .find(|k| k.name == node.1)
+        .map(|k| k.kind)
+}
+
+fn connector_unit<'a>(components: &'a [(Vec<String>, &Component)], node: &Node) -> Option<&'a str> {
+    let (_, c) = components.iter().find(|(p, _)| *p == node.0)?;
+    c.connectors
+        .iter()
+        .find(|k| k.name == node.1)
+        .and_then(|k| k.unit.as_deref())
+}
+
+/// `value_SI = factor · value + offset` of a unit: the SSD's definition, else the
+/// bench's reading of its symbol.
+fn unit_in_si(ssd: &Ssd, unit: &str, at: Origin) -> Result<(f64, f64), SspError> {
+    if let Some(d) = ssd.units.iter().find(|u| u.name == unit) {
+        return Ok((d.factor, d.offset));
+    }
+    cosim::base_units::parse(unit)
+        .map(|u| (u.factor, 0.0))
+        .map_err(|_| {
+            SspError::at(
+                at,
+                format!("unit '{unit}' is neither defined in the SSD's <ssd:Units> nor known to the bench"),
+            )
+        })
+}
+
+/// What one connection does to a value in SI. Values inside the bench are SI, so a plain
+/// connection hands them on; a transformation works on the values in the connectors'
+/// units (as the FMUs see them), and so does a connection whose unit conversion is
+/// suppressed (the number passes as it is, whatever the units).
+fn edge_linear(
+    ssd: &Ssd,
+    components: &[(Vec<String>, &Component)],
+    edge: &Edge,
+) -> Result<Linear, SspError> {
+    let c = edge.connection;
+    let (a, b) = match c.transformation {
+        Transformation::Linear { factor, offset } => (factor, offset),
+        Transformation::None if c.suppress_unit_conversion => (1.0, 0.0),
+        Transformation::None => return Ok(Linear::IDENTITY),
+    };
+    let unit = |node: &Node| match connector_unit(components, node) {
+        Some(u) => unit_in_si(ssd, u, c.at),
+        None => Ok((1.0, 0.0)),
+    };
+    let (fs, os) = unit(&edge.start)?;
+    let (fd, od) = unit(&edge.end)?;
+    // dst_SI = fd · (a · (src_SI − os) / fs + b) + od
+    let linear = Linear {
+        factor: fd * a / fs,
+        offset: fd * (b - a * os / fs) + od,
+    };
+    if !(linear.factor.is_finite() && linear.offset.is_finite()) {
+        return Err(SspError::at(
+            c.at,
+            "the connection's transformation is not finite",
+        ));
+    }
+    Ok(linear)
+}
+
+/// A binding's values with the prefix put before their names, then the mapping applied:
+/// (name, value, where the value was written).
+fn bound(binding: &Binding) -> Vec<(String, Value, Origin)> {
+    binding
+        .values
+        .iter()
+        .map(|p| {
+            // The prefix comes first, then the mapping (SSP 1.0, ParameterBinding/prefix).
+            let name = format!("{}{}", binding.prefix, p.name);
+            match binding.mapping.iter().find(|m| m.source == name) {
+                Some(m) => (
+                    m.target.clone(),
+                    transformed(&p.value, m.transformation),
+                    p.at,
+                ),
+                None => (name, p.value.clone(), p.at),
+            }
+        })
+        .collect()
+}
+
+fn transformed(value: &Value, transformation: Transformation) -> Value {
+    match (value, transformation) {
+        (Value::Real { value, unit }, Transformation::Linear { factor, offset }) => Value::Real {
+            value: factor * value + offset,
+            unit: unit.clone(),
+        },
+        (Value::Integer(i), Transformation::Linear { factor, offset }) => Value::Real {
+            value: factor * (*i as f64) + offset,
+            unit: None,
+        },
+        (v, _) => v.clone(),
+    }
+}
+
+fn assign(flat: &mut FlatComponent, component: &Component, name: &str, value: Value, at: Origin) {
+    let kind = component
+        .connectors
+        .iter()
+        .find(|c| c.name == name)
+        .map(|c| c.kind);
+    match flat.values.iter_mut().find(|a| a.variable == name) {
+        Some(existing) => {
+            existing.value = value;
+            existing.at = at;
+        }
+        None => flat.values.push(Assigned {
+            variable: name.to_string(),
+            value,
+            at,
+            kind,
+        }),
+    }
+}
+
+/// The component variables a system's parameter `name` sets: `Element.variable` (also
+/// through nested systems, `Sub.Element.variable`), or a parameter connector of the
+/// system and whatever its connections feed.
+fn resolve_parameter(
+    components: &[(Vec<String>, &Component)],
+    edges: &[Edge],
+    path: &[String],
+    system: &System,
+    name: &str,
+) -> Option<Vec<(usize, String)>> {
+    // The longest component path inside this system that the name starts with.
+    let best = components
+        .iter()
+        .enumerate()
+        .filter(|(_, (p, _))| p.len() > path.len() && p.starts_with(path))
+        .filter_map(|(i, (p, _))| {
+            let relative = p[path.len()..].join(".");
+            let rest = name.strip_prefix(&relative)?.strip_prefix('.')?;
+            Some((relative.len(), i, rest.to_string()))
+        })
+        .max_by_key(|(len, _, _)| *len);
+    if let Some((_, i, variable)) = best {
+        return Some(vec![(i, variable)]);
+    }
+    if !system.connectors.iter().any(|c| c.name == name) {
+        return None;
+    }
+    // A parameter connector of the system: what its connections lead to.
+    let mut targets = Vec::new();
+    let mut frontier: Vec<Node> = vec![(path.to_vec(), name.to_string())];
+    let mut visited: HashMap<Node, ()> = HashMap::new();
+    while let Some(node) = frontier.pop() {
+        if visited.insert(node.clone(), ()).is_some() {
+            continue;
+        }
+        for edge in edges.iter().filter(|e| e.start == node) {
+            match components.iter().position(|(p, _)| *p == edge.end.0) {
+                Some(i) => targets.push((i, edge.end.1.clone())),
+                None => frontier.push(edge.end.clone()),
+            }
+        }
+    }
+    Some(targets)
+}

@@ -1,0 +1,67 @@
+//! SSP (System Structure and Parameterization, Modelica Association, 1.0 and 2.0) as a
+//! system format of the bench: an `.ssp` package, or a folder holding
+//! `SystemStructure.ssd`, read as the config tree a TOML scenario becomes.
+//!
+//! * **Components**: every `<ssd:Component>` of type FMU, nested systems flattened, named
+//!   by their path below the top system (`SuT.mass`); `implementation="ModelExchange"`
+//!   chooses the FMU's Model Exchange interface.
+//! * **Connections**: traced through system connectors to the output that feeds each
+//!   input; `ssc:LinearTransformation` and suppressed unit conversions become the
+//!   connection's linear map (in SI, see [`flatten`]).
+//! * **Parameters**: `ssd:ParameterBindings` with inline or file `ssv:ParameterSet`s,
+//!   `prefix`, and `ssm:ParameterMapping`s (inline or file, with linear
+//!   transformations), as the FMUs' start values; each value remembers its file and line.
+//! * **Experiment**: `DefaultExperiment` start and stop, the step of OMSimulator's
+//!   `FixedStepMaster` annotation: defaults a scenario over the system may change.
+//!
+//! Not supported, refused by name: signal dictionaries, components that are not FMUs,
+//! mapping transformations of integers, booleans and enumerations, files inside an FMU
+//! (`sourceBase="component"`). Annotations of other tools are noted as not used.
+
+mod error;
+pub mod flatten;
+mod package;
+mod parameters;
+mod ssd;
+mod table;
+mod xml;
+
+use std::path::Path;
+
+use scenario::systems::SystemFormat;
+use scenario::{ConfigError, Sources, Table};
+
+pub use error::SspError;
+pub use package::{is_ssp, CACHE_ENV};
+
+/// The SSP format, for [`scenario::systems::register`].
+pub struct Ssp;
+
+impl SystemFormat for Ssp {
+    fn name(&self) -> &str {
+        "SSP"
+    }
+
+    fn files(&self) -> &str {
+        "an .ssp package, a folder holding SystemStructure.ssd, or an .ssd file"
+    }
+
+    fn claims(&self, path: &Path) -> bool {
+        package::is_ssp(path)
+    }
+
+    fn read(&self, path: &Path, sources: &mut Sources) -> Result<Table, ConfigError> {
+        read(path, sources).map_err(|e| e.into_config_error(sources))
+    }
+}
+
+/// The system at `path` as a config tree, its files added to `sources`.
+pub fn read(path: &Path, sources: &mut Sources) -> Result<Table, SspError> {
+    let package = package::open(path)?;
+    let ssd = ssd::read(&package.root, &package.ssd, sources)?;
+    for (at, message) in &ssd.notes {
+        sources.note(*at, message.clone());
+    }
+    let flat = flatten::flatten(&ssd)?;
+    Ok(table::to_table(&ssd, &flat))
+}

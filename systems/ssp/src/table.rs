@@ -1,0 +1,121 @@
+//! A flattened system as the config tree a TOML scenario becomes: `[run]` from the default
+//! experiment and the step annotation, one `[components."<path>"]` of kind `fmu` per
+//! component with the values its bindings give, and the connections. Every value keeps
+//! the place in the SSD or parameter file it came from.
+
+use scenario::{Entry, Item, Node, Origin, Table};
+
+use crate::flatten::{Flat, FlatComponent};
+use crate::parameters::Value;
+use crate::ssd::{ConnectorKind, Implementation, Ssd};
+
+/// The kind an SSP's FMU components become (the FMU kind's name).
+const FMU_KIND: &str = "fmu";
+
+pub fn to_table(ssd: &Ssd, flat: &Flat) -> Table {
+    let mut root = Table::default();
+    let mut run = Table::default();
+    if let Some((t, at)) = ssd.start_time {
+        put(&mut run, "start_time", Node::Float(t), at);
+    }
+    if let Some((t, at)) = ssd.stop_time {
+        put(&mut run, "stop_time", Node::Float(t), at);
+    }
+    if let Some((h, at)) = ssd.system.step_size {
+        put(&mut run, "step_size", Node::Float(h), at);
+    }
+    if !run.entries.is_empty() {
+        put(&mut root, "run", Node::Table(run), ssd.system.at);
+    }
+    let mut components = Table::default();
+    for c in &flat.components {
+        put(&mut components, &c.name, Node::Table(component(c)), c.at);
+    }
+    put(
+        &mut root,
+        "components",
+        Node::Table(components),
+        ssd.system.at,
+    );
+    let connections = flat
+        .connections
+        .iter()
+        .map(|c| {
+            let from = format!("{}.{}", c.from.0, c.from.1);
+            let to = format!("{}.{}", c.to.0, c.to.1);
+            let node = if c.linear.is_identity() {
+                Node::Str(format!("{from} -> {to}"))
+            } else {
+                let mut t = Table::default();
+                put(&mut t, "from", Node::Str(from), c.at);
+                put(&mut t, "to", Node::Str(to), c.at);
+                put(&mut t, "factor", Node::Float(c.linear.factor), c.at);
+                put(&mut t, "offset", Node::Float(c.linear.offset), c.at);
+                Node::Table(t)
+            };
+            Item { node, origin: c.at }
+        })
+        .collect();
+    put(
+        &mut root,
+        "connections",
+        Node::Array(connections),
+        ssd.system.at,
+    );
+    root
+}
+
+fn component(c: &FlatComponent) -> Table {
+    let mut table = Table::default();
+    put(&mut table, "kind", Node::Str(FMU_KIND.into()), c.at);
+    put(&mut table, "fmu", Node::Str(c.fmu.clone()), c.fmu_at);
+    let interface = match c.implementation {
+        Implementation::Any => None,
+        Implementation::CoSimulation => Some("co-simulation"),
+        Implementation::ModelExchange => Some("model-exchange"),
+    };
+    if let Some(interface) = interface {
+        put(&mut table, "interface", Node::Str(interface.into()), c.at);
+    }
+    // Inputs and outputs take start values, everything else is a parameter.
+    let mut start = Table::default();
+    for value in &c.values {
+        let node = value_node(&value.value, value.at);
+        match value.kind {
+            Some(ConnectorKind::Input | ConnectorKind::Output) => {
+                put(&mut start, &value.variable, node, value.at)
+            }
+            _ => put(&mut table, &value.variable, node, value.at),
+        }
+    }
+    if !start.entries.is_empty() {
+        put(&mut table, "start", Node::Table(start), c.at);
+    }
+    table
+}
+
+fn value_node(value: &Value, at: Origin) -> Node {
+    match value {
+        Value::Real { value, unit: None } => Node::Float(*value),
+        Value::Real {
+            value,
+            unit: Some(unit),
+        } => {
+            let mut t = Table::default();
+            put(&mut t, "value", Node::Float(*value), at);
+            put(&mut t, "unit", Node::Str(unit.clone()), at);
+            Node::Table(t)
+        }
+        Value::Integer(i) => Node::Int(*i),
+        Value::Boolean(b) => Node::Bool(*b),
+        Value::String(s) | Value::Enumeration(s) => Node::Str(s.clone()),
+    }
+}
+
+fn put(table: &mut Table, key: &str, node: Node, at: Origin) {
+    table.entries.push(Entry {
+        key: key.to_string(),
+        key_origin: at,
+        item: Item { node, origin: at },
+    });
+}
