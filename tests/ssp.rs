@@ -1,0 +1,598 @@
+//! SSP systems run as scenarios: packages built here from the Modelica Reference FMUs
+//! (nested systems, a linear transformation, a parameter set in a file with a prefix and a
+//! mapping, a suppressed unit conversion, Model Exchange), checked against what the
+//! bench's own wiring gives, laid under TOML scenarios, and broken on purpose.
+
+mod common;
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use common::{orchestrator, python, run, scratch, write, Bounded, Log};
+
+const NAMESPACES: &str = r#"xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
+    xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd""#;
+
+/// Dahlquist (x' = -k x) feeds a Feedthrough inside the nested system `SuT` through the
+/// system's connector `u` with y = 2 x + 1; the nested system's output feeds a second
+/// Feedthrough. `k` is bound inline; the nested Feedthrough's parameters come from
+/// `params.ssv` bound at the top with prefix `SuT.`, one through `mapping.ssm` (× 10).
+const CHAIN: &str = r#"
+  <ssd:System name="Root">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="params.ssv" prefix="SuT.">
+        <ssd:ParameterMapping source="mapping.ssm"/>
+      </ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/Dahlquist.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="source">
+                <ssv:Parameters>
+                  <ssv:Parameter name="k"><ssv:Real value="2"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:System name="SuT">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:Elements>
+          <ssd:Component name="gain" source="resources/Feedthrough.fmu">
+            <ssd:Connectors>
+              <ssd:Connector name="Float64_continuous_input" kind="input"><ssc:Real/></ssd:Connector>
+              <ssd:Connector name="Float64_continuous_output" kind="output"><ssc:Real/></ssd:Connector>
+            </ssd:Connectors>
+          </ssd:Component>
+        </ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="u" endElement="gain" endConnector="Float64_continuous_input"/>
+          <ssd:Connection startElement="gain" startConnector="Float64_continuous_output" endConnector="y"/>
+        </ssd:Connections>
+      </ssd:System>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="x" endElement="SuT" endConnector="u">
+        <ssc:LinearTransformation factor="2" offset="1"/>
+      </ssd:Connection>
+      <ssd:Connection startElement="SuT" startConnector="y" endElement="sink" endConnector="Float64_continuous_input"/>
+    </ssd:Connections>
+    <ssd:Annotations>
+      <ssc:Annotation type="org.openmodelica">
+        <oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.1"/></oms:SimulationInformation></oms:Annotations>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1"/>"#;
+
+const PARAMS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet version="1.0" name="sut" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssv:Parameters>
+    <ssv:Parameter name="gain.Float64_fixed_parameter"><ssv:Real value="3"/></ssv:Parameter>
+    <ssv:Parameter name="gainK"><ssv:Real value="0.5"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"#;
+
+const MAPPING: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssm:ParameterMapping version="1.0" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon">
+  <ssm:MappingEntry source="SuT.gainK" target="SuT.gain.Float64_tunable_parameter">
+    <ssc:LinearTransformation factor="10" offset="0"/>
+  </ssm:MappingEntry>
+</ssm:ParameterMapping>
+"#;
+
+fn ssd(body: &str) -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssd:SystemStructureDescription version=\"1.0\" name=\"test\"\n    {NAMESPACES}>{body}\n</ssd:SystemStructureDescription>\n"
+    )
+}
+
+fn fixture(version: &str, model: &str) -> PathBuf {
+    common::repo()
+        .join("tests/fixtures/fmus")
+        .join(version)
+        .join(format!("{model}.fmu"))
+}
+
+/// A package folder: `SystemStructure.ssd` with `body`, the other files, and the FMI 2
+/// Reference FMUs Dahlquist and Feedthrough under `resources/`.
+fn package(dir: &Path, body: &str, files: &[(&str, &str)]) -> PathBuf {
+    let root = dir.join("system");
+    std::fs::create_dir_all(root.join("resources")).unwrap();
+    for model in ["Dahlquist", "Feedthrough"] {
+        std::fs::copy(
+            fixture("fmi2", model),
+            root.join(format!("resources/{model}.fmu")),
+        )
+        .unwrap();
+    }
+    write(&root, "SystemStructure.ssd", &ssd(body));
+    for (name, text) in files {
+        write(&root, name, text);
+    }
+    root
+}
+
+/// The folder zipped as an `.ssp` archive beside it.
+fn archive(folder: &Path) -> PathBuf {
+    let path = folder.with_extension("ssp");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    let mut files = vec![];
+    collect_files(folder, folder, &mut files);
+    files.sort();
+    for relative in files {
+        zip.start_file(relative.to_string_lossy(), options).unwrap();
+        zip.write_all(&std::fs::read(folder.join(&relative)).unwrap())
+            .unwrap();
+    }
+    zip.finish().unwrap();
+    path
+}
+
+fn collect_files(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            collect_files(root, &path, out);
+        } else {
+            out.push(path.strip_prefix(root).unwrap().to_path_buf());
+        }
+    }
+}
+
+fn chain(dir: &Path) -> PathBuf {
+    package(
+        dir,
+        CHAIN,
+        &[("params.ssv", PARAMS), ("mapping.ssm", MAPPING)],
+    )
+}
+
+/// FMPy reads (and validates against the SSP 1.0 schemas) the package, as another
+/// tool would: the test packages are standard ones.
+fn assert_fmpy_reads(ssp: &Path) {
+    let python = python::venv("python-venv", "requirements.txt", "FMPy (the SSP schemas)")
+        .expect("the test venv");
+    let script = "import sys\nfrom fmpy.ssp.ssd import read_ssd\nread_ssd(sys.argv[1])\n";
+    let output = std::process::Command::new(python)
+        .args(["-c", script])
+        .arg(ssp)
+        .bounded_output()
+        .expect("python runs");
+    assert!(
+        output.status.success(),
+        "FMPy does not read {}: {}",
+        ssp.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+fn params_file(run_dir: &Path, component: &str) -> toml::Table {
+    let text = std::fs::read_to_string(
+        run_dir
+            .join("components")
+            .join(format!("{component}.params.toml")),
+    )
+    .unwrap();
+    text.parse().unwrap()
+}
+
+#[test]
+fn a_nested_system_runs_as_its_connections_and_parameters_say_from_folder_and_archive() {
+    let dir = scratch("ssp-chain");
+    let folder = chain(&dir);
+    let ssp = archive(&folder);
+    assert_fmpy_reads(&ssp);
+
+    let from_folder = run(&folder, &["-q"]);
+    from_folder.assert_ok();
+    let log = from_folder.log();
+    let time = log.column("time");
+    // The step and stop time of the SSD: OMSimulator's FixedStepMaster and the default
+    // experiment.
+    assert_eq!(time.len(), 11, "{:?}", time);
+    assert_eq!(*time.last().unwrap(), 1.0);
+    let x = log.column("source.x");
+    let gain = log.column("SuT.gain.Float64_continuous_output");
+    let sink = log.column("sink.Float64_continuous_output");
+    // k = 2 from the inline binding: Dahlquist's explicit Euler step, x_{k+1} = (1 - k h) x_k.
+    assert!((x[1] - 0.8).abs() < 1e-12, "x = {x:?}");
+    for k in 0..time.len() - 1 {
+        // Feedthrough's output after a step is the input it held: the linear
+        // transformation 2 x + 1 through SuT's connector u, then SuT.y to the sink.
+        assert_eq!(gain[k + 1], 2.0 * x[k] + 1.0, "step {k}");
+        assert_eq!(sink[k + 1], gain[k], "step {k}");
+    }
+    let gain_params = params_file(&from_folder.dir, "SuT.gain");
+    assert_eq!(gain_params["Float64_fixed_parameter"].as_float(), Some(3.0));
+    // 0.5 from params.ssv, mapped by mapping.ssm with factor 10.
+    assert_eq!(
+        gain_params["Float64_tunable_parameter"].as_float(),
+        Some(5.0)
+    );
+    let source_params = params_file(&from_folder.dir, "source");
+    assert_eq!(source_params["k"].as_float(), Some(2.0));
+
+    let from_archive = run(&ssp, &["-q"]);
+    from_archive.assert_ok();
+    assert_eq!(
+        from_archive.log_bytes(),
+        from_folder.log_bytes(),
+        "the archive and its folder give other logs"
+    );
+    let in_process = run(&ssp, &["-q", "--in-process"]);
+    in_process.assert_ok();
+    assert_eq!(in_process.log_bytes(), from_folder.log_bytes());
+}
+
+#[test]
+fn a_scenario_lays_its_run_settings_values_and_verdicts_over_a_system() {
+    let dir = scratch("ssp-layered");
+    let folder = chain(&dir);
+    archive(&folder);
+    let config = write(
+        &dir,
+        "over.toml",
+        r#"system = "system.ssp"
+
+[run]
+stop_time = 0.5
+
+[components."SuT.gain"]
+Float64_fixed_parameter = 7
+
+[verdicts.sink_follows]
+signal = "sink.Float64_continuous_output"
+check = "max"
+max = 3.0
+"#,
+    );
+    let layered = run(&config, &["-q", "--set", "components.source.k=1"]);
+    layered.assert_ok();
+    assert_eq!(layered.log().column("time").len(), 6);
+    assert_eq!(
+        params_file(&layered.dir, "SuT.gain")["Float64_fixed_parameter"].as_float(),
+        Some(7.0)
+    );
+    assert_eq!(
+        params_file(&layered.dir, "source")["k"].as_float(),
+        Some(1.0)
+    );
+    let verdicts = layered.summary()["verdicts"].clone();
+    assert_eq!(verdicts[0]["status"], "pass", "{verdicts}");
+
+    // A nested component's value by its quoted path, from the command line.
+    let output = orchestrator()
+        .args(["check"])
+        .arg(&config)
+        .args([
+            "--set",
+            r#"components."SuT.gain".Float64_fixed_parameter=8"#,
+        ])
+        .bounded_output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let output = orchestrator()
+        .args(["check"])
+        .arg(&config)
+        .args(["--set", r#"components."SuT.gain".Float64_fixed_parametr=8"#])
+        .bounded_output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("did you mean 'Float64_fixed_parameter'"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn describe_shows_every_value_with_the_file_and_line_it_came_from() {
+    let dir = scratch("ssp-describe");
+    let folder = chain(&dir);
+    let output = orchestrator()
+        .arg("describe")
+        .arg(&folder)
+        .bounded_output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8_lossy(&output.stdout);
+    for expected in [
+        "SuT.gain",
+        "Float64_fixed_parameter = 3.0  (params.ssv:4)",
+        "Float64_tunable_parameter = 5.0  (params.ssv:5)",
+        "k = 2.0  (SystemStructure.ssd:",
+        "run.step_size = 0.1",
+        "factor = 2.0, offset = 1.0",
+        "\"SuT.gain.Float64_continuous_output -> sink.Float64_continuous_input\"",
+    ] {
+        assert!(text.contains(expected), "'{expected}' not in:\n{text}");
+    }
+}
+
+#[test]
+fn a_suppressed_unit_conversion_passes_the_number_as_it_is() {
+    let dir = scratch("ssp-units");
+    let body = r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/Dahlquist.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="x" kind="output"><ssc:Real unit="mm"/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="converted" source="resources/Feedthrough.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="Float64_continuous_input" kind="input"><ssc:Real unit="m"/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="raw" source="resources/Feedthrough.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="Float64_continuous_input" kind="input"><ssc:Real unit="m"/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="x" endElement="converted" endConnector="Float64_continuous_input"/>
+      <ssd:Connection startElement="source" startConnector="x" endElement="raw" endConnector="Float64_continuous_input" suppressUnitConversion="true"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:Units>
+    <ssc:Unit name="mm"><ssc:BaseUnit m="1" factor="0.001"/></ssc:Unit>
+    <ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit>
+  </ssd:Units>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.5"/>"#;
+    let folder = package(&dir, body, &[]);
+    assert_fmpy_reads(&archive(&folder));
+    let config = write(
+        &dir,
+        "units.toml",
+        "system = \"system\"\n[run]\nstep_size = 0.1\n",
+    );
+    let units = run(&config, &["-q"]);
+    units.assert_ok();
+    let log = units.log();
+    let (x, converted, raw) = (
+        log.column("source.x"),
+        log.column("converted.Float64_continuous_output"),
+        log.column("raw.Float64_continuous_output"),
+    );
+    for k in 0..x.len() - 1 {
+        // Converted: the same length (SI inside); suppressed: the millimetres' number
+        // taken as metres.
+        assert_eq!(converted[k + 1], x[k], "step {k}");
+        assert!(
+            (raw[k + 1] - 1000.0 * x[k]).abs() <= 1e-9 * raw[k + 1].abs(),
+            "step {k}: {} vs {}",
+            raw[k + 1],
+            1000.0 * x[k]
+        );
+    }
+}
+
+#[test]
+fn model_exchange_implementation_gives_the_log_of_the_fmus_model_exchange_interface() {
+    let dir = scratch("ssp-me");
+    let root = dir.join("system");
+    std::fs::create_dir_all(root.join("resources")).unwrap();
+    std::fs::copy(
+        fixture("fmi3", "BouncingBall"),
+        root.join("resources/BouncingBall.fmu"),
+    )
+    .unwrap();
+    write(
+        &root,
+        "SystemStructure.ssd",
+        &ssd(r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="ball" source="resources/BouncingBall.fmu" implementation="ModelExchange"/>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="3"/>"#),
+    );
+    let over = write(
+        &dir,
+        "ssp.toml",
+        "system = \"system\"\n[run]\nstep_size = 0.01\n",
+    );
+    let direct = write(
+        &dir,
+        "direct.toml",
+        "[run]\nstop_time = 3.0\nstep_size = 0.01\n[components.ball]\nkind = \"fmu\"\nfmu = \"system/resources/BouncingBall.fmu\"\ninterface = \"model-exchange\"\n",
+    );
+    let from_ssp = run(&over, &["-q"]);
+    from_ssp.assert_ok();
+    let from_toml = run(&direct, &["-q"]);
+    from_toml.assert_ok();
+    assert_eq!(from_ssp.log_bytes(), from_toml.log_bytes());
+    let interface = &from_ssp.summary()["components"][0];
+    assert!(
+        interface.to_string().contains("Model Exchange")
+            || interface.to_string().contains("model-exchange"),
+        "{interface}"
+    );
+}
+
+/// Runs `check` on `path`; its exit code and stderr.
+fn check(path: &Path) -> (Option<i32>, String, String) {
+    let output = orchestrator()
+        .arg("check")
+        .arg(path)
+        .bounded_output()
+        .unwrap();
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn what_the_bench_cannot_honour_is_refused_by_name_and_place() {
+    let dir = scratch("ssp-refused");
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "dictionary",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:SignalDictionaryReference name="bus" dictionary="signals"/>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssd:SignalDictionaryReference|<SignalDictionaryReference> is not supported",
+        ),
+        (
+            "missing-element",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="nowhere" startConnector="x" endElement="sink" endConnector="Float64_continuous_input"/>
+    </ssd:Connections>
+  </ssd:System>"#,
+            "<ssd:Connection startElement=\"nowhere\"|the connection names element 'nowhere', which system 'Root' does not have",
+        ),
+        (
+            "unknown-parameter",
+            r#"
+  <ssd:System name="Root">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding>
+        <ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="p">
+            <ssv:Parameters>
+              <ssv:Parameter name="nobody.k"><ssv:Real value="1"/></ssv:Parameter>
+            </ssv:Parameters>
+          </ssv:ParameterSet>
+        </ssd:ParameterValues>
+      </ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssv:Real value=\"1\"/></ssv:Parameter>|parameter 'nobody.k' (bound to system 'Root' from inline) names no connector of it nor a variable of a component in it",
+        ),
+        (
+            "not-an-fmu",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="model" type="application/x-ssp-package" source="resources/inner.ssp"/>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssd:Component name=\"model\"|component 'model' is of type 'application/x-ssp-package': the bench runs FMUs",
+        ),
+        (
+            "wrong-variable",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="p">
+                <ssv:Parameters>
+                  <ssv:Parameter name="gian"><ssv:Real value="1"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssv:Real value=\"1\"/>|'gian'",
+        ),
+    ];
+    // Each case: where the mistake is (the text that starts its line and column) and
+    // what the message says.
+    for (name, body, expected) in cases {
+        let (place, message) = expected.split_once('|').unwrap();
+        let text = ssd(body);
+        let offset = text.find(place).unwrap();
+        let line =
+            text[..offset].lines().count().max(1) + usize::from(text[..offset].ends_with('\n'));
+        let column = offset - text[..offset].rfind('\n').map_or(0, |n| n + 1) + 1;
+        let folder = package(&dir.join(name), body, &[]);
+        let (code, _, stderr) = check(&folder);
+        assert_eq!(code, Some(2), "{name}: {stderr}");
+        let at = format!("SystemStructure.ssd:{line}:{column}: ");
+        assert!(stderr.contains(&at), "{name}: '{at}' not in: {stderr}");
+        assert!(
+            stderr.contains(message),
+            "{name}: '{message}' not in: {stderr}"
+        );
+    }
+    // Not XML, not an archive, no system structure.
+    let broken = dir.join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    write(&broken, "SystemStructure.ssd", "<ssd:System");
+    let (code, _, stderr) = check(&broken);
+    assert_eq!(code, Some(2));
+    assert!(stderr.contains("not well-formed XML"), "{stderr}");
+    let not_zip = write(&dir, "junk.ssp", "this is no zip file");
+    let (code, _, stderr) = check(&not_zip);
+    assert_eq!(code, Some(2));
+    assert!(stderr.contains("not a readable SSP archive"), "{stderr}");
+    let config = write(&dir, "names.toml", "system = \"configs-of-mine.txt\"\n");
+    let (code, _, stderr) = check(&config);
+    assert_eq!(code, Some(2));
+    assert!(
+        stderr.contains("is not a system description this build reads"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn an_annotation_of_another_tool_is_noted_not_dropped_silently() {
+    let dir = scratch("ssp-note");
+    let body = r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Annotations>
+      <ssc:Annotation type="com.example.layout"><placement x="1"/></ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.1"/>"#;
+    let folder = package(&dir, body, &[]);
+    let (code, stdout, stderr) = check(&folder);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(
+        stdout.contains("note: ")
+            && stdout.contains("annotation of type 'com.example.layout' is not used by the bench"),
+        "{stdout}"
+    );
+    // The run's step size must come from somewhere: here the bench's default.
+    let log = Log::read(&run(&folder, &["-q"]).dir.join("log.csv"));
+    assert!(log.column("time").len() >= 2);
+}
