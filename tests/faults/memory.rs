@@ -28,7 +28,11 @@ fn peak_rss_kib(dir: &std::path::Path, name: &str, stop_time: f64) -> i64 {
         .spawn()
         .unwrap();
     let status_file = format!("/proc/{}/status", child.id());
-    let deadline = std::time::Instant::now() + crate::support::RUN_BOUND;
+    // Bounded by a stall, not by a duration: a million steps beside other work may take
+    // minutes, but a run whose log stops growing for RUN_BOUND is stuck.
+    let log = out.join("log.csv");
+    let mut logged = 0;
+    let mut deadline = std::time::Instant::now() + crate::support::RUN_BOUND;
     let mut peak = 0;
     let mut samples = 0;
     let status = loop {
@@ -43,10 +47,18 @@ fn peak_rss_kib(dir: &std::path::Path, name: &str, stop_time: f64) -> i64 {
         if let Some(status) = child.try_wait().unwrap() {
             break status;
         }
+        let now_logged = std::fs::metadata(&log).map_or(0, |m| m.len());
+        if now_logged > logged {
+            logged = now_logged;
+            deadline = std::time::Instant::now() + crate::support::RUN_BOUND;
+        }
         if std::time::Instant::now() > deadline {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("{name}: no end within {:?}", crate::support::RUN_BOUND);
+            panic!(
+                "{name}: its log did not grow for {:?} (at {logged} bytes)",
+                crate::support::RUN_BOUND
+            );
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     };
