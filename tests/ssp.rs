@@ -531,6 +531,53 @@ fn what_the_bench_cannot_honour_is_refused_by_name_and_place() {
   </ssd:System>"#,
             "<ssv:Real value=\"1\"/>|'gian'",
         ),
+        (
+            "missing-fmu",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="sink" source="resources/Gone.fmu"/>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssd:Component name=\"sink\"|Gone.fmu",
+        ),
+        (
+            "unknown-connector",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/Dahlquist.fmu"/>
+      <ssd:Component name="sink" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="x" endElement="sink" endConnector="Float64_input"/>
+    </ssd:Connections>
+  </ssd:System>"#,
+            "<ssd:Connection startElement=\"source\"|Float64_input",
+        ),
+        (
+            "cycle",
+            r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:System name="SuT">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:Elements>
+          <ssd:Component name="gain" source="resources/Feedthrough.fmu"/>
+        </ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="u" endElement="gain" endConnector="Float64_continuous_input"/>
+          <ssd:Connection startConnector="u" endConnector="y"/>
+          <ssd:Connection startConnector="y" endConnector="u"/>
+        </ssd:Connections>
+      </ssd:System>
+    </ssd:Elements>
+  </ssd:System>"#,
+            "<ssd:Connection startConnector=\"u\" endElement=\"gain\"|the connection is part of a loop of system connectors",
+        ),
     ];
     // Each case: where the mistake is (the text that starts its line and column) and
     // what the message says.
