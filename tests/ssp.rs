@@ -218,6 +218,8 @@ fn a_nested_system_runs_as_its_connections_and_parameters_say_from_folder_and_ar
         assert_eq!(gain[k + 1], 2.0 * x[k] + 1.0, "step {k}");
         assert_eq!(sink[k + 1], gain[k], "step {k}");
     }
+    // SuT's output connector, logged under its system's name.
+    assert_eq!(log.column("SuT.y"), gain);
     let gain_params = params_file(&from_folder.dir, "SuT.gain");
     assert_eq!(gain_params["Float64_fixed_parameter"].as_float(), Some(3.0));
     // 0.5 from params.ssv, mapped by mapping.ssm with factor 10.

@@ -77,11 +77,15 @@ impl<'a> Context<'a> {
     }
 
     pub fn table<'t>(&mut self, entry: &'t Entry, key: &str) -> Option<&'t Table> {
-        match &entry.item.node {
+        self.table_item(&entry.item, key)
+    }
+
+    pub fn table_item<'t>(&mut self, item: &'t Item, key: &str) -> Option<&'t Table> {
+        match &item.node {
             Node::Table(t) => Some(t),
             other => {
                 let message = format!("must be a table, not {}", other.kind());
-                self.error(entry.item.origin, key, message);
+                self.error(item.origin, key, message);
                 None
             }
         }

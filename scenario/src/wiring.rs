@@ -306,9 +306,11 @@ pub fn logged_signals(
     components: &[Resolved],
 ) -> Vec<Signal> {
     let mut patterns: Vec<(String, Option<&Item>)> = vec![("*.*".to_string(), None)];
+    let mut aliases = None;
     if let Some(entry) = entry {
         if let Some(table) = cx.table(entry, "log") {
-            cx.check_keys(table, "log", &["signals", "format"]);
+            cx.check_keys(table, "log", &["signals", "format", "aliases"]);
+            aliases = table.get("aliases");
             if let Some(signals) = table.get("signals") {
                 match &signals.item.node {
                     Node::Array(items) => {
@@ -372,7 +374,61 @@ pub fn logged_signals(
             );
         }
     }
+    if let Some(aliases) = aliases {
+        logged_aliases(cx, aliases, components, &mut selected);
+    }
     selected
+}
+
+/// `[log] aliases = [{ name = "SuT.y", signal = "SuT.gain.y" }]`: an output logged once
+/// more under another name (an SSP system's connector, under its system's name).
+fn logged_aliases(
+    cx: &mut Context,
+    entry: &Entry,
+    components: &[Resolved],
+    selected: &mut Vec<Signal>,
+) {
+    let Node::Array(items) = &entry.item.node else {
+        let message = "must be an array of { name = \"…\", signal = \"component.output\" }";
+        cx.error(entry.item.origin, "log.aliases", message);
+        return;
+    };
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("log.aliases[{i}]");
+        let Some(table) = cx.table_item(item, &key) else {
+            continue;
+        };
+        cx.check_keys(table, &key, &["name", "signal"]);
+        let text = |cx: &mut Context, name: &str| match table.get(name) {
+            Some(e) => cx.string(&e.item, &join(&key, name)).map(str::to_string),
+            None => {
+                cx.error(item.origin, &key, format!("an alias needs '{name}'"));
+                None
+            }
+        };
+        let (Some(name), Some(signal)) = (text(cx, "name"), text(cx, "signal")) else {
+            continue;
+        };
+        let Some((c, o)) = endpoint(cx, components, item, &key, &signal, Causality::Output) else {
+            continue;
+        };
+        if selected.iter().any(|s| s.name == name) {
+            cx.error(item.origin, &key, format!("'{name}' is logged already"));
+            continue;
+        }
+        let unit = components[c]
+            .spec
+            .description
+            .outputs()
+            .nth(o)
+            .map_or_else(String::new, |v| v.unit.clone());
+        selected.push(Signal {
+            component: c,
+            output: o,
+            name,
+            unit,
+        });
+    }
 }
 
 /// `*` matches any run of characters; everything else matches itself. In time linear in

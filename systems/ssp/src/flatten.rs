@@ -22,6 +22,17 @@ use crate::ssd::{
 pub struct Flat {
     pub components: Vec<FlatComponent>,
     pub connections: Vec<FlatConnection>,
+    /// Systems' output connectors, logged under their system's name (`SuT.y`), with the
+    /// component output each one is.
+    pub aliases: Vec<Alias>,
+    pub notes: Vec<(Origin, String)>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Alias {
+    pub name: String,
+    pub signal: (String, String),
+    pub at: Origin,
 }
 
 #[derive(Debug, Clone)]
@@ -103,6 +114,41 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
         }
     }
     let is_component = |p: &[String]| components.iter().any(|(cp, _)| cp == p);
+    let mut aliases = Vec::new();
+    let mut notes = Vec::new();
+    for (path, system) in &systems {
+        for connector in system
+            .connectors
+            .iter()
+            .filter(|c| c.kind == ConnectorKind::Output)
+        {
+            let name = format!("{}.{}", shown(path, &system.name), connector.name);
+            let mut node = &(path.clone(), connector.name.clone());
+            let mut identity = true;
+            for _ in 0..=edges.len() {
+                if is_component(&node.0) {
+                    break;
+                }
+                let Some(feeding) = edges.iter().find(|e| &e.end == node) else {
+                    break;
+                };
+                identity &= edge_linear(ssd, &components, feeding)?.is_identity();
+                node = &feeding.start;
+            }
+            match (is_component(&node.0), identity) {
+                (true, true) => aliases.push(Alias {
+                    name,
+                    signal: (node.0.join("."), node.1.clone()),
+                    at: connector.at,
+                }),
+                (true, false) => notes.push((
+                    connector.at,
+                    format!("system connector '{name}' is fed through a transformation: it is not logged under its own name"),
+                )),
+                (false, _) => {}
+            }
+        }
+    }
     let mut connections = Vec::new();
     for edge in edges.iter().filter(|e| is_component(&e.end.0)) {
         let mut linear = edge_linear(ssd, &components, edge)?;
@@ -182,6 +228,8 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
     Ok(Flat {
         components: flat,
         connections,
+        aliases,
+        notes,
     })
 }
 

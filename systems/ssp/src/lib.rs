@@ -63,5 +63,8 @@ pub fn read(path: &Path, sources: &mut Sources) -> Result<Table, SspError> {
         sources.note(*at, message.clone());
     }
     let flat = flatten::flatten(&ssd)?;
+    for (at, message) in &flat.notes {
+        sources.note(*at, message.clone());
+    }
     Ok(table::to_table(&ssd, &flat))
 }

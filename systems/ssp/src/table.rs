@@ -62,6 +62,25 @@ pub fn to_table(ssd: &Ssd, flat: &Flat) -> Table {
         Node::Array(connections),
         ssd.system.at,
     );
+    if !flat.aliases.is_empty() {
+        let aliases = flat
+            .aliases
+            .iter()
+            .map(|a| {
+                let mut t = Table::default();
+                put(&mut t, "name", Node::Str(a.name.clone()), a.at);
+                let signal = format!("{}.{}", a.signal.0, a.signal.1);
+                put(&mut t, "signal", Node::Str(signal), a.at);
+                Item {
+                    node: Node::Table(t),
+                    origin: a.at,
+                }
+            })
+            .collect();
+        let mut log = Table::default();
+        put(&mut log, "aliases", Node::Array(aliases), ssd.system.at);
+        put(&mut root, "log", Node::Table(log), ssd.system.at);
+    }
     root
 }
 
