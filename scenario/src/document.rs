@@ -359,8 +359,8 @@ impl Document {
     /// a system description of another tool (`x.ssp`) is read by its format.
     pub fn load(path: &Path) -> Result<Document, ConfigError> {
         let mut sources = Sources::default();
-        let root = match crate::systems::claiming(path) {
-            Some(format) => format.read(path, &mut sources)?,
+        let root = match read_system_file(path, &mut sources, false)? {
+            Some(root) => root,
             None => load_file(path, &mut sources, &mut Vec::new())?,
         };
         Ok(Document {
@@ -596,26 +596,46 @@ fn read_system(entry: &Entry, dir: &Path, sources: &mut Sources) -> Result<Table
         ));
     };
     let path = dir.join(name);
-    match crate::systems::claiming(&path) {
-        Some(format) => format.read(&path, sources).map_err(|mut e| {
-            if e.location.is_none() {
-                e.location = sources.location(entry.item.origin);
-                e.key = SYSTEM.to_string();
-            }
-            e
-        }),
-        None => {
-            let known = crate::systems::known();
-            let message = if known.is_empty() {
-                format!("'{name}': this build reads no system descriptions")
-            } else {
-                format!(
-                    "'{name}' is not a system description this build reads ({})",
-                    known.join("; ")
-                )
-            };
-            Err(sources.error(entry.item.origin, SYSTEM, message))
+    let at_key = |sources: &Sources, mut e: ConfigError| {
+        if e.location.is_none() {
+            e.location = sources.location(entry.item.origin);
+            e.key = SYSTEM.to_string();
         }
+        e
+    };
+    match read_system_file(&path, sources, true) {
+        Ok(Some(table)) => Ok(table),
+        Ok(None) => Err(sources.error(
+            entry.item.origin,
+            SYSTEM,
+            format!("'{name}': this build reads no system descriptions"),
+        )),
+        Err(e) => Err(at_key(sources, e)),
+    }
+}
+
+/// Reads a system description of another tool at `path`: `Ok(None)` when no format
+/// claims it (with `required`, an error saying which formats there are instead). The
+/// reader is [`crate::systems`]'s, installed when a format is registered: the document
+/// names no format.
+pub type SystemReader =
+    fn(path: &Path, sources: &mut Sources, required: bool) -> Result<Option<Table>, ConfigError>;
+
+static SYSTEM_READER: std::sync::RwLock<Option<SystemReader>> = std::sync::RwLock::new(None);
+
+pub(crate) fn install_system_reader(reader: SystemReader) {
+    *SYSTEM_READER.write().unwrap_or_else(|e| e.into_inner()) = Some(reader);
+}
+
+fn read_system_file(
+    path: &Path,
+    sources: &mut Sources,
+    required: bool,
+) -> Result<Option<Table>, ConfigError> {
+    let reader = *SYSTEM_READER.read().unwrap_or_else(|e| e.into_inner());
+    match reader {
+        Some(read) => read(path, sources, required),
+        None => Ok(None),
     }
 }
 

@@ -207,10 +207,12 @@ mod tests {
         std::fs::write(&path, &text).unwrap();
         let table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let back = from_table(&table).unwrap();
-        assert_eq!(back.len(), 3);
+        assert_eq!(back.len(), 4);
         assert_eq!(back[0], records[0]);
-        assert!(matches!(back[1].1, InputRecord::Fixed(x) if x.is_nan()));
-        assert_eq!(back[2], records[2]);
+        // A transformed connection keeps its factor and offset bit for bit.
+        assert_eq!(back[1], records[1]);
+        assert!(matches!(back[2].1, InputRecord::Fixed(x) if x.is_nan()));
+        assert_eq!(back[3], records[3]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

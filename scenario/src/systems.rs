@@ -38,6 +38,25 @@ pub fn register(format: Arc<dyn SystemFormat>) {
         .write()
         .unwrap_or_else(|e| e.into_inner())
         .push(format);
+    crate::document::install_system_reader(read);
+}
+
+/// The document's [`crate::document::SystemReader`]: the format that claims `path` reads
+/// it; with `required`, a path no format claims is an error listing the formats.
+fn read(path: &Path, sources: &mut Sources, required: bool) -> Result<Option<Table>, ConfigError> {
+    match claiming(path) {
+        Some(format) => format.read(path, sources).map(Some),
+        None if required => Err(ConfigError::new(
+            None,
+            "",
+            format!(
+                "'{}' is not a system description this build reads ({})",
+                path.display(),
+                known().join("; ")
+            ),
+        )),
+        None => Ok(None),
+    }
 }
 
 /// The format that claims `path`, if one does.

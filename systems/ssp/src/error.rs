@@ -20,12 +20,16 @@ pub enum SspError {
     NoSystemStructure { package: PathBuf },
     #[error("{}: not a readable SSP archive (a zip file): {why}", package.display())]
     NotAnArchive { package: PathBuf, why: String },
+    /// `hint` says how to mend it (the variable that moves the cache).
     #[error(
-        "the SSP cache {} is not a private folder of this user's: {why} (remove it, or set {} to another folder)",
-        path.display(),
-        crate::package::CACHE_ENV
+        "the SSP cache {} is not a private folder of this user's: {why} ({hint})",
+        path.display()
     )]
-    CacheNotPrivate { path: PathBuf, why: String },
+    CacheNotPrivate {
+        path: PathBuf,
+        why: String,
+        hint: String,
+    },
     /// A file that is not well-formed XML.
     #[error("{}: not well-formed XML: {why}", file.display())]
     Xml { file: PathBuf, why: String },

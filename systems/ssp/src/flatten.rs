@@ -8,7 +8,7 @@
 //! around it from the innermost out, each in the order written; a later value wins, so the
 //! integrator's outer system has the last word.
 
-use std::collections::HashMap;
+use std::collections::HashSet;
 
 use scenario::{Linear, Origin};
 
@@ -418,9 +418,9 @@ fn resolve_parameter(
     // A parameter connector of the system: what its connections lead to.
     let mut targets = Vec::new();
     let mut frontier: Vec<Node> = vec![(path.to_vec(), name.to_string())];
-    let mut visited: HashMap<Node, ()> = HashMap::new();
+    let mut visited: HashSet<Node> = HashSet::new();
     while let Some(node) = frontier.pop() {
-        if visited.insert(node.clone(), ()).is_some() {
+        if !visited.insert(node.clone()) {
             continue;
         }
         for edge in edges.iter().filter(|e| e.start == node) {

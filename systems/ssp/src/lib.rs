@@ -24,6 +24,7 @@ mod package;
 mod parameters;
 mod ssd;
 mod table;
+mod transformation;
 mod xml;
 
 use std::path::Path;

@@ -99,7 +99,11 @@ fn unpacked(archive: &Path) -> Result<PathBuf, SspError> {
         Err(e) => return Err(SspError::io(&root, "make the cache folder", e)),
     }
     if let Some(why) = transport::prefix::not_private(&root) {
-        return Err(SspError::CacheNotPrivate { path: root, why });
+        return Err(SspError::CacheNotPrivate {
+            path: root,
+            why,
+            hint: format!("remove it, or set {CACHE_ENV} to another folder"),
+        });
     }
     let key = content_hash(archive)?;
     let entry = root.join(&key);

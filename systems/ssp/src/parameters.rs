@@ -9,7 +9,7 @@ use scenario::{Origin, Sources};
 
 use crate::error::SspError;
 use crate::package;
-use crate::ssd::Transformation;
+use crate::transformation::{self, Transformation};
 use crate::xml::{self, child, children, elements, is, origin, required};
 
 /// One `<ssd:ParameterBinding>`, its values read.
@@ -226,24 +226,8 @@ fn parameter_mapping(
 fn entries(file: usize, mapping: Node) -> Result<Vec<MappingEntry>, SspError> {
     children(mapping, "MappingEntry")
         .map(|e| {
-            let mut transformation = Transformation::None;
-            for t in elements(e) {
-                match t.tag_name().name() {
-                    "LinearTransformation" => {
-                        transformation = Transformation::Linear {
-                            factor: xml::number(file, &t, "factor")?.unwrap_or(1.0),
-                            offset: xml::number(file, &t, "offset")?.unwrap_or(0.0),
-                        }
-                    }
-                    "Annotations" => {}
-                    other => {
-                        return Err(SspError::at(
-                            origin(file, &t),
-                            format!("<{other}> in a parameter mapping is not supported (a LinearTransformation is)"),
-                        ))
-                    }
-                }
-            }
+            let transformation =
+                transformation::of(file, e, "in a parameter mapping", &["Annotations"])?;
             Ok(MappingEntry {
                 source: required(file, &e, "source")?.to_string(),
                 target: required(file, &e, "target")?.to_string(),

@@ -9,6 +9,7 @@ use scenario::{Origin, Sources};
 
 use crate::error::SspError;
 use crate::parameters::{self, Binding};
+pub use crate::transformation::Transformation;
 use crate::xml::{self, child, children, elements, is, origin, required};
 
 #[derive(Debug, Clone)]
@@ -111,12 +112,6 @@ pub struct Connection {
     pub transformation: Transformation,
     pub suppress_unit_conversion: bool,
     pub at: Origin,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Transformation {
-    None,
-    Linear { factor: f64, offset: f64 },
 }
 
 /// Reads the SSD at `path` (and every parameter file it binds) into `sources`.
@@ -323,24 +318,12 @@ impl Reader<'_> {
                 .filter(|e| !e.is_empty())
                 .map(str::to_string)
         };
-        let mut transformation = Transformation::None;
-        for t in elements(node) {
-            match t.tag_name().name() {
-                "LinearTransformation" => {
-                    transformation = Transformation::Linear {
-                        factor: xml::number(f, &t, "factor")?.unwrap_or(1.0),
-                        offset: xml::number(f, &t, "offset")?.unwrap_or(0.0),
-                    }
-                }
-                "ConnectionGeometry" | "Annotations" => {}
-                other => {
-                    return Err(SspError::at(
-                        origin(f, &t),
-                        format!("<{other}> on a connection is not supported (the bench's signals are real numbers: a LinearTransformation is)"),
-                    ))
-                }
-            }
-        }
+        let transformation = crate::transformation::of(
+            f,
+            node,
+            "on a connection",
+            &["ConnectionGeometry", "Annotations"],
+        )?;
         Ok(Connection {
             start_element: element("startElement"),
             start_connector: required(f, &node, "startConnector")?.to_string(),
