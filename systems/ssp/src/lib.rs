@@ -24,6 +24,7 @@ mod package;
 mod parameters;
 mod ssd;
 mod table;
+mod transformation;
 mod xml;
 
 use std::path::Path;
@@ -63,5 +64,8 @@ pub fn read(path: &Path, sources: &mut Sources) -> Result<Table, SspError> {
         sources.note(*at, message.clone());
     }
     let flat = flatten::flatten(&ssd)?;
+    for (at, message) in &flat.notes {
+        sources.note(*at, message.clone());
+    }
     Ok(table::to_table(&ssd, &flat))
 }
