@@ -114,6 +114,22 @@ fn plausible_range(v: &fmi::Variable, unit: &UnitMap) -> Option<(f64, f64)> {
 }
 
 /// Maps the FMU's description.
+/// How the master steps the FMU: as a plant (outputs at `t + h` after `doStep(t, h)`),
+/// unless the bench exported it (`orchestrator export-fmu`) from a discrete kind (a
+/// controller, a source): such an FMU leaves its outputs at `t`, computed from the inputs
+/// at `t`, as the kind does in the bench, so it is stepped as that kind is (in dependency
+/// levels at the same instant) and gives the kind's own results.
+fn timing(fmu: &fmi::ModelDescription) -> StepTiming {
+    let exported = fmu.generation_tool.as_deref().is_some_and(|tool| {
+        tool.starts_with("simbench ") && tool.ends_with("(orchestrator export-fmu)")
+    });
+    let kind = exported
+        .then(|| scenario::kinds::description(fmu.model_identifier()))
+        .flatten()
+        .filter(|d| d.kind != FMU_KIND);
+    kind.map_or(StepTiming::Continuous, |d| d.timing)
+}
+
 pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
     let mut variables = Vec::new();
     let mut unsupported_list = Vec::new();
@@ -285,7 +301,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
     let description = ModelDescription {
         kind: FMU_KIND.into(),
         role: Role::Fmu,
-        timing: StepTiming::Continuous,
+        timing: timing(fmu),
         summary: format!(
             "{} ({}, {}){}",
             fmu.model_name,
