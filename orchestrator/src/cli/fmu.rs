@@ -29,12 +29,12 @@ pub struct ExportArgs {
     library: Option<PathBuf>,
 }
 
-/// The library to package: `--library`, else `libsimbench_fmu.so` as cargo builds it
-/// into the target folder of this executable: next to it (`cargo build`) or in `deps/`
-/// beside it (`cargo test` builds it there only), the newer of the two.
-fn library_path(args: &ExportArgs) -> Result<PathBuf, String> {
-    if let Some(path) = &args.library {
-        return Ok(path.clone());
+/// The library to package: `library` if given, else `libsimbench_fmu.so` as cargo
+/// builds it into the target folder of this executable: next to it (`cargo build`) or in
+/// `deps/` beside it (`cargo test` builds it there only), the newer of the two.
+pub(super) fn library_path(library: Option<&Path>) -> Result<PathBuf, String> {
+    if let Some(path) = library {
+        return Ok(path.to_path_buf());
     }
     let exe = std::env::current_exe()
         .map_err(|e| format!("cannot find the orchestrator executable: {e}"))?;
@@ -51,28 +51,29 @@ fn library_path(args: &ExportArgs) -> Result<PathBuf, String> {
     Ok(newest.unwrap_or(beside))
 }
 
+/// The bytes of the library to package (see [`library_path`]), or the error to show.
+pub(super) fn library_bytes(library: Option<&Path>) -> Result<Vec<u8>, String> {
+    let path = library_path(library)?;
+    std::fs::read(&path).map_err(|e| {
+        format!(
+            "the FMU library {} cannot be read ({e}): build it with \
+             `cargo build --release --workspace` (it lands next to the orchestrator \
+             executable), or name it with --library",
+            path.display()
+        )
+    })
+}
+
 pub fn export(args: &ExportArgs) -> i32 {
     let version = if args.fmi == "3" {
         FmiVersion::V3
     } else {
         FmiVersion::V2
     };
-    let library = match library_path(args) {
-        Ok(path) => path,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_CONFIG;
-        }
-    };
-    let bytes = match std::fs::read(&library) {
+    let bytes = match library_bytes(args.library.as_deref()) {
         Ok(bytes) => bytes,
         Err(e) => {
-            eprintln!(
-                "error: the FMU library {} cannot be read ({e}): build it with \
-                 `cargo build --release --workspace` (it lands next to the orchestrator \
-                 executable), or name it with --library",
-                library.display()
-            );
+            eprintln!("error: {e}");
             return EXIT_CONFIG;
         }
     };
@@ -122,7 +123,7 @@ pub fn export(args: &ExportArgs) -> i32 {
 }
 
 /// Writes the whole file or nothing: a temporary file beside it, renamed.
-fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(super) fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut temporary = path.as_os_str().to_owned();
     temporary.push(".partial");
     let temporary = PathBuf::from(temporary);

@@ -14,6 +14,7 @@ mod fmu;
 mod replay;
 mod reporting;
 mod run;
+mod ssp;
 mod studies;
 mod system;
 mod testing;
@@ -91,6 +92,9 @@ enum Command {
     Plot(reporting::PlotArgs),
     /// Package a component kind as an FMI 2.0 / 3.0 Co-Simulation FMU.
     ExportFmu(fmu::ExportArgs),
+    /// Package a scenario as an SSP 1.0 system: its components as FMI 2.0 FMUs, its
+    /// connections, parameter values (parameters.ssv) and default experiment.
+    ExportSsp(ssp::ExportSspArgs),
     /// Remove old results folders in runs/ and its scenario folders (whole, only those
     /// the bench made, never a run still going), keeping the newest N of each scenario;
     /// asks before removing more than a few (--yes).
@@ -174,6 +178,7 @@ pub fn main() -> i32 {
         Some(Command::Analyze(args)) => studies::analyze(&args),
         Some(Command::Plot(args)) => reporting::plot(&args),
         Some(Command::ExportFmu(args)) => fmu::export(&args),
+        Some(Command::ExportSsp(args)) => ssp::export(&args),
         Some(Command::Clean(args)) => clean::clean(&args),
         Some(Command::Completions { shell }) => {
             // The hidden commands (the orchestrator's own children) are not offered.

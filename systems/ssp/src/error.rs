@@ -33,6 +33,9 @@ pub enum SspError {
     /// wrong attribute, an element not supported, a name that resolves to nothing.
     #[error("{message}")]
     At { at: Origin, message: String },
+    /// A system that cannot be written as a package.
+    #[error("cannot write the SSP: {why}")]
+    Write { why: String },
 }
 
 impl SspError {

@@ -14,6 +14,8 @@
 //! * **Experiment**: `DefaultExperiment` start and stop, the step of OMSimulator's
 //!   `FixedStepMaster` annotation: defaults a scenario over the system may change.
 //!
+//! [`write`] goes the other way: a system of FMUs as an SSP 1.0 package.
+//!
 //! Not supported, refused by name: signal dictionaries, components that are not FMUs,
 //! mapping transformations of integers, booleans and enumerations, files inside an FMU
 //! (`sourceBase="component"`). Annotations of other tools are noted as not used.
@@ -24,6 +26,7 @@ mod package;
 mod parameters;
 mod ssd;
 mod table;
+pub mod write;
 mod xml;
 
 use std::path::Path;
