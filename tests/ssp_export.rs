@@ -282,3 +282,65 @@ fn components_that_are_no_built_in_model_are_refused_by_name() {
     );
     assert!(!out.exists());
 }
+
+/// A connection with factor and offset goes out as `ssc:LinearTransformation` and comes
+/// back as the same map: the round trip is byte-identical.
+#[test]
+fn a_transformed_connection_survives_the_round_trip() {
+    let dir = scratch("ssp-export-linear");
+    let vehicle = common::repo().join("configs/base/hw1_vehicle.toml");
+    let config = common::write(
+        &dir,
+        "linear.toml",
+        &format!(
+            r#"extends = {:?}
+connections = [{{ from = "driver.delta_f", to = "plant.delta_f", factor = 0.5, offset = 0.01 }}]
+
+[run]
+stop_time = 2.0
+
+[components.plant]
+v_x_kph = 50
+
+[components.driver]
+kind = "steering_maneuver"
+i_s = 15
+form = "ramp"
+target_deg = 20
+start_time = 1.0
+end_time = 1.2
+"#,
+            vehicle.display().to_string()
+        ),
+    );
+    let ssp = dir.join("linear.ssp");
+    export(&config, &ssp);
+    let ssd = {
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+        let mut text = String::new();
+        std::io::Read::read_to_string(
+            &mut archive.by_name("SystemStructure.ssd").unwrap(),
+            &mut text,
+        )
+        .unwrap();
+        text
+    };
+    assert!(
+        ssd.contains(r#"<ssc:LinearTransformation factor="0.5" offset="0.01"/>"#),
+        "{ssd}"
+    );
+    let log = r#"log.signals=["plant.*", "driver.*"]"#;
+    let original = bench_run(&config, log, &dir.join("original"), false);
+    let back = bench_run(&ssp, log, &dir.join("imported"), false);
+    assert!(back == original, "the imported SSP's log differs");
+    // The offset is applied: before the ramp (t = 1 s) the driver steers 0, and the
+    // plant, steered 0.01 rad, already slips.
+    let log = Log::read(&dir.join("imported/log.csv"));
+    let time = log.column("time");
+    let before = time.iter().position(|t| *t >= 0.5).expect("t = 0.5 s");
+    assert_eq!(log.column("driver.delta_f")[before], 0.0);
+    assert!(
+        log.column("plant.beta")[before] != 0.0,
+        "the offset is lost"
+    );
+}
