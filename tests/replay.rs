@@ -11,12 +11,22 @@ use common::Bounded;
 use common::{config, orchestrator, run, scratch, write, EXIT_VERDICT};
 
 fn replay(run_dir: &Path, component: &str, out: &Path) -> (Option<i32>, String, String) {
+    replay_with(run_dir, component, out, &[])
+}
+
+fn replay_with(
+    run_dir: &Path,
+    component: &str,
+    out: &Path,
+    extra: &[&str],
+) -> (Option<i32>, String, String) {
     let output = orchestrator()
         .arg("replay")
         .arg(run_dir)
         .args(["--component", component])
         .arg("--out")
         .arg(out)
+        .args(extra)
         .bounded_output()
         .expect("orchestrator runs");
     (
@@ -216,4 +226,135 @@ fn a_log_without_the_inputs_cannot_be_replayed() {
     let (code, _, stderr) = replay(&recorded.dir, "nobody", &scratch("replay-nobody"));
     assert_eq!(code, Some(2));
     assert!(stderr.contains("no component 'nobody'"), "{stderr}");
+}
+
+/// `replay.csv`'s rows: signal → (max |error|, RMS error, within tolerance).
+fn error_table(out: &Path) -> Vec<(String, f64, f64, bool)> {
+    let text = std::fs::read_to_string(out.join("replay.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("signal,unit,max_abs_error,rms_error,time_of_max [s],rows_outside,within_tolerance")
+    );
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), 7, "{l}");
+            let within = match cells[6] {
+                "yes" => true,
+                "no" => false,
+                other => panic!("within_tolerance '{other}'"),
+            };
+            (
+                cells[0].to_string(),
+                cells[2].parse().unwrap(),
+                cells[3].parse().unwrap(),
+                within,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_changed_gain_is_measured_per_signal_and_judged_by_the_tolerance() {
+    let recorded = run(&config("hw4_s1"), &["--in-process"]);
+    recorded.assert_ok();
+    let dir = scratch("replay-tolerance");
+    // As recorded: every error 0, exit 0.
+    let same = dir.join("same");
+    let (code, stdout, stderr) = replay(&recorded.dir, "controller", &same);
+    assert_eq!(code, Some(0), "{stdout}\n{stderr}");
+    let table = error_table(&same);
+    assert!(!table.is_empty());
+    for (signal, max, rms, within) in &table {
+        assert!(
+            *max == 0.0 && *rms == 0.0 && *within,
+            "{signal}: {max} {rms}"
+        );
+        assert!(stdout.contains(signal.as_str()), "{stdout}");
+    }
+    // K from 2 to 2.5 on the command line: the moment command differs, exit 4.
+    let set = ["--set", "components.controller.K=2.5"];
+    let changed = dir.join("changed");
+    let (code, stdout, stderr) = replay_with(&recorded.dir, "controller", &changed, &set);
+    assert_eq!(code, Some(EXIT_VERDICT), "{stdout}\n{stderr}");
+    let table = error_table(&changed);
+    let (_, max, rms, within) = table
+        .iter()
+        .find(|(s, ..)| s == "controller.M_z")
+        .expect("controller.M_z compared");
+    assert!(
+        *max > 0.0 && *rms > 0.0 && *rms <= *max && !within,
+        "{table:?}"
+    );
+    // K scales the moment only: the other outputs, fed the recorded plant, stay the same.
+    let outside: Vec<&str> = table
+        .iter()
+        .filter(|(.., w)| !w)
+        .map(|(s, ..)| s.as_str())
+        .collect();
+    assert_eq!(outside, ["controller.M_z"], "{table:?}");
+    let row = stdout
+        .lines()
+        .find(|l| l.starts_with("controller.M_z "))
+        .unwrap_or_else(|| panic!("no table row in:\n{stdout}"));
+    assert!(row.ends_with(" no"), "{row}");
+    let params =
+        std::fs::read_to_string(changed.join("components/controller.params.toml")).unwrap();
+    assert!(
+        params.contains("K = 2.5\n"),
+        "the re-run records the gain it ran with"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(changed.join("replay.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["identical"], false);
+    assert_eq!(report["within_tolerance"], false);
+    assert_eq!(report["set"][0], "components.controller.K=2.5");
+    // A tolerance above the largest error: within it, exit 0 (though not identical).
+    let loose = format!("{},0", max * 1.01);
+    let within_dir = dir.join("within");
+    let (code, stdout, stderr) = replay_with(
+        &recorded.dir,
+        "controller",
+        &within_dir,
+        &[set[0], set[1], "--tolerance", &loose],
+    );
+    assert_eq!(code, Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains("though not identical"), "{stdout}");
+    assert!(error_table(&within_dir).iter().all(|(.., w)| *w));
+    // Just below it, in relative terms too: not within.
+    let tight = format!("{},0", max * 0.99);
+    let (code, ..) = replay_with(
+        &recorded.dir,
+        "controller",
+        &dir.join("tight"),
+        &[set[0], set[1], "--tolerance", &tight],
+    );
+    assert_eq!(code, Some(EXIT_VERDICT));
+    // Mistakes are told before anything runs.
+    for (extra, message) in [
+        (
+            ["--set", "components.controller.k=2.5"],
+            "'controller' has no parameter 'k'",
+        ),
+        (
+            ["--set", "components.plant.m=1000"],
+            "a replay changes only the replayed component's parameters",
+        ),
+        (
+            ["--set", "components.controller.K=\"big\""],
+            "'K' must be a number in",
+        ),
+        (
+            ["--tolerance", "0.1,x"],
+            "--tolerance '0.1,x': 'x' is not a number",
+        ),
+        (["--tolerance", "-1"], "is not a finite number"),
+    ] {
+        let (code, _, stderr) =
+            replay_with(&recorded.dir, "controller", &dir.join("refused"), &extra);
+        assert_eq!(code, Some(2), "{extra:?}: {stderr}");
+        assert!(stderr.contains(message), "{extra:?}: {stderr}");
+    }
 }

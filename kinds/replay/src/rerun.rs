@@ -102,6 +102,17 @@ pub enum RerunError {
     TooFewRows { rows: u64 },
     #[error("{signal} is not in both logs")]
     NotInBothLogs { signal: String },
+    #[error("{}:{line}: {signal} is not a number", path.display())]
+    NotANumber {
+        path: PathBuf,
+        line: usize,
+        signal: String,
+    },
+    #[error("--tolerance '{text}': {why} (write ABS,REL: --tolerance 1e-6,1e-3)")]
+    BadTolerance { text: String, why: String },
+    /// A `--set` that is not one of the replayed component's parameters, or not its type.
+    #[error("--set '{text}': {why}")]
+    Set { text: String, why: String },
 }
 
 /// The replay source's name in the re-run.
@@ -191,8 +202,98 @@ fn header(path: &Path) -> Result<Vec<String>, RerunError> {
         .collect())
 }
 
-/// Prepares the re-run of `component` of the run in `run_dir`.
-pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
+/// Lays `sets` (`components.<component>.<parameter>=<value>`, the value in TOML syntax
+/// and in the parameter's SI unit, under its own name, as the run's params file records
+/// it) over the recorded `parameters`; each is checked against the `description`.
+fn apply_sets(
+    component: &str,
+    description: &cosim::ModelDescription,
+    parameters: &mut cosim::Parameters,
+    sets: &[String],
+) -> Result<(), RerunError> {
+    use cosim::{Value, VariableType};
+    for text in sets {
+        let refuse = |why: String| RerunError::Set {
+            text: text.clone(),
+            why,
+        };
+        let Some((key, value)) = text.split_once('=') else {
+            return Err(refuse("not of the form key=value".into()));
+        };
+        let parts = scenario::document::split_key(key.trim()).unwrap_or_default();
+        let name = match parts.as_slice() {
+            [components, c, name] if components == "components" && c == component => name,
+            _ => {
+                return Err(refuse(format!(
+                    "a replay changes only the replayed component's parameters: components.{component}.<parameter>=<value>"
+                )))
+            }
+        };
+        let is_parameter = |v: &&cosim::Variable| v.causality == Causality::Parameter;
+        let Some(var) = description
+            .variables
+            .iter()
+            .filter(is_parameter)
+            .find(|v| v.name == *name)
+        else {
+            let names: Vec<&str> = description
+                .variables
+                .iter()
+                .filter(is_parameter)
+                .map(|v| v.name.as_str())
+                .collect();
+            return Err(refuse(format!(
+                "'{component}' has no parameter '{name}' (it has: {}){}",
+                names.join(", "),
+                scenario::suggest::did_you_mean(name, names.iter().copied())
+            )));
+        };
+        let parsed: Option<toml::Value> =
+            toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+                .ok()
+                .and_then(|mut t| t.remove("v"));
+        let wanted = match &var.ty {
+            VariableType::Real => format!("a number in {} (SI)", var.unit),
+            VariableType::Integer => "an integer".into(),
+            VariableType::Boolean => "true or false".into(),
+            VariableType::Choice(words) if words.is_empty() => "a string".into(),
+            VariableType::Choice(words) => format!("one of \"{}\"", words.join("\", \"")),
+            VariableType::Table(_) | VariableType::File => {
+                return Err(refuse(format!(
+                    "'{name}' is a {}: a replay sets numbers, integers, Booleans and choices",
+                    var.ty.name()
+                )))
+            }
+        };
+        let converted = match (&var.ty, parsed) {
+            (VariableType::Real, Some(toml::Value::Float(x))) => Some(Value::Real(x)),
+            (VariableType::Real, Some(toml::Value::Integer(i))) => Some(Value::Real(i as f64)),
+            (VariableType::Integer, Some(toml::Value::Integer(i))) => Some(Value::Integer(i)),
+            (VariableType::Boolean, Some(toml::Value::Boolean(b))) => Some(Value::Boolean(b)),
+            (VariableType::Choice(words), Some(toml::Value::String(w)))
+                if words.is_empty() || words.contains(&w) =>
+            {
+                Some(Value::Text(w))
+            }
+            _ => None,
+        };
+        let Some(converted) = converted else {
+            return Err(refuse(format!(
+                "'{name}' must be {wanted}, not {}",
+                value.trim()
+            )));
+        };
+        if let Some(why) = var.out_of_range_value(&converted) {
+            return Err(refuse(why));
+        }
+        parameters.set(var.name.as_str(), converted);
+    }
+    Ok(())
+}
+
+/// Prepares the re-run of `component` of the run in `run_dir`, with its parameters
+/// changed by `sets` (see [`apply_sets`]).
+pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun, RerunError> {
     let summary_path = run_dir.join(SUMMARY_FILE);
     let text = data_file::read_text(&summary_path, MAX_RUN_FILE_BYTES)?;
     let summary = Summary::parse(&text, &summary_path)?;
@@ -223,6 +324,8 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
         .filter(|kind| kind.checked_in_orchestrator() && kind.name() == label)
         .ok_or_else(refused)?;
     let description = kind.description().clone();
+    let mut parameters = parameters;
+    apply_sets(component, &description, &mut parameters, sets)?;
     let inputs_path = dir.join(inputs_file_name(component));
     if matches!(
         data_file::check(&inputs_path),
@@ -415,13 +518,97 @@ pub fn prepare(run_dir: &Path, component: &str) -> Result<Rerun, RerunError> {
     })
 }
 
-/// Compares the `signals` of two logs cell by cell (and their times), streaming: the first
-/// difference, or `None` when every compared cell is the same text.
+/// How close a replayed cell must be to the recorded one: `|replayed − recorded| ≤ abs +
+/// rel·|recorded|`. The default (0, 0) asks for equal numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Tolerance {
+    pub abs: f64,
+    pub rel: f64,
+}
+
+impl Tolerance {
+    /// `ABS,REL` (`1e-6,1e-3`), or `ABS` alone (no relative part); both finite, ≥ 0.
+    pub fn parse(text: &str) -> Result<Tolerance, RerunError> {
+        let bad = |why: &str| RerunError::BadTolerance {
+            text: text.to_string(),
+            why: why.to_string(),
+        };
+        let mut parts = text.split(',').map(str::trim);
+        let number = |part: Option<&str>| -> Result<f64, RerunError> {
+            let Some(part) = part else { return Ok(0.0) };
+            let x: f64 = part
+                .parse()
+                .map_err(|_| bad(&format!("'{part}' is not a number")))?;
+            if !x.is_finite() || x < 0.0 {
+                return Err(bad(&format!("{part} is not a finite number ≥ 0")));
+            }
+            Ok(x)
+        };
+        let abs = number(parts.next())?;
+        let rel = number(parts.next())?;
+        if parts.next().is_some() {
+            return Err(bad("it is ABS,REL: two numbers at most"));
+        }
+        Ok(Tolerance { abs, rel })
+    }
+
+    /// Whether `error` (finite or not) is within the tolerance of `recorded`.
+    fn allows(&self, error: f64, recorded: f64) -> bool {
+        error == 0.0 || (error.is_finite() && error <= self.abs + self.rel * recorded.abs())
+    }
+}
+
+/// One compared signal's error (replayed − recorded) over the rows, in its unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalErrors {
+    pub signal: String,
+    /// The largest `|error|` (infinite where one side is not finite and the other is).
+    pub max_abs: f64,
+    pub rms: f64,
+    /// The recorded time of the first row with the largest error; `None` when it is 0.
+    pub time_of_max: Option<f64>,
+    /// Rows outside the tolerance.
+    pub rows_outside: u64,
+}
+
+impl SignalErrors {
+    pub fn within(&self) -> bool {
+        self.rows_outside == 0
+    }
+}
+
+/// The re-run's outputs against the recorded ones.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// The rows compared.
+    pub rows: u64,
+    /// The first cell whose text differs (time included); `None`: byte for byte the same.
+    pub first_difference: Option<Difference>,
+    /// Whether both logs have the same rows at the same times (else no error is meaningful).
+    pub aligned: bool,
+    pub signals: Vec<SignalErrors>,
+}
+
+impl Comparison {
+    pub fn identical(&self) -> bool {
+        self.first_difference.is_none()
+    }
+
+    /// Every signal within the tolerance at every row, on the same rows and times.
+    pub fn within_tolerance(&self) -> bool {
+        self.aligned && self.signals.iter().all(SignalErrors::within)
+    }
+}
+
+/// Compares the `signals` of two logs, streaming: the first cell whose text differs (the
+/// log writes the shortest decimal that reads back to the same `f64`, so equal text is
+/// equal bits) and each signal's error statistics against `tolerance`.
 pub fn compare(
     recorded: &Path,
     replayed: &Path,
     signals: &[String],
-) -> Result<Option<Difference>, RerunError> {
+    tolerance: Tolerance,
+) -> Result<Comparison, RerunError> {
     let open = |p: &Path| -> Result<_, RerunError> { Ok(BufReader::new(data_file::open(p)?.0)) };
     let (mut a, mut b) = (open(recorded)?.lines(), open(replayed)?.lines());
     let read =
@@ -444,38 +631,159 @@ pub fn compare(
             _ => return Err(RerunError::NotInBothLogs { signal: s.clone() }),
         }
     }
+    let mut errors: Vec<SignalErrors> = signals
+        .iter()
+        .map(|s| SignalErrors {
+            signal: s.clone(),
+            max_abs: 0.0,
+            rms: 0.0,
+            time_of_max: None,
+            rows_outside: 0,
+        })
+        .collect();
+    let mut squares = vec![0.0f64; signals.len()];
+    let mut first_difference = None;
+    let mut aligned = true;
     let mut step = 0u64;
     loop {
         let (ra, rb) = (read(a.next(), recorded)?, read(b.next(), replayed)?);
-        match (ra, rb) {
-            (None, None) => return Ok(None),
-            (Some(ra), Some(rb)) => {
-                let ca: Vec<&str> = ra.split(',').collect();
-                let cb: Vec<&str> = rb.split(',').collect();
-                for (ia, ib, name) in &pairs {
-                    let (x, y) = (ca.get(*ia).copied(), cb.get(*ib).copied());
-                    if x != y {
-                        return Ok(Some(Difference {
-                            step,
-                            time: ca.first().copied().unwrap_or("?").to_string(),
-                            signal: name.clone(),
-                            recorded: x.unwrap_or("(none)").to_string(),
-                            replayed: y.unwrap_or("(none)").to_string(),
-                        }));
-                    }
-                }
-            }
+        let (ra, rb) = match (ra, rb) {
+            (None, None) => break,
+            (Some(ra), Some(rb)) => (ra, rb),
             (ra, _) => {
                 let which = if ra.is_some() { "recording" } else { "replay" };
-                return Ok(Some(Difference {
+                first_difference.get_or_insert(Difference {
                     step,
                     time: "?".into(),
                     signal: "rows".into(),
                     recorded: format!("the {which} goes on"),
                     replayed: format!("the other ends after {step} rows"),
-                }));
+                });
+                aligned = false;
+                break;
+            }
+        };
+        let ca: Vec<&str> = ra.split(',').collect();
+        let cb: Vec<&str> = rb.split(',').collect();
+        let time_text = ca.first().copied().unwrap_or("?");
+        let line = step as usize + 2;
+        for (k, (ia, ib, name)) in pairs.iter().enumerate() {
+            let (x, y) = (ca.get(*ia).copied(), cb.get(*ib).copied());
+            if x == y {
+                continue;
+            }
+            if first_difference.is_none() {
+                first_difference = Some(Difference {
+                    step,
+                    time: time_text.to_string(),
+                    signal: name.clone(),
+                    recorded: x.unwrap_or("(none)").to_string(),
+                    replayed: y.unwrap_or("(none)").to_string(),
+                });
+            }
+            if k == 0 {
+                aligned = false;
+                continue;
+            }
+            let number = |cell: Option<&str>, path: &Path| -> Result<f64, RerunError> {
+                cell.and_then(|c| c.trim().parse::<f64>().ok())
+                    .ok_or_else(|| RerunError::NotANumber {
+                        path: path.to_path_buf(),
+                        line,
+                        signal: name.clone(),
+                    })
+            };
+            let (x, y) = (number(x, recorded)?, number(y, replayed)?);
+            // Equal values in other spellings (0 and -0) are no error; a non-finite value
+            // against another is an infinite one.
+            let error = if x == y || (x.is_nan() && y.is_nan()) {
+                0.0
+            } else {
+                Some((y - x).abs())
+                    .filter(|e| e.is_finite())
+                    .unwrap_or(f64::INFINITY)
+            };
+            let s = &mut errors[k - 1];
+            squares[k - 1] += error * error;
+            if error > s.max_abs {
+                s.max_abs = error;
+                s.time_of_max = Some(time_text.parse().unwrap_or(f64::NAN));
+            }
+            if !tolerance.allows(error, x) {
+                s.rows_outside += 1;
             }
         }
         step += 1;
+    }
+    for (s, sum) in errors.iter_mut().zip(&squares) {
+        s.rms = if step == 0 {
+            0.0
+        } else {
+            (sum / step as f64).sqrt()
+        };
+    }
+    Ok(Comparison {
+        rows: step,
+        first_difference,
+        aligned,
+        signals: errors,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tolerances_are_read_and_refused() {
+        assert_eq!(
+            Tolerance::parse("1e-6,0.01").unwrap(),
+            Tolerance {
+                abs: 1e-6,
+                rel: 0.01
+            }
+        );
+        assert_eq!(Tolerance::parse("0.5").unwrap().rel, 0.0);
+        for bad in ["x", "1,2,3", "-1", "inf", "1,nan", ""] {
+            assert!(Tolerance::parse(bad).is_err(), "{bad}");
+        }
+        let t = Tolerance { abs: 0.1, rel: 0.5 };
+        assert!(t.allows(1.05, 2.0) && !t.allows(1.2, 2.0) && t.allows(1.05, -2.0));
+        assert!(!t.allows(f64::INFINITY, f64::INFINITY));
+    }
+
+    #[test]
+    fn errors_per_signal() {
+        let dir = std::env::temp_dir().join(format!("rerun-compare-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
+        std::fs::write(&a, "time [s],c.x [m],c.y [m]\n0,1,0\n0.5,2,-0\n1,3,NaN\n").unwrap();
+        std::fs::write(&b, "time [s],c.x [m],c.y [m]\n0,1,0\n0.5,2.5,0\n1,2,NaN\n").unwrap();
+        let signals = ["c.x".to_string(), "c.y".to_string()];
+        let c = compare(&a, &b, &signals, Tolerance::default()).unwrap();
+        assert_eq!(c.rows, 3);
+        assert!(c.aligned && !c.identical() && !c.within_tolerance());
+        let d = c.first_difference.as_ref().unwrap();
+        assert_eq!((d.step, d.signal.as_str()), (1, "c.x"));
+        let x = &c.signals[0];
+        assert_eq!(
+            (x.max_abs, x.time_of_max, x.rows_outside),
+            (1.0, Some(1.0), 2)
+        );
+        assert!((x.rms - (1.25f64 / 3.0).sqrt()).abs() < 1e-15);
+        // -0 against 0 and NaN against NaN are no error.
+        let y = &c.signals[1];
+        assert_eq!((y.max_abs, y.time_of_max, y.rows_outside), (0.0, None, 0));
+        let loose = Tolerance {
+            abs: 0.0,
+            rel: 0.34,
+        };
+        assert!(compare(&a, &b, &signals, loose).unwrap().within_tolerance());
+        // A row fewer: not aligned, whatever the tolerance.
+        std::fs::write(&b, "time [s],c.x [m],c.y [m]\n0,1,0\n0.5,2,-0\n").unwrap();
+        let big = Tolerance { abs: 1e9, rel: 1.0 };
+        let c = compare(&a, &b, &signals, big).unwrap();
+        assert!(!c.aligned && !c.within_tolerance());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
