@@ -160,6 +160,37 @@ fn type_mismatch() {
     );
 }
 
+/// A number in quotes has a dot, like a reference "<component>.<variable>": it was read as
+/// one ("no component '2'"); it is told as a number written as a string.
+#[test]
+fn a_number_in_quotes_is_not_a_reference() {
+    let text = broken("L = 2.7", "L = \"2.7\"");
+    assert_refused(
+        "quoted-number",
+        &text,
+        "\"2.7\"",
+        "components.plant.L",
+        "'L' must be a number in m, not the string \"2.7\" (write L = 2.7)",
+    );
+    let text = broken("v_x_kph = 50", "v_x_kph = \"50.0\"");
+    assert_refused(
+        "quoted-number-suffix",
+        &text,
+        "\"50.0\"",
+        "components.plant.v_x_kph",
+        "'v_x_kph' must be a number in km/h, not the string \"50.0\" (write v_x_kph = 50.0)",
+    );
+    // A reference is still one.
+    let text = broken("L = 2.7", "L = \"nobody.L\"");
+    assert_refused(
+        "reference",
+        &text,
+        "nobody.L",
+        "components.plant.L",
+        "no component 'nobody'",
+    );
+}
+
 #[test]
 fn causality_mismatch_in_a_connection() {
     let text = broken("-> plant.delta_f", "-> plant.beta");

@@ -553,6 +553,16 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                     continue;
                 }
                 let reference = match (&var.ty, &e.item.node) {
+                    // "2.7" splits at its dot like "<component>.<variable>": a number in quotes.
+                    (VariableType::Real, Node::Str(text)) if text.trim().parse::<f64>().is_ok() => {
+                        let unit = unit.unwrap_or(var.unit.as_str());
+                        let message = format!(
+                            "'{}' must be a number in {unit}, not the string \"{text}\" (write {} = {})",
+                            e.key, e.key, text.trim()
+                        );
+                        cx.error(e.item.origin, &key, message);
+                        continue;
+                    }
                     (VariableType::Real, Node::Str(text)) => match cx.split_signal(text) {
                         Some((component, variable))
                             if !component.is_empty() && !variable.is_empty() && unit.is_none() =>
