@@ -26,10 +26,18 @@ use clap::{CommandFactory, Parser, Subcommand};
 use common::EXIT_CONFIG;
 use scenario::suggest::edit_distance;
 
+/// `0.1.0 (commit 7dcdde9)`: the commit from orchestrator/build.rs, "unknown" outside git.
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("BENCH_GIT_COMMIT"),
+    ")"
+);
+
 #[derive(Debug, Parser)]
 #[command(
     name = "orchestrator",
-    version,
+    version = VERSION,
     about = "Runs a co-simulation scenario: components as processes over iceoryx2, one lockstep clock",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true
@@ -179,7 +187,7 @@ pub fn main() -> i32 {
             // The hidden commands (the orchestrator's own children) are not offered.
             let full = Cli::command();
             let mut shown = clap::Command::new("orchestrator")
-                .version(env!("CARGO_PKG_VERSION"))
+                .version(VERSION)
                 .args(full.get_arguments().cloned())
                 .subcommands(full.get_subcommands().filter(|c| !c.is_hide_set()).cloned());
             clap_complete::generate(shell, &mut shown, "orchestrator", &mut std::io::stdout());
