@@ -29,7 +29,7 @@ pub struct RunOptions {
     /// The run folder; by default a new one under `runs/`.
     pub out_dir: Option<PathBuf>,
     /// Told how many steps are done, from the master's thread, at most ten times a second
-    /// (a progress bar); never when the run goes quickly enough to end before.
+    /// (a progress bar), and once at the last step (so that a bar ends at its total).
     pub progress: Option<Progress>,
 }
 
@@ -63,7 +63,13 @@ impl Ticker {
         }
     }
 
+    /// `step` is the instant `k` just observed: `k` steps done of `planned`. The last
+    /// one is always told, so that a bar ends at its total (`planned` of `planned`).
     fn step(&mut self, step: u64) {
+        if step >= self.planned {
+            (self.progress.0)(step, self.planned);
+            return;
+        }
         if !step.is_multiple_of(Self::EVERY) {
             return;
         }

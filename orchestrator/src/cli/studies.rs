@@ -192,7 +192,8 @@ pub fn sweep(args: &SweepArgs) -> i32 {
 }
 
 /// A progress bar on a terminal; nothing in CI or when stderr is redirected. With a total
-/// of 0 (not known in advance) it counts without a bar.
+/// of 0 (not known in advance) it counts without a bar; with one, it estimates the time
+/// left from the rate so far (indicatif's `{eta}`).
 pub(super) fn progress_bar(total: usize, what: &str) -> Option<indicatif::ProgressBar> {
     if !std::io::stderr().is_terminal() || std::env::var_os("CI").is_some() {
         return None;
@@ -205,7 +206,7 @@ pub(super) fn progress_bar(total: usize, what: &str) -> Option<indicatif::Progre
     } else {
         (
             indicatif::ProgressBar::new(total as u64),
-            format!("{{bar:40}} {{pos}}/{{len}} {what} {{msg}}"),
+            format!("{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}} {{msg}}"),
         )
     };
     if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
