@@ -935,3 +935,32 @@ fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
     realtime::leave();
     std::process::exit(ending.exit_code())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// However fast the steps go, the last is told: a bar ends at its total.
+    #[test]
+    fn the_ticker_tells_the_last_step() {
+        let told = Arc::new(Mutex::new(Vec::new()));
+        let sink = told.clone();
+        let progress = Progress(Arc::new(move |step, planned| {
+            sink.lock().unwrap().push((step, planned));
+        }));
+        let mut ticker = Ticker::new(progress, 1000);
+        for step in 0..=1000 {
+            ticker.step(step);
+        }
+        let told = told.lock().unwrap();
+        assert_eq!(told.last(), Some(&(1000, 1000)), "{told:?}");
+        // Between, only every EVERY-th step may be told (and at most once an interval).
+        let every = Ticker::EVERY;
+        assert!(
+            told[..told.len() - 1].iter().all(|(s, _)| s % every == 0),
+            "{told:?}"
+        );
+        assert!(told.len() as u64 <= 1000 / every + 2, "{told:?}");
+    }
+}
