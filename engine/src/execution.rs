@@ -29,7 +29,7 @@ pub struct RunOptions {
     /// The run folder; by default a new one under `runs/`.
     pub out_dir: Option<PathBuf>,
     /// Told how many steps are done, from the master's thread, at most ten times a second
-    /// (a progress bar); never when the run goes quickly enough to end before.
+    /// (a progress bar), and once at the last step (so that a bar ends at its total).
     pub progress: Option<Progress>,
 }
 
@@ -63,7 +63,13 @@ impl Ticker {
         }
     }
 
+    /// `step` is the instant `k` just observed: `k` steps done of `planned`. The last
+    /// one is always told, so that a bar ends at its total (`planned` of `planned`).
     fn step(&mut self, step: u64) {
+        if step >= self.planned {
+            (self.progress.0)(step, self.planned);
+            return;
+        }
         if !step.is_multiple_of(Self::EVERY) {
             return;
         }
@@ -928,4 +934,33 @@ fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
     }
     realtime::leave();
     std::process::exit(ending.exit_code())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// However fast the steps go, the last is told: a bar ends at its total.
+    #[test]
+    fn the_ticker_tells_the_last_step() {
+        let told = Arc::new(Mutex::new(Vec::new()));
+        let sink = told.clone();
+        let progress = Progress(Arc::new(move |step, planned| {
+            sink.lock().unwrap().push((step, planned));
+        }));
+        let mut ticker = Ticker::new(progress, 1000);
+        for step in 0..=1000 {
+            ticker.step(step);
+        }
+        let told = told.lock().unwrap();
+        assert_eq!(told.last(), Some(&(1000, 1000)), "{told:?}");
+        // Between, only every EVERY-th step may be told (and at most once an interval).
+        let every = Ticker::EVERY;
+        assert!(
+            told[..told.len() - 1].iter().all(|(s, _)| s % every == 0),
+            "{told:?}"
+        );
+        assert!(told.len() as u64 <= 1000 / every + 2, "{told:?}");
+    }
 }
