@@ -27,6 +27,8 @@ extern "C" fn remember(signal: i32) {
     RECEIVED.store(signal, Ordering::SeqCst);
 }
 
+/// Installs the handler for the stop signals, except one the orchestrator was started
+/// with ignored (`nohup` ignores SIGHUP): that one stays ignored, as the caller meant.
 pub fn install() {
     let action = SigAction::new(
         SigHandler::Handler(remember),
@@ -34,9 +36,23 @@ pub fn install() {
         SigSet::empty(),
     );
     for signal in STOP_SIGNALS {
+        if ignored(signal) {
+            continue;
+        }
         // SAFETY: the handler only stores into an atomic, which is async-signal-safe.
         let _ = unsafe { sigaction(signal, &action) };
     }
+}
+
+/// Whether `signal`'s disposition is "ignore" (asked without changing it).
+pub fn ignored(signal: Signal) -> bool {
+    let mut current = std::mem::MaybeUninit::<nix::libc::sigaction>::zeroed();
+    // SAFETY: a null new action only reads the disposition into `current`, which is
+    // valid for writes.
+    let read =
+        unsafe { nix::libc::sigaction(signal as i32, std::ptr::null(), current.as_mut_ptr()) };
+    // SAFETY: zero-initialised, and filled by sigaction when it succeeded.
+    read == 0 && unsafe { current.assume_init() }.sa_sigaction == nix::libc::SIG_IGN
 }
 
 /// SIGPIPE to its default, like any Unix tool: a program whose output is piped to one

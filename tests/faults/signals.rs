@@ -80,14 +80,25 @@ fn a_signal_during_start_up_is_an_interruption() {
     let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
     let mut rng = Rng::new(0x51_6e_a1);
     let signals = [("INT", 2), ("TERM", 15), ("HUP", 1)];
+    // Started with SIGHUP ignored (under nohup), the orchestrator inherits that and keeps
+    // it ignored: a HUP then changes nothing, and a TERM after it ends the run.
+    let hup_ignored = hosting::signals::ignored(nix::sys::signal::Signal::SIGHUP);
     for trial in 0..15 {
-        let (name, number) = signals[trial % signals.len()];
-        let run = start(&config, &dir.join(format!("trial-{trial}")), &[]);
+        let (name, mut number) = signals[trial % signals.len()];
+        let mut run = start(&config, &dir.join(format!("trial-{trial}")), &[]);
         let pid = run.pid();
         let delay = Duration::from_millis(5 + rng.below(196));
         // The moment of the fault, not a wait for an event.
         std::thread::sleep(delay);
         send_signal(pid, name);
+        if name == "HUP" && hup_ignored {
+            assert!(
+                run.logged_more_than(100, crate::support::RUN_BOUND),
+                "trial {trial}: an ignored SIGHUP ended the run"
+            );
+            send_signal(pid, "TERM");
+            number = 15;
+        }
         let ended = run.wait(Instant::now());
         let what = format!("trial {trial}: SIG{name} {delay:?} after the launch");
         // Before its handler is installed, the signal's default ends the process: the
