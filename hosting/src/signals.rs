@@ -45,7 +45,7 @@ pub fn install() {
 }
 
 /// Whether `signal`'s disposition is "ignore" (asked without changing it).
-pub fn ignored(signal: Signal) -> bool {
+fn ignored(signal: Signal) -> bool {
     let mut current = std::mem::MaybeUninit::<nix::libc::sigaction>::zeroed();
     // SAFETY: a null new action only reads the disposition into `current`, which is
     // valid for writes.

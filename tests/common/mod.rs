@@ -14,7 +14,28 @@ use std::time::{Duration, Instant};
 pub fn orchestrator() -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_orchestrator"));
     command.current_dir(repo());
+    // As from a terminal: the stop signals at their defaults, whatever the harness ignores
+    // (a shell's background job ignores SIGINT, nohup SIGHUP), since the bench keeps a
+    // signal it was started with ignored.
+    use std::os::unix::process::CommandExt;
+    // SAFETY: only sigaction, async-signal-safe, between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            default_stop_signals();
+            Ok(())
+        })
+    };
     command
+}
+
+/// SIGINT, SIGTERM and SIGHUP to their default dispositions in this process.
+pub fn default_stop_signals() {
+    use nix::sys::signal::{sigaction, SaFlags, SigAction, SigHandler, SigSet, Signal};
+    let default = SigAction::new(SigHandler::SigDfl, SaFlags::empty(), SigSet::empty());
+    for signal in [Signal::SIGINT, Signal::SIGTERM, Signal::SIGHUP] {
+        // SAFETY: restoring a default disposition runs no code of ours.
+        let _ = unsafe { sigaction(signal, &default) };
+    }
 }
 
 pub fn repo() -> PathBuf {

@@ -80,25 +80,14 @@ fn a_signal_during_start_up_is_an_interruption() {
     let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
     let mut rng = Rng::new(0x51_6e_a1);
     let signals = [("INT", 2), ("TERM", 15), ("HUP", 1)];
-    // Started with SIGHUP ignored (under nohup), the orchestrator inherits that and keeps
-    // it ignored: a HUP then changes nothing, and a TERM after it ends the run.
-    let hup_ignored = hosting::signals::ignored(nix::sys::signal::Signal::SIGHUP);
     for trial in 0..15 {
-        let (name, mut number) = signals[trial % signals.len()];
-        let mut run = start(&config, &dir.join(format!("trial-{trial}")), &[]);
+        let (name, number) = signals[trial % signals.len()];
+        let run = start(&config, &dir.join(format!("trial-{trial}")), &[]);
         let pid = run.pid();
         let delay = Duration::from_millis(5 + rng.below(196));
         // The moment of the fault, not a wait for an event.
         std::thread::sleep(delay);
         send_signal(pid, name);
-        if name == "HUP" && hup_ignored {
-            assert!(
-                run.logged_more_than(100, crate::support::RUN_BOUND),
-                "trial {trial}: an ignored SIGHUP ended the run"
-            );
-            send_signal(pid, "TERM");
-            number = 15;
-        }
         let ended = run.wait(Instant::now());
         let what = format!("trial {trial}: SIG{name} {delay:?} after the launch");
         // Before its handler is installed, the signal's default ends the process: the
@@ -187,4 +176,40 @@ fn walk_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
         }
     }
     found
+}
+
+/// Started with SIGHUP ignored (`nohup orchestrator …`), the run keeps it ignored: a
+/// closed terminal does not stop it, a SIGTERM does.
+#[test]
+fn an_ignored_sighup_stays_ignored() {
+    let dir = scratch("sighup-ignored");
+    let config = variant(&dir, "hw1_step_50kph", "[run]\nstop_time = 600.0\n");
+    let mut command = crate::common::orchestrator();
+    command.arg(&config).arg("--out").arg(dir.join("run"));
+    use std::os::unix::process::CommandExt;
+    // SAFETY: only sigaction, async-signal-safe, between fork and exec (after the
+    // defaults orchestrator() sets).
+    unsafe {
+        command.pre_exec(|| {
+            use nix::sys::signal::{sigaction, SaFlags, SigAction, SigHandler, SigSet, Signal};
+            let ignore = SigAction::new(SigHandler::SigIgn, SaFlags::empty(), SigSet::empty());
+            let _ = sigaction(Signal::SIGHUP, &ignore);
+            Ok(())
+        })
+    };
+    let mut run = crate::support::spawn(command, &dir.join("run"));
+    let pid = run.pid();
+    assert!(
+        run.logged_more_than(100, crate::support::RUN_BOUND),
+        "the run did not start logging"
+    );
+    send_signal(pid, "HUP");
+    let rows = crate::support::log_rows(&run.out);
+    assert!(
+        run.logged_more_than(rows + 1000, crate::support::RUN_BOUND),
+        "an ignored SIGHUP stopped the run (at {rows} rows)"
+    );
+    send_signal(pid, "TERM");
+    let ended = run.wait(Instant::now());
+    assert_eq!(ended.code, Some(143), "{}", ended.stderr);
 }
