@@ -242,6 +242,38 @@ fn a_nested_system_runs_as_its_connections_and_parameters_say_from_folder_and_ar
     assert_eq!(in_process.log_bytes(), from_folder.log_bytes());
 }
 
+/// The chain in SSP 2.0: its namespaces and its typed elements (`ssc:Float64`,
+/// `ssv:Float64`) give the same log as the 1.0 package.
+#[test]
+fn an_ssp_2_package_runs_as_its_1_0_twin() {
+    let dir = scratch("ssp-2");
+    let one = run(&chain(&dir.join("one")), &["-q"]);
+    one.assert_ok();
+    let to_2 = |text: &str| {
+        text.replace("SSP1/", "SSP2/")
+            .replace("<ssc:Real", "<ssc:Float64")
+            .replace("<ssv:Real", "<ssv:Float64")
+            .replace("version=\"1.0\"", "version=\"2.0\"")
+            // The XML declaration stays XML 1.0.
+            .replace("<?xml version=\"2.0\"", "<?xml version=\"1.0\"")
+    };
+    let root = dir.join("two").join("system");
+    std::fs::create_dir_all(root.join("resources")).unwrap();
+    for model in ["Dahlquist", "Feedthrough"] {
+        std::fs::copy(
+            fixture("fmi2", model),
+            root.join(format!("resources/{model}.fmu")),
+        )
+        .unwrap();
+    }
+    write(&root, "SystemStructure.ssd", &to_2(&ssd(CHAIN)));
+    write(&root, "params.ssv", &to_2(PARAMS));
+    write(&root, "mapping.ssm", &to_2(MAPPING));
+    let two = run(&root, &["-q"]);
+    two.assert_ok();
+    assert_eq!(two.log_bytes(), one.log_bytes());
+}
+
 #[test]
 fn a_scenario_lays_its_run_settings_values_and_verdicts_over_a_system() {
     let dir = scratch("ssp-layered");
