@@ -113,7 +113,6 @@ fn plausible_range(v: &fmi::Variable, unit: &UnitMap) -> Option<(f64, f64)> {
     Some((low.min(high), low.max(high)))
 }
 
-/// Maps the FMU's description.
 /// How the master steps the FMU: as a plant (outputs at `t + h` after `doStep(t, h)`),
 /// unless the bench exported it (`orchestrator export-fmu`) from a discrete kind (a
 /// controller, a source): such an FMU leaves its outputs at `t`, computed from the inputs
@@ -130,6 +129,7 @@ fn timing(fmu: &fmi::ModelDescription) -> StepTiming {
     kind.map_or(StepTiming::Continuous, |d| d.timing)
 }
 
+/// Maps the FMU's description.
 pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
     let mut variables = Vec::new();
     let mut unsupported_list = Vec::new();
