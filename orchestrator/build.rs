@@ -1,6 +1,8 @@
 //! Puts the git commit the orchestrator is built from into `--version`
 //! (`BENCH_GIT_COMMIT`): `git rev-parse --short HEAD` when this is a git checkout with git
-//! installed, "unknown" otherwise (a tarball builds all the same).
+//! installed, "unknown" otherwise (a tarball builds all the same). A `BENCH_GIT_COMMIT`
+//! in the build's environment is taken as it is and git is not watched: every commit
+//! would otherwise rebuild all of this package's test binaries (minutes on 2 cores).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -23,6 +25,14 @@ fn manifest_dir() -> PathBuf {
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-env-changed=BENCH_GIT_COMMIT");
+    if let Some(given) = std::env::var("BENCH_GIT_COMMIT")
+        .ok()
+        .filter(|c| !c.is_empty())
+    {
+        println!("cargo:rustc-env=BENCH_GIT_COMMIT={given}");
+        return;
+    }
     let commit = git(&["rev-parse", "--short", "HEAD"]);
     if commit.is_some() {
         // HEAD moves on a checkout; the branch it names moves on a commit (in a

@@ -76,17 +76,23 @@ fn the_summary_times_each_phase_of_a_run() {
 fn version_is_printed() {
     let out = succeed(orchestrator().arg("--version"));
     let text = String::from_utf8_lossy(&out.stdout);
-    // The commit the binary was built from (orchestrator/build.rs), as git says it now.
-    let commit = std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
+    // The commit the binary was built from (orchestrator/build.rs), as git says it now,
+    // or as the build was told.
+    let given = std::env::var("BENCH_GIT_COMMIT")
         .ok()
-        .filter(|o| o.status.success())
-        .map_or_else(
-            || "unknown".to_string(),
-            |o| String::from_utf8_lossy(&o.stdout).trim().to_string(),
-        );
+        .filter(|c| !c.is_empty());
+    let commit = given.unwrap_or_else(|| {
+        std::process::Command::new("git")
+            .args(["rev-parse", "--short", "HEAD"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map_or_else(
+                || "unknown".to_string(),
+                |o| String::from_utf8_lossy(&o.stdout).trim().to_string(),
+            )
+    });
     assert_eq!(
         text.trim(),
         format!(
