@@ -195,18 +195,25 @@ fn inputs_csv(run: &BenchRun, c: usize, path: &Path) -> bool {
     let columns: Vec<Vec<f64>> = spec
         .inputs
         .iter()
-        .map(|source| match *source {
+        .map(|source| match source {
             InputSource::Connected {
                 component,
                 output,
-                linear,
+                transform,
             } => {
-                let from = &run.scenario.components[component];
-                let out = from.description.outputs().nth(output).expect("output");
+                let from = &run.scenario.components[*component];
+                let out = from.description.outputs().nth(*output).expect("output");
                 let column = run.log.column(&format!("{}.{}", from.name, out.name));
-                column.into_iter().map(|x| linear.apply(x)).collect()
+                column
+                    .into_iter()
+                    .map(|x| {
+                        transform
+                            .apply(x)
+                            .expect("the scenario's values are mapped")
+                    })
+                    .collect()
             }
-            InputSource::Fixed(x) => vec![x; time.len()],
+            InputSource::Fixed(x) => vec![*x; time.len()],
         })
         .collect();
     let h = run.scenario.run.step_size;

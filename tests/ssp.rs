@@ -109,11 +109,11 @@ fn fixture(version: &str, model: &str) -> PathBuf {
 }
 
 /// A package folder: `SystemStructure.ssd` with `body`, the other files, and the FMI 2
-/// Reference FMUs Dahlquist and Feedthrough under `resources/`.
+/// Reference FMUs Dahlquist, Feedthrough and Stair under `resources/`.
 fn package(dir: &Path, body: &str, files: &[(&str, &str)]) -> PathBuf {
     let root = dir.join("system");
     std::fs::create_dir_all(root.join("resources")).unwrap();
-    for model in ["Dahlquist", "Feedthrough"] {
+    for model in ["Dahlquist", "Feedthrough", "Stair"] {
         std::fs::copy(
             fixture("fmi2", model),
             root.join(format!("resources/{model}.fmu")),
@@ -192,6 +192,114 @@ fn params_file(run_dir: &Path, component: &str) -> toml::Table {
     text.parse().unwrap()
 }
 
+/// Stair's counter (1, 2, 3, … one a second) feeds a Feedthrough's integer input through
+/// an integer mapping; that Feedthrough's boolean output feeds a second one's boolean
+/// input through a boolean mapping that inverts it. `stop` is the run's stop time.
+fn mappings(stop: &str) -> String {
+    format!(
+        r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="stair" source="resources/Stair.fmu"/>
+      <ssd:Component name="ft" source="resources/Feedthrough.fmu"/>
+      <ssd:Component name="ft2" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="stair" startConnector="counter" endElement="ft" endConnector="Int32_input">
+        <ssc:IntegerMappingTransformation>
+          <ssc:MapEntry source="1" target="10"/>
+          <ssc:MapEntry source="2" target="-20"/>
+          <ssc:MapEntry source="3" target="30"/>
+        </ssc:IntegerMappingTransformation>
+      </ssd:Connection>
+      <ssd:Connection startElement="ft" startConnector="Boolean_output" endElement="ft2" endConnector="Boolean_input">
+        <ssc:BooleanMappingTransformation>
+          <ssc:MapEntry source="false" target="true"/>
+          <ssc:MapEntry source="true" target="false"/>
+        </ssc:BooleanMappingTransformation>
+      </ssd:Connection>
+    </ssd:Connections>
+    <ssd:Annotations>
+      <ssc:Annotation type="org.openmodelica">
+        <oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.5"/></oms:SimulationInformation></oms:Annotations>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="{stop}"/>"#
+    )
+}
+
+#[test]
+fn integer_and_boolean_mappings_map_each_value_in_both_hostings() {
+    let dir = scratch("ssp-mappings");
+    let folder = package(&dir, &mappings("2.5"), &[]);
+    let ssp = archive(&folder);
+    assert_fmpy_reads(&ssp);
+    let processes = run(&ssp, &["-q"]);
+    processes.assert_ok();
+    let log = processes.log();
+    let counter = log.column("stair.counter");
+    let int = log.column("ft.Int32_output");
+    let boolean = log.column("ft.Boolean_output");
+    let inverted = log.column("ft2.Boolean_output");
+    assert_eq!(counter.len(), 6, "{counter:?}");
+    let map = |c: f64| match c as i64 {
+        1 => 10.0,
+        2 => -20.0,
+        3 => 30.0,
+        other => panic!("counter {other}"),
+    };
+    for k in 0..counter.len() - 1 {
+        // Feedthrough's output after a step is the input it held.
+        assert_eq!(
+            int[k + 1],
+            map(counter[k]),
+            "step {k}: {int:?} from {counter:?}"
+        );
+        assert_eq!(boolean[k], 0.0);
+        assert_eq!(inverted[k + 1], 1.0, "step {k}: {inverted:?}");
+    }
+    // All three counter values passed through.
+    assert_eq!(counter[counter.len() - 1], 3.0, "{counter:?}");
+    // The run's record of the input says how it was fed: the table, sorted by source.
+    let inputs = std::fs::read_to_string(processes.dir.join("components/ft.inputs.toml")).unwrap();
+    let table: toml::Table = inputs.parse().unwrap();
+    let entries: Vec<Vec<f64>> = table["Int32_input"]["map"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            e.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_float().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(entries, [[1.0, 10.0], [2.0, -20.0], [3.0, 30.0]]);
+    let in_process = run(&ssp, &["-q", "--in-process"]);
+    in_process.assert_ok();
+    assert_eq!(in_process.log_bytes(), processes.log_bytes());
+}
+
+#[test]
+fn a_value_a_mapping_does_not_list_fails_the_run_naming_the_connection_and_value() {
+    let dir = scratch("ssp-unmapped");
+    // At 3 s the counter is 4, which the map does not list.
+    let folder = package(&dir, &mappings("4"), &[]);
+    for hosting in [&["-q"][..], &["-q", "--in-process"]] {
+        let failed = run(&folder, hosting);
+        assert_ne!(failed.code(), Some(0), "{hosting:?}: {}", failed.stderr());
+        let stderr = failed.stderr();
+        assert!(
+            stderr.contains(
+                "connection stair.counter -> ft.Int32_input: the value 4 is not in its mapping"
+            ),
+            "{hosting:?}: {stderr}"
+        );
+    }
+}
+
 #[test]
 fn a_nested_system_runs_as_its_connections_and_parameters_say_from_folder_and_archive() {
     let dir = scratch("ssp-chain");
@@ -259,7 +367,7 @@ fn an_ssp_2_package_runs_as_its_1_0_twin() {
     };
     let root = dir.join("two").join("system");
     std::fs::create_dir_all(root.join("resources")).unwrap();
-    for model in ["Dahlquist", "Feedthrough"] {
+    for model in ["Dahlquist", "Feedthrough", "Stair"] {
         std::fs::copy(
             fixture("fmi2", model),
             root.join(format!("resources/{model}.fmu")),

@@ -42,9 +42,15 @@ impl InProcess {
     /// Reads the inputs of a group's components from `outputs`. A component never reads
     /// its own group (a level depends on earlier levels and the plants only), so the
     /// group may then write its outputs into the same rows.
-    fn gather(&mut self, group: &[usize], outputs: &[Vec<f64>]) {
-        for &c in group {
-            self.components[c].gather(outputs);
+    fn gather(&mut self, group: &[usize], outputs: &[Vec<f64>]) -> Result<(), Vec<Fault>> {
+        let faults: Vec<Fault> = group
+            .iter()
+            .filter_map(|&c| self.components[c].gather(outputs).err())
+            .collect();
+        if faults.is_empty() {
+            Ok(())
+        } else {
+            Err(faults)
         }
     }
 
@@ -84,8 +90,9 @@ impl InProcess {
     ) -> Result<(), Vec<Fault>> {
         for l in 0..self.discrete_levels.len() {
             let level = std::mem::take(&mut self.discrete_levels[l]);
-            self.gather(&level, outputs);
-            let result = self.call(&level, request, outputs, ended);
+            let result = self
+                .gather(&level, outputs)
+                .and_then(|()| self.call(&level, request, outputs, ended));
             self.discrete_levels[l] = level;
             result?;
         }
@@ -120,7 +127,7 @@ impl InProcess {
             step_size: 0.0,
             ..request
         };
-        self.gather(&[probe], &outputs);
+        self.gather(&[probe], &outputs)?;
         self.call(&[probe], &zero, &mut outputs, &mut ended)?;
         Ok(outputs.swap_remove(probe))
     }
@@ -156,8 +163,9 @@ impl Backend for InProcess {
         self.discrete_stage(request, outputs, &mut ended)?;
         if request.continuous {
             let continuous = std::mem::take(&mut self.continuous);
-            self.gather(&continuous, outputs);
-            let result = self.call(&continuous, request, next, &mut ended);
+            let result = self
+                .gather(&continuous, outputs)
+                .and_then(|()| self.call(&continuous, request, next, &mut ended));
             self.continuous = continuous;
             result?;
         }

@@ -54,18 +54,29 @@ impl Local {
         }
     }
 
-    /// Reads its inputs from `outputs`, the outputs of the instant.
-    pub fn gather(&mut self, outputs: &[Vec<f64>]) {
+    /// Reads its inputs from `outputs`, the outputs of the instant; a value a
+    /// connection's map does not list fails it (as it fails a component's process).
+    pub fn gather(&mut self, outputs: &[Vec<f64>]) -> Result<(), Fault> {
         for (value, source) in self.inputs.iter_mut().zip(&self.sources) {
-            *value = match *source {
+            *value = match source {
                 InputSource::Connected {
                     component,
                     output,
-                    linear,
-                } => linear.apply(outputs[component][output]),
-                InputSource::Fixed(x) => x,
+                    transform,
+                } => match transform.apply(outputs[*component][*output]) {
+                    Ok(x) => x,
+                    Err(e) => {
+                        return Err(Fault {
+                            component: self.name.clone(),
+                            kind: FaultKind::Failed,
+                            detail: e.to_string(),
+                        })
+                    }
+                },
+                InputSource::Fixed(x) => *x,
             };
         }
+        Ok(())
     }
 
     /// Initialises it at `t0` with its inputs' start values; its outputs go to `out`.

@@ -15,16 +15,16 @@
 use std::path::Path;
 
 use crate::model::Scenario;
-use crate::plan::{InputSource, Linear};
+use crate::plan::{InputSource, Linear, Transform, ValueMap};
 
 /// Where one input's value came from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InputRecord {
-    /// Connected to `from` (`plant.beta`) through `linear`, starting at `start`.
+    /// Connected to `from` (`plant.beta`) through `transform`, starting at `start`.
     Connected {
         from: String,
         start: f64,
-        linear: Linear,
+        transform: Transform,
     },
     /// Held at a value.
     Fixed(f64),
@@ -44,7 +44,7 @@ pub fn records(scenario: &Scenario, index: usize) -> Vec<(String, InputRecord)> 
                 InputSource::Connected {
                     component,
                     output,
-                    linear,
+                    ref transform,
                 } => {
                     let from = scenario.components.get(component).map_or_else(
                         || "?".to_string(),
@@ -60,7 +60,7 @@ pub fn records(scenario: &Scenario, index: usize) -> Vec<(String, InputRecord)> 
                     InputRecord::Connected {
                         from,
                         start,
-                        linear,
+                        transform: transform.clone(),
                     }
                 }
                 InputSource::Fixed(x) => InputRecord::Fixed(x),
@@ -78,14 +78,30 @@ pub fn to_string(records: &[(String, InputRecord)]) -> String {
             InputRecord::Connected {
                 from,
                 start,
-                linear,
+                transform,
             } => {
                 entry.insert("from".into(), toml::Value::String(from.clone()));
                 entry.insert("start".into(), toml::Value::Float(*start));
                 // Only a transformed connection says how (files stay as they were).
-                if !linear.is_identity() {
-                    entry.insert("factor".into(), toml::Value::Float(linear.factor));
-                    entry.insert("offset".into(), toml::Value::Float(linear.offset));
+                match transform {
+                    Transform::Linear(linear) if linear.is_identity() => {}
+                    Transform::Linear(linear) => {
+                        entry.insert("factor".into(), toml::Value::Float(linear.factor));
+                        entry.insert("offset".into(), toml::Value::Float(linear.offset));
+                    }
+                    Transform::Map { map } => {
+                        let entries = map
+                            .entries
+                            .iter()
+                            .map(|e| {
+                                toml::Value::Array(vec![
+                                    toml::Value::Float(e[0]),
+                                    toml::Value::Float(e[1]),
+                                ])
+                            })
+                            .collect();
+                        entry.insert("map".into(), toml::Value::Array(entries));
+                    }
                 }
             }
             InputRecord::Fixed(x) => {
@@ -118,6 +134,10 @@ pub enum InputsFileError {
     NotATable { input: String },
     #[error("input '{input}': '{key}' is not a number")]
     NotANumber { input: String, key: &'static str },
+    #[error(
+        "input '{input}': 'map' is not an array of [source, target] numbers, each source once"
+    )]
+    NotAMap { input: String },
     #[error("input '{input}': 'from' is not a string")]
     FromNotAString { input: String },
 }
@@ -148,15 +168,20 @@ pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, Inp
                 Some(toml::Value::String(from)) => InputRecord::Connected {
                     from: from.clone(),
                     start: number(entry.get("start"), "start", name)?,
-                    linear: Linear {
-                        factor: match entry.get("factor") {
-                            None => 1.0,
-                            v => number(v, "factor", name)?,
+                    transform: match entry.get("map") {
+                        Some(map) => Transform::Map {
+                            map: value_map(map, from, name)?,
                         },
-                        offset: match entry.get("offset") {
-                            None => 0.0,
-                            v => number(v, "offset", name)?,
-                        },
+                        None => Transform::Linear(Linear {
+                            factor: match entry.get("factor") {
+                                None => 1.0,
+                                v => number(v, "factor", name)?,
+                            },
+                            offset: match entry.get("offset") {
+                                None => 0.0,
+                                v => number(v, "offset", name)?,
+                            },
+                        }),
                     },
                 },
                 Some(_) => {
@@ -171,6 +196,29 @@ pub fn from_table(table: &toml::Table) -> Result<Vec<(String, InputRecord)>, Inp
         .collect()
 }
 
+/// A `map = [[source, target], ...]` of input `name`, fed from `from`.
+fn value_map(value: &toml::Value, from: &str, name: &str) -> Result<ValueMap, InputsFileError> {
+    let bad = || InputsFileError::NotAMap {
+        input: name.to_string(),
+    };
+    let number = |v: &toml::Value| match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let entries = value
+        .as_array()
+        .ok_or_else(bad)?
+        .iter()
+        .map(|e| match e.as_array().map(|a| a.as_slice()) {
+            Some([s, t]) => Some([number(s)?, number(t)?]),
+            _ => None,
+        })
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(bad)?;
+    ValueMap::new(format!("{from} -> {name}"), entries).map_err(|_| bad())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,7 +231,21 @@ mod tests {
                 InputRecord::Connected {
                     from: "plant.beta".into(),
                     start: 0.1 + 0.2,
-                    linear: Linear::IDENTITY,
+                    transform: Transform::IDENTITY,
+                },
+            ),
+            (
+                "gear".to_string(),
+                InputRecord::Connected {
+                    from: "box.gear".into(),
+                    start: 2.0,
+                    transform: Transform::Map {
+                        map: ValueMap::new(
+                            "box.gear -> gear".into(),
+                            vec![[2.0, 1.0], [1.0, 2.0], [3.0, -0.5]],
+                        )
+                        .unwrap(),
+                    },
                 },
             ),
             (
@@ -191,10 +253,10 @@ mod tests {
                 InputRecord::Connected {
                     from: "sensor.v".into(),
                     start: 1.0,
-                    linear: Linear {
+                    transform: Transform::Linear(Linear {
                         factor: 1.0 / 3.6,
                         offset: -0.1,
-                    },
+                    }),
                 },
             ),
             ("mu".to_string(), InputRecord::Fixed(f64::NAN)),
@@ -207,12 +269,14 @@ mod tests {
         std::fs::write(&path, &text).unwrap();
         let table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let back = from_table(&table).unwrap();
-        assert_eq!(back.len(), 4);
+        assert_eq!(back.len(), 5);
         assert_eq!(back[0], records[0]);
-        // A transformed connection keeps its factor and offset bit for bit.
+        // A mapped connection keeps its table (sorted by source).
         assert_eq!(back[1], records[1]);
-        assert!(matches!(back[2].1, InputRecord::Fixed(x) if x.is_nan()));
-        assert_eq!(back[3], records[3]);
+        // A transformed connection keeps its factor and offset bit for bit.
+        assert_eq!(back[2], records[2]);
+        assert!(matches!(back[3].1, InputRecord::Fixed(x) if x.is_nan()));
+        assert_eq!(back[4], records[4]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

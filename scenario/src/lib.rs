@@ -29,5 +29,5 @@ pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table
 pub use error::{ConfigError, ConfigErrors};
 pub use load::{component_settings, RunFlags, SettingError};
 pub use model::*;
-pub use plan::{InputSource, Linear};
+pub use plan::{InputSource, Linear, Transform, ValueMap};
 pub use run_settings::usable_cpus;

@@ -6,16 +6,16 @@
 //! read everything at `t_k` and integrate to `t_{k+1}`; they all step together.
 
 use cosim::StepTiming;
-pub use transport::wiring::Linear;
+pub use transport::wiring::{Linear, Transform, ValueMap};
 
 /// Where an input's value comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum InputSource {
-    /// Output `output` of component `component`, as `linear` transforms it.
+    /// Output `output` of component `component`, as `transform` transforms it.
     Connected {
         component: usize,
         output: usize,
-        linear: Linear,
+        transform: Transform,
     },
     /// A constant: the input's start value.
     Fixed(f64),
@@ -115,7 +115,7 @@ mod tests {
         InputSource::Connected {
             component,
             output: 0,
-            linear: Linear::IDENTITY,
+            transform: Transform::IDENTITY,
         }
     }
 

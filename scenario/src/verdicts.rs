@@ -329,19 +329,22 @@ fn source(
         Causality::Input => {
             let i = spec.description.input_index(variable);
             match i.and_then(|i| spec.inputs.get(i)) {
-                Some(&InputSource::Connected {
+                Some(InputSource::Connected {
                     component,
                     output,
-                    linear,
-                }) if linear.is_identity() => Some(Source::Output { component, output }),
-                Some(&InputSource::Connected {
+                    transform,
+                }) if transform.is_identity() => Some(Source::Output {
+                    component: *component,
+                    output: *output,
+                }),
+                Some(InputSource::Connected {
                     component,
                     output,
-                    linear,
+                    transform,
                 }) => Some(Source::Transformed {
-                    component,
-                    output,
-                    linear,
+                    component: *component,
+                    output: *output,
+                    transform: transform.clone(),
                 }),
                 Some(InputSource::Fixed(x)) => Some(Source::Constant(*x)),
                 None => None,

@@ -9,7 +9,7 @@ use crate::context::{join, listed, Context};
 use crate::document::{Entry, Item, Node};
 use crate::kinds::ProcessEntry;
 use crate::model::Signal;
-use crate::plan::{InputSource, Linear};
+use crate::plan::{InputSource, Linear, Transform, ValueMap};
 
 pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
     let items: &[Item] = match entry.map(|e| &e.item) {
@@ -29,7 +29,7 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
     };
     for (i, item) in items.iter().enumerate() {
         let key = format!("connections[{i}]");
-        let Some(Connection { from, to, linear }) = connection(cx, item, &key) else {
+        let Some(Connection { from, to, map }) = connection(cx, item, &key) else {
             continue;
         };
         let from = endpoint(cx, components, item, &key, &from, Causality::Output);
@@ -75,14 +75,32 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
             continue;
         }
         components[tc].input_connected[tv] = true;
-        if !linear.is_identity()
+        let transform = match map {
+            ConnectionMap::Linear(linear) => Transform::Linear(linear),
+            ConnectionMap::Table(entries) => {
+                let label = format!(
+                    "{}.{} -> {}.{}",
+                    components[fc].spec.name, out.name, components[tc].spec.name, inp.name
+                );
+                match ValueMap::new(label, entries) {
+                    Ok(map) => Transform::Map { map },
+                    Err(source) => {
+                        let message =
+                            format!("map: the value {source} is mapped to two different values");
+                        cx.error(item.origin, &key, message);
+                        continue;
+                    }
+                }
+            }
+        };
+        if !transform.is_identity()
             && matches!(
                 components[tc].spec.kind.process(),
                 ProcessEntry::Program { .. }
             )
         {
             let message = format!(
-                "{}.{} is an input of a program of its own, which reads its producers' samples itself: a transformation (factor, offset) cannot be applied to it",
+                "{}.{} is an input of a program of its own, which reads its producers' samples itself: a transformation (factor, offset, map) cannot be applied to it",
                 components[tc].spec.name, inp.name
             );
             cx.error(item.origin, &key, message);
@@ -91,7 +109,7 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
         components[tc].spec.inputs[tv] = InputSource::Connected {
             component: fc,
             output: fv,
-            linear,
+            transform,
         };
     }
     for c in components.iter() {
@@ -109,14 +127,23 @@ pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolv
 }
 
 /// One entry of `connections`: `"a.y -> b.u"`, or a table `{ from = "a.y", to = "b.u",
-/// factor = 2.0, offset = 0.0 }` whose input is `factor · output + offset` (SI).
+/// factor = 2.0, offset = 0.0 }` whose input is `factor · output + offset` (SI), or
+/// `{ from = "a.y", to = "b.u", map = [[1, 2], [2, 1]] }` whose input is the target of
+/// the output's value (an SSP's integer or boolean mapping; a value not listed fails
+/// the run).
 struct Connection {
     from: String,
     to: String,
-    linear: Linear,
+    map: ConnectionMap,
 }
 
-const CONNECTION_KEYS: &[&str] = &["from", "to", "factor", "offset"];
+enum ConnectionMap {
+    Linear(Linear),
+    /// `[source, target]` pairs, as written.
+    Table(Vec<[f64; 2]>),
+}
+
+const CONNECTION_KEYS: &[&str] = &["from", "to", "factor", "offset", "map"];
 
 fn connection(cx: &mut Context, item: &Item, key: &str) -> Option<Connection> {
     let table = match &item.node {
@@ -132,7 +159,7 @@ fn connection(cx: &mut Context, item: &Item, key: &str) -> Option<Connection> {
             return Some(Connection {
                 from: from.trim().to_string(),
                 to: to.trim().to_string(),
-                linear: Linear::IDENTITY,
+                map: ConnectionMap::Linear(Linear::IDENTITY),
             });
         }
         Node::Table(table) => table,
@@ -170,15 +197,64 @@ fn connection(cx: &mut Context, item: &Item, key: &str) -> Option<Connection> {
         }),
         None => Some(default),
     };
+    if let Some(e) = table.get("map") {
+        let map_key = join(key, "map");
+        if table.get("factor").is_some() || table.get("offset").is_some() {
+            cx.error(
+                e.item.origin,
+                &map_key,
+                "a connection has either a map or a factor and offset, not both",
+            );
+            return None;
+        }
+        let entries = map_entries(cx, &e.item, &map_key);
+        return Some(Connection {
+            from: from?,
+            to: to?,
+            map: ConnectionMap::Table(entries?),
+        });
+    }
     let (factor, offset) = (number("factor", 1.0), number("offset", 0.0));
     Some(Connection {
         from: from?,
         to: to?,
-        linear: Linear {
+        map: ConnectionMap::Linear(Linear {
             factor: factor?,
             offset: offset?,
-        },
+        }),
     })
+}
+
+/// `map = [[source, target], ...]`: finite numbers, at least one pair.
+fn map_entries(cx: &mut Context, item: &Item, key: &str) -> Option<Vec<[f64; 2]>> {
+    let message = "must be a non-empty array of [source, target] pairs of finite numbers";
+    let Node::Array(pairs) = &item.node else {
+        cx.error(item.origin, key, message);
+        return None;
+    };
+    let mut entries = Vec::with_capacity(pairs.len());
+    for (i, pair) in pairs.iter().enumerate() {
+        let pair_key = format!("{key}[{i}]");
+        let Node::Array(st) = &pair.node else {
+            cx.error(pair.origin, &pair_key, message);
+            return None;
+        };
+        let [s, t] = st.as_slice() else {
+            cx.error(pair.origin, &pair_key, message);
+            return None;
+        };
+        let (s, t) = (cx.number(s, &pair_key)?, cx.number(t, &pair_key)?);
+        if !(s.is_finite() && t.is_finite()) {
+            cx.error(pair.origin, &pair_key, message);
+            return None;
+        }
+        entries.push([s, t]);
+    }
+    if entries.is_empty() {
+        cx.error(item.origin, key, message);
+        return None;
+    }
+    Some(entries)
 }
 
 /// Resolves `component.variable` and checks its causality; returns (component, index

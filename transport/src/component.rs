@@ -596,12 +596,17 @@ fn gather<S: Service>(
         if let InputWire::Connected {
             from,
             output,
-            linear,
+            transform,
         } = wire
         {
             if let Some(p) = ports.producers.iter().find(|p| &p.name == from) {
                 if let Some((_, _, values)) = p.pending.front() {
-                    *value = linear.apply(values[*output]);
+                    *value =
+                        transform
+                            .apply(values[*output])
+                            .map_err(|e| TransportError::Unmapped {
+                                detail: e.to_string(),
+                            })?;
                 }
             }
         }

@@ -50,6 +50,10 @@ pub enum TransportError {
         service: String,
         detail: String,
     },
+    /// A connection's map does not list the value its output sent.
+    Unmapped {
+        detail: String,
+    },
     /// A name, prefix or launch file is malformed.
     Setup {
         detail: String,
@@ -69,7 +73,7 @@ impl TransportError {
             | TransportError::Wait { service, .. }
             | TransportError::Protocol { service, .. }
             | TransportError::Integrity { service, .. } => service,
-            TransportError::Setup { .. } => "",
+            TransportError::Setup { .. } | TransportError::Unmapped { .. } => "",
         }
     }
 
@@ -141,7 +145,9 @@ impl fmt::Display for TransportError {
             TransportError::Integrity { service, detail } => {
                 write!(f, "integrity check failed on '{service}': {detail}")
             }
-            TransportError::Setup { detail } => f.write_str(detail),
+            TransportError::Setup { detail } | TransportError::Unmapped { detail } => {
+                f.write_str(detail)
+            }
         }
     }
 }

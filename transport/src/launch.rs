@@ -125,7 +125,7 @@ mod tests {
                     InputWire::Connected {
                         from: "plant".into(),
                         output: 4,
-                        linear: crate::wiring::Linear::IDENTITY,
+                        transform: crate::wiring::Transform::IDENTITY,
                     },
                     InputWire::Fixed { value: 0.85 },
                 ],

@@ -48,16 +48,109 @@ impl From<cosim::StepTiming> for Timing {
 #[serde(tag = "source", rename_all = "snake_case")]
 pub enum InputWire {
     /// Output number `output` (from 0, in description order) of component `from`, as
-    /// `linear` transforms it (written only when it is not the identity).
+    /// `transform` transforms it (written only when it is not the identity).
     Connected {
         from: String,
         output: usize,
-        #[serde(default, flatten, skip_serializing_if = "Linear::is_identity")]
-        linear: Linear,
+        #[serde(default, flatten, skip_serializing_if = "Transform::is_identity")]
+        transform: Transform,
     },
     /// A constant: the input's start value, never sent.
     Fixed { value: f64 },
 }
+
+/// What a connection does to the value on its way: a linear map, or a table of values
+/// (an SSP's integer, boolean or enumeration mapping).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Transform {
+    Map { map: ValueMap },
+    Linear(Linear),
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform::IDENTITY
+    }
+}
+
+impl From<Linear> for Transform {
+    fn from(linear: Linear) -> Self {
+        Transform::Linear(linear)
+    }
+}
+
+impl Transform {
+    pub const IDENTITY: Transform = Transform::Linear(Linear::IDENTITY);
+
+    pub fn is_identity(&self) -> bool {
+        matches!(self, Transform::Linear(l) if l.is_identity())
+    }
+
+    /// The input's value for the output's `value`; a value the map does not list is an
+    /// error (the SSP lists the values a mapping knows and says nothing of the others).
+    pub fn apply(&self, value: f64) -> Result<f64, Unmapped> {
+        match self {
+            Transform::Linear(linear) => Ok(linear.apply(value)),
+            Transform::Map { map } => map.get(value).ok_or_else(|| Unmapped {
+                connection: map.connection.clone(),
+                value,
+            }),
+        }
+    }
+}
+
+/// A table of values: each source value to its target, exactly (the values are the
+/// integers or booleans, 0 and 1, of the connectors, carried as reals).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValueMap {
+    /// The connection, for messages: `a.y -> b.u`.
+    pub connection: String,
+    /// `[source, target]`, sorted by source, each source once.
+    pub entries: Vec<[f64; 2]>,
+}
+
+impl ValueMap {
+    /// A map of `entries`; a source listed twice with different targets is returned.
+    pub fn new(connection: String, mut entries: Vec<[f64; 2]>) -> Result<ValueMap, f64> {
+        entries.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        entries.dedup();
+        if let Some(w) = entries.windows(2).find(|w| w[0][0] == w[1][0]) {
+            return Err(w[0][0]);
+        }
+        Ok(ValueMap {
+            connection,
+            entries,
+        })
+    }
+
+    pub fn get(&self, value: f64) -> Option<f64> {
+        let i = self
+            .entries
+            .binary_search_by(|e| e[0].total_cmp(&value))
+            .ok()?;
+        Some(self.entries[i][1])
+    }
+}
+
+/// A value that a connection's map does not list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unmapped {
+    pub connection: String,
+    pub value: f64,
+}
+
+impl std::fmt::Display for Unmapped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "connection {}: the value {} is not in its mapping",
+            self.connection, self.value
+        )
+    }
+}
+
+impl std::error::Error for Unmapped {}
 
 /// A connection's linear transformation (an SSP's `LinearTransformation`): the input is
 /// `factor · output + offset`, in SI. The identity hands the value on untouched (not
@@ -302,7 +395,7 @@ mod tests {
                 .map(|f| InputWire::Connected {
                     from: f.to_string(),
                     output: 0,
-                    linear: Linear::IDENTITY,
+                    transform: Transform::IDENTITY,
                 })
                 .collect(),
             input_starts: vec![0.0; from.len()],

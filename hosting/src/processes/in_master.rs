@@ -18,13 +18,15 @@ impl Processes {
         next: &mut [Vec<f64>],
     ) -> Result<(), Vec<Fault>> {
         let c = self.locals[l].index;
-        self.locals[l].gather(outputs);
+        let gathered = self.locals[l].gather(outputs);
         let (into, instant, time) = if self.is_continuous(c) {
             (next, request.step + 1, request.time + request.step_size)
         } else {
             (outputs, request.step, request.time)
         };
-        match self.locals[l].step(request, &mut into[c], &self.calls) {
+        let stepped =
+            gathered.and_then(|()| self.locals[l].step(request, &mut into[c], &self.calls));
+        match stepped {
             Ok((took, end)) => {
                 self.compute[c].record(took);
                 let ns = took.as_nanos().min(u64::MAX as u128) as u64;

@@ -16,17 +16,17 @@ pub fn wiring_of(scenario: &Scenario) -> Wiring {
             inputs: c
                 .inputs
                 .iter()
-                .map(|source| match *source {
+                .map(|source| match source {
                     InputSource::Connected {
                         component,
                         output,
-                        linear,
+                        transform,
                     } => InputWire::Connected {
-                        from: scenario.components[component].name.clone(),
-                        output,
-                        linear,
+                        from: scenario.components[*component].name.clone(),
+                        output: *output,
+                        transform: transform.clone(),
                     },
-                    InputSource::Fixed(value) => InputWire::Fixed { value },
+                    &InputSource::Fixed(value) => InputWire::Fixed { value },
                 })
                 .collect(),
             input_starts: c.input_starts.clone(),

@@ -218,7 +218,7 @@ impl Session {
                 .map(|output| InputWire::Connected {
                     from: FEED.into(),
                     output,
-                    linear: transport::wiring::Linear::IDENTITY,
+                    transform: transport::wiring::Transform::IDENTITY,
                 })
                 .collect(),
             input_starts: spec.input_starts.clone(),

@@ -416,13 +416,13 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
             Some(InputRecord::Connected {
                 from,
                 start,
-                linear,
+                transform,
             }) => {
                 let output = sources.iter().position(|s| s == from).unwrap_or(0);
                 inputs.push(InputSource::Connected {
                     component: 0,
                     output,
-                    linear: *linear,
+                    transform: transform.clone(),
                 });
                 input_starts.push(*start);
             }

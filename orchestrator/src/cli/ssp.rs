@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use cosim::Causality;
-use scenario::{ComponentSpec, InputSource, Scenario};
+use scenario::{ComponentSpec, InputSource, Scenario, Transform};
 use simbench_fmu::layout::{Binding, FmiCausality, FmiValue, FmiVariable};
 use simbench_fmu::package;
 use simbench_fmu::FmiVersion;
@@ -144,13 +144,25 @@ fn system(scenario: &Scenario, library: Option<&Path>) -> Result<System, Vec<Str
     let mut connections = Vec::new();
     for (c, spec) in scenario.components.iter().enumerate() {
         for (i, source) in spec.inputs.iter().enumerate() {
-            let InputSource::Connected {
+            let &InputSource::Connected {
                 component,
                 output: o,
-                linear,
-            } = *source
+                ref transform,
+            } = source
             else {
                 continue;
+            };
+            // The exported connectors are reals, which an SSP's mappings (of integers,
+            // booleans, enumerations) do not apply to.
+            let linear = match transform {
+                Transform::Linear(linear) => *linear,
+                Transform::Map { map } => {
+                    errors.push(format!(
+                        "the connection {} has a map, which an SSP's real connectors cannot carry",
+                        map.connection
+                    ));
+                    continue;
+                }
             };
             let (Some(to), Some(from)) = (input(c, i), output(component, o)) else {
                 errors.push(format!(

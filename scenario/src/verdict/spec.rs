@@ -7,7 +7,7 @@
 pub const MAX_BUFFERED_SAMPLES: usize = 1 << 22;
 
 /// Where a sampled value comes from at each step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Source {
     /// Output `output` of component `component` (as the master observes it).
     Output { component: usize, output: usize },
@@ -15,7 +15,7 @@ pub enum Source {
     Transformed {
         component: usize,
         output: usize,
-        linear: crate::plan::Linear,
+        transform: crate::plan::Transform,
     },
     /// A constant of the run: a parameter, a calculated parameter, an unconnected input.
     Constant(f64),
@@ -23,8 +23,8 @@ pub enum Source {
 
 impl Source {
     pub fn value(&self, outputs: &[Vec<f64>]) -> f64 {
-        match *self {
-            Source::Output { component, output } => outputs
+        match self {
+            &Source::Output { component, output } => outputs
                 .get(component)
                 .and_then(|values| values.get(output))
                 .copied()
@@ -32,9 +32,16 @@ impl Source {
             Source::Transformed {
                 component,
                 output,
-                linear,
-            } => linear.apply(Source::Output { component, output }.value(outputs)),
-            Source::Constant(x) => x,
+                transform,
+            } => {
+                let (component, output) = (*component, *output);
+                // A value the map lacks fails the run at this step (the input is fed
+                // the same value); the verdict's sample is then not a number.
+                transform
+                    .apply(Source::Output { component, output }.value(outputs))
+                    .unwrap_or(f64::NAN)
+            }
+            Source::Constant(x) => *x,
         }
     }
 }

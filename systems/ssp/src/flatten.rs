@@ -1,7 +1,8 @@
 //! A system with its nested systems as one flat list of components, named by their path
 //! below the top system (`SuT.mass`); every connection traced through the systems'
 //! connectors to the component output that feeds it, its transformations and unit
-//! conversions composed into one linear map in SI; every parameter binding resolved to
+//! conversions composed into one linear map in SI (or one table of values, for the
+//! mapping transformations); every parameter binding resolved to
 //! the component variables it sets.
 //!
 //! Precedence of parameters: a component's own bindings first, then those of the systems
@@ -10,13 +11,14 @@
 
 use std::collections::HashSet;
 
-use scenario::{Linear, Origin};
+use scenario::{Linear, Origin, Transform, ValueMap};
 
 use crate::error::SspError;
 use crate::parameters::{Binding, Value};
 use crate::ssd::{
     Component, Connection, ConnectorKind, Element, Implementation, Ssd, System, Transformation,
 };
+use crate::transformation::MapKind;
 
 #[derive(Debug, Clone)]
 pub struct Flat {
@@ -59,7 +61,7 @@ pub struct Assigned {
 pub struct FlatConnection {
     pub from: (String, String),
     pub to: (String, String),
-    pub linear: Linear,
+    pub transform: Transform,
     pub at: Origin,
 }
 
@@ -132,7 +134,7 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
                 let Some(feeding) = edges.iter().find(|e| &e.end == node) else {
                     break;
                 };
-                identity &= edge_linear(ssd, &components, feeding)?.is_identity();
+                identity &= edge_transform(ssd, &components, feeding)?.is_identity();
                 node = &feeding.start;
             }
             match (is_component(&node.0), identity) {
@@ -151,7 +153,7 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
     }
     let mut connections = Vec::new();
     for edge in edges.iter().filter(|e| is_component(&e.end.0)) {
-        let mut linear = edge_linear(ssd, &components, edge)?;
+        let mut transform = edge_transform(ssd, &components, edge)?;
         let mut start = &edge.start;
         let mut hops = 0;
         // Back through system connectors until a component's output.
@@ -166,17 +168,24 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
                     "the connection is part of a loop of system connectors",
                 ));
             }
-            linear = linear.after(edge_linear(ssd, &components, feeding)?);
+            let first = edge_transform(ssd, &components, feeding)?;
+            transform = after(transform, first, edge.connection.at)?;
             start = &feeding.start;
         }
         if !is_component(&start.0) {
             // Fed from the top system's input (or a parameter connector): no signal.
             continue;
         }
+        let from = (start.0.join("."), start.1.clone());
+        let to = (edge.end.0.join("."), edge.end.1.clone());
+        // The map is named by the connection it ends up as (its messages name that).
+        if let Transform::Map { map } = &mut transform {
+            map.connection = format!("{}.{} -> {}.{}", from.0, from.1, to.0, to.1);
+        }
         connections.push(FlatConnection {
-            from: (start.0.join("."), start.1.clone()),
-            to: (edge.end.0.join("."), edge.end.1.clone()),
-            linear,
+            from,
+            to,
+            transform,
             at: edge.connection.at,
         });
     }
@@ -194,7 +203,7 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
     // Bindings: the components' own, then the systems' from the innermost out.
     for (i, (_, component)) in components.iter().enumerate() {
         for binding in &component.bindings {
-            for (name, value, at) in bound(binding) {
+            for (name, value, at) in bound(binding)? {
                 assign(&mut flat[i], component, &name, value, at);
             }
         }
@@ -203,7 +212,7 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
     by_depth.sort_by_key(|(path, _)| std::cmp::Reverse(path.len()));
     for (path, system) in by_depth {
         for binding in &system.bindings {
-            for (name, value, at) in bound(binding) {
+            for (name, value, at) in bound(binding)? {
                 let target = resolve_parameter(&components, &edges, path, system, &name);
                 match target {
                     Some(targets) => {
@@ -302,16 +311,30 @@ fn unit_in_si(ssd: &Ssd, unit: &str, at: Origin) -> Result<(f64, f64), SspError>
 /// connection hands them on; a transformation works on the values in the connectors'
 /// units (as the FMUs see them), and so does a connection whose unit conversion is
 /// suppressed (the number passes as it is, whatever the units).
-fn edge_linear(
+/// A mapping (integers, booleans) acts on the numbers as they are: such connectors have
+/// no unit.
+fn edge_transform(
     ssd: &Ssd,
     components: &[(Vec<String>, &Component)],
     edge: &Edge,
-) -> Result<Linear, SspError> {
+) -> Result<Transform, SspError> {
     let c = edge.connection;
-    let (a, b) = match c.transformation {
-        Transformation::Linear { factor, offset } => (factor, offset),
+    let (a, b) = match &c.transformation {
+        Transformation::Linear { factor, offset } => (*factor, *offset),
         Transformation::None if c.suppress_unit_conversion => (1.0, 0.0),
-        Transformation::None => return Ok(Linear::IDENTITY),
+        Transformation::None => return Ok(Transform::IDENTITY),
+        Transformation::Map { entries, .. } => {
+            // Named once the connection is traced to its ends.
+            let map = ValueMap::new(String::new(), entries.clone())
+                .map_err(|v| SspError::at(c.at, format!("the value {v} is mapped twice")))?;
+            return Ok(Transform::Map { map });
+        }
+        Transformation::EnumerationMap(_) => {
+            return Err(SspError::at(
+                c.at,
+                "an <EnumerationMappingTransformation> on a connection is not supported: the bench carries an enumeration as its integer, and the SSD does not say which integer each name is (an <IntegerMappingTransformation> does)",
+            ))
+        }
     };
     let unit = |node: &Node| match connector_unit(components, node) {
         Some(u) => unit_in_si(ssd, u, c.at),
@@ -330,32 +353,81 @@ fn edge_linear(
             "the connection's transformation is not finite",
         ));
     }
-    Ok(linear)
+    Ok(Transform::Linear(linear))
+}
+
+/// `later` after `first`: what a chain of two connections through a system connector
+/// does. A map after a linear map would need the linear one inverted (inexactly), so it
+/// is refused.
+fn after(later: Transform, first: Transform, at: Origin) -> Result<Transform, SspError> {
+    Ok(match (later, first) {
+        (Transform::Linear(l2), Transform::Linear(l1)) => Transform::Linear(l2.after(l1)),
+        (Transform::Linear(l2), Transform::Map { map }) => {
+            let entries = map.entries.iter().map(|&[s, t]| [s, l2.apply(t)]).collect();
+            // The sources are those of `map`: still sorted and distinct.
+            Transform::Map {
+                map: ValueMap {
+                    connection: map.connection,
+                    entries,
+                },
+            }
+        }
+        (later @ Transform::Map { .. }, Transform::Linear(l1)) if l1.is_identity() => later,
+        (Transform::Map { .. }, Transform::Linear(_)) => {
+            return Err(SspError::at(
+                at,
+                "a mapping transformation fed through a linear transformation or a unit conversion is not supported",
+            ))
+        }
+        (Transform::Map { map: m2 }, Transform::Map { map: m1 }) => {
+            // A value the second map lacks stays out: the chain does not map it either.
+            let entries = m1
+                .entries
+                .iter()
+                .filter_map(|&[s, t]| m2.get(t).map(|u| [s, u]))
+                .collect::<Vec<_>>();
+            if entries.is_empty() {
+                return Err(SspError::at(
+                    at,
+                    "the mappings chained through system connectors map no value through",
+                ));
+            }
+            Transform::Map {
+                map: ValueMap {
+                    connection: m1.connection,
+                    entries,
+                },
+            }
+        }
+    })
 }
 
 /// A binding's values with the prefix put before their names, then the mapping applied:
 /// (name, value, where the value was written).
-fn bound(binding: &Binding) -> Vec<(String, Value, Origin)> {
+fn bound(binding: &Binding) -> Result<Vec<(String, Value, Origin)>, SspError> {
     binding
         .values
         .iter()
         .map(|p| {
             // The prefix comes first, then the mapping (SSP 1.0, ParameterBinding/prefix).
             let name = format!("{}{}", binding.prefix, p.name);
-            match binding.mapping.iter().find(|m| m.source == name) {
-                Some(m) => (
-                    m.target.clone(),
-                    transformed(&p.value, m.transformation),
-                    p.at,
-                ),
+            Ok(match binding.mapping.iter().find(|m| m.source == name) {
+                Some(m) => {
+                    let value = transformed(&p.value, &m.transformation)
+                        .map_err(|e| SspError::at(m.at, format!("the mapping of '{name}': {e}")))?;
+                    (m.target.clone(), value, p.at)
+                }
                 None => (name, p.value.clone(), p.at),
-            }
+            })
         })
         .collect()
 }
 
-fn transformed(value: &Value, transformation: Transformation) -> Value {
-    match (value, transformation) {
+/// A parameter's value through a mapping's transformation. A mapping table applies to
+/// the values of its type; a value it does not list is refused.
+fn transformed(value: &Value, transformation: &Transformation) -> Result<Value, String> {
+    let unlisted = |shown: String| format!("the value {shown} is not in its mapping");
+    Ok(match (value, transformation) {
         (Value::Real { value, unit }, Transformation::Linear { factor, offset }) => Value::Real {
             value: factor * value + offset,
             unit: unit.clone(),
@@ -364,8 +436,43 @@ fn transformed(value: &Value, transformation: Transformation) -> Value {
             value: factor * (*i as f64) + offset,
             unit: None,
         },
-        (v, _) => v.clone(),
-    }
+        (
+            Value::Integer(i),
+            Transformation::Map {
+                kind: MapKind::Integer,
+                entries,
+            },
+        ) => match entries.iter().find(|[s, _]| *s == *i as f64) {
+            Some(&[_, t]) => Value::Integer(t as i64),
+            None => return Err(unlisted(i.to_string())),
+        },
+        (
+            Value::Boolean(b),
+            Transformation::Map {
+                kind: MapKind::Boolean,
+                entries,
+            },
+        ) => match entries.iter().find(|[s, _]| *s == f64::from(u8::from(*b))) {
+            Some(&[_, t]) => Value::Boolean(t != 0.0),
+            None => return Err(unlisted(b.to_string())),
+        },
+        (Value::Enumeration(name), Transformation::EnumerationMap(entries)) => {
+            match entries.iter().find(|(s, _)| s == name) {
+                Some((_, t)) => Value::Enumeration(t.clone()),
+                None => return Err(unlisted(format!("'{name}'"))),
+            }
+        }
+        (v, Transformation::None) => v.clone(),
+        (v, t) => {
+            let what = match t {
+                Transformation::Linear { .. } => "LinearTransformation",
+                Transformation::Map { kind, .. } => kind.element(),
+                Transformation::EnumerationMap(_) => "EnumerationMappingTransformation",
+                Transformation::None => "",
+            };
+            return Err(format!("a <{what}> does not apply to {}", v.kind()));
+        }
+    })
 }
 
 fn assign(flat: &mut FlatComponent, component: &Component, name: &str, value: Value, at: Origin) {

@@ -7,9 +7,10 @@
 //!   chooses the FMU's Model Exchange interface.
 //! * **Connections**: traced through system connectors to the output that feeds each
 //!   input; `ssc:LinearTransformation` and suppressed unit conversions become the
-//!   connection's linear map (in SI, see [`flatten`]).
+//!   connection's linear map (in SI, see [`flatten`]), the integer and boolean mappings
+//!   its table of values.
 //! * **Parameters**: `ssd:ParameterBindings` with inline or file `ssv:ParameterSet`s,
-//!   `prefix`, and `ssm:ParameterMapping`s (inline or file, with linear
+//!   `prefix`, and `ssm:ParameterMapping`s (inline or file, with linear and mapping
 //!   transformations), as the FMUs' start values; each value remembers its file and line.
 //! * **Experiment**: `DefaultExperiment` start and stop, the step of OMSimulator's
 //!   `FixedStepMaster` annotation: defaults a scenario over the system may change.
@@ -17,7 +18,7 @@
 //! [`write`] goes the other way: a system of FMUs as an SSP 1.0 package.
 //!
 //! Not supported, refused by name: signal dictionaries, components that are not FMUs,
-//! mapping transformations of integers, booleans and enumerations, files inside an FMU
+//! an enumeration mapping on a connection (its names have no integers), files inside an FMU
 //! (`sourceBase="component"`). Annotations of other tools are noted as not used.
 
 mod error;

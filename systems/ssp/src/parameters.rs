@@ -40,6 +40,19 @@ pub enum Value {
     Enumeration(String),
 }
 
+impl Value {
+    /// The value's type, for messages: "a Boolean".
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Value::Real { .. } => "a Real",
+            Value::Integer(_) => "an Integer",
+            Value::Boolean(_) => "a Boolean",
+            Value::String(_) => "a String",
+            Value::Enumeration(_) => "an Enumeration",
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct MappingEntry {
     pub source: String,

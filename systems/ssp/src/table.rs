@@ -3,7 +3,7 @@
 //! component with the values its bindings give, and the connections. Every value keeps
 //! the place in the SSD or parameter file it came from.
 
-use scenario::{Entry, Item, Node, Origin, Table};
+use scenario::{Entry, Item, Node, Origin, Table, Transform};
 
 use crate::flatten::{Flat, FlatComponent};
 use crate::parameters::Value;
@@ -43,14 +43,33 @@ pub fn to_table(ssd: &Ssd, flat: &Flat) -> Table {
         .map(|c| {
             let from = format!("{}.{}", c.from.0, c.from.1);
             let to = format!("{}.{}", c.to.0, c.to.1);
-            let node = if c.linear.is_identity() {
+            let node = if c.transform.is_identity() {
                 Node::Str(format!("{from} -> {to}"))
             } else {
                 let mut t = Table::default();
                 put(&mut t, "from", Node::Str(from), c.at);
                 put(&mut t, "to", Node::Str(to), c.at);
-                put(&mut t, "factor", Node::Float(c.linear.factor), c.at);
-                put(&mut t, "offset", Node::Float(c.linear.offset), c.at);
+                match &c.transform {
+                    Transform::Linear(linear) => {
+                        put(&mut t, "factor", Node::Float(linear.factor), c.at);
+                        put(&mut t, "offset", Node::Float(linear.offset), c.at);
+                    }
+                    Transform::Map { map } => {
+                        let pair = |e: &[f64; 2]| Item {
+                            node: Node::Array(
+                                e.iter()
+                                    .map(|&x| Item {
+                                        node: Node::Float(x),
+                                        origin: c.at,
+                                    })
+                                    .collect(),
+                            ),
+                            origin: c.at,
+                        };
+                        let pairs = map.entries.iter().map(pair).collect();
+                        put(&mut t, "map", Node::Array(pairs), c.at);
+                    }
+                }
                 Node::Table(t)
             };
             Item { node, origin: c.at }
