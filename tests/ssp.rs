@@ -785,3 +785,62 @@ fn an_annotation_of_another_tool_is_noted_not_dropped_silently() {
     let log = Log::read(&run(&folder, &["-q"]).dir.join("log.csv"));
     assert!(log.column("time").len() >= 2);
 }
+
+/// libcosim's step: `ssd:DefaultExperiment`'s annotation of type
+/// `com.opensimulationplatform` with `osp:Algorithm`/`osp:FixedStepAlgorithm
+/// baseStepSize`. One that disagrees with OMSimulator's on the system is refused.
+#[test]
+fn the_osp_annotation_gives_the_step_size() {
+    let dir = scratch("ssp-osp");
+    let experiment = |step: &str| {
+        format!(
+            r#"
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:Algorithm xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+          <osp:FixedStepAlgorithm baseStepSize="{step}"/>
+        </osp:Algorithm>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>"#
+        )
+    };
+    let body = format!(
+        r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/Dahlquist.fmu"/>
+    </ssd:Elements>
+  </ssd:System>{}"#,
+        experiment("0.25")
+    );
+    let folder = package(&dir.join("osp"), &body, &[]);
+    assert_fmpy_reads(&archive(&folder));
+    let done = run(&folder, &["-q"]);
+    done.assert_ok();
+    assert_eq!(done.log().column("time"), [0.0, 0.25, 0.5, 0.75, 1.0]);
+
+    let both = format!(
+        r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/Dahlquist.fmu"/>
+    </ssd:Elements>
+    <ssd:Annotations>
+      <ssc:Annotation type="org.openmodelica">
+        <oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.1"/></oms:SimulationInformation></oms:Annotations>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:System>{}"#,
+        experiment("0.2")
+    );
+    let (code, _, stderr) = check(&package(&dir.join("both"), &both, &[]));
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "the OSP annotation's step 0.2 s disagrees with OMSimulator's 0.1 s on the system"
+        ),
+        "{stderr}"
+    );
+}

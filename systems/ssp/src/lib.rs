@@ -13,7 +13,8 @@
 //!   `prefix`, and `ssm:ParameterMapping`s (inline or file, with linear and mapping
 //!   transformations), as the FMUs' start values; each value remembers its file and line.
 //! * **Experiment**: `DefaultExperiment` start and stop, the step of OMSimulator's
-//!   `FixedStepMaster` annotation: defaults a scenario over the system may change.
+//!   `FixedStepMaster` annotation or OSP's `osp:FixedStepAlgorithm`: defaults a
+//!   scenario over the system may change.
 //!
 //! [`write`] goes the other way: a system of FMUs as an SSP 1.0 package.
 //!

@@ -159,6 +159,7 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
         notes: Vec::new(),
     };
     let mut system = None;
+    let mut experiment_step = None;
     for node in elements(top) {
         match node.tag_name().name() {
             "System" if xml::is_ssp(&node) => system = Some(reader.system(node, sources)?),
@@ -167,7 +168,7 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
                 ssd.start_time = xml::number(f, &node, "startTime")?.map(|t| (t, at));
                 ssd.stop_time = xml::number(f, &node, "stopTime")?.map(|t| (t, at));
                 if let Some(annotations) = child(node, "Annotations") {
-                    reader.annotations(annotations)?;
+                    experiment_step = reader.annotations(annotations)?;
                 }
             }
             "Units" if xml::is_ssp(&node) => ssd.units = reader.units(node)?,
@@ -180,6 +181,18 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
     }
     ssd.system = system
         .ok_or_else(|| SspError::at(origin(f, &top), "the SSD has no <ssd:System>".to_string()))?;
+    // OMSimulator's step on the system, or OSP's on the default experiment: two that
+    // disagree leave no step the SSD means.
+    match (ssd.system.step_size, experiment_step) {
+        (Some((a, _)), Some((b, at))) if a != b => return Err(SspError::at(
+            at,
+            format!(
+                "the OSP annotation's step {b} s disagrees with OMSimulator's {a} s on the system"
+            ),
+        )),
+        (None, Some(step)) => ssd.system.step_size = Some(step),
+        _ => {}
+    }
     ssd.notes = reader.notes;
     Ok(ssd)
 }
@@ -365,8 +378,10 @@ impl Reader<'_> {
             .collect()
     }
 
-    /// Reads annotations: OMSimulator's `FixedStepMaster` gives a step size; any other
-    /// annotation is noted, by its type, as not used.
+    /// Reads annotations: OMSimulator's `FixedStepMaster` (on a system) and OSP's
+    /// `osp:Algorithm`/`osp:FixedStepAlgorithm baseStepSize` (on the default experiment,
+    /// as libcosim reads it) give a step size; any other annotation is noted, by its
+    /// type, as not used.
     fn annotations(&mut self, node: Node) -> Result<Option<(f64, Origin)>, SspError> {
         let f = self.file;
         let mut step = None;
@@ -375,9 +390,32 @@ impl Reader<'_> {
             let master = annotation
                 .descendants()
                 .find(|d| d.is_element() && d.tag_name().name() == "FixedStepMaster");
-            match (kind, master) {
-                ("org.openmodelica", Some(master)) => {
+            let osp = annotation
+                .descendants()
+                .find(|d| d.is_element() && d.tag_name().name() == "Algorithm");
+            match (kind, master, osp) {
+                ("org.openmodelica", Some(master), _) => {
                     step = xml::number(f, &master, "stepSize")?.map(|h| (h, origin(f, &master)));
+                }
+                ("com.opensimulationplatform", _, Some(algorithm)) => {
+                    for a in elements(algorithm) {
+                        if a.tag_name().name() != "FixedStepAlgorithm" {
+                            return Err(SspError::at(
+                                origin(f, &a),
+                                format!(
+                                    "OSP algorithm <{}> is not supported: the bench steps at a fixed step (osp:FixedStepAlgorithm)",
+                                    a.tag_name().name()
+                                ),
+                            ));
+                        }
+                        let h = xml::number(f, &a, "baseStepSize")?.ok_or_else(|| {
+                            SspError::at(
+                                origin(f, &a),
+                                "<osp:FixedStepAlgorithm> has no 'baseStepSize'",
+                            )
+                        })?;
+                        step = Some((h, origin(f, &a)));
+                    }
                 }
                 _ => self.notes.push((
                     origin(f, &annotation),
