@@ -557,8 +557,12 @@ fn section_body(
             out: dir.to_path_buf(),
             in_process: false,
             overrides: options.overrides.clone(),
+            shard: None,
         };
-        let outcomes = studies::sweep::run(&section.config, &scenario, &sweep, |_| {})
+        let metrics = |o: &studies::sweep::VariantOutcome| {
+            crate::plots::study::metrics(&scenario.sweep_metrics, &o.run_dir)
+        };
+        let outcomes = studies::sweep::run(&section.config, &scenario, &sweep, metrics, |_| {})
             .map_err(SectionError::Sweep)?;
         if let Some(failed) = outcomes.iter().find(|o| !o.completed()) {
             return Err(SectionError::Variant {

@@ -17,6 +17,7 @@ pub mod phase_plane;
 pub mod plan;
 pub mod run_folder;
 mod run_settings;
+pub mod sampling;
 pub mod suggest;
 pub mod sweep;
 pub mod systems;

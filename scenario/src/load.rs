@@ -159,6 +159,8 @@ impl Scenario {
             &components,
             run.as_ref(),
         );
+        let sweep_metrics =
+            sweep::read_metrics(&mut cx, document.root.get("sweep"), &logged, &verdicts);
         if !cx.errors.is_empty() {
             return Err(ConfigErrors(cx.errors));
         }
@@ -179,6 +181,7 @@ impl Scenario {
             logged,
             phase_plane,
             sweep,
+            sweep_metrics,
             verdicts,
             log_mf4,
             load_time: std::time::Duration::ZERO,

@@ -200,6 +200,8 @@ pub struct Scenario {
     pub phase_plane: Option<PhasePlaneSpec>,
     /// The variants of `[sweep]`, if any.
     pub sweep: Vec<Variant>,
+    /// The columns of the sweep's results table, `[sweep.metrics]`.
+    pub sweep_metrics: Vec<Metric>,
     /// The criteria of `[verdicts.<name>]` that are enabled.
     pub verdicts: Vec<crate::verdict::VerdictSpec>,
     /// `[log] format = ["csv", "mf4"]`: an MDF 4 copy of the log, `log.mf4`, beside
@@ -287,6 +289,43 @@ pub struct Variant {
     pub name: String,
     pub overrides: Vec<String>,
     pub scaled: Option<Scaled>,
+    /// The study's parameters of the variant, `(key, value as TOML text)` in the sweep's
+    /// key order: what a grid or sample set (the values drawn), for the results table.
+    pub parameters: Vec<(String, String)>,
+    /// Its values were drawn (`[sweep.sample]`), not chosen.
+    pub drawn: bool,
+}
+
+/// A column of a sweep's results table (`[sweep.metrics]`): a name and what it measures
+/// of each variant's run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metric {
+    pub name: String,
+    pub expr: MetricExpr,
+}
+
+/// What a metric measures: a reduction of a logged signal, or a verdict's value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MetricExpr {
+    /// `max|plant.beta|`, `mean plant.gamma`: the reduction of the signal over the run
+    /// (of its magnitude with `| |`), in the log's (SI) unit.
+    Signal {
+        reduction: Reduction,
+        magnitude: bool,
+        signal: String,
+    },
+    /// `verdict.<name>`: the value the verdict measured.
+    Verdict(String),
+}
+
+/// How a signal's samples become one number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reduction {
+    Max,
+    Min,
+    Mean,
+    Rms,
+    Final,
 }
 
 /// A value of a variant that is a multiple of what another scenario measures.

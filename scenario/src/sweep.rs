@@ -36,7 +36,9 @@ use cosim::{Causality, VariableType};
 use crate::components::Resolved;
 use crate::context::Context;
 use crate::document::{Entry, Item, Node};
-pub use crate::model::{Measure, Scaled, Variant};
+use crate::model::Signal;
+pub use crate::model::{Measure, Metric, MetricExpr, Reduction, Scaled, Variant};
+use crate::sampling::{self, Distribution, Method};
 
 impl Variant {
     /// Every override of the variant, the scaled value (given its measurement) among them.
@@ -56,7 +58,35 @@ pub fn read(cx: &mut Context, entry: Option<&Entry>, components: &[Resolved]) ->
     let Some(table) = cx.table(entry, "sweep") else {
         return Vec::new();
     };
-    cx.check_keys(table, "sweep", &["key", "values", "variants", "scale"]);
+    cx.check_keys(
+        table,
+        "sweep",
+        &[
+            "key", "values", "variants", "scale", "grid", "sample", "metrics",
+        ],
+    );
+    // One design per sweep: a mix would leave unclear which variants run.
+    let designs: Vec<&Entry> = ["key", "variants", "grid", "sample"]
+        .iter()
+        .filter_map(|k| table.get(k))
+        .collect();
+    if let [_, second, ..] = designs.as_slice() {
+        cx.error(
+            second.key_origin,
+            "sweep",
+            format!(
+                "'{}' and '{}' do not go together: a sweep has one of key/values, variants, grid or sample",
+                designs[0].key, second.key
+            ),
+        );
+        return Vec::new();
+    }
+    if let Some(grid) = table.get("grid") {
+        return read_grid(cx, grid);
+    }
+    if let Some(sample) = table.get("sample") {
+        return read_sample(cx, sample);
+    }
     let scale = table
         .get("scale")
         .and_then(|e| read_scale(cx, e, components));
@@ -88,6 +118,8 @@ pub fn read(cx: &mut Context, entry: Option<&Entry>, components: &[Resolved]) ->
                     name: file_safe(&format!("{short}={value}")),
                     overrides: vec![format!("{key_text}={value}")],
                     scaled: None,
+                    parameters: vec![(key_text.to_string(), value)],
+                    drawn: false,
                 });
             }
         }
@@ -160,10 +192,17 @@ pub fn read(cx: &mut Context, entry: Option<&Entry>, components: &[Resolved]) ->
                     ),
                 }
             }
+            let parameters = overrides
+                .iter()
+                .filter_map(|o| o.split_once('='))
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect();
             variants.push(Variant {
                 name: file_safe(&name),
                 overrides,
                 scaled,
+                parameters,
+                drawn: false,
             });
         }
     }
@@ -173,6 +212,521 @@ pub fn read(cx: &mut Context, entry: Option<&Entry>, components: &[Resolved]) ->
         cx.error(entry.key_origin, "sweep", "two variants have the same name");
     }
     variants
+}
+
+/// What a variant's name calls each key: its last part (`K` of
+/// `components.controller.K`), or the whole key where two keys end alike.
+fn short_names(keys: &[&str]) -> Vec<String> {
+    let last = |k: &str| k.rsplit('.').next().unwrap_or(k).to_string();
+    keys.iter()
+        .map(|k| {
+            let unique = keys.iter().filter(|o| last(o) == last(k)).count() == 1;
+            if unique {
+                last(k)
+            } else {
+                k.to_string()
+            }
+        })
+        .collect()
+}
+
+/// `[sweep.grid]`: every combination of the keys' values, the first key varying
+/// slowest; a variant is named `K=2.0,mu=0.6`.
+fn read_grid(cx: &mut Context, entry: &Entry) -> Vec<Variant> {
+    const PATH: &str = "sweep.grid";
+    let Some(table) = cx.table(entry, PATH) else {
+        return Vec::new();
+    };
+    if table.entries.is_empty() {
+        cx.error(
+            entry.key_origin,
+            PATH,
+            "is empty: give each key its values, \"components.<name>.<parameter>\" = [1.0, 2.0]",
+        );
+        return Vec::new();
+    }
+    let mut axes: Vec<(&str, Vec<String>)> = Vec::new();
+    for e in &table.entries {
+        let key = format!("{PATH}.\"{}\"", e.key);
+        let Node::Array(items) = &e.item.node else {
+            cx.error(e.item.origin, &key, "must be an array of values");
+            continue;
+        };
+        if items.is_empty() {
+            cx.error(
+                e.item.origin,
+                &key,
+                "has no values: an empty grid runs nothing",
+            );
+            continue;
+        }
+        let mut values = Vec::new();
+        for item in items {
+            match toml_text(item) {
+                Some(v) => values.push(v),
+                None => cx.error(
+                    item.origin,
+                    &key,
+                    "a value must be a number, string, boolean or array",
+                ),
+            }
+        }
+        axes.push((&e.key, values));
+    }
+    if axes.len() != table.entries.len() {
+        return Vec::new();
+    }
+    let keys: Vec<&str> = axes.iter().map(|(k, _)| *k).collect();
+    let short = short_names(&keys);
+    let total: usize = axes.iter().map(|(_, v)| v.len()).product();
+    (0..total)
+        .map(|n| {
+            // The index in mixed radix, the last key fastest.
+            let mut rest = n;
+            let mut chosen = vec![0; axes.len()];
+            for (k, (_, values)) in axes.iter().enumerate().rev() {
+                chosen[k] = rest % values.len();
+                rest /= values.len();
+            }
+            let parameters: Vec<(String, String)> = axes
+                .iter()
+                .zip(&chosen)
+                .map(|((key, values), &i)| (key.to_string(), values[i].clone()))
+                .collect();
+            variant_of(&short, parameters)
+        })
+        .collect()
+}
+
+/// A grid's or a sample's variant: its parameters as overrides, its name from them
+/// (unless given).
+fn variant_of(short: &[String], parameters: Vec<(String, String)>) -> Variant {
+    let name = short
+        .iter()
+        .zip(&parameters)
+        .map(|(s, (_, v))| file_safe(&format!("{s}={v}")))
+        .collect::<Vec<_>>()
+        .join(",");
+    Variant {
+        name,
+        overrides: parameters.iter().map(|(k, v)| format!("{k}={v}")).collect(),
+        scaled: None,
+        parameters,
+        drawn: false,
+    }
+}
+
+/// `[sweep.sample]`: `count` variants `sample-001` … drawn by a Latin hypercube or
+/// Monte Carlo from the keys' distributions with the seed ([`sampling`]).
+fn read_sample(cx: &mut Context, entry: &Entry) -> Vec<Variant> {
+    const PATH: &str = "sweep.sample";
+    let Some(table) = cx.table(entry, PATH) else {
+        return Vec::new();
+    };
+    cx.check_keys(table, PATH, &["method", "count", "seed", "keys"]);
+    let mut ok = true;
+    let method = match table.get("method") {
+        None => {
+            cx.error(
+                entry.key_origin,
+                PATH,
+                "'method' is missing: \"latin_hypercube\" or \"monte_carlo\"",
+            );
+            None
+        }
+        Some(e) => {
+            let name = cx.string(&e.item, "sweep.sample.method");
+            let method = name.and_then(Method::parse);
+            if let (Some(name), None) = (name, method) {
+                cx.error(
+                    e.item.origin,
+                    "sweep.sample.method",
+                    format!(
+                        "unknown method '{name}'; expected one of: {}{}",
+                        Method::NAMES.join(", "),
+                        crate::suggest::did_you_mean(name, Method::NAMES)
+                    ),
+                );
+            }
+            method
+        }
+    };
+    let count = read_count(cx, table.get("count"), entry, "count", 1);
+    let seed = read_count(cx, table.get("seed"), entry, "seed", 0);
+    let mut keys: Vec<(&str, Distribution)> = Vec::new();
+    match table.get("keys") {
+        None => {
+            cx.error(
+                entry.key_origin,
+                PATH,
+                "'keys' is missing: [sweep.sample.keys] with \"components.<name>.<parameter>\" = { uniform = [low, high] }",
+            );
+            ok = false;
+        }
+        Some(e) => {
+            if let Some(t) = cx.table(e, "sweep.sample.keys") {
+                if t.entries.is_empty() {
+                    cx.error(
+                        e.key_origin,
+                        "sweep.sample.keys",
+                        "is empty: sample at least one key",
+                    );
+                    ok = false;
+                }
+                for k in &t.entries {
+                    match read_distribution(cx, k) {
+                        Some(d) => keys.push((&k.key, d)),
+                        None => ok = false,
+                    }
+                }
+            }
+        }
+    }
+    let (Some(method), Some(count), Some(seed), true) = (method, count, seed, ok) else {
+        return Vec::new();
+    };
+    let distributions: Vec<Distribution> = keys.iter().map(|(_, d)| d.clone()).collect();
+    let names: Vec<&str> = keys.iter().map(|(k, _)| *k).collect();
+    let width = count.to_string().len().max(3);
+    sampling::draw(method, count as usize, seed, &distributions)
+        .into_iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let parameters = names
+                .iter()
+                .zip(row)
+                .map(|(k, d)| (k.to_string(), d.toml_text()))
+                .collect();
+            Variant {
+                name: format!("sample-{:0width$}", i + 1),
+                drawn: true,
+                ..variant_of(&[], parameters)
+            }
+        })
+        .collect()
+}
+
+/// A non-negative integer of `[sweep.sample]` (at least `min`).
+fn read_count(
+    cx: &mut Context,
+    e: Option<&Entry>,
+    table: &Entry,
+    name: &str,
+    min: i64,
+) -> Option<u64> {
+    let key = format!("sweep.sample.{name}");
+    let Some(e) = e else {
+        cx.error(
+            table.key_origin,
+            "sweep.sample",
+            format!("'{name}' is missing"),
+        );
+        return None;
+    };
+    match e.item.node {
+        Node::Int(i) if i >= min => Some(i as u64),
+        Node::Int(i) => {
+            cx.error(
+                e.item.origin,
+                &key,
+                format!("must be at least {min}, got {i}"),
+            );
+            None
+        }
+        _ => {
+            let what = e.item.node.kind();
+            cx.error(
+                e.item.origin,
+                &key,
+                format!("must be an integer, not {what}"),
+            );
+            None
+        }
+    }
+}
+
+/// One key's distribution: `{ uniform = [low, high] }`, `{ normal = { mean, sd, min?,
+/// max? } }` or `{ list = [values] }`.
+fn read_distribution(cx: &mut Context, e: &Entry) -> Option<Distribution> {
+    const KINDS: [&str; 3] = ["uniform", "normal", "list"];
+    let key = format!("sweep.sample.keys.\"{}\"", e.key);
+    let t = cx.table(e, &key)?;
+    let [d] = t.entries.as_slice() else {
+        cx.error(
+            e.item.origin,
+            &key,
+            "needs exactly one distribution: { uniform = [low, high] }, { normal = { mean = .., sd = .. } } or { list = [..] }",
+        );
+        return None;
+    };
+    let dkey = format!("{key}.{}", d.key);
+    match d.key.as_str() {
+        "uniform" => {
+            let bounds = match &d.item.node {
+                Node::Array(items) if items.len() == 2 => {
+                    let a = cx.number(&items[0], &dkey)?;
+                    let b = cx.number(&items[1], &dkey)?;
+                    Some((a, b))
+                }
+                _ => None,
+            };
+            match bounds {
+                Some((low, high)) if low.is_finite() && high.is_finite() && low <= high => {
+                    Some(Distribution::Uniform { low, high })
+                }
+                _ => {
+                    cx.error(
+                        d.item.origin,
+                        &dkey,
+                        "must be [low, high], two finite numbers with low <= high",
+                    );
+                    None
+                }
+            }
+        }
+        "normal" => {
+            let n = cx.table(d, &dkey)?;
+            cx.check_keys(n, &dkey, &["mean", "sd", "min", "max"]);
+            let get = |name: &str, cx: &mut Context| -> Option<Option<f64>> {
+                match n.get(name) {
+                    None => Some(None),
+                    Some(x) => {
+                        let v = cx.number(&x.item, &format!("{dkey}.{name}"))?;
+                        if v.is_finite() {
+                            Some(Some(v))
+                        } else {
+                            cx.error(x.item.origin, &format!("{dkey}.{name}"), "must be finite");
+                            None
+                        }
+                    }
+                }
+            };
+            let (mean, sd, min, max) = (
+                get("mean", cx)?,
+                get("sd", cx)?,
+                get("min", cx)?,
+                get("max", cx)?,
+            );
+            let (Some(mean), Some(sd)) = (mean, sd) else {
+                cx.error(
+                    d.item.origin,
+                    &dkey,
+                    "needs a mean and an sd: { mean = 0.8, sd = 0.1 }",
+                );
+                return None;
+            };
+            if sd < 0.0 {
+                cx.error(d.item.origin, &dkey, format!("sd must be >= 0, got {sd}"));
+                return None;
+            }
+            if let (Some(a), Some(b)) = (min, max) {
+                if a >= b {
+                    cx.error(
+                        d.item.origin,
+                        &dkey,
+                        format!("min ({a}) must be below max ({b})"),
+                    );
+                    return None;
+                }
+            }
+            Some(Distribution::Normal { mean, sd, min, max })
+        }
+        "list" => {
+            let Node::Array(items) = &d.item.node else {
+                cx.error(d.item.origin, &dkey, "must be an array of values");
+                return None;
+            };
+            if items.is_empty() {
+                cx.error(d.item.origin, &dkey, "is empty: list at least one value");
+                return None;
+            }
+            let texts: Option<Vec<String>> = items.iter().map(toml_text).collect();
+            let Some(texts) = texts else {
+                cx.error(
+                    d.item.origin,
+                    &dkey,
+                    "a value must be a number, string, boolean or array",
+                );
+                return None;
+            };
+            Some(Distribution::List(texts))
+        }
+        other => {
+            cx.error(
+                d.key_origin,
+                &dkey,
+                format!(
+                    "unknown distribution '{other}'; expected one of: {}{}",
+                    KINDS.join(", "),
+                    crate::suggest::did_you_mean(other, KINDS)
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// `[sweep.metrics]`: `name = "expression"`, each checked against what the scenario
+/// logs and its verdicts.
+pub fn read_metrics(
+    cx: &mut Context,
+    entry: Option<&Entry>,
+    logged: &[Signal],
+    verdicts: &[crate::verdict::VerdictSpec],
+) -> Vec<Metric> {
+    let Some(Node::Table(table)) = entry.map(|e| &e.item.node) else {
+        return Vec::new();
+    };
+    let Some(metrics) = table.get("metrics") else {
+        return Vec::new();
+    };
+    let Some(t) = cx.table(metrics, "sweep.metrics") else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for e in &t.entries {
+        let key = format!("sweep.metrics.{}", e.key);
+        let Some(text) = cx.string(&e.item, &key) else {
+            continue;
+        };
+        let expr = match MetricExpr::parse(text) {
+            Ok(x) => x,
+            Err(why) => {
+                cx.error(e.item.origin, &key, why);
+                continue;
+            }
+        };
+        match &expr {
+            MetricExpr::Signal { signal, .. } => {
+                if !logged.iter().any(|s| &s.name == signal) {
+                    let names = logged.iter().map(|s| s.name.as_str());
+                    cx.error(
+                        e.item.origin,
+                        &key,
+                        format!(
+                            "'{signal}' is not a logged signal{}",
+                            crate::suggest::did_you_mean(signal, names)
+                        ),
+                    );
+                    continue;
+                }
+            }
+            MetricExpr::Verdict(name) => {
+                if !verdicts.iter().any(|v| &v.name == name) {
+                    let names: Vec<&str> = verdicts.iter().map(|v| v.name.as_str()).collect();
+                    cx.error(
+                        e.item.origin,
+                        &key,
+                        format!(
+                            "no enabled verdict '{name}' (the config has: {}){}",
+                            names.join(", "),
+                            crate::suggest::did_you_mean(name, names.iter().copied())
+                        ),
+                    );
+                    continue;
+                }
+            }
+        }
+        out.push(Metric {
+            name: e.key.clone(),
+            expr,
+        });
+    }
+    out
+}
+
+impl Reduction {
+    pub const NAMES: [&'static str; 5] = ["max", "min", "mean", "rms", "final"];
+
+    fn parse(name: &str) -> Option<Reduction> {
+        Some(match name {
+            "max" => Reduction::Max,
+            "min" => Reduction::Min,
+            "mean" => Reduction::Mean,
+            "rms" => Reduction::Rms,
+            "final" => Reduction::Final,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        Reduction::NAMES[self as usize]
+    }
+
+    /// The reduction of `samples` (None for none, or a NaN among them).
+    pub fn of(self, samples: &[f64]) -> Option<f64> {
+        if samples.is_empty() || samples.iter().any(|x| x.is_nan()) {
+            return None;
+        }
+        let n = samples.len() as f64;
+        Some(match self {
+            Reduction::Max => samples.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Reduction::Min => samples.iter().copied().fold(f64::INFINITY, f64::min),
+            Reduction::Mean => samples.iter().sum::<f64>() / n,
+            Reduction::Rms => (samples.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+            Reduction::Final => samples[samples.len() - 1],
+        })
+    }
+}
+
+impl MetricExpr {
+    /// `verdict.<name>`, or `<reduction> <signal>` / `<reduction>|<signal>|` with a
+    /// reduction of max, min, mean, rms, final.
+    pub fn parse(text: &str) -> Result<MetricExpr, String> {
+        let text = text.trim();
+        if let Some(name) = text.strip_prefix("verdict.") {
+            if name.is_empty() {
+                return Err("'verdict.' names no verdict".into());
+            }
+            return Ok(MetricExpr::Verdict(name.to_string()));
+        }
+        let wrong = || {
+            format!(
+                "'{text}' is not a metric: write verdict.<name>, or one of {} followed by a signal, its magnitude in bars: max|plant.beta|, mean plant.gamma",
+                Reduction::NAMES.join(", ")
+            )
+        };
+        let split = text
+            .find(|c: char| c == '|' || c.is_whitespace())
+            .ok_or_else(wrong)?;
+        let (op, rest) = text.split_at(split);
+        let reduction = Reduction::parse(op).ok_or_else(|| {
+            format!(
+                "unknown reduction '{op}'; expected one of: {}{}",
+                Reduction::NAMES.join(", "),
+                crate::suggest::did_you_mean(op, Reduction::NAMES)
+            )
+        })?;
+        let rest = rest.trim();
+        let (magnitude, signal) = match rest.strip_prefix('|') {
+            Some(inner) => (true, inner.strip_suffix('|').ok_or_else(wrong)?.trim()),
+            None => (false, rest),
+        };
+        if signal.is_empty() || signal.contains(|c: char| c == '|' || c.is_whitespace()) {
+            return Err(wrong());
+        }
+        Ok(MetricExpr::Signal {
+            reduction,
+            magnitude,
+            signal: signal.to_string(),
+        })
+    }
+}
+
+impl std::fmt::Display for MetricExpr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MetricExpr::Verdict(name) => write!(f, "verdict.{name}"),
+            MetricExpr::Signal {
+                reduction,
+                magnitude: true,
+                signal,
+            } => write!(f, "{}|{signal}|", reduction.name()),
+            MetricExpr::Signal {
+                reduction, signal, ..
+            } => write!(f, "{} {signal}", reduction.name()),
+        }
+    }
 }
 
 /// `[sweep.scale]`: the key, the measurement, the cap.

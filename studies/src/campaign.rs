@@ -469,6 +469,7 @@ fn resolve(
                 None => ResolvedVariant {
                     name: c.suite.clone(),
                     overrides: Vec::new(),
+                    parameters: Vec::new(),
                 },
                 Some(_) => match variant_results.next() {
                     Some(r) => r,
@@ -494,6 +495,7 @@ fn resolve(
             r.unwrap_or_else(|| ResolvedVariant {
                 name: c.suite.clone(),
                 overrides: Vec::new(),
+                parameters: Vec::new(),
             })
         })
         .collect())
@@ -507,6 +509,7 @@ fn sweep_options(options: &CampaignOptions, suite: &str) -> SweepOptions {
         out: options.out.join(suite),
         in_process: options.in_process,
         overrides: options.overrides.clone(),
+        shard: None,
     }
 }
 

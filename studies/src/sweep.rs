@@ -29,6 +29,9 @@ pub struct SweepOptions {
     /// The command line's `--set` overrides, laid over the config before each variant's
     /// own (so a variant's own override of the same key wins).
     pub overrides: Vec<String>,
+    /// Run only this slice of the variants (by their place among all, sorted by name),
+    /// as `test --shard` does with its cases.
+    pub shard: Option<crate::campaign::Shard>,
 }
 
 impl SweepOptions {
@@ -46,6 +49,12 @@ pub struct VariantOutcome {
     pub run_dir: PathBuf,
     pub exit_code: Option<i32>,
     pub error: Option<String>,
+    /// The study's parameters and their values (drawn, for a sample), as TOML values.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// `pass`, `verdicts failed` or `failed` (the run did not complete).
+    pub outcome: &'static str,
+    /// Each `[sweep.metrics]` value of the run (null where it has none).
+    pub metrics: serde_json::Map<String, serde_json::Value>,
 }
 
 impl VariantOutcome {
@@ -65,6 +74,8 @@ impl VariantOutcome {
 pub struct ResolvedVariant {
     pub name: String,
     pub overrides: Vec<String>,
+    /// The study's parameters, `(key, TOML text)`.
+    pub parameters: Vec<(String, String)>,
 }
 
 /// What a measuring scenario gave.
@@ -331,17 +342,41 @@ pub fn resolve(
             Ok(ResolvedVariant {
                 name: v.name.clone(),
                 overrides: v.overrides_with(value),
+                parameters: v.parameters.clone(),
             })
         })
         .collect()
 }
 
-/// Validates every variant, then runs them all; `done(variant)` is called as each ends.
-/// The outcomes are in the variants' order and also written to `sweep.json`.
+/// The variants a shard runs: those whose place among all, sorted by name, is the
+/// shard's (every variant without a shard), in the config's order.
+pub fn of_shard<'v>(
+    variants: &'v [Variant],
+    shard: Option<crate::campaign::Shard>,
+) -> Vec<&'v Variant> {
+    let mut sorted: Vec<&str> = variants.iter().map(|v| v.name.as_str()).collect();
+    sorted.sort_unstable();
+    variants
+        .iter()
+        .filter(|v| {
+            shard.is_none_or(|s| {
+                sorted
+                    .binary_search(&v.name.as_str())
+                    .is_ok_and(|place| s.takes(place))
+            })
+        })
+        .collect()
+}
+
+/// Validates every variant (of the shard), then runs them; `done(variant)` is called as
+/// each ends, and `metrics(outcome)` gives each completed run's `[sweep.metrics]`. The
+/// outcomes are in the variants' order and also written to `sweep.json` and
+/// `results.csv`.
 pub fn run(
     config: &Path,
     scenario: &Scenario,
     options: &SweepOptions,
+    metrics: impl Fn(&VariantOutcome) -> serde_json::Map<String, serde_json::Value> + Sync,
     done: impl Fn(&str) + Sync,
 ) -> Result<Vec<VariantOutcome>, SweepError> {
     if scenario.sweep.is_empty() {
@@ -352,7 +387,7 @@ pub fn run(
         move |source| SweepError::Io { path, source }
     };
     std::fs::create_dir_all(&options.out).map_err(io(&options.out))?;
-    let all: Vec<&Variant> = scenario.sweep.iter().collect();
+    let all = of_shard(&scenario.sweep, options.shard);
     let measured = measure(&all, &options.out.join(MEASURES_FOLDER), options)?;
     let variants = resolve(&all, &measured)?;
     let invalid: Vec<ConfigErrors> = variants
@@ -369,13 +404,100 @@ pub fn run(
     let outcomes = parallel::map(
         variants.len(),
         options.jobs,
-        |i| run_one(config, &variants[i], options),
+        |i| {
+            let mut outcome = run_one(config, &variants[i], options);
+            if outcome.completed() {
+                outcome.metrics = metrics(&outcome);
+            } else {
+                outcome.metrics = scenario
+                    .sweep_metrics
+                    .iter()
+                    .map(|m| (m.name.clone(), serde_json::Value::Null))
+                    .collect();
+            }
+            outcome
+        },
         |i| done(&variants[i].name),
     );
     let summary = options.out.join(SWEEP_FILE);
     let text = serde_json::to_string_pretty(&outcomes).unwrap_or_default();
     std::fs::write(&summary, text + "\n").map_err(io(&summary))?;
+    let table = options.out.join(RESULTS_CSV);
+    let names: Vec<&str> = scenario
+        .sweep_metrics
+        .iter()
+        .map(|m| m.name.as_str())
+        .collect();
+    std::fs::write(&table, results_csv(&variants, &outcomes, &names)).map_err(io(&table))?;
     Ok(outcomes)
+}
+
+/// The results table of a sweep, in its folder.
+pub const RESULTS_CSV: &str = "results.csv";
+
+/// One row per variant: its name, each parameter's value (the union of the variants'
+/// keys, in order of appearance), each metric (empty where the run has none) and how it
+/// ended.
+pub fn results_csv(
+    variants: &[ResolvedVariant],
+    outcomes: &[VariantOutcome],
+    metrics: &[&str],
+) -> String {
+    let mut keys: Vec<&str> = Vec::new();
+    for v in variants {
+        for (k, _) in &v.parameters {
+            if !keys.contains(&k.as_str()) {
+                keys.push(k);
+            }
+        }
+    }
+    let mut header = vec!["variant".to_string()];
+    header.extend(keys.iter().map(|k| csv_cell(k)));
+    header.extend(metrics.iter().map(|m| csv_cell(m)));
+    header.push("outcome".into());
+    let mut text = header.join(",") + "\n";
+    for (v, o) in variants.iter().zip(outcomes) {
+        let mut row = vec![csv_cell(&v.name)];
+        for k in &keys {
+            let value = v.parameters.iter().find(|(p, _)| p == k).map(|(_, x)| x);
+            // A TOML string's quotes are not part of the value.
+            let shown = value.map_or_else(String::new, |x| {
+                toml_value(x)
+                    .as_str()
+                    .map_or_else(|| x.clone(), str::to_string)
+            });
+            row.push(csv_cell(&shown));
+        }
+        for m in metrics {
+            let cell = match o.metrics.get(*m) {
+                Some(serde_json::Value::Number(n)) => n.to_string(),
+                _ => String::new(),
+            };
+            row.push(cell);
+        }
+        row.push(o.outcome.to_string());
+        text += &(row.join(",") + "\n");
+    }
+    text
+}
+
+/// A CSV cell, quoted when it holds a comma, a quote or a line break (RFC 4180).
+fn csv_cell(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+/// A TOML value's text as JSON (a string as itself when it does not parse).
+fn toml_value(text: &str) -> serde_json::Value {
+    let parsed: Result<toml::Table, _> = format!("v = {text}").parse();
+    parsed
+        .ok()
+        .and_then(|t| t.get("v").cloned())
+        .and_then(|v| serde_json::to_value(v).ok())
+        .unwrap_or_else(|| serde_json::Value::String(text.to_string()))
 }
 
 /// Runs one variant, in a process of its own, into `options.out/<variant>`.
@@ -395,11 +517,23 @@ pub fn run_one(config: &Path, variant: &ResolvedVariant, options: &SweepOptions)
         }
         Err(e) => (None, Some(e.to_string())),
     };
+    let outcome = match exit_code {
+        Some(engine::execution::exit::COMPLETED) => "pass",
+        code if variant_process::completed(code) => "verdicts failed",
+        _ => "failed",
+    };
     VariantOutcome {
         variant: variant.name.clone(),
         overrides: variant.overrides.clone(),
         run_dir: dir,
         exit_code,
         error,
+        parameters: variant
+            .parameters
+            .iter()
+            .map(|(k, v)| (k.clone(), toml_value(v)))
+            .collect(),
+        outcome,
+        metrics: serde_json::Map::new(),
     }
 }

@@ -505,6 +505,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         logged,
         phase_plane: None,
         sweep: Vec::new(),
+        sweep_metrics: Vec::new(),
         verdicts: Vec::new(),
         log_mf4: false,
         load_time: std::time::Duration::ZERO,

@@ -4,7 +4,9 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use cosim::units::STANDARD_GRAVITY;
+use reporting::plots::study;
 use scenario::RunFlags;
+use studies::campaign::Shard;
 use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 
@@ -34,6 +36,9 @@ pub struct SweepArgs {
     /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over the base config, before each variant's own overrides.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
+    /// Run only slice I of N of the variants sorted by name (1 <= I <= N), e.g. --shard 2/4, as `test --shard`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -113,6 +118,13 @@ impl AnalyzeArgs {
 }
 
 pub fn sweep(args: &SweepArgs) -> i32 {
+    let shard = match args.shard.as_deref().map(Shard::parse).transpose() {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_CONFIG;
+        }
+    };
     let Some(scenario) = load(&args.config, &args.overrides, &RunFlags::default()) else {
         return EXIT_CONFIG;
     };
@@ -137,9 +149,11 @@ pub fn sweep(args: &SweepArgs) -> i32 {
         out: out.clone(),
         in_process: args.in_process,
         overrides: args.overrides.clone(),
+        shard,
     };
-    let progress = progress_bar(scenario.sweep.len(), "variants");
-    let outcomes = sweeps::run(&args.config, &scenario, &options, |variant| {
+    let progress = progress_bar(sweeps::of_shard(&scenario.sweep, shard).len(), "variants");
+    let metrics = |o: &sweeps::VariantOutcome| study::metrics(&scenario.sweep_metrics, &o.run_dir);
+    let outcomes = sweeps::run(&args.config, &scenario, &options, metrics, |variant| {
         if let Some(bar) = &progress {
             bar.set_message(variant.to_string());
             bar.inc(1);
@@ -181,6 +195,22 @@ pub fn sweep(args: &SweepArgs) -> i32 {
             eprintln!("warning: the overlay plots of the sweep could not be made: {e}");
         }
     }
+    if !scenario.sweep_metrics.is_empty() {
+        let names: Vec<String> = scenario
+            .sweep_metrics
+            .iter()
+            .map(|m| m.name.clone())
+            .collect();
+        let design = if scenario.sweep.iter().any(|v| v.drawn) {
+            study::Design::Sample
+        } else {
+            study::Design::Grid
+        };
+        if let Err(e) = study::study_figures(&outcomes, &names, design, &out.join("plots")) {
+            eprintln!("warning: the figures of the study's metrics could not be made: {e}");
+        }
+    }
+    println!("table: {}", out.join(sweeps::RESULTS_CSV).display());
     println!("results: {}", out.display());
     if !outcomes.iter().all(|o| o.completed()) {
         EXIT_FAILED

@@ -15,6 +15,7 @@ pub mod data;
 pub mod error;
 pub mod figure;
 pub mod homework;
+pub mod study;
 
 use std::path::{Path, PathBuf};
 
