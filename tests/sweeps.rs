@@ -1,7 +1,12 @@
 //! Sweeps: every variant runs as it would alone, and a wrong variant stops the sweep
-//! before anything runs.
+//! before anything runs. Studies: a grid runs every combination with its overrides, a
+//! sample is the same for a seed, results.csv holds what the logs give, shards split the
+//! variants, and a wrong study is named before anything runs.
 
 mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
 
 use common::*;
 
@@ -263,4 +268,308 @@ fn a_report_with_a_failing_section_still_writes_its_page() {
     );
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("class=\"failed\""));
+}
+
+/// A 2×2 grid of short HW1 step-steer runs, with a metric of each kind.
+fn grid_config(dir: &Path) -> std::path::PathBuf {
+    write(
+        dir,
+        "grid.toml",
+        &format!(
+            "extends = {:?}\n[run]\nstop_time = 2.0\n\
+             [sweep.grid]\n\"components.plant.v_x_kph\" = [40, 60]\n\"components.driver.target_deg\" = [10.0, 20.0]\n\
+             [sweep.metrics]\ngamma_max = \"max|plant.gamma|\"\nbeta_mean = \"mean plant.beta\"\n\
+             gamma_final = \"final plant.gamma\"\nsettles = \"verdict.yaw_rate_settles\"\n",
+            config("hw1_step_50kph").display().to_string()
+        ),
+    )
+}
+
+/// The rows of a CSV without quoted cells holding commas: the test's own reading.
+fn csv_rows(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .map(|line| {
+            let mut cells = Vec::new();
+            let mut cell = String::new();
+            let mut quoted = false;
+            for c in line.chars() {
+                match c {
+                    '"' => quoted = !quoted,
+                    ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+                    _ => cell.push(c),
+                }
+            }
+            cells.push(cell);
+            cells
+        })
+        .collect()
+}
+
+#[test]
+fn a_grid_runs_every_combination_and_its_table_holds_what_the_logs_give() {
+    let dir = scratch("study-grid");
+    let path = grid_config(&dir);
+    let out = dir.join("out");
+    succeed(
+        orchestrator()
+            .arg("sweep")
+            .arg(&path)
+            .arg("--out")
+            .arg(&out),
+    );
+    let names = [
+        "v_x_kph=40,target_deg=10.0",
+        "v_x_kph=40,target_deg=20.0",
+        "v_x_kph=60,target_deg=10.0",
+        "v_x_kph=60,target_deg=20.0",
+    ];
+    // Each variant ran with its overrides: the components got the values in SI.
+    for name in names {
+        let params = |c: &str| {
+            std::fs::read_to_string(out.join(name).join(format!("components/{c}.params.toml")))
+                .unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let kph: f64 = name[8..10].parse().unwrap();
+        let v_x = format!("v_x = {:?}", kph / 3.6);
+        assert!(
+            params("plant").contains(&v_x),
+            "{name}: {}",
+            params("plant")
+        );
+        let deg: f64 = name[22..].parse().unwrap();
+        let target = format!("target = {:?}", deg.to_radians());
+        assert!(
+            params("driver").contains(&target),
+            "{name}: {}",
+            params("driver")
+        );
+    }
+    let table = csv_rows(&std::fs::read_to_string(out.join("results.csv")).unwrap());
+    assert_eq!(
+        table[0],
+        [
+            "variant",
+            "components.plant.v_x_kph",
+            "components.driver.target_deg",
+            "gamma_max",
+            "beta_mean",
+            "gamma_final",
+            "settles",
+            "outcome"
+        ]
+    );
+    assert_eq!(table.len(), 5, "a row per variant");
+    let sweep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    for (row, name) in table[1..].iter().zip(names) {
+        assert_eq!(row[0], name);
+        let log = Log::read(&out.join(name).join("log.csv"));
+        let gamma = log.column("plant.gamma");
+        let beta = log.column("plant.beta");
+        let expected = [
+            gamma.iter().fold(0.0_f64, |m, x| m.max(x.abs())),
+            beta.iter().sum::<f64>() / beta.len() as f64,
+            *gamma.last().unwrap(),
+        ];
+        for (cell, want) in row[3..6].iter().zip(expected) {
+            let got: f64 = cell.parse().unwrap();
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs().max(1e-12),
+                "{name}: {got} vs {want}"
+            );
+        }
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(name).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let verdict = summary["verdicts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|v| v["name"] == "yaw_rate_settles")
+            .unwrap();
+        assert_eq!(row[6], verdict["value"].as_f64().unwrap().to_string());
+        assert_eq!(row[7], "pass");
+        let entry = sweep
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|v| v["variant"] == name)
+            .unwrap();
+        assert_eq!(entry["metrics"]["gamma_max"].as_f64(), Some(expected[0]));
+        assert_eq!(
+            entry["parameters"]["components.plant.v_x_kph"].as_f64(),
+            Some(row[1].parse().unwrap())
+        );
+    }
+    // A figure per metric, with a line per value of the other parameter.
+    let figure: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("plots/study_gamma_max.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(out.join("plots/study_gamma_max.png").is_file());
+    let text = figure.to_string();
+    assert!(
+        text.contains("target_deg=10.0") && text.contains("v_x_kph=60"),
+        "{text}"
+    );
+}
+
+#[test]
+fn shards_split_a_sweeps_variants_disjointly() {
+    let dir = scratch("study-shards");
+    let path = grid_config(&dir);
+    let mut seen = BTreeSet::new();
+    let mut total = 0;
+    for shard in ["1/3", "2/3", "3/3"] {
+        let out = dir.join(shard.replace('/', "-of-"));
+        succeed(
+            orchestrator()
+                .arg("sweep")
+                .arg(&path)
+                .args(["--shard", shard, "--out"])
+                .arg(&out),
+        );
+        let sweep: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap())
+                .unwrap();
+        for v in sweep.as_array().unwrap() {
+            seen.insert(v["variant"].as_str().unwrap().to_string());
+            total += 1;
+        }
+    }
+    assert_eq!(total, 4, "each variant once");
+    assert_eq!(seen.len(), 4);
+    let bad = orchestrator()
+        .arg("sweep")
+        .arg(&path)
+        .args(["--shard", "4/3"])
+        .bounded_output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+/// The variants' names and overrides of a config, as `sweep` would run them: read
+/// from a sweep of runs that stop at once.
+fn sample_overrides(dir: &Path, seed: u64, tag: &str) -> Vec<String> {
+    let path = write(
+        dir,
+        &format!("sample-{tag}.toml"),
+        &format!(
+            "extends = {:?}\n[run]\nstop_time = 0.01\n\
+             [sweep.sample]\nmethod = \"latin_hypercube\"\ncount = 4\nseed = {seed}\n\
+             [sweep.sample.keys]\n\"components.plant.v_x_kph\" = {{ uniform = [30.0, 70.0] }}\n\
+             \"components.driver.target_deg\" = {{ normal = {{ mean = 15.0, sd = 2.0 }} }}\n",
+            config("hw1_step_50kph").display().to_string()
+        ),
+    );
+    let out = dir.join(format!("out-{tag}"));
+    let _ = orchestrator()
+        .arg("sweep")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .bounded_output()
+        .unwrap();
+    let sweep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    sweep
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| format!("{} {}", v["variant"], v["overrides"]))
+        .collect()
+}
+
+#[test]
+fn a_sample_is_the_same_for_its_seed_and_stratified() {
+    let dir = scratch("study-sample");
+    let a = sample_overrides(&dir, 7, "a");
+    let b = sample_overrides(&dir, 7, "b");
+    let c = sample_overrides(&dir, 8, "c");
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(a[0].starts_with("\"sample-001\""), "{a:?}");
+    // One sample per stratum of v_x_kph over [30, 70].
+    let mut strata: Vec<usize> = a
+        .iter()
+        .map(|line| {
+            let v: f64 = line
+                .split("components.plant.v_x_kph=")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            ((v - 30.0) / 10.0) as usize
+        })
+        .collect();
+    strata.sort_unstable();
+    assert_eq!(strata, [0, 1, 2, 3]);
+}
+
+#[test]
+fn a_wrong_study_is_named_with_its_place() {
+    let dir = scratch("study-errors");
+    let base = format!(
+        "extends = {:?}\n",
+        config("hw1_step_50kph").display().to_string()
+    );
+    let cases = [
+        (
+            "[sweep]\nkey = \"components.plant.v_x_kph\"\nvalues = [1]\n[sweep.grid]\n\"components.plant.v_x_kph\" = [1]\n",
+            "do not go together",
+        ),
+        ("[sweep.grid]\n", "is empty"),
+        ("[sweep.grid]\n\"components.plant.v_x_kph\" = []\n", "has no values"),
+        (
+            "[sweep.sample]\nmethod = \"latin_hypercube\"\ncount = 0\nseed = 1\n[sweep.sample.keys]\n\"components.plant.v_x_kph\" = { uniform = [1.0, 2.0] }\n",
+            "must be at least 1",
+        ),
+        (
+            "[sweep.sample]\nmethod = \"latin_hypercub\"\ncount = 2\nseed = 1\n[sweep.sample.keys]\n\"components.plant.v_x_kph\" = { uniform = [1.0, 2.0] }\n",
+            "did you mean 'latin_hypercube'",
+        ),
+        (
+            "[sweep.sample]\nmethod = \"monte_carlo\"\ncount = 2\nseed = 1\n[sweep.sample.keys]\n\"components.plant.v_x_kph\" = { normal = { mean = 1.0, sd = -0.1 } }\n",
+            "sd must be >= 0",
+        ),
+        (
+            "[sweep.sample]\nmethod = \"monte_carlo\"\ncount = 2\nseed = 1\n[sweep.sample.keys]\n\"components.plant.v_x_kph\" = { uniformly = [1.0, 2.0] }\n",
+            "did you mean 'uniform'",
+        ),
+        (
+            "[sweep.grid]\n\"components.plant.v_x_kph\" = [40]\n[sweep.metrics]\nb = \"max|plant.betta|\"\n",
+            "did you mean 'plant.beta'",
+        ),
+        (
+            "[sweep.grid]\n\"components.plant.v_x_kph\" = [40]\n[sweep.metrics]\nb = \"verdict.yaw_rate_settle\"\n",
+            "did you mean 'yaw_rate_settles'",
+        ),
+        (
+            "[sweep.grid]\n\"components.plant.v_x_kph\" = [40]\n[sweep.metrics]\nb = \"maximum plant.beta\"\n",
+            "unknown reduction 'maximum'",
+        ),
+        (
+            "[sweep.grid]\n\"components.plant.v_x_kph\" = [40]\n[sweep.gird]\n",
+            "did you mean 'grid'",
+        ),
+    ];
+    for (i, (study, expected)) in cases.iter().enumerate() {
+        let path = write(&dir, &format!("bad{i}.toml"), &format!("{base}{study}"));
+        let output = orchestrator()
+            .arg("check")
+            .arg(&path)
+            .bounded_output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{study}: {stderr}");
+        assert!(stderr.contains(expected), "{study}: {stderr}");
+        assert!(
+            stderr.contains(&format!("bad{i}.toml:")),
+            "file:line: {stderr}"
+        );
+    }
 }
