@@ -350,10 +350,7 @@ pub fn resolve(
 
 /// The variants a shard runs: those whose place among all, sorted by name, is the
 /// shard's (every variant without a shard), in the config's order.
-pub fn of_shard<'v>(
-    variants: &'v [Variant],
-    shard: Option<crate::campaign::Shard>,
-) -> Vec<&'v Variant> {
+pub fn of_shard(variants: &[Variant], shard: Option<crate::campaign::Shard>) -> Vec<&Variant> {
     let mut sorted: Vec<&str> = variants.iter().map(|v| v.name.as_str()).collect();
     sorted.sort_unstable();
     variants

@@ -145,7 +145,7 @@ fn panel(metric: &str, key: &str, points: &[(&VariantOutcome, f64)], design: Des
         }
         Design::Grid => {
             // Group by the other parameters' values, in the variants' order.
-            let mut groups: Vec<(String, Vec<(f64, f64)>, Vec<String>)> = Vec::new();
+            let mut groups: Vec<Group> = Vec::new();
             for (o, y) in points {
                 let Some(x) = x_of(o) else { continue };
                 let label: Vec<String> = o
@@ -184,6 +184,10 @@ fn panel(metric: &str, key: &str, points: &[(&VariantOutcome, f64)], design: Des
     }
     p
 }
+
+/// The points of a grid that share the other parameters' values: their label, the
+/// points, the run folders they come from.
+type Group = (String, Vec<(f64, f64)>, Vec<String>);
 
 fn shown(v: &Json) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
