@@ -92,6 +92,9 @@ pub const FAILING_BY_DESIGN: &[(&str, &[&str])] = &[
     ),
     // The sweeps run alone as the config they extend: s1, s1 with linear control.
     ("hw4_sweep", &["beta_small"]),
+    // The studies run alone as s1 from straight ahead, 7 s: beta still drifts.
+    ("hw4_study", &["beta_small"]),
+    ("hw4_study_lhs", &["beta_small"]),
     (
         "hw4_linear_sweep",
         &["beta_small", "in_boundary_layer", "tracks_gamma_des"],
