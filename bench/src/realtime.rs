@@ -164,6 +164,7 @@ fn soak(options: &RealtimeOptions, priority: &str) -> Result<(), BenchError> {
             out_dir: Some(dir.clone()),
             existing: engine::run_dir::Existing::Clear,
             progress: None,
+            bench: Default::default(),
         },
     )
     .map_err(|e| BenchError::Variant {

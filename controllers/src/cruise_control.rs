@@ -46,9 +46,10 @@ cosim::ports! {
         throttle: f64 = ports::output("throttle", "%", "throttle command"),
         p_b: f64 = ports::output("P_b", "Pa", "brake pressure command"),
         a_des: f64 = ports::output("a_des", "m/s^2", "desired acceleration (limited)"),
-        mode: f64 = ports::output("mode", "1", "upper level: 0 speed mode, 1 distance mode"),
-        actuator: f64 =
-            ports::output("actuator", "1", "lower level: 0 throttle mode, 1 brake mode"),
+        mode: f64 = ports::output("mode", "1", "upper level: 0 speed mode, 1 distance mode")
+            .labels(&[(0, "speed"), (1, "distance")]),
+        actuator: f64 = ports::output("actuator", "1", "lower level: 0 throttle mode, 1 brake mode")
+            .labels(&[(0, "throttle"), (1, "brake")]),
         clearance: f64 = ports::output(
             "clearance",
             "m",

@@ -93,6 +93,9 @@ pub struct Variable {
     /// The plausible values of a real parameter or start value, SI, both ends included: a
     /// config outside them is refused (a mass of 1e-300 kg is a typo, not a car).
     pub range: Option<(f64, f64)>,
+    /// What the integer values of an enumerated output mean (`0 = "speed"`): the log's
+    /// MDF 4 copy shows them as text. Empty for an ordinary number.
+    pub labels: Vec<(i64, String)>,
 }
 
 impl Variable {
@@ -114,7 +117,14 @@ impl Variable {
             range: None,
             alias: None,
             description: description.into(),
+            labels: Vec::new(),
         }
+    }
+
+    /// An enumerated variable: `labels` say what its integer values mean.
+    pub fn labels(mut self, labels: &[(i64, &str)]) -> Self {
+        self.labels = labels.iter().map(|&(v, l)| (v, l.to_string())).collect();
+        self
     }
 
     /// A real parameter that the config must set.

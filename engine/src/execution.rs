@@ -31,6 +31,20 @@ pub struct RunOptions {
     /// Told how many steps are done, from the master's thread, at most ten times a second
     /// (a progress bar), and once at the last step (so that a bar ends at its total).
     pub progress: Option<Progress>,
+    /// The bench's version and commit, for the header of log.mf4 (empty: "unknown").
+    pub bench: BenchIdentity,
+}
+
+/// Which build of the bench ran: the command line's version and commit.
+#[derive(Debug, Clone, Default)]
+pub struct BenchIdentity {
+    pub version: String,
+    pub commit: String,
+}
+
+/// The file of `[log.groups.NAME]`, beside log.csv.
+pub fn group_log_file(name: &str) -> String {
+    format!("log-{name}.csv")
 }
 
 /// What is told the steps done as a run goes: `(step, steps planned)`.
@@ -316,15 +330,28 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             ));
         }
     }
-    let started = CsvLog::create(&run_dir.join(LOG_FILE), &scenario.logged).and_then(|log| {
+    let start_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let started = CsvLog::create(
+        &run_dir.join(LOG_FILE),
+        &scenario.logged,
+        scenario.log_every,
+    )
+    .and_then(|log| {
+        let groups = scenario
+            .log_groups
+            .iter()
+            .map(|g| CsvLog::create(&run_dir.join(group_log_file(&g.name)), &g.signals, g.every))
+            .collect::<std::io::Result<Vec<_>>>()?;
         inputs_file::write_all(scenario, &run_dir.join(COMPONENTS_FOLDER))?;
         if scenario.all_in_process() {
             write_parameter_records(scenario, &run_dir)?;
         }
-        Ok(log)
+        Ok((log, groups))
     });
-    let log = match started {
-        Ok(log) => log,
+    let (log, groups) = match started {
+        Ok(logs) => logs,
         Err(e) => {
             let stop = Stop::Unwritable {
                 error: e.to_string(),
@@ -342,6 +369,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
     // watchdog thread, which then writes what the master's thread cannot.
     let observed = Mutex::new(Some(Observers {
         log,
+        groups,
         verdicts: VerdictObserver::new(&scenario.verdicts),
         progress: options
             .progress
@@ -421,13 +449,24 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
     });
     drop(entered);
     let results_started = std::time::Instant::now();
-    let Observers { log, verdicts, .. } = taken(&observed).expect("the run's observers");
+    let Observers {
+        log,
+        groups,
+        verdicts,
+        ..
+    } = taken(&observed).expect("the run's observers");
     let summary_file = taken(&summary_file).expect("the run's summary file");
-    let (rows, mut log_error) = log.close();
+    let closed = log.close();
+    let (rows, log_rows, mut log_error) = (closed.steps, closed.rows, closed.error);
+    for group in groups {
+        let closed = group.close();
+        if log_error.is_none() {
+            log_error = closed.error;
+        }
+    }
     if scenario.log_mf4 && log_error.is_none() {
-        // The MDF 4 copy, streamed from the CSV (which it does not change).
-        let csv = run_dir.join(LOG_FILE);
-        if let Err(e) = observers::mdf4::write_from_csv(&csv, &run_dir.join(MF4_FILE)) {
+        // The MDF 4 copy, streamed from the CSVs (which it does not change).
+        if let Err(e) = write_mf4(scenario, &run_dir, &options.bench, start_ns) {
             log_error = Some(ObserverError::Mdf4 {
                 reason: e.to_string(),
             });
@@ -459,6 +498,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
     }
     let mut ending = Ending::of(stop.as_ref());
     let mut summary = summarize(scenario, &outcome, rows, stop.as_ref(), &hosted);
+    summary.log_rows = log_rows;
     summary.phases = phases;
     summary.verdicts = verdicts.finish(RunEnd {
         completed: stop.is_none(),
@@ -649,6 +689,51 @@ fn write_parameter_records(scenario: &Scenario, run_dir: &Path) -> std::io::Resu
     Ok(())
 }
 
+/// log.mf4 from log.csv and the groups' CSVs, a data group each, with the variables'
+/// descriptions and labels and the run's identity in its header.
+fn write_mf4(
+    scenario: &Scenario,
+    run_dir: &Path,
+    bench: &BenchIdentity,
+    start_ns: u64,
+) -> std::io::Result<()> {
+    use observers::mdf4::{Column, Log, RunInfo};
+    let columns = |signals: &[scenario::Signal]| -> Vec<Column> {
+        signals
+            .iter()
+            .map(|s| Column {
+                description: s.description.clone(),
+                labels: s.labels.clone(),
+            })
+            .collect()
+    };
+    let known = |text: &str| {
+        if text.is_empty() {
+            "unknown".to_string()
+        } else {
+            text.to_string()
+        }
+    };
+    let main = (run_dir.join(LOG_FILE), columns(&scenario.logged));
+    let groups: Vec<_> = scenario
+        .log_groups
+        .iter()
+        .map(|g| (run_dir.join(group_log_file(&g.name)), columns(&g.signals)))
+        .collect();
+    let logs: Vec<Log> = std::iter::once(&main)
+        .chain(&groups)
+        .map(|(csv, columns)| Log { csv, columns })
+        .collect();
+    let run = RunInfo {
+        scenario: scenario.name.clone(),
+        config_hash: scenario.config_hash.clone(),
+        bench_version: known(&bench.version),
+        commit: known(&bench.commit),
+        start_ns,
+    };
+    observers::mdf4::write(&run_dir.join(MF4_FILE), &run, &logs).map(|_| ())
+}
+
 fn summarize(
     scenario: &Scenario,
     outcome: &Outcome,
@@ -683,6 +768,9 @@ fn summarize(
         step_size_s: scenario.run.step_size,
         steps_planned: scenario.run.steps,
         rows_logged: rows,
+        log_every: scenario.log_every,
+        // With every step kept, the rows are the steps (the caller tells otherwise).
+        log_rows: rows.saturating_sub(1) / scenario.log_every.max(1) + u64::from(rows > 0),
         simulated_time_s: simulated,
         wall_time_s: wall,
         real_time_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
@@ -794,6 +882,8 @@ fn summarize(
 /// the progress, if told.
 struct Observers {
     log: CsvLog,
+    /// `[log.groups.NAME]`, each its own file and rate.
+    groups: Vec<CsvLog>,
     verdicts: VerdictObserver,
     progress: Option<Ticker>,
 }
@@ -804,6 +894,9 @@ impl StepObserver for Observers {
             ticker.step(step);
         }
         self.log.observe(step, time, outputs)?;
+        for group in &mut self.groups {
+            group.observe(step, time, outputs)?;
+        }
         self.verdicts.observe(step, time, outputs)
     }
 }
@@ -900,8 +993,17 @@ fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
     };
     let mut rows = 0;
     let mut outcomes = Vec::new();
-    if let Some(Observers { log, verdicts, .. }) = taken(abandoned.observed) {
-        rows = log.close().0;
+    if let Some(Observers {
+        log,
+        groups,
+        verdicts,
+        ..
+    }) = taken(abandoned.observed)
+    {
+        rows = log.close().steps;
+        for group in groups {
+            let _ = group.close();
+        }
         outcomes = verdicts.finish(RunEnd {
             completed: false,
             planned_end: scenario.run.time(scenario.run.steps),

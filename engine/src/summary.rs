@@ -95,8 +95,14 @@ pub struct Summary {
     pub start_time_s: f64,
     pub step_size_s: f64,
     pub steps_planned: u64,
-    /// Steps whose every signal was logged (the log has this many rows).
+    /// Steps whose every signal was logged (the log has this many rows when it keeps
+    /// every step, `log_every` = 1).
     pub rows_logged: u64,
+    /// `[log] decimate`: log.csv keeps every `log_every`-th step, step 0 first (0 in a
+    /// summary from before it was told: every step).
+    pub log_every: u64,
+    /// Rows in log.csv.
+    pub log_rows: u64,
     pub simulated_time_s: f64,
     pub wall_time_s: f64,
     /// Simulated seconds per wall-clock second.
@@ -379,6 +385,12 @@ impl Summary {
             l.max_us,
             self.hosting
         );
+        if self.log_every > 1 {
+            out.push_str(&format!(
+                "log        every {}-th step kept: {} rows in {}\n",
+                self.log_every, self.log_rows, self.log_file
+            ));
+        }
         if let Some(ended) = &self.ended_by {
             out.push_str(&format!(
                 "ended      by component '{}' at t = {} s: {}\n",

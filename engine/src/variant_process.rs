@@ -156,6 +156,7 @@ pub fn serve(command_line: &[OsString]) -> i32 {
         out_dir: Some(request.out.clone()),
         existing: Existing::Refuse,
         progress: None,
+        bench: Default::default(),
     };
     execution::conclude(execution::execute(&scenario, &options), true)
 }

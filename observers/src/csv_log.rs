@@ -4,6 +4,10 @@
 //! step). A row is only ever written whole: when the file cannot be written (a full disk)
 //! the writer cuts it back to its last complete row, the run stops at the next step
 //! naming the file, and the summary is still written.
+//!
+//! A log may keep every N-th step only (`[log] decimate`, `rate_hz`, and the groups'):
+//! steps 0, N, 2N, …, so the last step is kept only when N divides the step count. The
+//! verdicts never read the log: they see every step as the master makes it.
 
 use std::fs::File;
 use std::io::{self, Write};
@@ -24,12 +28,26 @@ const QUEUE_BATCHES: usize = 16;
 pub struct CsvLog {
     path: PathBuf,
     selected: Vec<(usize, usize)>,
+    /// Every `every`-th step is a row (1: every step).
+    every: u64,
     /// Rows of the batch being filled, one after the other.
     batch: Vec<f64>,
     batch_rows: usize,
     batches: Option<SyncSender<Vec<f64>>>,
+    /// Steps observed, kept as rows or not.
+    steps: u64,
     writer: Option<JoinHandle<u64>>,
     failure: Arc<Failure>,
+}
+
+/// What a closed log holds.
+#[derive(Debug)]
+pub struct Closed {
+    /// Steps observed whole: with every step kept, the rows.
+    pub steps: u64,
+    /// Rows in the file.
+    pub rows: u64,
+    pub error: Option<ObserverError>,
 }
 
 /// The writer's first error, for the master to see.
@@ -58,7 +76,8 @@ impl Failure {
 }
 
 impl CsvLog {
-    pub fn create(path: &Path, signals: &[Signal]) -> io::Result<Self> {
+    /// A log of `signals` at `path` that keeps every `every`-th step (0 is taken as 1).
+    pub fn create(path: &Path, signals: &[Signal], every: u64) -> io::Result<Self> {
         let named = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
         let mut file = File::create(path).map_err(named)?;
         let mut header = String::from("time [s]");
@@ -102,9 +121,11 @@ impl CsvLog {
         Ok(CsvLog {
             path: path.to_path_buf(),
             selected: signals.iter().map(|s| (s.component, s.output)).collect(),
+            every: every.max(1),
             batch: Vec::with_capacity(BATCH_ROWS * width),
             batch_rows: 0,
             batches: Some(sender),
+            steps: 0,
             writer: Some(writer),
             failure,
         })
@@ -128,11 +149,17 @@ impl CsvLog {
         }
     }
 
-    /// Writes what is queued and closes the file; returns the number of rows in it, and
-    /// the writer's error if it had one (the rows before it are whole).
-    pub fn close(mut self) -> (u64, Option<ObserverError>) {
+    /// Writes what is queued and closes the file: the steps it covers and the rows in it,
+    /// and the writer's error if it had one (the rows before it are whole).
+    pub fn close(mut self) -> Closed {
         let rows = self.finish();
-        (rows, self.failure.get())
+        let error = self.failure.get();
+        // After an error, the steps up to the last whole row.
+        let steps = match error {
+            None => self.steps,
+            Some(_) => rows.saturating_sub(1) * self.every + u64::from(rows > 0),
+        };
+        Closed { steps, rows, error }
     }
 
     fn finish(&mut self) -> u64 {
@@ -157,14 +184,13 @@ impl Drop for CsvLog {
 }
 
 impl StepObserver for CsvLog {
-    fn observe(
-        &mut self,
-        _step: u64,
-        time: f64,
-        outputs: &[Vec<f64>],
-    ) -> Result<(), ObserverError> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError> {
         if let Some(message) = self.failure.get() {
             return Err(message);
+        }
+        self.steps += 1;
+        if step % self.every != 0 {
+            return Ok(());
         }
         self.batch.push(time);
         self.batch

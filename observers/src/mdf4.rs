@@ -10,25 +10,34 @@
 //! ```text
 //! offset  block  what
 //!      0  ID     64 bytes: "MDF     ", "4.10    ", program "simbench", version 410
-//!     64  HD     header: links dg_first, fh_first, 0, 0, 0, 0; start time [ns]
+//!     64  HD     header: links dg_first, fh_first, 0, 0, 0, md_comment; the run's start
+//!                time [ns]
 //!         FH     file history (mandatory in 4.1): link md_comment; time [ns]
 //!         MD     the FH comment (<FHcomment> XML: tool id, vendor, version)
-//!         DG     one data group: links dg_next = 0, cg_first, data (the DT), 0; record
-//!                id size 0 (a sorted file: one channel group)
-//!         CG     one channel group: links cn_first, 0…; cycle count = rows, data bytes
-//!                per record = 8 · channels, no invalidation bytes
+//!         MD     the HD comment (<HDcomment>: <TX>, then <common_properties> with the
+//!                scenario, config_hash, bench_version, commit)
+//!         DG…    one data group per log (the main log first, then each [log.groups.NAME]),
+//!                linked by dg_next: links dg_next, cg_first, data (its DT), 0; record id
+//!                size 0 (each DG one channel group: a sorted file)
+//!         CG     its channel group: links cn_first, acquisition name (TX: the log's
+//!                file name)…; cycle count = rows, data bytes per record = 8 · channels,
+//!                no invalidation bytes
 //!         CN…    one channel per CSV column, linked by cn_next: `time` first as the
-//!                master (cn_type 2, sync type 1 = time), then each signal (cn_type 0);
-//!                every one an IEEE 754 f64 (data type 4, 64 bits) at byte offset 8 · i,
-//!                no conversion (cn_cc_conversion = 0), name and unit as TX blocks
-//!         TX…    UTF-8, zero-terminated, padded to 8 bytes: channel names and units
-//!         DT     the records, one per CSV row: 8 · channels bytes each, in column order
+//!                master (cn_type 2, sync type 1 = time; every DG has its own, as a
+//!                raster of its own), then each signal (cn_type 0); every one an IEEE 754
+//!                f64 (data type 4, 64 bits) at byte offset 8 · i; name, unit and
+//!                comment (the variable's description) as TX blocks
+//!         CC     an enumerated signal's conversion: cc_type 7 (value to text), one
+//!                value (f64) and TX per label, default link 0 (no text)
+//!         DT…    each log's records, one per CSV row: 8 · channels bytes each, in
+//!                column order, after all the blocks above
 //! ```
 //!
 //! A block is `id` (4 bytes, `##XX`), 4 reserved bytes, its length (u64, header
 //! included), its link count (u64), the links (u64 file offsets, 0 for none), then its
-//! data. The DT block is written last and streamed; its length and the CG's cycle count
-//! are written over once the rows are counted.
+//! data. The DT blocks are written last and streamed one after the other; each one's
+//! length, its DG's data link and its CG's cycle count are written over once its rows are
+//! counted.
 
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Seek, SeekFrom, Write};
@@ -110,15 +119,95 @@ fn split_header(cell: &str) -> (String, String) {
     }
 }
 
-/// Writes `mf4` from the signal log `csv` (header `time [s],component.variable [unit]…`);
-/// returns the number of records. Every error names the file and, for a bad cell, its
-/// line.
-pub fn write_from_csv(csv: &Path, mf4: &Path) -> io::Result<u64> {
-    let named =
-        |path: &Path, e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-    let mut reader = BufReader::new(File::open(csv).map_err(|e| named(csv, e))?);
+/// What the MDF 4 header says about the run (the HD comment's common properties).
+#[derive(Debug, Clone, Default)]
+pub struct RunInfo {
+    pub scenario: String,
+    /// As summary.json's `config_hash`.
+    pub config_hash: String,
+    pub bench_version: String,
+    pub commit: String,
+    /// The run's start, ns since the Unix epoch (UTC).
+    pub start_ns: u64,
+}
+
+/// One signal column of a log, beyond its CSV header's name and unit.
+#[derive(Debug, Clone, Default)]
+pub struct Column {
+    /// The channel comment.
+    pub description: String,
+    /// What its integer values mean: a value-to-text conversion when not empty.
+    pub labels: Vec<(i64, String)>,
+}
+
+/// One log to write as a data group: its CSV, and its signal columns (all but `time`).
+#[derive(Debug, Clone)]
+pub struct Log<'a> {
+    pub csv: &'a Path,
+    pub columns: &'a [Column],
+}
+
+/// Text safe inside XML elements.
+fn xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The blocks before the data, laid out one after the other; links are set once the
+/// blocks they point at have their places.
+struct Blocks {
+    bytes: Vec<u8>,
+}
+
+impl Blocks {
+    /// Appends a block; returns its offset in the file.
+    fn push(&mut self, bytes: Vec<u8>) -> u64 {
+        let at = self.bytes.len() as u64;
+        self.bytes.extend_from_slice(&bytes);
+        at
+    }
+
+    fn text(&mut self, text: &str) -> u64 {
+        self.push(text_block(b"##TX", text))
+    }
+
+    fn link(&mut self, block_at: u64, index: usize, to: u64) {
+        let at = (block_at + HEADER) as usize + 8 * index;
+        self.bytes[at..at + 8].copy_from_slice(&to.to_le_bytes());
+    }
+
+    fn set_u64(&mut self, at: u64, value: u64) {
+        let at = at as usize;
+        self.bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    }
+}
+
+/// A value-to-text conversion block (cc_type 7) of `labels`, its text links 0 for now:
+/// the texts follow it, linked by [`write`].
+fn value_to_text_block(labels: &[(i64, String)]) -> Vec<u8> {
+    let n = labels.len();
+    let mut data = Vec::with_capacity(24 + 8 * n);
+    data.push(7); // cc_type: value to text
+    data.push(0); // cc_precision
+    data.extend_from_slice(&0u16.to_le_bytes()); // cc_flags
+    data.extend_from_slice(&(n as u16 + 1).to_le_bytes()); // cc_ref_count: texts + default
+    data.extend_from_slice(&(n as u16).to_le_bytes()); // cc_val_count
+    data.extend_from_slice(&[0; 16]); // physical range: none (flags say so)
+    for (value, _) in labels {
+        data.extend_from_slice(&(*value as f64).to_le_bytes());
+    }
+    // Links: name, unit, comment, inverse, then a text per value and the default.
+    block(b"##CC", &vec![0; 4 + n + 1], &data)
+}
+
+/// A CSV header (`time [s],component.variable [unit]…`) as (name, unit) pairs.
+fn read_header(csv: &Path, reader: &mut impl BufRead) -> io::Result<Vec<(String, String)>> {
     let mut header = String::new();
-    reader.read_line(&mut header).map_err(|e| named(csv, e))?;
+    reader
+        .read_line(&mut header)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", csv.display())))?;
     let columns: Vec<(String, String)> = header.trim_end().split(',').map(split_header).collect();
     if columns.is_empty() || columns[0].0 != "time" {
         return Err(io::Error::new(
@@ -126,94 +215,183 @@ pub fn write_from_csv(csv: &Path, mf4: &Path) -> io::Result<u64> {
             format!("{}: the first column is not time", csv.display()),
         ));
     }
-    let width = columns.len();
-    let start_ns = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
+    Ok(columns)
+}
 
-    // Lay the blocks out: offsets first, then the bytes.
-    let mut blocks: Vec<Vec<u8>> = Vec::new();
-    // The HD block right after the ID block, at 64.
-    let mut at = 64 + HEADER + 6 * 8 + 32;
-    let fh_at = at;
-    at += HEADER + 2 * 8 + 16;
-    let comment = "<FHcomment><TX>log.csv of a simbench run</TX><tool_id>simbench</tool_id>\
-                   <tool_vendor>simbench</tool_vendor><tool_version>0.1.0</tool_version></FHcomment>";
-    let md = text_block(b"##MD", comment);
-    let md_at = at;
-    at += md.len() as u64;
-    let dg_at = at;
-    at += HEADER + 4 * 8 + 8;
-    let cg_at = at;
-    at += HEADER + 6 * 8 + 32;
-    // Channels, each followed by its name and unit.
-    let mut channels: Vec<Vec<u8>> = Vec::new();
-    let mut channel_at = Vec::with_capacity(width);
-    let mut texts: Vec<(Vec<u8>, Vec<u8>)> = Vec::new();
-    for (name, unit) in &columns {
-        let name = text_block(b"##TX", name);
-        let unit = text_block(b"##TX", unit);
-        channel_at.push(at);
-        at += HEADER + 8 * 8 + 72 + name.len() as u64 + unit.len() as u64;
-        texts.push((name, unit));
+/// Writes `mf4` from the logs (each a CSV with header `time [s],component.variable
+/// [unit]…`), one data group each, in order; returns each one's number of records.
+/// Every error names the file and, for a bad cell, its line.
+pub fn write(mf4: &Path, run: &RunInfo, logs: &[Log]) -> io::Result<Vec<u64>> {
+    let named =
+        |path: &Path, e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let mut readers = Vec::with_capacity(logs.len());
+    let mut headers = Vec::with_capacity(logs.len());
+    for log in logs {
+        let mut reader = BufReader::new(File::open(log.csv).map_err(|e| named(log.csv, e))?);
+        let columns = read_header(log.csv, &mut reader)?;
+        if columns.len() != log.columns.len() + 1 {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "{}: {} columns, {} signals and time expected",
+                    log.csv.display(),
+                    columns.len(),
+                    log.columns.len()
+                ),
+            ));
+        }
+        readers.push(reader);
+        headers.push(columns);
     }
-    let dt_at = at;
-    for (i, (name, unit)) in texts.iter().enumerate() {
-        let next = channel_at.get(i + 1).copied().unwrap_or(0);
-        let name_at = channel_at[i] + HEADER + 8 * 8 + 72;
-        let unit_at = name_at + name.len() as u64;
-        let mut bytes = channel_block(next, name_at, unit_at, i == 0, 8 * i as u32);
-        bytes.extend_from_slice(name);
-        bytes.extend_from_slice(unit);
-        channels.push(bytes);
-    }
+
+    let mut b = Blocks { bytes: id_block() };
     let mut hd = Vec::with_capacity(32);
-    hd.extend_from_slice(&start_ns.to_le_bytes());
+    hd.extend_from_slice(&run.start_ns.to_le_bytes());
     hd.extend_from_slice(&0i16.to_le_bytes());
     hd.extend_from_slice(&0i16.to_le_bytes());
     hd.extend_from_slice(&[0, 0, 0, 0]); // time flags (UTC), class, flags, reserved
     hd.extend_from_slice(&[0; 16]); // start angle, start distance
-    blocks.push(id_block());
-    blocks.push(block(b"##HD", &[dg_at, fh_at, 0, 0, 0, 0], &hd));
+    let hd_at = b.push(block(b"##HD", &[0; 6], &hd));
     let mut fh = Vec::with_capacity(16);
-    fh.extend_from_slice(&start_ns.to_le_bytes());
+    fh.extend_from_slice(&run.start_ns.to_le_bytes());
     fh.extend_from_slice(&[0; 8]); // time zone, DST, flags, reserved
-    blocks.push(block(b"##FH", &[0, md_at], &fh));
-    blocks.push(md);
-    blocks.push(block(b"##DG", &[0, cg_at, dt_at, 0], &[0; 8]));
-    let record_bytes = 8 * width as u32;
-    let cg_data = |cycles: u64| {
-        let mut d = Vec::with_capacity(32);
-        d.extend_from_slice(&0u64.to_le_bytes()); // record id
-        d.extend_from_slice(&cycles.to_le_bytes());
-        d.extend_from_slice(&0u16.to_le_bytes()); // flags
-        d.extend_from_slice(&0u16.to_le_bytes()); // path separator
-        d.extend_from_slice(&[0; 4]);
-        d.extend_from_slice(&record_bytes.to_le_bytes());
-        d.extend_from_slice(&0u32.to_le_bytes()); // invalidation bytes
-        d
-    };
-    let first_cn = channel_at[0];
-    blocks.push(block(b"##CG", &[0, first_cn, 0, 0, 0, 0], &cg_data(0)));
-    blocks.extend(channels);
+    let fh_at = b.push(block(b"##FH", &[0, 0], &fh));
+    let fh_comment = format!(
+        "<FHcomment><TX>log.csv of a simbench run</TX><tool_id>simbench</tool_id>\
+         <tool_vendor>simbench</tool_vendor><tool_version>{}</tool_version></FHcomment>",
+        xml(&run.bench_version)
+    );
+    let fh_md = b.push(text_block(b"##MD", &fh_comment));
+    b.link(fh_at, 1, fh_md);
+    let property =
+        |name: &str, value: &str| format!("<e name=\"{name}\" type=\"string\">{}</e>", xml(value));
+    let hd_comment = format!(
+        "<HDcomment><TX>simbench run of scenario {}</TX><common_properties>{}{}{}{}</common_properties></HDcomment>",
+        xml(&run.scenario),
+        property("scenario", &run.scenario),
+        property("config_hash", &run.config_hash),
+        property("bench_version", &run.bench_version),
+        property("commit", &run.commit),
+    );
+    let hd_md = b.push(text_block(b"##MD", &hd_comment));
+    b.link(hd_at, 1, fh_at);
+    b.link(hd_at, 5, hd_md);
 
+    // Per log: its DG and CG (to fill in once its rows are counted) and record size.
+    let mut groups: Vec<(u64, u64, u32)> = Vec::with_capacity(logs.len());
+    let mut previous_dg = None;
+    for (log, columns) in logs.iter().zip(&headers) {
+        let dg_at = b.push(block(b"##DG", &[0; 4], &[0; 8]));
+        match previous_dg {
+            None => b.link(hd_at, 0, dg_at),
+            Some(previous) => b.link(previous, 0, dg_at),
+        }
+        previous_dg = Some(dg_at);
+        let record_bytes = 8 * columns.len() as u32;
+        let mut cg = Vec::with_capacity(32);
+        cg.extend_from_slice(&0u64.to_le_bytes()); // record id
+        cg.extend_from_slice(&0u64.to_le_bytes()); // cycle count, once counted
+        cg.extend_from_slice(&0u16.to_le_bytes()); // flags
+        cg.extend_from_slice(&0u16.to_le_bytes()); // path separator
+        cg.extend_from_slice(&[0; 4]);
+        cg.extend_from_slice(&record_bytes.to_le_bytes());
+        cg.extend_from_slice(&0u32.to_le_bytes()); // invalidation bytes
+        let cg_at = b.push(block(b"##CG", &[0; 6], &cg));
+        b.link(dg_at, 1, cg_at);
+        let file_name = log
+            .csv
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let acquisition = b.text(&file_name);
+        b.link(cg_at, 2, acquisition);
+        let mut previous_cn = None;
+        for (i, (name, unit)) in columns.iter().enumerate() {
+            let cn_at = b.push(channel_block(0, 0, 0, i == 0, 8 * i as u32));
+            match previous_cn {
+                None => b.link(cg_at, 1, cn_at),
+                Some(previous) => b.link(previous, 0, cn_at),
+            }
+            previous_cn = Some(cn_at);
+            let name_at = b.text(name);
+            b.link(cn_at, 2, name_at);
+            let unit_at = b.text(unit);
+            b.link(cn_at, 6, unit_at);
+            let Some(column) = i.checked_sub(1).map(|k| &log.columns[k]) else {
+                continue;
+            };
+            if !column.description.is_empty() {
+                let comment = b.text(&column.description);
+                b.link(cn_at, 7, comment);
+            }
+            if !column.labels.is_empty() {
+                let cc_at = b.push(value_to_text_block(&column.labels));
+                b.link(cn_at, 4, cc_at);
+                for (k, (_, label)) in column.labels.iter().enumerate() {
+                    let text = b.text(label);
+                    b.link(cc_at, 4 + k, text);
+                }
+            }
+        }
+        groups.push((dg_at, cg_at, record_bytes));
+    }
+
+    // The DTs follow, one after the other; each one's place and length go into the
+    // blocks above once it is written, and those are written over at the end.
     let file = File::create(mf4).map_err(|e| named(mf4, e))?;
     let mut out = BufWriter::with_capacity(1 << 16, file);
-    let mut written = 0u64;
-    for b in &blocks {
-        out.write_all(b).map_err(|e| named(mf4, e))?;
-        written += b.len() as u64;
+    out.write_all(&b.bytes).map_err(|e| named(mf4, e))?;
+    let mut at = b.bytes.len() as u64;
+    let mut counts = Vec::with_capacity(logs.len());
+    for ((log, reader), &(dg_at, cg_at, record_bytes)) in logs.iter().zip(&mut readers).zip(&groups)
+    {
+        let dt_at = at;
+        out.write_all(&block(b"##DT", &[], &[]))
+            .map_err(|e| named(mf4, e))?;
+        let rows = stream_records(log.csv, reader, record_bytes, &mut out).map_err(|e| match e
+            .kind()
+        {
+            io::ErrorKind::InvalidData => e,
+            _ => named(mf4, e),
+        })?;
+        let dt_length = HEADER + rows * u64::from(record_bytes);
+        at = dt_at + dt_length;
+        b.link(dg_at, 2, dt_at);
+        b.set_u64(cg_at + HEADER + 6 * 8 + 8, rows);
+        counts.push((dt_at, dt_length, rows));
     }
-    debug_assert_eq!(written, dt_at);
-    // The DT block: its header now, its length once the rows are counted.
-    out.write_all(&block(b"##DT", &[], &[]))
+    let mut file = out.into_inner().map_err(|e| named(mf4, e.into_error()))?;
+    let mut rows = Vec::with_capacity(counts.len());
+    for (dt_at, dt_length, count) in counts {
+        file.seek(SeekFrom::Start(dt_at + 8))
+            .and_then(|_| file.write_all(&dt_length.to_le_bytes()))
+            .map_err(|e| named(mf4, e))?;
+        rows.push(count);
+    }
+    file.seek(SeekFrom::Start(0))
+        .and_then(|_| file.write_all(&b.bytes))
+        .and_then(|_| file.sync_all())
         .map_err(|e| named(mf4, e))?;
+    Ok(rows)
+}
+
+/// Streams the CSV rows after the header into `out` as records of `record_bytes`;
+/// returns the number of rows.
+fn stream_records(
+    csv: &Path,
+    reader: &mut impl BufRead,
+    record_bytes: u32,
+    out: &mut impl Write,
+) -> io::Result<u64> {
+    let width = record_bytes as usize / 8;
     let mut rows = 0u64;
     let mut line = String::new();
     let mut record = Vec::with_capacity(record_bytes as usize);
     loop {
         line.clear();
-        if reader.read_line(&mut line).map_err(|e| named(csv, e))? == 0 {
+        let read = reader
+            .read_line(&mut line)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", csv.display())))?;
+        if read == 0 {
             break;
         }
         let text = line.trim_end_matches(['\n', '\r']);
@@ -246,18 +424,9 @@ pub fn write_from_csv(csv: &Path, mf4: &Path) -> io::Result<u64> {
                 ),
             ));
         }
-        out.write_all(&record).map_err(|e| named(mf4, e))?;
+        out.write_all(&record)?;
         rows += 1;
     }
-    let mut file = out.into_inner().map_err(|e| named(mf4, e.into_error()))?;
-    // DT length (header + records), then the CG's cycle count.
-    let dt_length = HEADER + rows * u64::from(record_bytes);
-    file.seek(SeekFrom::Start(dt_at + 8))
-        .and_then(|_| file.write_all(&dt_length.to_le_bytes()))
-        .and_then(|_| file.seek(SeekFrom::Start(cg_at + HEADER + 6 * 8 + 8)))
-        .and_then(|_| file.write_all(&rows.to_le_bytes()))
-        .and_then(|_| file.sync_all())
-        .map_err(|e| named(mf4, e))?;
     Ok(rows)
 }
 
@@ -280,7 +449,12 @@ mod tests {
         )
         .unwrap();
         let mf4 = dir.join("log.mf4");
-        assert_eq!(write_from_csv(&csv, &mf4).unwrap(), 2);
+        let columns = [Column::default(), Column::default()];
+        let logs = [Log {
+            csv: &csv,
+            columns: &columns,
+        }];
+        assert_eq!(write(&mf4, &RunInfo::default(), &logs).unwrap(), [2]);
         let b = std::fs::read(&mf4).unwrap();
         assert_eq!(&b[..8], b"MDF     ");
         assert_eq!(u16::from_le_bytes([b[28], b[29]]), 410);

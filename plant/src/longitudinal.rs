@@ -191,7 +191,16 @@ cosim::ports! {
             "longitudinal acceleration v̇ (inputs of the last step)",
         ),
         pub motion: Motion = ports::group(),
-        pub gear: f64 = ports::output("gear", "1", "engaged gear (1 = lowest)"),
+        pub gear: f64 = ports::output("gear", "1", "engaged gear (1 = lowest)").labels(&[
+            (1, "1st"),
+            (2, "2nd"),
+            (3, "3rd"),
+            (4, "4th"),
+            (5, "5th"),
+            (6, "6th"),
+            (7, "7th"),
+            (8, "8th"),
+        ]),
         pub n_e: f64 = ports::output("n_e", "rad/s", "engine speed"),
         pub t_e: f64 = ports::output("T_e", "N*m", "engine torque"),
         pub shaft_torque: f64 =

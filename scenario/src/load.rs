@@ -144,8 +144,11 @@ impl Scenario {
         wiring::connect(&mut cx, document.root.get("connections"), &mut components);
         let logged = wiring::logged_signals(&mut cx, document.root.get("log"), &components);
         let log_mf4 = wiring::log_formats(&mut cx, document.root.get("log"));
-        let plan = cx.finish_plan(&components);
         let step_size = run.as_ref().map(|r| r.step_size);
+        let log_every = wiring::main_log_every(&mut cx, document.root.get("log"), step_size);
+        let log_groups =
+            wiring::log_groups(&mut cx, document.root.get("log"), &components, step_size);
+        let plan = cx.finish_plan(&components);
         let phase_plane = phase_plane::read(
             &mut cx,
             document.root.get("phase_plane"),
@@ -181,6 +184,8 @@ impl Scenario {
             sweep,
             verdicts,
             log_mf4,
+            log_every,
+            log_groups,
             load_time: std::time::Duration::ZERO,
             notes: document
                 .sources

@@ -182,6 +182,21 @@ pub struct Signal {
     /// `component.variable`.
     pub name: String,
     pub unit: String,
+    /// The variable's description, for the MDF 4 channel comment.
+    pub description: String,
+    /// What its integer values mean (`0 = "speed"`), for a value-to-text conversion.
+    pub labels: Vec<(i64, String)>,
+}
+
+/// `[log.groups.NAME]`: more signals logged at a rate of their own, to `log-NAME.csv`
+/// (and a data group of their own in `log.mf4`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogGroup {
+    /// A file-safe word: letters, digits, `_` and `-`.
+    pub name: String,
+    pub signals: Vec<Signal>,
+    /// Every `every`-th step is logged, step 0 first.
+    pub every: u64,
 }
 
 /// A validated scenario, ready to run.
@@ -205,6 +220,11 @@ pub struct Scenario {
     /// `[log] format = ["csv", "mf4"]`: an MDF 4 copy of the log, `log.mf4`, beside
     /// `log.csv` (which is always written).
     pub log_mf4: bool,
+    /// `[log] decimate` (or `rate_hz`): the main log keeps every `log_every`-th step,
+    /// step 0 first (1: every step). Verdicts see every step all the same.
+    pub log_every: u64,
+    /// `[log.groups.NAME]`, in the order of the config.
+    pub log_groups: Vec<LogGroup>,
     /// How long reading and validating it took, FMUs unpacked included (zero for a
     /// scenario made in code).
     pub load_time: std::time::Duration,

@@ -6,9 +6,9 @@ use cosim::Causality;
 
 use crate::components::Resolved;
 use crate::context::{join, listed, Context};
-use crate::document::{Entry, Item, Node};
+use crate::document::{Entry, Item, Node, Table};
 use crate::kinds::ProcessEntry;
-use crate::model::Signal;
+use crate::model::{LogGroup, Signal};
 use crate::plan::{InputSource, Linear};
 
 pub fn connect(cx: &mut Context, entry: Option<&Entry>, components: &mut [Resolved]) {
@@ -309,29 +309,63 @@ pub fn logged_signals(
     let mut aliases = None;
     if let Some(entry) = entry {
         if let Some(table) = cx.table(entry, "log") {
-            cx.check_keys(table, "log", &["signals", "format", "aliases"]);
+            cx.check_keys(
+                table,
+                "log",
+                &[
+                    "signals", "format", "aliases", "decimate", "rate_hz", "groups",
+                ],
+            );
             aliases = table.get("aliases");
             if let Some(signals) = table.get("signals") {
-                match &signals.item.node {
-                    Node::Array(items) => {
-                        patterns.clear();
-                        for (i, item) in items.iter().enumerate() {
-                            if let Some(s) = cx.string(item, &format!("log.signals[{i}]")) {
-                                patterns.push((s.to_string(), Some(item)));
-                            }
-                        }
-                    }
-                    other => {
-                        let message = format!(
-                            "must be an array of \"component.output\" patterns, not {}",
-                            other.kind()
-                        );
-                        cx.error(signals.item.origin, "log.signals", message);
-                    }
+                if let Some(given) = pattern_list(cx, signals, "log.signals") {
+                    patterns = given;
                 }
             }
         }
     }
+    let mut selected = select_signals(cx, &patterns, components, "log.signals");
+    if let Some(aliases) = aliases {
+        logged_aliases(cx, aliases, components, &mut selected);
+    }
+    selected
+}
+
+/// An array of `"component.output"` patterns at `key`, each with its item.
+fn pattern_list<'e>(
+    cx: &mut Context,
+    entry: &'e Entry,
+    key: &str,
+) -> Option<Vec<(String, Option<&'e Item>)>> {
+    match &entry.item.node {
+        Node::Array(items) => {
+            let mut patterns = Vec::with_capacity(items.len());
+            for (i, item) in items.iter().enumerate() {
+                if let Some(s) = cx.string(item, &format!("{key}[{i}]")) {
+                    patterns.push((s.to_string(), Some(item)));
+                }
+            }
+            Some(patterns)
+        }
+        other => {
+            let message = format!(
+                "must be an array of \"component.output\" patterns, not {}",
+                other.kind()
+            );
+            cx.error(entry.item.origin, key, message);
+            None
+        }
+    }
+}
+
+/// The outputs `patterns` match, each once, in the order first matched; a pattern (with
+/// an item) that matches nothing is an error at `key[i]`.
+fn select_signals(
+    cx: &mut Context,
+    patterns: &[(String, Option<&Item>)],
+    components: &[Resolved],
+    key: &str,
+) -> Vec<Signal> {
     let mut selected: Vec<Signal> = Vec::new();
     // Linear in the patterns: each output is taken once (a set, not a scan of those taken),
     // a pattern seen before adds nothing, and a component named without `*` is looked up.
@@ -361,6 +395,8 @@ pub fn logged_signals(
                             output: oi,
                             name: format!("{}.{}", c.spec.name, v.name),
                             unit: v.unit.clone(),
+                            description: v.description.clone(),
+                            labels: v.labels.clone(),
                         });
                     }
                 }
@@ -369,15 +405,147 @@ pub fn logged_signals(
         if let (false, Some(item)) = (matched, item) {
             cx.error(
                 item.origin,
-                &format!("log.signals[{i}]"),
+                &format!("{key}[{i}]"),
                 format!("'{pattern}' matches no output"),
             );
         }
     }
-    if let Some(aliases) = aliases {
-        logged_aliases(cx, aliases, components, &mut selected);
-    }
     selected
+}
+
+/// How many steps apart a log's rows are: `decimate = N` (every N-th step), or
+/// `rate_hz = R`, which must divide the step rate `1/step_size` exactly. 1 when neither
+/// is given (or the step size is unknown: its own error is told).
+fn log_every(cx: &mut Context, table: &Table, key: &str, step_size: Option<f64>) -> u64 {
+    let decimate = table.get("decimate");
+    let rate = table.get("rate_hz");
+    if let (Some(_), Some(r)) = (decimate, rate) {
+        let message = "give 'decimate' or 'rate_hz', not both";
+        cx.error(r.key_origin, &join(key, "rate_hz"), message);
+        return 1;
+    }
+    if let Some(d) = decimate {
+        let name = join(key, "decimate");
+        return match d.item.node {
+            Node::Int(n) if n >= 1 => n as u64,
+            Node::Int(n) => {
+                let message = format!("must be at least 1 (every step), not {n}");
+                cx.error(d.item.origin, &name, message);
+                1
+            }
+            ref other => {
+                let message = format!("must be a whole number of steps, not {}", other.kind());
+                cx.error(d.item.origin, &name, message);
+                1
+            }
+        };
+    }
+    let Some(r) = rate else {
+        return 1;
+    };
+    let name = join(key, "rate_hz");
+    let Some(hz) = cx.number(&r.item, &name) else {
+        return 1;
+    };
+    let Some(h) = step_size.filter(|h| *h > 0.0) else {
+        return 1;
+    };
+    let step_rate = 1.0 / h;
+    if !(hz > 0.0 && hz.is_finite()) {
+        cx.error(
+            r.item.origin,
+            &name,
+            format!("must be above 0 Hz, not {hz}"),
+        );
+        return 1;
+    }
+    let every = (step_rate / hz).round();
+    // Exact up to the rounding of the step size's decimal text (1e-3 is not 1/1000).
+    if every < 1.0 || ((every * hz) / step_rate - 1.0).abs() > 1e-9 {
+        // Shown rounded: 1/h of a decimal step size is not always a round number.
+        let shown = (step_rate * 1e6).round() / 1e6;
+        let message = format!(
+            "{hz} Hz does not divide the step rate {shown} Hz (step_size = {h} s) exactly; \
+             give {shown} Hz divided by a whole number"
+        );
+        cx.error(r.item.origin, &name, message);
+        return 1;
+    }
+    every as u64
+}
+
+/// `[log] decimate` / `rate_hz` of the main log.
+pub fn main_log_every(cx: &mut Context, entry: Option<&Entry>, step_size: Option<f64>) -> u64 {
+    match entry.map(|e| &e.item.node) {
+        Some(Node::Table(table)) => log_every(cx, table, "log", step_size),
+        _ => 1,
+    }
+}
+
+/// `[log.groups.NAME] signals = […], rate_hz = R` (or `decimate = N`).
+pub fn log_groups(
+    cx: &mut Context,
+    entry: Option<&Entry>,
+    components: &[Resolved],
+    step_size: Option<f64>,
+) -> Vec<LogGroup> {
+    let Some(Node::Table(log)) = entry.map(|e| &e.item.node) else {
+        return Vec::new();
+    };
+    let Some(groups) = log.get("groups") else {
+        return Vec::new();
+    };
+    let Some(groups) = cx.table(groups, "log.groups") else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for group in &groups.entries {
+        let key = join("log.groups", &group.key);
+        let name = group.key.as_str();
+        let file_safe = !name.is_empty()
+            && name.len() <= 64
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        if !file_safe {
+            let message = format!(
+                "group name '{name}' is not a file-safe word (letters, digits, '_' and '-', at most 64): it names log-{name}.csv"
+            );
+            cx.error(group.key_origin, &key, message);
+            continue;
+        }
+        let Some(table) = cx.table(group, &key) else {
+            continue;
+        };
+        cx.check_keys(table, &key, &["signals", "decimate", "rate_hz"]);
+        let signals_key = join(&key, "signals");
+        let Some(signals) = table.get("signals") else {
+            cx.error(
+                group.key_origin,
+                &key,
+                "a log group needs 'signals', an array of \"component.output\" patterns",
+            );
+            continue;
+        };
+        let Some(patterns) = pattern_list(cx, signals, &signals_key) else {
+            continue;
+        };
+        if patterns.is_empty() {
+            let message = "an empty group logs nothing: name at least one signal";
+            cx.error(signals.item.origin, &signals_key, message);
+            continue;
+        }
+        let every = log_every(cx, table, &key, step_size);
+        let selected = select_signals(cx, &patterns, components, &signals_key);
+        if !selected.is_empty() {
+            out.push(LogGroup {
+                name: name.to_string(),
+                signals: selected,
+                every,
+            });
+        }
+    }
+    out
 }
 
 /// `[log] aliases = [{ name = "SuT.y", signal = "SuT.gain.y" }]`: an output logged once
@@ -422,11 +590,14 @@ fn logged_aliases(
             .outputs()
             .nth(o)
             .map_or_else(String::new, |v| v.unit.clone());
+        let variable = components[c].spec.description.outputs().nth(o);
         selected.push(Signal {
             component: c,
             output: o,
             name,
             unit,
+            description: variable.map_or_else(String::new, |v| v.description.clone()),
+            labels: variable.map_or_else(Vec::new, |v| v.labels.clone()),
         });
     }
 }

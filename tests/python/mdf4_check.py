@@ -48,7 +48,7 @@ def main(run_dir):
         sys.exit("the time channel differs")
     print(f"time [s]: {len(time)} samples")
     for k, (name, unit) in enumerate(columns[1:], start=1):
-        signal = mdf.get(name)
+        signal = mdf.get(name, raw=True)
         if signal.unit != unit:
             sys.exit(f"{name}: unit '{signal.unit}' != '{unit}'")
         if not same(signal.samples.tolist(), values[k]):

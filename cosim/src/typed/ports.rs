@@ -129,6 +129,12 @@ impl Port<f64> {
         self.edit(|v| v.state(start))
     }
 
+    /// An enumerated output: what its integer values mean (`(0, "speed")`), shown as
+    /// text by the log's MDF 4 copy.
+    pub fn labels(self, labels: &[(i64, &str)]) -> Self {
+        self.edit(|v| v.labels(labels))
+    }
+
     /// An input that may stay unconnected, with no default: the field is `Option<f64>`.
     pub fn optional(self) -> Port<Option<f64>> {
         Port::of(self.variables.into_iter().map(Variable::optional).collect())

@@ -98,6 +98,8 @@ pub enum RerunError {
     Loop,
     #[error("the summary has no step size")]
     NoStepSize,
+    #[error("the run's log keeps every {every}-th step only ([log] decimate or rate_hz): a replay needs every step")]
+    Decimated { every: u64 },
     #[error("the run logged {rows} rows: nothing to replay")]
     TooFewRows { rows: u64 },
     #[error("{signal} is not in both logs")]
@@ -469,12 +471,19 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
             output,
             name: format!("{component}.{}", v.name),
             unit: v.unit.clone(),
+            description: v.description.clone(),
+            labels: v.labels.clone(),
         })
         .collect();
     let start_time = summary.start_time_s;
     let step_size = Some(summary.step_size_s)
         .filter(|h| *h > 0.0)
         .ok_or(RerunError::NoStepSize)?;
+    if summary.log_every > 1 {
+        return Err(RerunError::Decimated {
+            every: summary.log_every,
+        });
+    }
     let rows = summary.rows_logged;
     if rows < 2 {
         return Err(RerunError::TooFewRows { rows });
@@ -507,6 +516,8 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         sweep: Vec::new(),
         verdicts: Vec::new(),
         log_mf4: false,
+        log_every: 1,
+        log_groups: Vec::new(),
         load_time: std::time::Duration::ZERO,
         notes: Vec::new(),
     };

@@ -35,6 +35,14 @@ const VERSION: &str = concat!(
     ")"
 );
 
+/// The version and commit, for the files a run writes (log.mf4's header).
+pub fn bench_identity() -> engine::execution::BenchIdentity {
+    engine::execution::BenchIdentity {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        commit: env!("BENCH_GIT_COMMIT").to_string(),
+    }
+}
+
 #[derive(Debug, Parser)]
 #[command(
     name = "orchestrator",

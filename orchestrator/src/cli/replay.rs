@@ -74,6 +74,7 @@ pub fn replay(args: &ReplayArgs) -> i32 {
     }
     let options = RunOptions {
         out_dir: Some(out.clone()),
+        bench: super::bench_identity(),
         ..RunOptions::default()
     };
     let report = match execution::execute(&prepared.scenario, &options) {

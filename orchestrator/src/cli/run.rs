@@ -110,6 +110,7 @@ pub fn run(args: &RunArgs) -> i32 {
         progress: bar.clone().map(|bar| {
             execution::Progress(std::sync::Arc::new(move |step, _| bar.set_position(step)))
         }),
+        bench: super::bench_identity(),
     };
     let report = execution::execute(&scenario, &options);
     if let Some(bar) = &bar {
