@@ -44,7 +44,11 @@ fn a_decimated_run_keeps_every_nth_row_and_the_same_verdicts() {
     let dir = scratch("log-rates");
     let full = dir.join("full");
     let out = run_to(&config("hw5_speed"), &full);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // 1 kHz steps: 100 Hz keeps every 10th step; the group every 100th.
     let cfg = write(
         &dir,
@@ -57,22 +61,38 @@ fn a_decimated_run_keeps_every_nth_row_and_the_same_verdicts() {
     );
     let decimated = dir.join("decimated");
     let out = run_to(&cfg, &decimated);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (s_full, s_dec) = (summary(&full), summary(&decimated));
-    assert_eq!(s_full["verdicts"], s_dec["verdicts"], "verdicts judged at full rate");
+    assert_eq!(
+        s_full["verdicts"], s_dec["verdicts"],
+        "verdicts judged at full rate"
+    );
     assert!(s_full["verdicts"].as_array().is_some_and(|v| !v.is_empty()));
     assert_eq!(s_full["rows_logged"], s_dec["rows_logged"]);
     assert_eq!(s_dec["log_every"], 10);
     // The kept rows are the full log's, byte for byte: header, then steps 0, 10, 20, …
-    let (all, kept) = (lines(&full.join("log.csv")), lines(&decimated.join("log.csv")));
+    let (all, kept) = (
+        lines(&full.join("log.csv")),
+        lines(&decimated.join("log.csv")),
+    );
     assert_eq!(all[0], kept[0]);
     let expected: Vec<&String> = all[1..].iter().step_by(10).collect();
     assert_eq!(kept.len() - 1, expected.len());
-    assert!(kept[1..].iter().zip(&expected).all(|(a, b)| a == *b), "rows differ");
+    assert!(
+        kept[1..].iter().zip(&expected).all(|(a, b)| a == *b),
+        "rows differ"
+    );
     assert_eq!(s_dec["log_rows"].as_u64(), Some(expected.len() as u64));
     // The group: its own signals, every 100th step, its own time column.
     let slow = lines(&decimated.join("log-slow.csv"));
-    assert_eq!(slow[0], "time [s],plant.gear [1],scc.mode [1],plant.v [m/s]");
+    assert_eq!(
+        slow[0],
+        "time [s],plant.gear [1],scc.mode [1],plant.v [m/s]"
+    );
     assert_eq!(slow.len() - 1, all[1..].iter().step_by(100).count());
 
     let out = Command::new(python())
@@ -107,7 +127,10 @@ fn a_decimated_run_keeps_every_nth_row_and_the_same_verdicts() {
     assert_eq!(groups[0]["comments"]["plant.v"], "speed (never below 0)");
     // Every gear and mode value logged reads as its name.
     for (signal, names) in [
-        ("plant.gear", &["1st", "2nd", "3rd", "4th", "5th", "6th"][..]),
+        (
+            "plant.gear",
+            &["1st", "2nd", "3rd", "4th", "5th", "6th"][..],
+        ),
         ("scc.mode", &["speed", "distance"][..]),
     ] {
         let texts = slow_group["texts"][signal].as_array().expect(signal);
@@ -125,13 +148,31 @@ fn a_decimated_run_keeps_every_nth_row_and_the_same_verdicts() {
 fn bad_log_rates_and_groups_are_config_errors() {
     let dir = scratch("log-rates-bad");
     for (body, says) in [
-        ("[log]\nrate_hz = 300\n", "300 Hz does not divide the step rate 1000 Hz"),
+        (
+            "[log]\nrate_hz = 300\n",
+            "300 Hz does not divide the step rate 1000 Hz",
+        ),
         ("[log]\ndecimate = 0\n", "must be at least 1"),
-        ("[log]\ndecimate = 2\nrate_hz = 500\n", "give 'decimate' or 'rate_hz', not both"),
-        ("[log.groups.slow]\nsignals = []\n", "an empty group logs nothing"),
-        ("[log.groups.slow]\nsignals = [\"plant.nope\"]\n", "'plant.nope' matches no output"),
-        ("[log.groups.\"a/b\"]\nsignals = [\"plant.v\"]\n", "is not a file-safe word"),
-        ("[log.groups.slow]\nrate_hz = 10\n", "a log group needs 'signals'"),
+        (
+            "[log]\ndecimate = 2\nrate_hz = 500\n",
+            "give 'decimate' or 'rate_hz', not both",
+        ),
+        (
+            "[log.groups.slow]\nsignals = []\n",
+            "an empty group logs nothing",
+        ),
+        (
+            "[log.groups.slow]\nsignals = [\"plant.nope\"]\n",
+            "'plant.nope' matches no output",
+        ),
+        (
+            "[log.groups.\"a/b\"]\nsignals = [\"plant.v\"]\n",
+            "is not a file-safe word",
+        ),
+        (
+            "[log.groups.slow]\nrate_hz = 10\n",
+            "a log group needs 'signals'",
+        ),
     ] {
         let cfg = write(
             &dir,

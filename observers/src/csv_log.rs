@@ -189,7 +189,7 @@ impl StepObserver for CsvLog {
             return Err(message);
         }
         self.steps += 1;
-        if step % self.every != 0 {
+        if !step.is_multiple_of(self.every) {
             return Ok(());
         }
         self.batch.push(time);
