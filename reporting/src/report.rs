@@ -44,6 +44,31 @@ pub struct ReportOptions {
     /// The command line's `--set` overrides, laid over every scenario a section (and the
     /// steady-state analysis) loads, before a sweep variant's own.
     pub overrides: Vec<String>,
+    /// What made the page, for its header.
+    pub provenance: Provenance,
+}
+
+/// What made a page, so that it can be traced back: the bench's version and commit (known
+/// to the orchestrator's build only, so handed down) and the command line.
+#[derive(Debug, Clone, Default)]
+pub struct Provenance {
+    /// `0.1.0`.
+    pub version: String,
+    /// The git commit the bench is built from (`unknown` outside git).
+    pub commit: String,
+    /// The command line's words after the program's name.
+    pub command: Vec<String>,
+}
+
+/// A word of a command line as a shell takes it back: quoted where it holds more than
+/// letters, digits and `_-./:=,+@%`.
+fn shell_word(word: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "_-./:=,+@%".contains(c);
+    if !word.is_empty() && word.chars().all(plain) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
 }
 
 /// Why a page could not be made.
@@ -273,15 +298,7 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
         }
     })?;
     let mut blocks = vec![Block::Heading(1, spec.title.clone())];
-    blocks.push(Block::Text(format!(
-        "Made by `orchestrator report {}{}`; every figure and number below comes from the runs in this folder.",
-        shown_path(&options.config, &spec.root),
-        options
-            .overrides
-            .iter()
-            .map(|o| format!(" --set '{o}'"))
-            .collect::<String>()
-    )));
+    blocks.push(header_table(options, &spec.root));
     if let Some(notes) = &spec.notes {
         blocks.push(Block::Text(notes.clone()));
     }
@@ -350,6 +367,36 @@ pub fn run(options: &ReportOptions) -> Result<PathBuf, ReportError> {
     } else {
         Err(ReportError::Sections { page, failed })
     }
+}
+
+/// The page's header: the bench's version and commit, the date (UTC) and the command
+/// line that made it (paths under the repository relative to it).
+fn header_table(options: &ReportOptions, root: &Path) -> Block {
+    let p = &options.provenance;
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let words: Vec<String> = std::iter::once("orchestrator".to_string())
+        .chain(
+            p.command
+                .iter()
+                .map(|w| shell_word(&without_machine_paths(w, root))),
+        )
+        .collect();
+    Block::Table(
+        vec!["made by".into(), String::new()],
+        vec![
+            vec![
+                "bench".into(),
+                format!("{} (commit {})", p.version, p.commit),
+            ],
+            vec![
+                "date (UTC)".into(),
+                format!("{}Z", run_dir::utc_iso8601(now)),
+            ],
+            vec!["command".into(), format!("`{}`", words.join(" "))],
+        ],
+    )
 }
 
 /// What every section is made with.
@@ -544,8 +591,8 @@ fn section_body(
     let scenario =
         Scenario::load_with(&section.config, &options.overrides).map_err(SectionError::Config)?;
     blocks.push(Block::Text(format!(
-        "Config `{config}` ({}).",
-        scenario.name
+        "Config `{config}` ({}), hash `{}` (as each run's `summary.json` has it).",
+        scenario.name, scenario.config_hash
     )));
     // The runs: each variant of a sweep, a phase plane, or the one run.
     let runs: Vec<(String, PathBuf)>;
@@ -577,8 +624,9 @@ fn section_body(
                 .map_err(SectionError::Config)?;
         let reports =
             studies::phase_plane::analyse_planes(&planes, dir).map_err(SectionError::PhasePlane)?;
-        let text: String = reports.iter().map(|r| r.text()).collect();
-        blocks.push(Block::Pre(without_machine_paths(text.trim_end(), root)));
+        for report in &reports {
+            phase_plane_blocks(report, blocks);
+        }
         runs = Vec::new();
         plot_inputs = vec![dir.to_path_buf()];
     } else {
@@ -630,26 +678,13 @@ fn section_body(
             .iter()
             .map(|(_, d)| crate::plots::data::RunLog::load(d).map_err(SectionError::Plot))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut header = vec!["run".to_string()];
-        let first = &logs[0];
-        for n in &section.numbers {
-            let column = first.find(n).map_err(SectionError::Plot)?;
-            let si = &first.columns[column].unit;
-            let unit = convert(si, sheet_unit(si)).1;
-            let unit = if unit.is_empty() || unit == "1" {
-                String::new()
-            } else {
-                format!(" [{unit}]")
-            };
-            header.extend([
-                format!("{n} final{unit}"),
-                format!("{n} min{unit}"),
-                format!("{n} max{unit}"),
-            ]);
-        }
+        // One row per run and signal: a column per statistic keeps the table a page wide
+        // however many signals and variants there are.
+        let header = ["run", "signal", "final", "min", "max"]
+            .map(String::from)
+            .to_vec();
         let mut rows = Vec::new();
         for ((name, _), log) in runs.iter().zip(&logs) {
-            let mut row = vec![name.clone()];
             for n in &section.numbers {
                 let column = log.find(n).map_err(SectionError::Plot)?;
                 let values = &log.data[column];
@@ -660,18 +695,132 @@ fn section_body(
                     });
                 let last = values.last().copied().unwrap_or(f64::NAN);
                 let si = &log.columns[column].unit;
-                let (factor, _) = convert(si, sheet_unit(si));
+                let (factor, unit) = convert(si, sheet_unit(si));
+                let signal = if unit.is_empty() || unit == "1" {
+                    n.clone()
+                } else {
+                    format!("{n} [{unit}]")
+                };
+                let mut row = vec![name.clone(), signal];
                 row.extend([last, min, max].map(|x| format_number(x * factor)));
+                rows.push(row);
             }
-            rows.push(row);
         }
         blocks.push(Block::Heading(3, "Key numbers".into()));
         blocks.push(Block::Table(header, rows));
     }
     if !runs.is_empty() {
+        verdict_blocks(&runs, blocks);
         parameter_blocks(&scenario, &runs, root, blocks)?;
     }
     Ok(())
+}
+
+/// The verdicts of every run, as the terminal's table words them (`pass`, `FAIL`,
+/// `fail (expected: <reason>)`): one row per run and verdict.
+fn verdict_blocks(runs: &[(String, PathBuf)], blocks: &mut Vec<Block>) {
+    let mut rows = Vec::new();
+    for (name, dir) in runs {
+        match Summary::of_run(dir) {
+            Ok(summary) => {
+                for v in &summary.verdicts {
+                    let dash = |s: &str| {
+                        if s.is_empty() {
+                            "-".to_string()
+                        } else {
+                            s.to_string()
+                        }
+                    };
+                    rows.push(vec![
+                        name.clone(),
+                        v.name.clone(),
+                        dash(&v.shown),
+                        dash(&v.limit),
+                        v.result_text(),
+                    ]);
+                }
+            }
+            Err(e) => rows.push(vec![
+                name.clone(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                format!("no verdicts: {e}"),
+            ]),
+        }
+    }
+    blocks.push(Block::Heading(3, "Verdicts".into()));
+    if rows.is_empty() {
+        blocks.push(Block::Text("The scenario has no verdicts.".into()));
+        return;
+    }
+    blocks.push(Block::Table(
+        ["run", "verdict", "value", "limit", "outcome"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    ));
+}
+
+/// A phase plane in the sheets' units: how many starts converge, and its equilibria with
+/// their type, in deg and deg/s.
+fn phase_plane_blocks(report: &studies::phase_plane::PhasePlaneReport, blocks: &mut Vec<Block>) {
+    let (deg, _) = convert("rad", sheet_unit("rad"));
+    let beta = |x: f64| format_number(x * deg);
+    blocks.push(Block::Heading(
+        3,
+        format!("Phase plane {}", report.scenario),
+    ));
+    blocks.push(Block::Text(format!(
+        "{} of {} starts converge within β ± {}, γ ± {} of a stable equilibrium in {} s.",
+        report.converged,
+        report.total,
+        sheet_value(report.tolerance[0], "rad"),
+        sheet_value(report.tolerance[1], "rad/s"),
+        format_number(report.horizon_s)
+    )));
+    let eigenvalue = |re: f64, im: f64| {
+        if im == 0.0 {
+            format_number(re)
+        } else {
+            format!(
+                "{} {} {}i",
+                format_number(re),
+                if im < 0.0 { "−" } else { "+" },
+                format_number(im.abs())
+            )
+        }
+    };
+    let rows = report
+        .equilibria
+        .iter()
+        .map(|e| {
+            let ev = &e.eigenvalues;
+            vec![
+                beta(e.state[0]),
+                beta(e.state[1]),
+                e.kind.label().to_string(),
+                format!(
+                    "{}; {}",
+                    eigenvalue(ev.re[0], ev.im[0]),
+                    eigenvalue(ev.re[1], ev.im[1])
+                ),
+                format!("{:.1e}", e.residual),
+            ]
+        })
+        .collect();
+    blocks.push(Block::Table(
+        [
+            "β [deg]",
+            "γ [deg/s]",
+            "type",
+            "eigenvalues [1/s]",
+            "residual",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
 }
 
 /// A parameter value of a run's `components/<name>.params.toml` as the page shows it:

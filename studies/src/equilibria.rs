@@ -19,6 +19,19 @@ pub enum EquilibriumType {
 }
 
 impl EquilibriumType {
+    /// The type as the sheets name it: `stable node`, `saddle`.
+    pub fn label(self) -> &'static str {
+        match self {
+            EquilibriumType::StableNode => "stable node",
+            EquilibriumType::UnstableNode => "unstable node",
+            EquilibriumType::StableFocus => "stable focus",
+            EquilibriumType::UnstableFocus => "unstable focus",
+            EquilibriumType::Saddle => "saddle",
+            EquilibriumType::Center => "center",
+            EquilibriumType::Degenerate => "degenerate",
+        }
+    }
+
     pub fn is_stable(self) -> bool {
         matches!(
             self,

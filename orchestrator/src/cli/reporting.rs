@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use reporting::plots::{self, Format, PlotRequest, Selection, SignalOptions};
-use reporting::report::{self, ReportError, ReportOptions};
+use reporting::report::{self, Provenance, ReportError, ReportOptions};
 
 use super::common::{mark_study, results_folder, EXIT_CONFIG, EXIT_FAILED, EXIT_IO};
 
@@ -150,6 +150,11 @@ pub fn report(args: &ReportArgs) -> i32 {
         config: args.config.clone(),
         out: out.clone(),
         overrides: args.overrides.clone(),
+        provenance: Provenance {
+            version: env!("CARGO_PKG_VERSION").into(),
+            commit: env!("BENCH_GIT_COMMIT").into(),
+            command: std::env::args().skip(1).collect(),
+        },
     };
     match report::run(&options) {
         Ok(page) => {
