@@ -252,17 +252,31 @@ fn trajectory_figures(key: &str, title: &str, runs: &[&RunLog], labels: &[String
         }
     }
     let flat = (y.1 - y.0) < 0.2 * (x.1 - x.0);
-    // Equal scales: the figure as high as the data's aspect needs (within 300 to 1000 px
-    // of plot height), not a mostly empty square.
+    // Equal scales: the figure as high as the data's aspect needs (within 60 to 1000 px
+    // of plot height), not a mostly empty square, nor a flat path in a tall Y range. The
+    // plot is the figure less about 180 px of width and 150 px of height (titles, ticks,
+    // labels).
     if x.1 > x.0 && y.1 >= y.0 {
-        let plot_width = f64::from(equal.size.0) - 150.0;
-        let plot_height = (plot_width * (y.1 - y.0) / (x.1 - x.0)).clamp(300.0, 1000.0);
-        equal.size.1 = (plot_height + 190.0) as u32;
+        let plot_width = f64::from(equal.size.0) - 180.0;
+        let plot_height = (plot_width * (y.1 - y.0) / (x.1 - x.0)).clamp(60.0, 1000.0);
+        equal.size.1 = (plot_height + 150.0) as u32;
         if plot_height >= 1000.0 {
             // A tall path: narrower instead.
             let width = 1000.0 * (x.1 - x.0) / (y.1 - y.0);
-            equal.size.0 = (width + 150.0).clamp(400.0, f64::from(equal.size.0)) as u32;
+            equal.size.0 = (width + 180.0).clamp(400.0, f64::from(equal.size.0)) as u32;
         }
+    }
+    let mut panel = panel;
+    if flat && panel.note.is_none() {
+        // A legend in a low strip would raise its Y range many times the path's (and the
+        // runs' lateral differences are a few pixels here): the stretched figure, same
+        // colours and dashes, carries it.
+        for s in &mut panel.series {
+            s.legend = false;
+        }
+        panel.note = Some(format!(
+            "legend and Y stretched: {key}_trajectory_stretched"
+        ));
     }
     equal.panels.push(panel);
     let mut figures = vec![equal];
@@ -489,13 +503,10 @@ pub fn phase_figure(pp: &PhasePlane, title_prefix: &str) -> Figure {
         panel.x_range = Some(grid(0));
         panel.y_range = Some(y_view);
         let mut first = [true, true];
-        // Those that do not converge first, so that the converging ones are drawn on top.
-        let order = pp
-            .trajectories
-            .iter()
-            .filter(|t| !pp.converges(t.start))
-            .chain(pp.trajectories.iter().filter(|t| pp.converges(t.start)));
-        for t in order {
+        // Those that do not converge under everything; those that do over the markers, so
+        // that a trajectory ending in a stable equilibrium is not hidden by its marker.
+        let mut converging = Vec::new();
+        for t in &pp.trajectories {
             let ok = pp.converges(t.start);
             let class = usize::from(!ok);
             let points = t.values[0]
@@ -513,12 +524,23 @@ pub fn phase_figure(pp: &PhasePlane, title_prefix: &str) -> Figure {
                 points,
                 if ok { [31, 119, 180] } else { [214, 39, 40] },
             );
-            s.style = Style::THIN;
+            s.style = if ok {
+                Style::Line {
+                    width: 2,
+                    dash: Dash::Solid,
+                }
+            } else {
+                Style::THIN
+            };
             s.arrows = true;
             s.legend = first[class];
             first[class] = false;
             s.info = Some(json!({ "start": t.start, "x0": t.x0, "converges": ok }));
-            panel.series.push(s);
+            if ok {
+                converging.push(s);
+            } else {
+                panel.series.push(s);
+            }
         }
         let starts: Vec<(f64, f64)> = pp
             .trajectories
@@ -565,6 +587,7 @@ pub fn phase_figure(pp: &PhasePlane, title_prefix: &str) -> Figure {
             };
             panel.series.push(s);
         }
+        panel.series.extend(converging);
         if converged == 0 && total > 0 {
             panel.note = Some(format!(
                 "none of the {} converges in {} s",
@@ -648,18 +671,39 @@ fn hw4(inputs: &[Input]) -> Result<Vec<Figure>, PlotError> {
             &labels,
             sig("mu", &["road"], "1", "μ"),
         )?);
-        let mut yaw = variants_panel("yaw rate (thin dashed: desired)", &runs, &labels, GAMMA_DEG)?;
+        let mut yaw = variants_panel(
+            "yaw rate (thin black dotted: desired)",
+            &runs,
+            &labels,
+            GAMMA_DEG,
+        )?;
+        // γ_des in its own colour and dash, not a run's; once where every run has the same
+        // (the legend then has one entry for it, not one per run).
+        let mut desired: Vec<(String, String, Vec<(f64, f64)>)> = Vec::new();
         for (i, run) in runs.iter().enumerate() {
             if let Some(r) = resolve(run, sig("gamma_des", CTRL, "deg/s", "γ_des")) {
                 let points = time(run)?.into_iter().zip(r.values).collect();
-                let mut s =
-                    Series::line(format!("{} γ_des", labels[i]), r.source, points, color(i));
-                s.style = Style::Line {
-                    width: 1,
-                    dash: Dash::Dashed,
-                };
-                yaw.series.push(s);
+                desired.push((labels[i].clone(), r.source, points));
             }
+        }
+        let same = desired.windows(2).all(|w| w[0].2 == w[1].2);
+        let shown = if same {
+            desired.len().min(1)
+        } else {
+            desired.len()
+        };
+        for (label, source, points) in desired.into_iter().take(shown) {
+            let name = if same {
+                "γ_des (desired)".to_string()
+            } else {
+                format!("{label} γ_des")
+            };
+            let mut s = Series::line(name, source, points, [0, 0, 0]);
+            s.style = Style::Line {
+                width: 1,
+                dash: Dash::Dotted,
+            };
+            yaw.series.push(s);
         }
         signals.panels.push(yaw);
         signals.panels.push(variants_panel(

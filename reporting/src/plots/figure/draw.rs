@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::font::FONT;
-use super::geometry::{arrowhead, clip, place_legend, split_at_turns, thin, view, LegendBox};
+use super::geometry::{arrowhead, clip, place_legend, split_at_turns, thin, view, Drawn};
 use super::model::{legend_text, Figure, LegendAt, Marker, Panel, Style};
 
 const FIGURE_TITLE_PX: u32 = 26;
@@ -72,11 +72,7 @@ pub const SUPERSAMPLING: u32 = 2;
 
 /// Draws the figure at [`SUPERSAMPLING`] times its size and writes it scaled down to its
 /// size, each pixel the mean of the block it covers: smooth lines and text.
-pub(super) fn draw_png(
-    figure: &Figure,
-    path: &Path,
-    k: u32,
-) -> Result<Vec<Option<LegendBox>>, DrawError> {
+pub(super) fn draw_png(figure: &Figure, path: &Path, k: u32) -> Result<Vec<Drawn>, DrawError> {
     let (w, h) = figure.size;
     let (big_w, big_h) = (w * k, h * k);
     let mut big = vec![255u8; (big_w * big_h * 3) as usize];
@@ -122,7 +118,7 @@ pub(super) fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     raster: bool,
     k: u32,
-) -> Result<Vec<Option<LegendBox>>, DrawError> {
+) -> Result<Vec<Drawn>, DrawError> {
     let text = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError::Plotters(e.to_string());
     root.fill(&WHITE).map_err(text)?;
     // plotters places the title's top at the area's edge, which clips the ascenders of
@@ -155,7 +151,7 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     raster: bool,
     k: u32,
-) -> Result<Option<LegendBox>, DrawError> {
+) -> Result<Drawn, DrawError> {
     let text = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError::Plotters(e.to_string());
     let title = match &panel.note {
         Some(note) => format!("{} ({note})", panel.title),
@@ -382,7 +378,11 @@ fn draw_panel<DB: DrawingBackend>(
             .draw()
             .map_err(text)?;
     }
-    Ok(legend)
+    Ok(Drawn {
+        x_view: xr,
+        y_view: yr,
+        legend,
+    })
 }
 
 #[cfg(test)]

@@ -252,6 +252,14 @@ pub fn arrowhead(
     None
 }
 
+/// What a panel was drawn as (for the sidecar): its axes' ranges and its legend's box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drawn {
+    pub x_view: (f64, f64),
+    pub y_view: (f64, f64),
+    pub legend: Option<LegendBox>,
+}
+
 /// Where a panel's legend was drawn, in data coordinates, and how many points lie under
 /// it (for the sidecar).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,7 @@ use plotters::prelude::*;
 
 use super::draw::{draw, draw_png, SUPERSAMPLING};
 use super::font::{embed_font, register_font, relative_url};
-use super::geometry::LegendBox;
+use super::geometry::Drawn;
 use super::model::{mark_identical, Figure, Format};
 use super::sidecar::sidecar_json;
 use crate::plots::error::PlotError;
@@ -25,7 +25,7 @@ pub fn write(
     mark_identical(&mut figure);
     let figure = &figure;
     let mut written = Vec::new();
-    let mut legends: Vec<Option<LegendBox>> = Vec::new();
+    let mut drawn_panels: Vec<Drawn> = Vec::new();
     for format in formats {
         let path = dir.join(format!("{}.{}", figure.name, format.extension()));
         let drawn = match format {
@@ -37,7 +37,7 @@ pub fn write(
                 1,
             ),
         };
-        legends = drawn
+        drawn_panels = drawn
             .map_err(|e| PlotError::output(format!("{}: cannot draw: {e}", path.display())))?;
         if *format == Format::Svg {
             let url = font_file.map(|f| relative_url(dir, f));
@@ -50,7 +50,7 @@ pub fn write(
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
-    let text = serde_json::to_string_pretty(&sidecar_json(figure, &files, &legends))
+    let text = serde_json::to_string_pretty(&sidecar_json(figure, &files, &drawn_panels))
         .map_err(|e| PlotError::output(e.to_string()))?;
     std::fs::write(&sidecar, text + "\n")
         .map_err(|e| PlotError::output(format!("{}: cannot write: {e}", sidecar.display())))?;

@@ -4,7 +4,7 @@
 
 use serde_json::{json, Value as Json};
 
-use super::geometry::{data_ranges, LegendBox};
+use super::geometry::{data_ranges, Drawn};
 use super::model::{legend_text, Figure, Series, Style};
 
 fn finite_number(x: f64) -> Json {
@@ -49,17 +49,14 @@ fn series_json(s: &Series) -> Json {
     j
 }
 
-pub(super) fn sidecar_json(
-    figure: &Figure,
-    files: &[String],
-    legends: &[Option<LegendBox>],
-) -> Json {
+pub(super) fn sidecar_json(figure: &Figure, files: &[String], drawn: &[Drawn]) -> Json {
     let panels: Vec<Json> = figure
         .panels
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let legend = legends.get(i).copied().flatten().map(|b| {
+            let view = drawn.get(i);
+            let legend = view.and_then(|d| d.legend).map(|b| {
                 json!({
                     "corner": format!("{:?}", b.corner),
                     "x": [finite_number(b.x.0), finite_number(b.x.1)],
@@ -76,6 +73,9 @@ pub(super) fn sidecar_json(
                 "equal_axes": p.equal_axes,
                 "x_data_range": [finite_number(x.0), finite_number(x.1)],
                 "y_data_range": [finite_number(y.0), finite_number(y.1)],
+                // The axes' ranges as drawn (after equal scales and the legend's room).
+                "x_view": view.map(|d| [finite_number(d.x_view.0), finite_number(d.x_view.1)]),
+                "y_view": view.map(|d| [finite_number(d.y_view.0), finite_number(d.y_view.1)]),
                 "note": p.note,
                 "integer_y": p.integer_y,
                 "legend_box": legend,
