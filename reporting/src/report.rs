@@ -418,7 +418,11 @@ fn read_spec(path: &Path) -> Result<ReportSpec, SpecError> {
                 return Err(error(
                     e.key_origin,
                     &format!("{prefix}{}", e.key),
-                    &format!("unknown key; expected one of: {}", allowed.join(", ")),
+                    &format!(
+                        "unknown key; expected one of: {}{}",
+                        allowed.join(", "),
+                        scenario::suggest::did_you_mean(&e.key, allowed.iter().copied())
+                    ),
                 ));
             }
         }

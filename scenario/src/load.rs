@@ -220,7 +220,11 @@ pub fn component_settings(
         return Err(malformed);
     }
     let shown = |e: &ConfigError| -> SettingError {
-        let message = e.message.replace(&prefix, "");
+        // The table's stand-in name is no name the user gave: the kind is.
+        let message = e
+            .message
+            .replace(&prefix, "")
+            .replace(&format!("'{NAME}' has"), &format!("'{kind}' has"));
         let index = e.location.as_ref().and_then(|at| {
             let file = at.file.to_string_lossy();
             file.strip_prefix("--set #")?.parse::<usize>().ok()
@@ -261,7 +265,11 @@ pub fn component_settings(
 /// One mistake in the settings given to [`component_settings`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SettingError {
-    #[error("unknown component kind '{kind}'; known kinds: {}", known.join(", "))]
+    #[error(
+        "unknown component kind '{kind}'; known kinds: {}{}",
+        known.join(", "),
+        crate::suggest::did_you_mean(kind, known.iter().map(String::as_str))
+    )]
     UnknownKind { kind: String, known: Vec<String> },
     #[error("--set '{setting}' is not of the form name=value")]
     Malformed { setting: String },

@@ -198,8 +198,9 @@ pub fn describe(kind: Option<&str>, json: bool) -> i32 {
         }
         None => {
             eprintln!(
-                "error: unknown kind '{name}'; known kinds: {} (fmu: or a path to an .fmu; external: describe --external -- COMMAND)",
-                kinds::names().join(", ")
+                "error: unknown kind '{name}'; known kinds: {} (fmu: or a path to an .fmu; external: describe --external -- COMMAND){}",
+                kinds::names().join(", "),
+                scenario::suggest::did_you_mean(name, kinds::names().iter().map(String::as_str))
             );
             EXIT_CONFIG
         }

@@ -109,13 +109,17 @@ impl RunLog {
         match candidates.as_slice() {
             [i] => Ok(*i),
             [] => Err(PlotError::input(format!(
-                "{}: no column '{signal}'; the log has: {}",
+                "{}: no column '{signal}'; the log has: {}{}",
                 self.path.display(),
                 self.columns
                     .iter()
                     .map(|c| c.name.as_str())
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", "),
+                scenario::suggest::did_you_mean(
+                    signal,
+                    self.columns.iter().map(|c| c.name.as_str())
+                )
             ))),
             several => Err(PlotError::input(format!(
                 "{}: '{signal}' is ambiguous: {}; name the component",
