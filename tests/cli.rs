@@ -597,7 +597,7 @@ fn set_reaches_every_command_that_loads_a_scenario() {
     assert!((last_time(&out.join("section-1")) - 0.1).abs() < 1e-9);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        md.contains("--set 'run.stop_time=0.1' --set 'verdicts.yaw_rate_settles.enabled=false'`"),
+        md.contains("--set run.stop_time=0.1 --set verdicts.yaw_rate_settles.enabled=false --out "),
         "{md}"
     );
 }
@@ -663,4 +663,65 @@ fn export_fmu_suggests_a_mistyped_setting() {
         "{stderr}"
     );
     assert!(!dir.join("x.fmu").exists());
+}
+
+/// A mistyped kind, start variable or log column is answered with the nearest name:
+/// `export-fmu` (kind, `--set start.NAME`), `describe` and `plot --signals`.
+#[test]
+fn mistyped_kinds_variables_and_signals_get_a_suggestion() {
+    let dir = scratch("typo-names");
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["export-fmu", "linear_bicyle", "--out", "x.fmu"],
+            "unknown component kind 'linear_bicyle'",
+        ),
+        (
+            &[
+                "export-fmu",
+                "linear_bicycle",
+                "--set",
+                "start.bta=0.1",
+                "--out",
+                "x.fmu",
+            ],
+            "--set start.bta=0.1: 'linear_bicycle' has no variable 'bta'",
+        ),
+        (
+            &["describe", "linear_bicyle"],
+            "unknown kind 'linear_bicyle'",
+        ),
+    ];
+    for (args, message) in cases {
+        let output = orchestrator()
+            .args(args)
+            .current_dir(&dir)
+            .bounded_output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        let meant = if message.contains("bta") {
+            "beta"
+        } else {
+            "linear_bicycle"
+        };
+        assert!(
+            stderr.contains(message) && stderr.contains(&format!("did you mean '{meant}'?")),
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(!dir.join("x.fmu").exists());
+    let run = run(&config("hw1_step_50kph"), &[]);
+    let output = orchestrator()
+        .arg("plot")
+        .arg(&run.assert_ok().dir)
+        .args(["--signals", "plant.gama", "--out"])
+        .arg(dir.join("plots"))
+        .bounded_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("no column 'plant.gama'") && stderr.contains("did you mean 'plant.gamma'?"),
+        "{stderr}"
+    );
 }

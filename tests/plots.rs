@@ -322,7 +322,7 @@ fn hw1_figure_set() {
             }
         }
         // Equal scales fitted to the data: the figure is as high as the path's aspect
-        // needs (a plot 300 to 1000 px high), not a mostly empty 1200 x 800.
+        // needs (a plot 60 to 1000 px high), not a mostly empty 1200 x 800.
         let size = sidecar(&out, &format!("{group}_trajectory"))["size_px"].clone();
         let (w, h) = (num(&size[0]), num(&size[1]));
         let t = figure(&out, &format!("{group}_trajectory"), (w as u32, h as u32));
@@ -331,13 +331,27 @@ fn hw1_figure_set() {
             &t["panels"][0]["y_data_range"],
         );
         let aspect = (num(&yr[1]) - num(&yr[0])) / (num(&xr[1]) - num(&xr[0]));
-        let plot_height = (1050.0 * aspect).clamp(300.0, 1000.0);
+        let plot_height = (1020.0 * aspect).clamp(60.0, 1000.0);
         assert_eq!(w, 1200.0, "{group}");
         assert!(
-            (h - (plot_height + 190.0)).abs() <= 1.0,
+            (h - (plot_height + 150.0)).abs() <= 1.0,
             "{group}: {h} px high"
         );
         assert!(h < 800.0, "{group}: flat paths get a low figure, {h} px");
+        // The axes as drawn hold the path and, at equal scales, give Y no more room
+        // than a 60 px strip needs: a flat path is not lost in a Y range many times its
+        // own (the sine steers' 1.8 m once had 18 m).
+        let (xv, yv) = (&t["panels"][0]["x_view"], &t["panels"][0]["y_view"]);
+        assert!(
+            num(&yv[0]) <= num(&yr[0]) && num(&yv[1]) >= num(&yr[1]),
+            "{group}"
+        );
+        let (x_span, y_span) = (num(&xv[1]) - num(&xv[0]), num(&yv[1]) - num(&yv[0]));
+        let data_y = num(&yr[1]) - num(&yr[0]);
+        assert!(
+            y_span <= (1.3 * data_y).max(0.1 * x_span),
+            "{group}: Y drawn over {y_span} m for a path {data_y} m wide"
+        );
         assert_eq!(t["panels"][0]["equal_axes"], true);
         assert_eq!(t["panels"][0]["x_label"], "X [m]");
         for (x, dir) in t["panels"][0]["series"]
@@ -355,7 +369,14 @@ fn hw1_figure_set() {
             );
         }
     }
-    // The sine-steer paths are flat at equal scales: a stretched version is added.
+    // The sine-steer paths are flat at equal scales: a stretched version is added, with
+    // the legend (a legend would raise the strip's Y range), and the flat one says so.
+    let flat = sidecar(&out, "hw1_lf_trajectory");
+    assert!(flat["panels"][0]["legend_box"].is_null());
+    assert_eq!(
+        flat["panels"][0]["note"],
+        "legend and Y stretched: hw1_lf_trajectory_stretched"
+    );
     assert!(out.join("hw1_lf_trajectory_stretched.png").exists());
     assert_eq!(
         sidecar(&out, "hw1_lf_trajectory_stretched")["panels"][0]["equal_axes"],
@@ -461,6 +482,19 @@ fn hw3_phase_portraits_mark_equilibria_and_converging_starts() {
             .filter(|x| x["style"] == "markers" && x["name"] != "starts")
             .collect();
         assert_eq!(markers.len(), equilibria.len());
+        // The converging trajectories are drawn over the markers: one that ends in its
+        // equilibrium is not hidden under it.
+        let position = |pick: &dyn Fn(&Value) -> bool| -> Vec<usize> {
+            (0..series.len()).filter(|&i| pick(&series[i])).collect()
+        };
+        let marker_at = position(&|x| x["style"] == "markers");
+        let converging_at = position(&|x| x["info"]["converges"] == true);
+        assert!(
+            converging_at
+                .iter()
+                .all(|c| marker_at.iter().all(|m| c > m)),
+            "converging {converging_at:?}, markers {marker_at:?}"
+        );
         for (m, e) in markers.iter().zip(equilibria) {
             close(&m["x_first"], num(&e["state"][0]) * to_deg, "β*");
             let y = if y_column == "gamma" {
@@ -716,6 +750,24 @@ fn legends_sit_where_no_data_is() {
                 .is_some_and(|t| t.starts_with("yaw rate"))
         })
         .expect("a yaw-rate panel");
+    // γ_des in its own colour and dash, no run's: once, as every run has the same.
+    let series = yaw["series"].as_array().unwrap();
+    let desired: Vec<&Value> = series
+        .iter()
+        .filter(|x| x["name"].as_str().is_some_and(|n| n.contains("γ_des")))
+        .collect();
+    assert_eq!(desired.len(), 1, "{desired:?}");
+    assert_eq!(desired[0]["color"], serde_json::json!([0, 0, 0]));
+    assert_eq!(desired[0]["style"], "dotted line");
+    assert!(series
+        .iter()
+        .filter(|x| x["name"] != desired[0]["name"])
+        .all(|x| x["color"] != desired[0]["color"]));
+    assert_eq!(
+        series.iter().filter(|x| x["legend"] == true).count(),
+        series.len(),
+        "one entry per run and one for γ_des"
+    );
     let legend = &yaw["legend_box"];
     let (x0, x1) = (num(&legend["x"][0]), num(&legend["x"][1]));
     let (y0, y1) = (num(&legend["y"][0]), num(&legend["y"][1]));

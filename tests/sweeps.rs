@@ -116,10 +116,76 @@ fn a_report_page_holds_figures_numbers_and_parameters() {
         names,
         ["L_p = 5 m", "L_p = 10 m", "L_p = 15 m", "L_p = 30 m"]
     );
-    // Numbers in the sheets' units, with the unit: angles in deg, speeds in km/h.
+    // Numbers in the sheets' units, with the unit: angles in deg, speeds in km/h; a row
+    // per run and signal, so the table keeps five columns however many signals.
     assert!(
-        md.contains("controller.delta_f max [deg]") && md.contains("plant.gamma final [deg/s]"),
+        md.contains("| L_p=5 | controller.delta_f [deg] |")
+            && md.contains("| L_p=30 | plant.gamma [deg/s] |"),
         "{md}"
+    );
+    assert!(md.contains("| run | signal | final | min | max |"), "{md}");
+    // Every table fits a page: at most 7 columns.
+    for line in md.lines().filter(|l| l.starts_with('|')) {
+        assert!(line.matches(" | ").count() < 7, "too wide: {line}");
+    }
+    // The header: what made the page, to trace it back.
+    assert!(md.contains("| bench | 0.1.0 (commit "), "{md}");
+    let date = md
+        .lines()
+        .find_map(|l| l.strip_prefix("| date (UTC) | "))
+        .expect("a date row");
+    assert!(
+        date.len() == "2026-01-01T00:00:00Z |".len() && date.contains('T') && date.contains("Z |"),
+        "{date}"
+    );
+    let command = md
+        .lines()
+        .find_map(|l| l.strip_prefix("| command | `"))
+        .expect("a command row");
+    assert!(
+        command.starts_with("orchestrator report configs/reports/hw2.toml --out "),
+        "{command}"
+    );
+    // Each section's config with its hash, and each run with the hash its summary.json
+    // has (a variant's overrides are part of it).
+    assert!(
+        md.contains("Config `configs/hw2_sweep.toml` (hw2_sweep), hash `"),
+        "{md}"
+    );
+    for lp in [5, 10, 15, 30] {
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("section-1/L_p={lp}/summary.json"))).unwrap(),
+        )
+        .unwrap();
+        let hash = summary["config_hash"].as_str().unwrap();
+        assert_eq!(hash.len(), 64);
+        assert!(
+            md.contains(&format!("| L_p={lp} | `section-1/L_p={lp}/` | `{hash}` |")),
+            "{md}"
+        );
+    }
+    // A verdict table per section: a row per run and verdict, worded as the terminal's
+    // (expected failures with their reason).
+    assert!(
+        md.contains("| run | verdict | value | limit | outcome |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| L_p=10 | overshoot | 7.085 % | <= 10 % | pass |"),
+        "{md}"
+    );
+    assert!(
+        md.contains(
+            "| L_p=30 | converges | 10.44 s | <= 10 s | fail (expected: a long preview creeps in"
+        ),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| L_p=") && l.contains("| fail (expected: "))
+            .count(),
+        2,
+        "L_p = 5 m's overshoot and L_p = 30 m's converges: {md}"
     );
     // The parameters every variant shares, once, in the sheets' units, and what each
     // variant changes.
@@ -206,6 +272,7 @@ fn a_report_config_is_strict_about_its_keys() {
         stderr.contains("report.toml:6:1: key 'report.sections[0].titel': unknown key"),
         "{stderr}"
     );
+    assert!(stderr.contains("did you mean 'title'?"), "{stderr}");
     assert!(!dir.join("out").join("report.md").exists());
 }
 
@@ -258,9 +325,81 @@ fn a_report_with_a_failing_section_still_writes_its_page() {
     assert!(md.contains("This one fails."), "the section's notes: {md}");
     // The other section is there in full.
     assert!(
-        md.contains("## Fine") && md.contains("plant.gamma final [deg/s]"),
+        md.contains("## Fine") && md.contains("| hw1_step_50kph | plant.gamma [deg/s] |"),
+        "{md}"
+    );
+    // Its verdict: the one run's.
+    assert!(
+        md.contains("| hw1_step_50kph | yaw_rate_settles | ") && md.contains(" | pass |"),
         "{md}"
     );
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("class=\"failed\""));
+}
+
+/// A phase-plane section is tables in the sheets' units, as the analysis found it:
+/// its equilibria in deg and deg/s with their type in words, not the terminal's text.
+#[test]
+fn a_report_shows_a_phase_plane_as_tables_in_degrees() {
+    let dir = scratch("report-phase-plane");
+    let report = write(
+        &dir,
+        "report.toml",
+        &format!(
+            "[report]\ntitle = \"Plane\"\nhomework = \"hw3\"\n\n\
+             [[report.sections]]\ntitle = \"3 deg\"\nconfig = \"{}\"\n",
+            config("hw3_100kph_3deg").display()
+        ),
+    );
+    let out = dir.join("out");
+    succeed(
+        orchestrator()
+            .arg("report")
+            .arg(&report)
+            .arg("--out")
+            .arg(&out),
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let analysis: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("section-1/phase_plane.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(!md.contains("```"), "no pasted terminal text: {md}");
+    assert!(!md.contains("StableFocus") && !md.contains(" rad"), "{md}");
+    assert!(
+        md.contains("| β [deg] | γ [deg/s] | type | eigenvalues [1/s] | residual |"),
+        "{md}"
+    );
+    let equilibria = analysis["equilibria"].as_array().unwrap();
+    assert!(!equilibria.is_empty());
+    let rows: Vec<Vec<&str>> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| β [deg]"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split(" | ").map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), equilibria.len(), "{md}");
+    let to_deg = 180.0 / std::f64::consts::PI;
+    for (row, e) in rows.iter().zip(equilibria) {
+        for (cell, k) in row.iter().zip([0, 1]) {
+            let shown: f64 = cell.parse().unwrap();
+            let want = e["state"][k].as_f64().unwrap() * to_deg;
+            assert!(
+                (shown - want).abs() <= 1e-4 * want.abs().max(1.0),
+                "{cell} vs {want}"
+            );
+        }
+        let kind = e["type"].as_str().unwrap().replace('_', " ");
+        assert_eq!(row[2], kind);
+    }
+    let converged = analysis["converged"].as_u64().unwrap();
+    let total = analysis["total"].as_u64().unwrap();
+    assert!(
+        md.contains(&format!(
+            "{converged} of {total} starts converge within β ± "
+        )) && md.contains(" deg, γ ± ")
+            && md.contains(" deg/s of a stable equilibrium"),
+        "{md}"
+    );
 }

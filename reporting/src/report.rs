@@ -595,7 +595,7 @@ fn section_body(
     let scenario =
         Scenario::load_with(&section.config, &options.overrides).map_err(SectionError::Config)?;
     blocks.push(Block::Text(format!(
-        "Config `{config}` ({}), hash `{}` (as each run's `summary.json` has it).",
+        "Config `{config}` ({}), hash `{}`.",
         scenario.name, scenario.config_hash
     )));
     // The runs: each variant of a sweep, a phase plane, or the one run.
@@ -714,7 +714,7 @@ fn section_body(
         blocks.push(Block::Table(header, rows));
     }
     if !runs.is_empty() {
-        verdict_blocks(&runs, blocks);
+        verdict_blocks(&runs, page_dir, blocks);
         parameter_blocks(&scenario, &runs, root, blocks)?;
     }
     Ok(())
@@ -722,10 +722,25 @@ fn section_body(
 
 /// The verdicts of every run, as the terminal's table words them (`pass`, `FAIL`,
 /// `fail (expected: <reason>)`): one row per run and verdict.
-fn verdict_blocks(runs: &[(String, PathBuf)], blocks: &mut Vec<Block>) {
+fn verdict_blocks(runs: &[(String, PathBuf)], page_dir: &Path, blocks: &mut Vec<Block>) {
     let mut rows = Vec::new();
+    let mut run_rows = Vec::new();
     for (name, dir) in runs {
-        match Summary::of_run(dir) {
+        let folder = dir
+            .strip_prefix(page_dir)
+            .unwrap_or(dir)
+            .display()
+            .to_string();
+        let summary = Summary::of_run(dir);
+        // Each run's own hash: a sweep variant's overrides are part of its config.
+        run_rows.push(vec![
+            name.clone(),
+            format!("`{folder}/`"),
+            summary
+                .as_ref()
+                .map_or("-".to_string(), |s| format!("`{}`", s.config_hash)),
+        ]);
+        match summary {
             Ok(summary) => {
                 for v in &summary.verdicts {
                     let dash = |s: &str| {
@@ -753,6 +768,13 @@ fn verdict_blocks(runs: &[(String, PathBuf)], blocks: &mut Vec<Block>) {
             ]),
         }
     }
+    blocks.push(Block::Heading(3, "Runs".into()));
+    blocks.push(Block::Table(
+        ["run", "folder", "config hash (summary.json)"]
+            .map(String::from)
+            .to_vec(),
+        run_rows,
+    ));
     blocks.push(Block::Heading(3, "Verdicts".into()));
     if rows.is_empty() {
         blocks.push(Block::Text("The scenario has no verdicts.".into()));

@@ -38,6 +38,7 @@ fn series_json(s: &Series) -> Json {
             Style::Line { width, .. } => width,
             Style::Markers { size, .. } => size,
         },
+        "color": s.color,
         "legend": s.legend,
         "legend_text": s.legend.then(|| legend_text(s)),
         "identical_to": s.identical_to,
