@@ -679,32 +679,26 @@ fn hw4(inputs: &[Input]) -> Result<Vec<Figure>, PlotError> {
         )?;
         // γ_des in its own colour and dash, not a run's; once where every run has the same
         // (the legend then has one entry for it, not one per run).
-        let mut desired: Vec<(String, String, Vec<(f64, f64)>)> = Vec::new();
+        let mut desired: Vec<Series> = Vec::new();
         for (i, run) in runs.iter().enumerate() {
             if let Some(r) = resolve(run, sig("gamma_des", CTRL, "deg/s", "γ_des")) {
                 let points = time(run)?.into_iter().zip(r.values).collect();
-                desired.push((labels[i].clone(), r.source, points));
+                let name = format!("{} γ_des", labels[i]);
+                let mut s = Series::line(name, r.source, points, [0, 0, 0]);
+                s.style = Style::Line {
+                    width: 1,
+                    dash: Dash::Dotted,
+                };
+                desired.push(s);
             }
         }
-        let same = desired.windows(2).all(|w| w[0].2 == w[1].2);
-        let shown = if same {
-            desired.len().min(1)
-        } else {
-            desired.len()
-        };
-        for (label, source, points) in desired.into_iter().take(shown) {
-            let name = if same {
-                "γ_des (desired)".to_string()
-            } else {
-                format!("{label} γ_des")
-            };
-            let mut s = Series::line(name, source, points, [0, 0, 0]);
-            s.style = Style::Line {
-                width: 1,
-                dash: Dash::Dotted,
-            };
-            yaw.series.push(s);
+        if desired.windows(2).all(|w| w[0].points == w[1].points) {
+            desired.truncate(1);
+            if let Some(s) = desired.first_mut() {
+                s.name = "γ_des (desired)".into();
+            }
         }
+        yaw.series.extend(desired);
         signals.panels.push(yaw);
         signals.panels.push(variants_panel(
             "control mode (0 off, 1 reaching, 2 boundary layer)",
