@@ -103,6 +103,7 @@ fn register_builtin_kinds() {
     ONCE.call_once(|| {
         let builtin = scenario::kinds::builtin::BuiltinKinds::new(simbench_fmu::builtin_kinds());
         scenario::kinds::register(std::sync::Arc::new(builtin));
+        scenario::kinds::register(std::sync::Arc::new(kind_fmu::FmuKinds));
     });
 }
 
@@ -169,6 +170,16 @@ fn fmpy(python: &Path, ssp: &Path, out: &Path, tamper: Option<&str>) -> Log {
 /// The largest RMS difference of FMPy's outputs from the bench's at the same instant,
 /// relative to each signal's largest magnitude in the bench: (difference, signal).
 fn worst(scenario: &Scenario, bench: &Log, fmpy: &Log) -> (f64, String) {
+    worst_of(scenario, bench, fmpy, &|_| true)
+}
+
+/// [`worst`] over the outputs `compared` takes.
+fn worst_of(
+    scenario: &Scenario,
+    bench: &Log,
+    fmpy: &Log,
+    compared: &dyn Fn(&str) -> bool,
+) -> (f64, String) {
     let mut worst = (0.0, String::new());
     for spec in &scenario.components {
         // FMPy's row k is after doStep(t_k, h): a plant's state at t_{k+1}, a discrete
@@ -176,6 +187,9 @@ fn worst(scenario: &Scenario, bench: &Log, fmpy: &Log) -> (f64, String) {
         let shift = usize::from(spec.description.timing == StepTiming::Continuous);
         for v in spec.description.with_causality(Causality::Output) {
             let name = format!("{}.{}", spec.name, v.name);
+            if !compared(&name) {
+                continue;
+            }
             let expected = bench.column(&name);
             let actual = fmpy.column(&name);
             let scale = expected.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
@@ -253,34 +267,158 @@ fn exported_systems_run_back_identically_and_in_fmpy_within_the_bound() {
     );
 }
 
+/// A scenario of Reference FMUs (FMI 2, Co-Simulation) and a built-in source: the FMUs
+/// go into the package as their files are, the values the config sets in the SSV.
+const WITH_FMUS: &str = r#"
+connections = [{ from = "road.mu", to = "ft.Float64_continuous_input" }]
+
+[run]
+stop_time = 1.0
+step_size = 0.001
+
+[components.road]
+kind = "road_friction"
+form = "ramp"
+initial = 1.0
+target = 0.3
+start_time = 0.2
+end_time = 0.6
+
+[components.ft]
+kind = "fmu"
+fmu = "FEEDTHROUGH"
+Float64_fixed_parameter = 3
+
+[components.ft.start]
+Float64_discrete_input = 0.25
+Int32_input = 4
+
+[components.dq]
+kind = "fmu"
+fmu = "DAHLQUIST"
+k = 2
+
+[components.dq.start]
+x = 0.5
+"#;
+
+/// FMPy sets every input connector at each step, an unconnected one to 0, so only
+/// the outputs of what is connected (or has no inputs) are compared.
+const COMPARED: [&str; 3] = ["road.mu", "ft.Float64_continuous_output", "dq.x"];
+
 #[test]
-fn components_that_are_no_built_in_model_are_refused_by_name() {
-    let dir = scratch("ssp-export-refused");
-    let fmu = common::repo().join("tests/fixtures/fmus/fmi2/Dahlquist.fmu");
-    let config = common::write(
-        &dir,
-        "fmu.toml",
-        &format!(
-            "[run]\nstop_time = 1\nstep_size = 0.1\n\n[components.source]\nkind = \"fmu\"\nfmu = {:?}\n",
-            fmu.display().to_string()
-        ),
-    );
-    let out = dir.join("x.ssp");
-    let output = orchestrator()
-        .arg("export-ssp")
-        .arg(&config)
-        .arg("--out")
-        .arg(&out)
-        .bounded_output()
-        .expect("orchestrator runs");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    // 2: a config the command cannot take.
-    assert_eq!(output.status.code(), Some(2), "{stderr}");
+fn fmu_components_go_in_as_they_are_and_run_back_identically_and_in_fmpy() {
+    register_builtin_kinds();
+    let python = python::venv("python-venv", "requirements.txt", "FMPy (SSP simulation)")
+        .expect("the test venv");
+    let dir = scratch("ssp-export-fmus");
+    let fmus = common::repo().join("tests/fixtures/fmus/fmi2");
+    let text = WITH_FMUS
+        .replace(
+            "FEEDTHROUGH",
+            &fmus.join("Feedthrough.fmu").display().to_string(),
+        )
+        .replace(
+            "DAHLQUIST",
+            &fmus.join("Dahlquist.fmu").display().to_string(),
+        );
+    let config = common::write(&dir, "with_fmus.toml", &text);
+    let log = r#"log.signals=["road.*", "ft.*", "dq.*"]"#;
+    let original = bench_run(&config, log, &dir.join("original"), false);
+    let ssp = dir.join("with_fmus.ssp");
+    export(&config, &ssp);
+
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+    let mut entry = |name: &str| {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut archive.by_name(name).unwrap(), &mut bytes).unwrap();
+        bytes
+    };
     assert!(
-        stderr.contains("component 'source'") && stderr.contains("cannot be exported"),
-        "{stderr}"
+        entry("resources/ft.fmu") == std::fs::read(fmus.join("Feedthrough.fmu")).unwrap(),
+        "the FMU is not copied as it is"
     );
-    assert!(!out.exists());
+    let ssd = String::from_utf8(entry("SystemStructure.ssd")).unwrap();
+    for connector in [
+        r#"<ssd:Connector name="Int32_input" kind="input"><ssc:Integer/></ssd:Connector>"#,
+        r#"<ssd:Connector name="k" kind="parameter"><ssc:Real/></ssd:Connector>"#,
+    ] {
+        assert!(ssd.contains(connector), "{connector} missing:\n{ssd}");
+    }
+    let ssv = String::from_utf8(entry("parameters.ssv")).unwrap();
+    for value in [
+        r#"<ssv:Parameter name="ft.Float64_fixed_parameter"><ssv:Real value="3.0"/>"#,
+        r#"<ssv:Parameter name="ft.Int32_input"><ssv:Integer value="4"/>"#,
+        r#"<ssv:Parameter name="dq.k"><ssv:Real value="2.0"/>"#,
+        r#"<ssv:Parameter name="dq.x"><ssv:Real value="0.5"/>"#,
+    ] {
+        assert!(ssv.contains(value), "{value} missing:\n{ssv}");
+    }
+    // Values the config leaves at the FMU's own are not repeated.
+    assert!(!ssv.contains("Float64_tunable_parameter"), "{ssv}");
+
+    let back = bench_run(&ssp, log, &dir.join("imported"), false);
+    assert!(
+        back == original,
+        "the imported SSP's log differs from the config's"
+    );
+
+    let scenario = Scenario::load(&config).expect("loads");
+    let bench = Log::read(&dir.join("original/log.csv"));
+    let compared = |name: &str| COMPARED.contains(&name);
+    let peer = fmpy(&python, &ssp, &dir.join("fmpy.csv"), None);
+    let (right, signal) = worst_of(&scenario, &bench, &peer, &compared);
+    let wrong = fmpy(&python, &ssp, &dir.join("fmpy-wrong.csv"), Some("dq.k=1.2"));
+    let (off, off_signal) = worst_of(&scenario, &bench, &wrong, &compared);
+    println!("FMPy {right:.3e} ({signal}); with dq.k=1.2: {off:.3e} ({off_signal})");
+    assert!(right <= BOUND, "FMPy differs by {right:e} at {signal}");
+    assert!(
+        off > BOUND,
+        "dq.k 20 % off gives {off:e}, within the bound: the FMU's parameter is not checked"
+    );
+}
+
+/// What an SSP 1.0 export cannot carry is refused, naming the component and why.
+#[test]
+fn what_the_export_cannot_carry_is_refused_by_name() {
+    let dir = scratch("ssp-export-refused");
+    let fmus = common::repo().join("tests/fixtures/fmus");
+    let cases = [
+        (
+            format!(
+                "[components.dq]\nkind = \"fmu\"\nfmu = {:?}\ninterface = \"model-exchange\"\n",
+                fmus.join("fmi2/Dahlquist.fmu").display().to_string()
+            ),
+            "component 'dq' (an FMU): the config runs it through Model Exchange",
+        ),
+        (
+            format!(
+                "[components.ss]\nkind = \"fmu\"\nfmu = {:?}\n",
+                fmus.join("fmi3/StateSpace.fmu").display().to_string()
+            ),
+            "component 'ss' (an FMU): it is an FMI 3.0 FMU",
+        ),
+    ];
+    for (i, (component, expected)) in cases.iter().enumerate() {
+        let config = common::write(
+            &dir,
+            &format!("refused{i}.toml"),
+            &format!("[run]\nstop_time = 1\nstep_size = 0.1\n\n{component}"),
+        );
+        let out = dir.join(format!("x{i}.ssp"));
+        let output = orchestrator()
+            .arg("export-ssp")
+            .arg(&config)
+            .arg("--out")
+            .arg(&out)
+            .bounded_output()
+            .expect("orchestrator runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        // 2: a config the command cannot take.
+        assert_eq!(output.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(expected), "{expected}:\n{stderr}");
+        assert!(!out.exists());
+    }
 }
 
 /// A connection with factor and offset goes out as `ssc:LinearTransformation` and comes

@@ -129,6 +129,22 @@ fn timing(fmu: &fmi::ModelDescription) -> StepTiming {
     kind.map_or(StepTiming::Continuous, |d| d.timing)
 }
 
+/// The name of an FMI variable's unit: its own, else its declared type's.
+pub fn unit_name(fmu: &fmi::ModelDescription, v: &fmi::Variable) -> Option<String> {
+    v.unit.clone().or_else(|| {
+        v.declared_type
+            .as_deref()
+            .and_then(|t| fmu.type_definition(t))
+            .and_then(|t| t.unit.clone())
+    })
+}
+
+/// The definition of an FMU's unit in SI base units, if the FMU gives one:
+/// `(exponents, factor, offset)`.
+pub fn unit_definition(fmu: &fmi::ModelDescription, name: &str) -> Option<(Dimension, f64, f64)> {
+    fmu.unit(name).and_then(dimension)
+}
+
 /// Maps the FMU's description.
 pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
     let mut variables = Vec::new();
@@ -169,15 +185,10 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                 continue;
             }
         };
-        let unit_name = v.unit.clone().or_else(|| {
-            v.declared_type
-                .as_deref()
-                .and_then(|t| fmu.type_definition(t))
-                .and_then(|t| t.unit.clone())
-        });
+        let unit_name = unit_name(fmu, v);
         let unit = match &unit_name {
             None => UnitMap::identity("1"),
-            Some(name) => map_unit(name, fmu.unit(name).and_then(dimension)),
+            Some(name) => map_unit(name, unit_definition(fmu, name)),
         };
         let items: Vec<(String, i64)> = if v.variable_type == FmiType::Enumeration {
             v.declared_type

@@ -326,4 +326,8 @@ impl ComponentKind for FmuKind {
         arguments.extend(self.run.to_arguments());
         ProcessEntry::Own { arguments }
     }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
+    }
 }

@@ -105,6 +105,12 @@ pub trait ComponentKind: Send + Sync + std::fmt::Debug {
 
     /// How its component process is started.
     fn process(&self) -> ProcessEntry;
+
+    /// The kind itself, for a command that needs what only its crate knows (the export
+    /// of an FMU component copies its file); `None` for kinds no command looks into.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
 }
 
 /// How a component process is started.

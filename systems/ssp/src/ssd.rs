@@ -184,12 +184,14 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
     // OMSimulator's step on the system, or OSP's on the default experiment: two that
     // disagree leave no step the SSD means.
     match (ssd.system.step_size, experiment_step) {
-        (Some((a, _)), Some((b, at))) if a != b => return Err(SspError::at(
-            at,
-            format!(
+        (Some((a, _)), Some((b, at))) if a != b => {
+            return Err(SspError::at(
+                at,
+                format!(
                 "the OSP annotation's step {b} s disagrees with OMSimulator's {a} s on the system"
             ),
-        )),
+            ))
+        }
         (None, Some(step)) => ssd.system.step_size = Some(step),
         _ => {}
     }

@@ -40,14 +40,50 @@ impl ConnectorKind {
     }
 }
 
-/// A real connector of a component; a parameter's `value` goes into the parameter set.
+/// A connector's type: what the SSD and the parameter set write it as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConnectorType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl ConnectorType {
+    fn as_str(self) -> &'static str {
+        match self {
+            ConnectorType::Real => "Real",
+            ConnectorType::Integer => "Integer",
+            ConnectorType::Boolean => "Boolean",
+        }
+    }
+}
+
+/// A connector of a component; its `value` (a parameter's, or a start value) goes into
+/// the parameter set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Connector {
     pub name: String,
     pub kind: ConnectorKind,
-    /// The unit symbol, as the bench writes units ("m/s", "rad"); empty for none.
+    pub ty: ConnectorType,
+    /// The unit symbol ("m/s", "rad"): the bench's, or one of [`System::units`]; empty
+    /// for none (and for integers and booleans).
     pub unit: String,
+    /// For an integer, a whole number; for a boolean, 0 or 1.
     pub value: Option<f64>,
+    /// Whether the parameter set writes `unit` on the value: a value without one is in
+    /// the bench's SI unit, as the bench reads it back; an FMU's value in its own unit
+    /// says so.
+    pub value_has_unit: bool,
+}
+
+/// A unit the caller defines (an FMU's own, which the bench's symbols may not know):
+/// `value_SI = factor · value + offset`, with the exponents of the SI base units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitDefinition {
+    pub name: String,
+    pub exponents: cosim::base_units::Dimension,
+    pub factor: f64,
+    pub offset: f64,
 }
 
 /// A component: an FMU (its bytes) and the connectors the SSD lists.
@@ -78,6 +114,8 @@ pub struct System {
     pub step_size: f64,
     pub components: Vec<Component>,
     pub connections: Vec<Connection>,
+    /// Units defined here rather than by the bench's reading of their symbol.
+    pub units: Vec<UnitDefinition>,
 }
 
 /// The package's files, in the order they are zipped.
@@ -208,9 +246,10 @@ fn ssd(system: &System) -> Result<String, SspError> {
                 };
                 let _ = writeln!(
                     out,
-                    r#"          <ssd:Connector name="{}" kind="{}"><ssc:Real{unit}/></ssd:Connector>"#,
+                    r#"          <ssd:Connector name="{}" kind="{}"><ssc:{}{unit}/></ssd:Connector>"#,
                     e(&k.name),
-                    k.kind.as_str()
+                    k.kind.as_str(),
+                    k.ty.as_str()
                 );
             }
             let _ = writeln!(out, "        </ssd:Connectors>");
@@ -282,20 +321,30 @@ fn units(system: &System, out: &mut String) -> Result<(), SspError> {
     }
     let _ = writeln!(out, "  <ssd:Units>");
     for symbol in symbols {
-        let unit = cosim::base_units::parse(symbol).map_err(|e| SspError::Write {
-            why: format!("unit '{symbol}' has no definition in SI base units: {e}"),
-        })?;
+        let (exponents, factor, offset) = match system.units.iter().find(|u| u.name == symbol) {
+            Some(u) => (u.exponents, u.factor, u.offset),
+            None => {
+                let unit = cosim::base_units::parse(symbol).map_err(|e| SspError::Write {
+                    why: format!("unit '{symbol}' has no definition in SI base units: {e}"),
+                })?;
+                (unit.exponents, unit.factor, 0.0)
+            }
+        };
         let mut attributes = String::new();
         for (name, exponent) in cosim::base_units::EXPONENT_NAMES
             .into_iter()
-            .zip(unit.exponents)
+            .zip(exponents)
             .filter(|(_, x)| *x != 0)
         {
             let _ = write!(attributes, r#" {name}="{exponent}""#);
         }
-        if unit.factor != 1.0 {
-            let factor = number(&format!("the factor of unit '{symbol}'"), unit.factor)?;
+        if factor != 1.0 {
+            let factor = number(&format!("the factor of unit '{symbol}'"), factor)?;
             let _ = write!(attributes, r#" factor="{factor}""#);
+        }
+        if offset != 0.0 {
+            let offset = number(&format!("the offset of unit '{symbol}'"), offset)?;
+            let _ = write!(attributes, r#" offset="{offset}""#);
         }
         let _ = writeln!(
             out,
@@ -318,14 +367,31 @@ fn ssv(system: &System) -> Result<String, SspError> {
     let _ = writeln!(out, "  <ssv:Parameters>");
     for c in &system.components {
         for k in &c.connectors {
-            let Some(value) = k.value.filter(|_| k.kind == ConnectorKind::Parameter) else {
+            let Some(value) = k.value else {
                 continue;
             };
             let name = format!("{}.{}", c.name, k.name);
             let value = number(&format!("parameter {name}"), value)?;
+            let typed = match k.ty {
+                ConnectorType::Real if k.value_has_unit && !k.unit.is_empty() => {
+                    format!(r#"<ssv:Real value="{value}" unit="{}"/>"#, escape(&k.unit))
+                }
+                ConnectorType::Real => format!(r#"<ssv:Real value="{value}"/>"#),
+                // Whole numbers and 0/1 by the connector's contract (`Connector::value`).
+                ConnectorType::Integer => {
+                    format!(
+                        r#"<ssv:Integer value="{}"/>"#,
+                        k.value.unwrap_or(0.0) as i64
+                    )
+                }
+                ConnectorType::Boolean => format!(
+                    r#"<ssv:Boolean value="{}"/>"#,
+                    k.value.is_some_and(|x| x != 0.0)
+                ),
+            };
             let _ = writeln!(
                 out,
-                r#"    <ssv:Parameter name="{}"><ssv:Real value="{value}"/></ssv:Parameter>"#,
+                r#"    <ssv:Parameter name="{}">{typed}</ssv:Parameter>"#,
                 escape(&name)
             );
         }
@@ -357,8 +423,10 @@ mod tests {
         let connector = |name: &str, kind, value| Connector {
             name: name.into(),
             kind,
+            ty: ConnectorType::Real,
             unit: "m/s".into(),
             value,
+            value_has_unit: false,
         };
         System {
             name: "demo".into(),
@@ -387,6 +455,7 @@ mod tests {
                 factor: 2.0,
                 offset: 0.5,
             }],
+            units: Vec::new(),
         }
     }
 
@@ -411,6 +480,55 @@ mod tests {
         let ssv = String::from_utf8(files[1].1.clone()).unwrap();
         assert!(ssv.contains(r#"<ssv:Parameter name="a.k"><ssv:Real value="0.1"/>"#));
         assert_eq!(package(&system()).unwrap(), package(&system()).unwrap());
+    }
+
+    #[test]
+    fn typed_connectors_and_units_of_their_own_are_written_as_such() {
+        let mut typed = system();
+        let b = &mut typed.components[1].connectors;
+        b.push(Connector {
+            name: "n".into(),
+            kind: ConnectorKind::Input,
+            ty: ConnectorType::Integer,
+            unit: String::new(),
+            value: Some(4.0),
+            value_has_unit: false,
+        });
+        b.push(Connector {
+            name: "v".into(),
+            kind: ConnectorKind::Parameter,
+            ty: ConnectorType::Real,
+            unit: "kph".into(),
+            value: Some(36.0),
+            value_has_unit: true,
+        });
+        typed.units.push(UnitDefinition {
+            name: "kph".into(),
+            exponents: [0, 1, -1, 0, 0, 0, 0, 0],
+            factor: 1.0 / 3.6,
+            offset: 0.0,
+        });
+        let files = files(&typed).unwrap();
+        let ssd = String::from_utf8(files[0].1.clone()).unwrap();
+        assert!(
+            ssd.contains(r#"<ssd:Connector name="n" kind="input"><ssc:Integer/>"#),
+            "{ssd}"
+        );
+        assert!(
+            ssd.contains(
+                r#"<ssc:Unit name="kph"><ssc:BaseUnit m="1" s="-1" factor="0.2777777777777778"/>"#
+            ),
+            "{ssd}"
+        );
+        let ssv = String::from_utf8(files[1].1.clone()).unwrap();
+        assert!(
+            ssv.contains(r#"<ssv:Parameter name="b.n"><ssv:Integer value="4"/>"#),
+            "{ssv}"
+        );
+        assert!(
+            ssv.contains(r#"<ssv:Parameter name="b.v"><ssv:Real value="36.0" unit="kph"/>"#),
+            "{ssv}"
+        );
     }
 
     #[test]
