@@ -23,14 +23,14 @@
 //!   not finish before the process ends is taken over by the next.
 
 use std::fs::{self, File};
-use std::io::{self, Read};
+use std::io;
 use std::os::unix::fs::{DirBuilderExt, MetadataExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Once;
 use std::time::SystemTime;
 
-use sha2::{Digest, Sha256};
+use unpack_cache::is_key;
 
 /// Where the cache is, if not in the temporary folder.
 pub const CACHE_ENV: &str = "SIMBENCH_FMU_CACHE";
@@ -388,11 +388,6 @@ fn process_exists(pid: u32) -> bool {
     Path::new(&format!("/proc/{pid}")).exists()
 }
 
-/// An entry's name: 64 lowercase hex digits.
-fn is_key(name: &str) -> bool {
-    name.len() == 64 && name.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
-}
-
 /// The pid in `<start><pid>-<n>`.
 fn owner_pid(name: &str, start: &str) -> Option<u32> {
     let (pid, n) = name.strip_prefix(start)?.split_once('-')?;
@@ -413,43 +408,21 @@ fn check_private(root: &Path) -> Result<(), CacheError> {
     }
 }
 
-/// The SHA-256 of the file's bytes in hex, read a megabyte at a time, stopping when
-/// `stop` says so.
+/// The archive's key, its errors as the cache's and the FMU's.
 fn content_hash(path: &Path, stop: &dyn Fn() -> bool) -> Result<String, UnpackError> {
-    let mut file = File::open(path).map_err(|source| fmi::FmuError::Io {
+    let fmu_error = |action, source| fmi::FmuError::Io {
         path: path.to_path_buf(),
-        action: "open the FMU",
+        action,
         source,
-    })?;
-    let mut hasher = Sha256::new();
-    let mut buffer = vec![0u8; 1 << 20];
-    loop {
-        if stop() {
-            return Err(CacheError::Interrupted {
-                archive: path.to_path_buf(),
-            }
-            .into());
+    };
+    unpack_cache::content_hash(path, stop).map_err(|e| match e {
+        unpack_cache::HashError::Open(e) => fmu_error("open the FMU", e).into(),
+        unpack_cache::HashError::Read(e) => fmu_error("read the FMU", e).into(),
+        unpack_cache::HashError::Interrupted => CacheError::Interrupted {
+            archive: path.to_path_buf(),
         }
-        let n = match file.read(&mut buffer) {
-            Ok(0) => break,
-            Ok(n) => n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(source) => {
-                return Err(fmi::FmuError::Io {
-                    path: path.to_path_buf(),
-                    action: "read the FMU",
-                    source,
-                }
-                .into())
-            }
-        };
-        hasher.update(&buffer[..n]);
-    }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+        .into(),
+    })
 }
 
 /// The bytes of the files below `dir` (an unpacked FMU: folders and files, no links).

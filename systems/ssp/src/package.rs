@@ -9,8 +9,6 @@ use std::io::{self, Read};
 use std::os::unix::fs::DirBuilderExt;
 use std::path::{Component, Path, PathBuf};
 
-use sha2::{Digest, Sha256};
-
 use crate::error::SspError;
 
 /// The main system structure file of a package.
@@ -140,23 +138,14 @@ fn new_fill_folder(root: &Path) -> Result<PathBuf, SspError> {
 }
 
 fn content_hash(archive: &Path) -> Result<String, SspError> {
-    let mut file = fs::File::open(archive).map_err(|e| SspError::io(archive, "open", e))?;
-    let mut hasher = Sha256::new();
-    let mut buffer = vec![0u8; 1 << 16];
-    loop {
-        let n = file
-            .read(&mut buffer)
-            .map_err(|e| SspError::io(archive, "read", e))?;
-        if n == 0 {
-            break;
+    unpack_cache::content_hash(archive, &|| false).map_err(|e| match e {
+        unpack_cache::HashError::Open(e) => SspError::io(archive, "open", e),
+        unpack_cache::HashError::Read(e) => SspError::io(archive, "read", e),
+        // Nothing asks it to stop.
+        unpack_cache::HashError::Interrupted => {
+            SspError::io(archive, "read", io::Error::from(io::ErrorKind::Interrupted))
         }
-        hasher.update(&buffer[..n]);
-    }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    })
 }
 
 fn unpack_into(archive: &Path, folder: &Path) -> Result<(), SspError> {
