@@ -844,3 +844,134 @@ fn the_osp_annotation_gives_the_step_size() {
         "{stderr}"
     );
 }
+
+/// An enumeration value is written by its item's name, as the FMU's type definition
+/// names it: the SSV's `Option 2` is the Feedthrough's item 2, here and in a TOML start
+/// value; a name the type does not have is refused with the names it has.
+#[test]
+fn an_enumeration_value_by_name_is_the_fmus_item() {
+    let dir = scratch("ssp-enumeration");
+    let body = r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="ft" source="resources/Feedthrough.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="Enumeration_input" kind="input"><ssc:Enumeration name="Option"/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="ft">
+                <ssv:Parameters>
+                  <ssv:Parameter name="Enumeration_input"><ssv:Enumeration value="Option 2"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:Enumerations>
+    <ssc:Enumeration name="Option"><ssc:Item name="Option 1" value="1"/><ssc:Item name="Option 2" value="2"/></ssc:Enumeration>
+  </ssd:Enumerations>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.2"/>"#;
+    let folder = package(&dir, body, &[]);
+    assert_fmpy_reads(&archive(&folder));
+    let ran = run(&folder, &["-q", "--set", "run.step_size=0.1"]);
+    ran.assert_ok();
+    // The item's number (the default is item 1), at every step.
+    assert_eq!(ran.log().column("ft.Enumeration_output"), [2.0, 2.0, 2.0]);
+
+    let fmu = folder.join("resources/Feedthrough.fmu");
+    let toml = |value: &str| {
+        format!(
+            "[run]\nstop_time = 0.2\nstep_size = 0.1\n\n[components.ft]\nkind = \"fmu\"\n\
+             fmu = {:?}\n\n[components.ft.start]\nEnumeration_input = {value}\n",
+            fmu.display().to_string()
+        )
+    };
+    let by_name = write(&dir, "by_name.toml", &toml("\"Option 2\""));
+    let by_number = write(&dir, "by_number.toml", &toml("2"));
+    let a = run(&by_name, &["-q"]);
+    a.assert_ok();
+    let b = run(&by_number, &["-q"]);
+    b.assert_ok();
+    assert_eq!(a.log_bytes(), b.log_bytes());
+
+    let misspelt = write(&dir, "misspelt.toml", &toml("\"Option2\""));
+    let (code, _, stderr) = check(&misspelt);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("misspelt.toml:10:21")
+            && stderr.contains(
+                "'Option2' is no value of Enumeration_input: it takes one of \"Option 1\" (1), \"Option 2\" (2) or its number; did you mean 'Option 2'?"
+            ),
+        "{stderr}"
+    );
+}
+
+/// An enumeration mapping on a connection maps item names: the SSD's enumeration types
+/// give each name its integer. The Feedthrough's item 1 ("Option 1", its default) becomes
+/// the second Feedthrough's "Option 2", and so on, in both hostings.
+#[test]
+fn an_enumeration_mapping_maps_item_names_by_the_ssds_types() {
+    let dir = scratch("ssp-enumeration-map");
+    let connectors = |kind: &str, name: &str| {
+        format!(
+            "<ssd:Connectors><ssd:Connector name=\"{name}\" kind=\"{kind}\"><ssc:Enumeration name=\"Option\"/></ssd:Connector></ssd:Connectors>"
+        )
+    };
+    let body = format!(
+        r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="ft" source="resources/Feedthrough.fmu">{}</ssd:Component>
+      <ssd:Component name="ft2" source="resources/Feedthrough.fmu">{}</ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="ft" startConnector="Enumeration_output" endElement="ft2" endConnector="Enumeration_input">
+        <ssc:EnumerationMappingTransformation>
+          <ssc:MapEntry source="Option 1" target="Option 2"/>
+          <ssc:MapEntry source="Option 2" target="Option 1"/>
+        </ssc:EnumerationMappingTransformation>
+      </ssd:Connection>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:Enumerations>
+    <ssc:Enumeration name="Option"><ssc:Item name="Option 1" value="1"/><ssc:Item name="Option 2" value="2"/></ssc:Enumeration>
+  </ssd:Enumerations>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.2"/>"#,
+        connectors("output", "Enumeration_output"),
+        connectors("input", "Enumeration_input"),
+    );
+    let folder = package(&dir, &body, &[]);
+    let ssp = archive(&folder);
+    assert_fmpy_reads(&ssp);
+    let processes = run(&ssp, &["-q", "--set", "run.step_size=0.1"]);
+    processes.assert_ok();
+    let log = processes.log();
+    assert_eq!(log.column("ft.Enumeration_output"), [1.0, 1.0, 1.0]);
+    // Feedthrough's output after a step is the input it held.
+    assert_eq!(log.column("ft2.Enumeration_output")[1..], [2.0, 2.0]);
+    let in_process = run(&ssp, &["-q", "--in-process", "--set", "run.step_size=0.1"]);
+    in_process.assert_ok();
+    assert_eq!(in_process.log_bytes(), processes.log_bytes());
+
+    // Without the connectors' types the names have no numbers: refused at the connection.
+    let untyped = body
+        .replace("<ssc:Enumeration name=\"Option\"/>", "<ssc:Integer/>")
+        .replace(
+            "resources/Feedthrough.fmu\">",
+            "resources/Feedthrough.fmu\" >",
+        );
+    let folder = package(&scratch("ssp-enumeration-untyped"), &untyped, &[]);
+    let (code, _, stderr) = check(&folder);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("SystemStructure.ssd:14:7:")
+            && stderr
+                .contains("needs its start connector 'Enumeration_output' typed as an enumeration"),
+        "{stderr}"
+    );
+}

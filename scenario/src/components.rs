@@ -498,7 +498,13 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                         cx.error(s.key_origin, &key, message);
                         continue;
                     }
-                    let Some(Value::Real(x)) = convert(cx, var, &s.item, &key, unit, factor) else {
+                    let value = match &s.item.node {
+                        Node::Str(text) if !var.labels.is_empty() => {
+                            labelled_value(cx, var, text, s.item.origin, &key)
+                        }
+                        _ => convert(cx, var, &s.item, &key, unit, factor),
+                    };
+                    let Some(Value::Real(x)) = value else {
                         continue;
                     };
                     let why = if x.is_finite() {
@@ -802,6 +808,33 @@ fn listing(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> String {
     } else {
         format!(" (it has: {})", names.join(", "))
     }
+}
+
+/// The value of an enumerated variable's label (`"Option 2"` for the FMU's item 2), or
+/// an error listing its labels.
+fn labelled_value(
+    cx: &mut Context,
+    var: &Variable,
+    text: &str,
+    origin: Origin,
+    key: &str,
+) -> Option<Value> {
+    if let Some((value, _)) = var.labels.iter().find(|(_, label)| label == text) {
+        return Some(Value::Real(*value as f64));
+    }
+    let labels: Vec<String> = var
+        .labels
+        .iter()
+        .map(|(value, label)| format!("\"{label}\" ({value})"))
+        .collect();
+    let message = format!(
+        "'{text}' is no value of {}: it takes one of {} or its number{}",
+        var.name,
+        labels.join(", "),
+        crate::suggest::did_you_mean(text, var.labels.iter().map(|(_, l)| l.as_str()))
+    );
+    cx.error(origin, key, message);
+    None
 }
 
 /// `; did you mean 'v_x_kph'?` for a `key` no variable kept by `keep` is named by: the

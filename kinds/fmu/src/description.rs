@@ -275,6 +275,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                     );
                     var.start = Some(Value::Real(start_si.unwrap_or(0.0)));
                     var.range = range;
+                    var.labels = labels(&items);
                     inputs.push(mapped);
                     variables.push(var);
                 }
@@ -285,6 +286,7 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                         unit.si.clone(),
                         text.clone(),
                     );
+                    var.labels = labels(&items);
                     // An output with an exact start value is a state the config may start.
                     if let (Some(Initial::Exact), Some(x)) = (v.initial, start_si) {
                         var = var.state(x);
@@ -321,6 +323,15 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
         outputs,
         calculated,
     }
+}
+
+/// An enumeration's items as the labels of its integer signal (a start value may name
+/// one; the log's MDF 4 copy shows them as text).
+fn labels(items: &[(String, i64)]) -> Vec<(i64, String)> {
+    items
+        .iter()
+        .map(|(name, value)| (*value, name.clone()))
+        .collect()
 }
 
 #[cfg(test)]

@@ -291,6 +291,61 @@ fn connector_unit<'a>(components: &'a [(Vec<String>, &Component)], node: &Node) 
         .and_then(|k| k.unit.as_deref())
 }
 
+/// An enumeration mapping as the integers the bench carries: each source item's number
+/// to its target item's, by the connectors' `<ssd:Enumerations>` types.
+fn enumeration_map(
+    ssd: &Ssd,
+    components: &[(Vec<String>, &Component)],
+    edge: &Edge,
+    entries: &[(String, String)],
+) -> Result<ValueMap, SspError> {
+    let at = edge.connection.at;
+    let items = |node: &Node, end: &str| {
+        let connector = components
+            .iter()
+            .find(|(p, _)| *p == node.0)
+            .and_then(|(_, c)| c.connectors.iter().find(|k| k.name == node.1));
+        let Some(name) = connector.and_then(|k| k.enumeration.as_deref()) else {
+            return Err(SspError::at(
+                at,
+                format!(
+                    "an <EnumerationMappingTransformation> needs its {end} connector '{}' typed as an enumeration of the SSD's <ssd:Enumerations> (<ssc:Enumeration name=\"…\"/>)",
+                    node.1
+                ),
+            ));
+        };
+        ssd.enumerations
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| &e.items)
+            .ok_or_else(|| {
+                SspError::at(
+                    at,
+                    format!("the enumeration '{name}' of connector '{}' is not among the SSD's <ssd:Enumerations>", node.1),
+                )
+            })
+    };
+    let (from, to) = (items(&edge.start, "start")?, items(&edge.end, "end")?);
+    let number = |items: &[(String, i64)], item: &str, of: &str| {
+        items
+            .iter()
+            .find(|(n, _)| n == item)
+            .map(|(_, v)| *v as f64)
+            .ok_or_else(|| {
+                SspError::at(
+                    at,
+                    format!("'{item}' is no item of the {of} connector's enumeration"),
+                )
+            })
+    };
+    let mut numbers = Vec::with_capacity(entries.len());
+    for (source, target) in entries {
+        numbers.push([number(from, source, "start")?, number(to, target, "end")?]);
+    }
+    ValueMap::new(String::new(), numbers)
+        .map_err(|v| SspError::at(at, format!("the value {v} is mapped twice")))
+}
+
 /// `value_SI = factor · value + offset` of a unit: the SSD's definition, else the
 /// bench's reading of its symbol.
 fn unit_in_si(ssd: &Ssd, unit: &str, at: Origin) -> Result<(f64, f64), SspError> {
@@ -329,11 +384,9 @@ fn edge_transform(
                 .map_err(|v| SspError::at(c.at, format!("the value {v} is mapped twice")))?;
             return Ok(Transform::Map { map });
         }
-        Transformation::EnumerationMap(_) => {
-            return Err(SspError::at(
-                c.at,
-                "an <EnumerationMappingTransformation> on a connection is not supported: the bench carries an enumeration as its integer, and the SSD does not say which integer each name is (an <IntegerMappingTransformation> does)",
-            ))
+        Transformation::EnumerationMap(entries) => {
+            let map = enumeration_map(ssd, components, edge, entries)?;
+            return Ok(Transform::Map { map });
         }
     };
     let unit = |node: &Node| match connector_unit(components, node) {

@@ -21,8 +21,16 @@ pub struct Ssd {
     pub stop_time: Option<(f64, Origin)>,
     /// The SSD's unit definitions: name, SI base exponents and factor, offset.
     pub units: Vec<UnitDefinition>,
+    /// `<ssd:Enumerations>`: each type's item names and their integers.
+    pub enumerations: Vec<EnumerationType>,
     /// What was read but is not used, for the user to know (an annotation of a tool).
     pub notes: Vec<(Origin, String)>,
+}
+
+#[derive(Debug, Clone)]
+pub struct EnumerationType {
+    pub name: String,
+    pub items: Vec<(String, i64)>,
 }
 
 #[derive(Debug, Clone)]
@@ -100,6 +108,8 @@ pub struct Connector {
     pub name: String,
     pub kind: ConnectorKind,
     pub unit: Option<String>,
+    /// The `<ssc:Enumeration name=…>` type of an enumeration connector.
+    pub enumeration: Option<String>,
     pub at: Origin,
 }
 
@@ -156,6 +166,7 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
         start_time: None,
         stop_time: None,
         units: Vec::new(),
+        enumerations: Vec::new(),
         notes: Vec::new(),
     };
     let mut system = None;
@@ -172,7 +183,7 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
                 }
             }
             "Units" if xml::is_ssp(&node) => ssd.units = reader.units(node)?,
-            "Enumerations" if xml::is_ssp(&node) => {}
+            "Enumerations" if xml::is_ssp(&node) => ssd.enumerations = reader.enumerations(node)?,
             "Annotations" if xml::is_ssp(&node) => {
                 reader.annotations(node)?;
             }
@@ -184,12 +195,14 @@ pub fn read(root: &Path, path: &Path, sources: &mut Sources) -> Result<Ssd, SspE
     // OMSimulator's step on the system, or OSP's on the default experiment: two that
     // disagree leave no step the SSD means.
     match (ssd.system.step_size, experiment_step) {
-        (Some((a, _)), Some((b, at))) if a != b => return Err(SspError::at(
-            at,
-            format!(
+        (Some((a, _)), Some((b, at))) if a != b => {
+            return Err(SspError::at(
+                at,
+                format!(
                 "the OSP annotation's step {b} s disagrees with OMSimulator's {a} s on the system"
             ),
-        )),
+            ))
+        }
         (None, Some(step)) => ssd.system.step_size = Some(step),
         _ => {}
     }
@@ -314,10 +327,15 @@ impl Reader<'_> {
                 let unit = elements(c)
                     .find_map(|t| t.attribute("unit"))
                     .map(str::to_string);
+                let enumeration = elements(c)
+                    .find(|t| t.tag_name().name() == "Enumeration")
+                    .and_then(|t| t.attribute("name"))
+                    .map(str::to_string);
                 Ok(Connector {
                     name,
                     kind,
                     unit,
+                    enumeration,
                     at: origin(f, &c),
                 })
             })
@@ -352,6 +370,33 @@ impl Reader<'_> {
     fn bindings(&mut self, node: Node, sources: &mut Sources) -> Result<Vec<Binding>, SspError> {
         children(node, "ParameterBinding")
             .map(|b| parameters::binding(self.root, self.file, b, sources))
+            .collect()
+    }
+
+    fn enumerations(&self, node: Node) -> Result<Vec<EnumerationType>, SspError> {
+        let f = self.file;
+        children(node, "Enumeration")
+            .map(|e| {
+                let items = children(e, "Item")
+                    .map(|item| {
+                        let name = required(f, &item, "name")?.to_string();
+                        let text = required(f, &item, "value")?;
+                        let value = text.trim().parse::<i64>().map_err(|_| {
+                            SspError::at(
+                                origin(f, &item),
+                                format!(
+                                    "the item '{name}' has the value \"{text}\", not an integer"
+                                ),
+                            )
+                        })?;
+                        Ok((name, value))
+                    })
+                    .collect::<Result<_, SspError>>()?;
+                Ok(EnumerationType {
+                    name: required(f, &e, "name")?.to_string(),
+                    items,
+                })
+            })
             .collect()
     }
 

@@ -2,7 +2,8 @@
 //! transformations. The bench's signals are real numbers: an integer is carried as
 //! itself, a boolean as 0 or 1, so a linear map and the integer and boolean mappings
 //! act on them directly. An enumeration mapping names the items of the connectors'
-//! types, so it applies to parameter values (which carry names) only.
+//! types: parameter values carry the names, and on a connection the SSD's
+//! `<ssd:Enumerations>` give each name its integer (flatten.rs).
 
 use roxmltree::Node;
 
