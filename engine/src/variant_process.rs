@@ -133,9 +133,9 @@ pub fn completed(exit_code: Option<i32>) -> bool {
     matches!(exit_code, Some(exit::COMPLETED) | Some(exit::VERDICT))
 }
 
-/// The variant's process: runs the request's scenario as `orchestrator run -q` does.
-/// Returns the exit code.
-pub fn serve(command_line: &[OsString]) -> i32 {
+/// The variant's process: runs the request's scenario as `orchestrator run -q` does, as
+/// the build `bench` (for the log's metadata). Returns the exit code.
+pub fn serve(command_line: &[OsString], bench: execution::BenchIdentity) -> i32 {
     let request = match VariantRequest::parse(command_line) {
         Ok(r) => r,
         Err(e) => {
@@ -156,7 +156,7 @@ pub fn serve(command_line: &[OsString]) -> i32 {
         out_dir: Some(request.out.clone()),
         existing: Existing::Refuse,
         progress: None,
-        bench: Default::default(),
+        bench,
     };
     execution::conclude(execution::execute(&scenario, &options), true)
 }

@@ -162,7 +162,7 @@ pub fn main() -> i32 {
     }
     match cli.command {
         Some(Command::Component { args }) => hosting::component_process::main(&args),
-        Some(Command::Variant { args }) => engine::variant_process::serve(&args),
+        Some(Command::Variant { args }) => engine::variant_process::serve(&args, bench_identity()),
         Some(Command::BenchWorker { args }) => ::bench::worker::main(&args),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Check(args)) => run::check(&args),
