@@ -1,5 +1,5 @@
 //! SSP systems run as scenarios: packages built here from the Modelica Reference FMUs
-//! (nested systems, a linear transformation, a parameter set in a file with a prefix and a
+//! (nested systems, a CSV table, a linear transformation, a parameter set in a file with a prefix and a
 //! mapping, a suppressed unit conversion, Model Exchange), checked against what the
 //! bench's own wiring gives, laid under TOML scenarios, and broken on purpose.
 
@@ -972,6 +972,77 @@ fn an_enumeration_mapping_maps_item_names_by_the_ssds_types() {
         stderr.contains("SystemStructure.ssd:14:7:")
             && stderr
                 .contains("needs its start connector 'Enumeration_output' typed as an enumeration"),
+        "{stderr}"
+    );
+}
+
+/// A CSV table in the package (`type="text/csv"`) is a boundary condition: it plays the
+/// columns its output connectors name, zero-order hold, into the FMUs it is connected to.
+#[test]
+fn a_csv_table_in_the_package_feeds_its_columns() {
+    let dir = scratch("ssp-csv");
+    let body = r#"
+  <ssd:System name="Root">
+    <ssd:Elements>
+      <ssd:Component name="profile" type="text/csv" source="resources/profile.csv">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="ft" source="resources/Feedthrough.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="profile" startConnector="u" endElement="ft" endConnector="Float64_continuous_input"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.4"/>"#;
+    let csv = "time [s],u [1]\n0,1.5\n0.2,-2\n0.3,4\n";
+    let folder = package(&dir, body, &[("resources/profile.csv", csv)]);
+    let ssp = archive(&folder);
+    assert_fmpy_reads(&ssp);
+    let ran = run(&ssp, &["-q", "--set", "run.step_size=0.1"]);
+    ran.assert_ok();
+    let log = ran.log();
+    assert_eq!(log.column("profile.u"), [1.5, 1.5, -2.0, 4.0, 4.0]);
+    // Feedthrough's output after a step is the input it held.
+    assert_eq!(
+        log.column("ft.Float64_continuous_output")[1..],
+        log.column("profile.u")[..4]
+    );
+
+    // A table has nothing to set, and outputs only.
+    let bound = body.replace(
+        r#"<ssd:Component name="profile" type="text/csv" source="resources/profile.csv">"#,
+        r#"<ssd:Component name="profile" type="text/csv" source="resources/profile.csv">
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+            <ssv:Parameter name="gain"><ssv:Real value="2"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"#,
+    );
+    let folder = package(
+        &scratch("ssp-csv-bound"),
+        &bound,
+        &[("resources/profile.csv", csv)],
+    );
+    let (code, _, stderr) = check(&folder);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("'gain' is bound to the CSV table 'profile', which has no parameters"),
+        "{stderr}"
+    );
+    let input = body.replace(r#"name="u" kind="output""#, r#"name="u" kind="input""#);
+    let folder = package(
+        &scratch("ssp-csv-input"),
+        &input,
+        &[("resources/profile.csv", csv)],
+    );
+    let (code, _, stderr) = check(&folder);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "connector 'u' of the CSV table 'profile': a table has output connectors only"
+        ),
         "{stderr}"
     );
 }

@@ -16,7 +16,8 @@ use scenario::{Linear, Origin, Transform, ValueMap};
 use crate::error::SspError;
 use crate::parameters::{Binding, Value};
 use crate::ssd::{
-    Component, Connection, ConnectorKind, Element, Implementation, Ssd, System, Transformation,
+    Component, Connection, ConnectorKind, Element, Implementation, Media, Ssd, System,
+    Transformation,
 };
 use crate::transformation::MapKind;
 
@@ -41,9 +42,13 @@ pub struct Alias {
 pub struct FlatComponent {
     pub name: String,
     pub at: Origin,
-    pub fmu: String,
-    pub fmu_at: Origin,
+    /// The file in the package: an FMU, or a CSV table.
+    pub source: String,
+    pub source_at: Origin,
+    pub media: Media,
     pub implementation: Implementation,
+    /// A CSV table's output connectors: the columns it plays.
+    pub columns: Vec<String>,
     /// The values its bindings give, by variable, in the order first set.
     pub values: Vec<Assigned>,
 }
@@ -194,9 +199,16 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
         .map(|(path, c)| FlatComponent {
             name: path.join("."),
             at: c.at,
-            fmu: c.source.clone(),
-            fmu_at: c.source_at,
+            source: c.source.clone(),
+            source_at: c.source_at,
+            media: c.media,
             implementation: c.implementation,
+            columns: c
+                .connectors
+                .iter()
+                .filter(|k| k.kind == ConnectorKind::Output)
+                .map(|k| k.name.clone())
+                .collect(),
             values: Vec::new(),
         })
         .collect();
@@ -232,6 +244,11 @@ pub fn flatten(ssd: &Ssd) -> Result<Flat, SspError> {
                     }
                 }
             }
+        }
+    }
+    for (c, (_, component)) in flat.iter().zip(&components) {
+        if c.media == Media::Csv {
+            csv_table(c, component)?;
         }
     }
     Ok(Flat {
@@ -289,6 +306,42 @@ fn connector_unit<'a>(components: &'a [(Vec<String>, &Component)], node: &Node) 
         .iter()
         .find(|k| k.name == node.1)
         .and_then(|k| k.unit.as_deref())
+}
+
+/// A CSV table plays the columns its output connectors name; it has nothing to set.
+fn csv_table(flat: &FlatComponent, component: &Component) -> Result<(), SspError> {
+    if let Some(k) = component
+        .connectors
+        .iter()
+        .find(|k| k.kind != ConnectorKind::Output)
+    {
+        return Err(SspError::at(
+            k.at,
+            format!(
+                "connector '{}' of the CSV table '{}': a table has output connectors only (its columns)",
+                k.name, flat.name
+            ),
+        ));
+    }
+    if flat.columns.is_empty() {
+        return Err(SspError::at(
+            component.at,
+            format!(
+                "the CSV table '{}' declares no output connectors: they name the columns it plays",
+                flat.name
+            ),
+        ));
+    }
+    if let Some(value) = flat.values.first() {
+        return Err(SspError::at(
+            value.at,
+            format!(
+                "'{}' is bound to the CSV table '{}', which has no parameters",
+                value.variable, flat.name
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// An enumeration mapping as the integers the bench carries: each source item's number

@@ -18,7 +18,8 @@
 //!
 //! [`write`] goes the other way: a system of FMUs as an SSP 1.0 package.
 //!
-//! Not supported, refused by name: signal dictionaries, components that are not FMUs,
+//! Not supported, refused by name: signal dictionaries, components that are neither
+//! FMUs nor CSV tables (`text/csv`, played by the `replay` kind),
 //! an enumeration mapping on a connection whose connectors have no `<ssd:Enumerations>`
 //! type (its names would have no integers), files inside an FMU
 //! (`sourceBase="component"`). Annotations of other tools are noted as not used.

@@ -85,12 +85,22 @@ pub enum Implementation {
 pub struct Component {
     pub name: String,
     pub at: Origin,
-    /// The FMU's URI in the package (`resources/x.fmu`).
+    /// The file's URI in the package (`resources/x.fmu`).
     pub source: String,
     pub source_at: Origin,
+    pub media: Media,
     pub implementation: Implementation,
     pub connectors: Vec<Connector>,
     pub bindings: Vec<Binding>,
+}
+
+/// What a component's file is (its `type`, a MIME type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Media {
+    /// `application/x-fmu-sharedlibrary`, the default.
+    Fmu,
+    /// `text/csv`: a table of signals over time in the package, played as outputs.
+    Csv,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -271,12 +281,16 @@ impl Reader<'_> {
         let kind = node
             .attribute("type")
             .unwrap_or("application/x-fmu-sharedlibrary");
-        if kind != "application/x-fmu-sharedlibrary" {
-            return Err(SspError::at(
-                origin(f, &node),
-                format!("component '{name}' is of type '{kind}': the bench runs FMUs (application/x-fmu-sharedlibrary)"),
-            ));
-        }
+        let media = match kind {
+            "application/x-fmu-sharedlibrary" => Media::Fmu,
+            "text/csv" => Media::Csv,
+            _ => {
+                return Err(SspError::at(
+                    origin(f, &node),
+                    format!("component '{name}' is of type '{kind}': the bench runs FMUs (application/x-fmu-sharedlibrary) and plays CSV tables (text/csv)"),
+                ))
+            }
+        };
         let implementation = match node.attribute("implementation").unwrap_or("any") {
             "any" => Implementation::Any,
             "CoSimulation" => Implementation::CoSimulation,
@@ -293,6 +307,7 @@ impl Reader<'_> {
             source_at: origin(f, &node),
             name,
             at: origin(f, &node),
+            media,
             implementation,
             connectors: Vec::new(),
             bindings: Vec::new(),

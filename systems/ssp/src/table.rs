@@ -1,16 +1,18 @@
 //! A flattened system as the config tree a TOML scenario becomes: `[run]` from the default
 //! experiment and the step annotation, one `[components."<path>"]` of kind `fmu` per
-//! component with the values its bindings give, and the connections. Every value keeps
+//! component (`replay` per CSV table) with the values its bindings give, and the connections. Every value keeps
 //! the place in the SSD or parameter file it came from.
 
 use scenario::{Entry, Item, Node, Origin, Table, Transform};
 
 use crate::flatten::{Flat, FlatComponent};
 use crate::parameters::Value;
-use crate::ssd::{ConnectorKind, Implementation, Ssd};
+use crate::ssd::{ConnectorKind, Implementation, Media, Ssd};
 
 /// The kind an SSP's FMU components become (the FMU kind's name).
 const FMU_KIND: &str = "fmu";
+/// The kind a CSV table becomes: it plays columns of a CSV file.
+const REPLAY_KIND: &str = "replay";
 
 pub fn to_table(ssd: &Ssd, flat: &Flat) -> Table {
     let mut root = Table::default();
@@ -105,8 +107,19 @@ pub fn to_table(ssd: &Ssd, flat: &Flat) -> Table {
 
 fn component(c: &FlatComponent) -> Table {
     let mut table = Table::default();
+    if c.media == Media::Csv {
+        // Each output connector plays the column of its name.
+        put(&mut table, "kind", Node::Str(REPLAY_KIND.into()), c.at);
+        put(&mut table, "file", Node::Str(c.source.clone()), c.source_at);
+        let mut outputs = Table::default();
+        for column in &c.columns {
+            put(&mut outputs, column, Node::Str(column.clone()), c.at);
+        }
+        put(&mut table, "outputs", Node::Table(outputs), c.at);
+        return table;
+    }
     put(&mut table, "kind", Node::Str(FMU_KIND.into()), c.at);
-    put(&mut table, "fmu", Node::Str(c.fmu.clone()), c.fmu_at);
+    put(&mut table, "fmu", Node::Str(c.source.clone()), c.source_at);
     let interface = match c.implementation {
         Implementation::Any => None,
         Implementation::CoSimulation => Some("co-simulation"),
