@@ -1,6 +1,11 @@
 //! What the unpack caches share (the FMU cache of `kind-fmu`, the SSP cache of
 //! `system-ssp`): an entry is keyed by the SHA-256 of the archive's bytes, so an archive
-//! changed in place is unpacked again and two copies of one share an entry.
+//! changed in place is unpacked again and two copies of one share an entry; the entries
+//! live in a [`Store`] that leases them while in use and evicts the least recently used.
+
+pub mod store;
+
+pub use store::{process_exists, Lease, Store, StoreError};
 
 use std::fs::File;
 use std::io::{self, Read};

@@ -151,7 +151,7 @@ impl FmuKind {
     /// Opens the folder another process unpacked `source` into (a component process),
     /// holding its cache entry while it is used.
     pub fn open_unpacked(directory: &Path, source: &Path) -> Result<FmuKind, FmuKindError> {
-        let lease = cache::Lease::of_directory(directory)?;
+        let lease = cache::lease_of_directory(directory)?;
         let fmu = fmi::Fmu::open_unpacked(directory, source)?;
         Ok(FmuKind {
             lease: lease.map(Arc::new),

@@ -1,13 +1,18 @@
 //! Where an SSP's files are: a folder holding `SystemStructure.ssd` as it is, or an
-//! `.ssp` archive unpacked once into a private cache folder keyed by the archive's
-//! SHA-256 (shared by `check`, the run and every process of it; an archive changed in
-//! place is unpacked again). An entry is filled into `fill-<pid>-<n>/` and renamed into
-//! place, so it is complete or absent.
+//! `.ssp` archive unpacked once into a private cache keyed by the archive's SHA-256
+//! (shared by `check`, the run and every process of it; an archive changed in place is
+//! unpacked again), kept as the FMU cache is ([`unpack_cache::store`]): filled
+//! atomically, leased while in use — here for the life of the process that opened it,
+//! since the run's components read the package's files — and the least recently used
+//! evicted beyond [`MAX_CACHE_BYTES`].
 
 use std::fs;
 use std::io::{self, Read};
 use std::os::unix::fs::DirBuilderExt;
 use std::path::{Component, Path, PathBuf};
+use std::sync::{Mutex, Once};
+
+use unpack_cache::{process_exists, Lease, Store, StoreError};
 
 use crate::error::SspError;
 
@@ -19,6 +24,14 @@ pub const CACHE_ENV: &str = "SIMBENCH_SSP_CACHE";
 /// packages, far below a zip bomb.
 const MAX_UNPACKED_BYTES: u64 = 2 << 30;
 const MAX_ENTRIES: usize = 10_000;
+/// The most bytes of unpacked packages the cache keeps once what is in use is counted out.
+pub const MAX_CACHE_BYTES: u64 = 2 << 30;
+/// The folder of an entry that holds the unpacked package.
+const TREE: &str = "ssp";
+
+/// The leases on the packages this process opened: kept until it ends, so that no other
+/// process's eviction takes a package while this one's run reads from it.
+static HELD: Mutex<Vec<Lease>> = Mutex::new(Vec::new());
 
 /// An opened package.
 #[derive(Debug, Clone)]
@@ -80,61 +93,61 @@ pub fn resolve(root: &Path, uri: &str) -> Option<PathBuf> {
 
 fn cache_root() -> PathBuf {
     match std::env::var_os(CACHE_ENV) {
-        Some(dir) => PathBuf::from(dir),
-        None => std::env::temp_dir().join(format!(
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir),
+        _ => std::env::temp_dir().join(format!(
             "simbench-ssp-cache-{}",
             nix::unistd::getuid().as_raw()
         )),
     }
 }
 
-/// The unpacked archive at `archive`, from the cache or unpacked into it.
-fn unpacked(archive: &Path) -> Result<PathBuf, SspError> {
-    let root = cache_root();
-    match fs::DirBuilder::new().mode(0o700).create(&root) {
-        Ok(()) => {}
-        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {}
-        Err(e) => return Err(SspError::io(&root, "make the cache folder", e)),
-    }
-    if let Some(why) = transport::prefix::not_private(&root) {
-        return Err(SspError::CacheNotPrivate {
-            path: root,
-            why,
-            hint: format!("remove it, or set {CACHE_ENV} to another folder"),
-        });
-    }
-    let key = content_hash(archive)?;
-    let entry = root.join(&key);
-    if entry.join(SYSTEM_STRUCTURE).is_file() {
-        return Ok(entry);
-    }
-    let fill = new_fill_folder(&root)?;
-    let result = unpack_into(archive, &fill).and_then(|()| match fs::rename(&fill, &entry) {
-        Ok(()) => Ok(()),
-        // Another process filled it first: its copy is as good.
-        Err(_) if entry.join(SYSTEM_STRUCTURE).is_file() => Ok(()),
-        Err(e) => Err(SspError::io(&entry, "keep the unpacked package", e)),
-    });
-    if fill.exists() {
-        let _ = fs::remove_dir_all(&fill);
-    }
-    result.map(|()| entry)
-}
-
-fn new_fill_folder(root: &Path) -> Result<PathBuf, SspError> {
-    for n in 0..1000 {
-        let fill = root.join(format!("fill-{}-{n}", std::process::id()));
-        match fs::DirBuilder::new().mode(0o700).create(&fill) {
-            Ok(()) => return Ok(fill),
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(SspError::io(&fill, "make a folder to unpack into", e)),
+impl From<StoreError> for SspError {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::NotPrivate { path, why } => SspError::CacheNotPrivate {
+                path,
+                why,
+                hint: format!("remove it, or set {CACHE_ENV} to another folder"),
+            },
+            StoreError::Io {
+                path,
+                action,
+                source,
+            } => SspError::io(&path, action, source),
+            other => SspError::io(
+                Path::new(""),
+                "use the SSP cache",
+                io::Error::other(other.to_string()),
+            ),
         }
     }
-    Err(SspError::io(
-        root,
-        "make a folder to unpack into",
-        io::Error::other("1000 fill folders of this process exist"),
-    ))
+}
+
+/// The unpacked archive at `archive`, from the cache or unpacked into it, leased for
+/// the life of this process.
+fn unpacked(archive: &Path) -> Result<PathBuf, SspError> {
+    let lease = lease_in(&cache_root(), MAX_CACHE_BYTES, archive)?;
+    let directory = lease.directory.clone();
+    HELD.lock().unwrap_or_else(|e| e.into_inner()).push(lease);
+    Ok(directory)
+}
+
+/// A lease on the unpacked `archive` in the cache at `root`, bounded to `max_bytes`.
+fn lease_in(root: &Path, max_bytes: u64, archive: &Path) -> Result<Lease, SspError> {
+    let store = Store::at(root, max_bytes, TREE)?;
+    static SWEPT: Once = Once::new();
+    SWEPT.call_once(|| store.sweep(&process_exists));
+    let key = content_hash(archive)?;
+    let fill = |tree: &Path| unpack_into(archive, tree);
+    let (lease, _) = store.lease_or_fill(&key, fill)?;
+    if lease.directory.is_dir() {
+        return Ok(lease);
+    }
+    // An entry of an earlier version's layout (the package at the entry's top).
+    let entry = store.root().join(&key);
+    drop(lease);
+    store.discard(&entry);
+    Ok(store.lease_or_fill(&key, fill)?.0)
 }
 
 fn content_hash(archive: &Path) -> Result<String, SspError> {
@@ -204,6 +217,75 @@ fn unpack_into(archive: &Path, folder: &Path) -> Result<(), SspError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A one-file `.ssp` at `path` holding `text` as its SSD.
+    fn archive(path: &Path, text: &str) {
+        use std::io::Write as _;
+        let mut zip = zip::ZipWriter::new(fs::File::create(path).unwrap());
+        zip.start_file(SYSTEM_STRUCTURE, zip::write::SimpleFileOptions::default())
+            .unwrap();
+        zip.write_all(text.as_bytes()).unwrap();
+        zip.finish().unwrap();
+    }
+
+    fn entries(root: &Path) -> Vec<String> {
+        let mut names: Vec<String> = fs::read_dir(root)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| unpack_cache::is_key(n))
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn a_package_is_unpacked_once_and_the_oldest_not_in_use_is_evicted() {
+        let dir = std::env::temp_dir().join(format!("ssp-cache-test-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let (a, b, c) = (dir.join("a.ssp"), dir.join("b.ssp"), dir.join("c.ssp"));
+        archive(&a, "<a/>");
+        archive(&b, "<b/>");
+        archive(&c, "<c/>");
+        let root = dir.join("cache");
+        // A bound below one package: only what is in use stays.
+        let first = lease_in(&root, 1, &a).unwrap();
+        let ssd = first.directory.join(SYSTEM_STRUCTURE);
+        assert_eq!(fs::read_to_string(&ssd).unwrap(), "<a/>");
+        let again = lease_in(&root, 1, &a).unwrap();
+        assert_eq!(again.directory, first.directory);
+        let second = lease_in(&root, 1, &b).unwrap();
+        assert!(ssd.is_file(), "a package in use is never evicted");
+        assert_eq!(entries(&root).len(), 2);
+        drop((first, again));
+        let third = lease_in(&root, 1, &c).unwrap();
+        assert!(!ssd.exists(), "the package no longer in use is evicted");
+        assert!(second.directory.join(SYSTEM_STRUCTURE).is_file());
+        assert!(third.directory.join(SYSTEM_STRUCTURE).is_file());
+        assert_eq!(entries(&root).len(), 2);
+        drop((second, third));
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_entry_of_the_earlier_layout_is_unpacked_again() {
+        let dir = std::env::temp_dir().join(format!("ssp-cache-old-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let a = dir.join("a.ssp");
+        archive(&a, "<a/>");
+        let root = dir.join("cache");
+        fs::DirBuilder::new().mode(0o700).create(&root).unwrap();
+        let key = content_hash(&a).unwrap();
+        fs::create_dir(root.join(&key)).unwrap();
+        fs::write(root.join(&key).join(SYSTEM_STRUCTURE), "<old/>").unwrap();
+        let lease = lease_in(&root, MAX_CACHE_BYTES, &a).unwrap();
+        let text = fs::read_to_string(lease.directory.join(SYSTEM_STRUCTURE)).unwrap();
+        assert_eq!(text, "<a/>");
+        drop(lease);
+        let _ = fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn only_uris_inside_the_package_resolve() {
