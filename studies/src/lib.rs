@@ -6,5 +6,6 @@ pub mod campaign;
 pub mod equilibria;
 pub mod parallel;
 pub mod phase_plane;
+pub mod shard;
 pub mod steady_state;
 pub mod sweep;

@@ -31,7 +31,7 @@ pub struct SweepOptions {
     pub overrides: Vec<String>,
     /// Run only this slice of the variants (by their place among all, sorted by name),
     /// as `test --shard` does with its cases.
-    pub shard: Option<crate::campaign::Shard>,
+    pub shard: Option<crate::shard::Shard>,
 }
 
 impl SweepOptions {
@@ -350,7 +350,7 @@ pub fn resolve(
 
 /// The variants a shard runs: those whose place among all, sorted by name, is the
 /// shard's (every variant without a shard), in the config's order.
-pub fn of_shard(variants: &[Variant], shard: Option<crate::campaign::Shard>) -> Vec<&Variant> {
+pub fn of_shard(variants: &[Variant], shard: Option<crate::shard::Shard>) -> Vec<&Variant> {
     let mut sorted: Vec<&str> = variants.iter().map(|v| v.name.as_str()).collect();
     sorted.sort_unstable();
     variants

@@ -26,6 +26,10 @@ const MAX_UNPACKED_BYTES: u64 = 2 << 30;
 const MAX_ENTRIES: usize = 10_000;
 /// The most bytes of unpacked packages the cache keeps once what is in use is counted out.
 pub const MAX_CACHE_BYTES: u64 = 2 << 30;
+/// The start of the default cache folder's name, `simbench-ssp-packages-<uid>`: not the
+/// `simbench-ssp-cache-<uid>` of earlier versions, whose entries hold the package at
+/// their top (so that either version runs beside the other; that folder is left alone).
+pub const DEFAULT_NAME_START: &str = "simbench-ssp-packages-";
 /// The folder of an entry that holds the unpacked package.
 const TREE: &str = "ssp";
 
@@ -95,7 +99,7 @@ fn cache_root() -> PathBuf {
     match std::env::var_os(CACHE_ENV) {
         Some(dir) if !dir.is_empty() => PathBuf::from(dir),
         _ => std::env::temp_dir().join(format!(
-            "simbench-ssp-cache-{}",
+            "{DEFAULT_NAME_START}{}",
             nix::unistd::getuid().as_raw()
         )),
     }
@@ -138,16 +142,9 @@ fn lease_in(root: &Path, max_bytes: u64, archive: &Path) -> Result<Lease, SspErr
     static SWEPT: Once = Once::new();
     SWEPT.call_once(|| store.sweep(&process_exists));
     let key = content_hash(archive)?;
-    let fill = |tree: &Path| unpack_into(archive, tree);
-    let (lease, _) = store.lease_or_fill(&key, fill)?;
-    if lease.directory.is_dir() {
-        return Ok(lease);
-    }
-    // An entry of an earlier version's layout (the package at the entry's top).
-    let entry = store.root().join(&key);
-    drop(lease);
-    store.discard(&entry);
-    Ok(store.lease_or_fill(&key, fill)?.0)
+    Ok(store
+        .lease_or_fill(&key, |tree: &Path| unpack_into(archive, tree))?
+        .0)
 }
 
 fn content_hash(archive: &Path) -> Result<String, SspError> {
@@ -265,25 +262,6 @@ mod tests {
         assert!(third.directory.join(SYSTEM_STRUCTURE).is_file());
         assert_eq!(entries(&root).len(), 2);
         drop((second, third));
-        let _ = fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn an_entry_of_the_earlier_layout_is_unpacked_again() {
-        let dir = std::env::temp_dir().join(format!("ssp-cache-old-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        let a = dir.join("a.ssp");
-        archive(&a, "<a/>");
-        let root = dir.join("cache");
-        fs::DirBuilder::new().mode(0o700).create(&root).unwrap();
-        let key = content_hash(&a).unwrap();
-        fs::create_dir(root.join(&key)).unwrap();
-        fs::write(root.join(&key).join(SYSTEM_STRUCTURE), "<old/>").unwrap();
-        let lease = lease_in(&root, MAX_CACHE_BYTES, &a).unwrap();
-        let text = fs::read_to_string(lease.directory.join(SYSTEM_STRUCTURE)).unwrap();
-        assert_eq!(text, "<a/>");
-        drop(lease);
         let _ = fs::remove_dir_all(&dir);
     }
 
