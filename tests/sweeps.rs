@@ -646,6 +646,33 @@ fn a_wrong_study_is_named_with_its_place() {
     }
 }
 
+/// `check` validates every variant as `sweep` does before it runs any, and names a
+/// mistake all variants share once: a misspelt grid key is one error, not nine.
+#[test]
+fn check_names_a_mistake_of_every_variant_once() {
+    let dir = scratch("study-check-variants");
+    let study = format!(
+        "extends = {:?}\n[sweep.grid]\n\"components.plant.v_x_kp\" = [30, 40, 50]\n\"components.plant.m\" = [1500, 1700, 1900]\n",
+        config("hw1_step_50kph").display().to_string()
+    );
+    let path = write(&dir, "typo.toml", &study);
+    let output = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .bounded_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert!(
+        errors[0].contains("no parameter 'v_x_kp'")
+            && errors[0].contains("did you mean 'v_x_kph'?")
+            && errors[0].contains("(in sweep variants 'v_x_kp=30,m=1500', 'v_x_kp=30,m=1700', 'v_x_kp=30,m=1900' and 6 more)"),
+        "{stderr}"
+    );
+}
+
 /// A phase-plane section is tables in the sheets' units, as the analysis found it:
 /// its equilibria in deg and deg/s with their type in words, not the terminal's text.
 #[test]

@@ -85,6 +85,47 @@ impl ConfigErrors {
     }
 }
 
+impl ConfigErrors {
+    /// The errors of a sweep's variants, each said once with the variants it is in: a
+    /// misspelt grid key is one mistake, not one per variant.
+    pub fn of_variants(per_variant: Vec<(String, ConfigErrors)>) -> ConfigErrors {
+        let mut met: Vec<(ConfigError, Vec<String>)> = Vec::new();
+        for (variant, errors) in per_variant {
+            for e in errors.0 {
+                match met.iter_mut().find(|(seen, _)| *seen == e) {
+                    Some((_, variants)) => variants.push(variant.clone()),
+                    None => met.push((e, vec![variant.clone()])),
+                }
+            }
+        }
+        ConfigErrors(
+            met.into_iter()
+                .map(|(mut e, variants)| {
+                    e.message = format!("{} ({})", e.message, in_variants(&variants));
+                    e
+                })
+                .collect(),
+        )
+    }
+}
+
+/// `in sweep variant 'a'`, `in sweep variants 'a', 'b' and 'c'`, or the first three
+/// and how many more.
+fn in_variants(variants: &[String]) -> String {
+    let quoted: Vec<String> = variants.iter().map(|v| format!("'{v}'")).collect();
+    match quoted.as_slice() {
+        [one] => format!("in sweep variant {one}"),
+        [first @ .., last] if quoted.len() <= 3 => {
+            format!("in sweep variants {} and {last}", first.join(", "))
+        }
+        _ => format!(
+            "in sweep variants {} and {} more",
+            quoted[..3].join(", "),
+            quoted.len() - 3
+        ),
+    }
+}
+
 impl From<ConfigError> for ConfigErrors {
     fn from(e: ConfigError) -> Self {
         ConfigErrors(vec![e])

@@ -96,8 +96,8 @@ pub enum SweepError {
     #[error("{}: no [sweep] variants", .0.display())]
     NoVariants(PathBuf),
     /// Variants whose config is wrong (every variant is validated before any runs).
-    #[error("{}", shown_all(.0))]
-    InvalidVariants(Vec<ConfigErrors>),
+    #[error("{0}")]
+    InvalidVariants(ConfigErrors),
     #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -365,6 +365,22 @@ pub fn of_shard(variants: &[Variant], shard: Option<crate::shard::Shard>) -> Vec
         .collect()
 }
 
+/// The config errors of the variants (their names and every override each is loaded
+/// with), each error said once with the variants it is in; empty when all load.
+pub fn invalid_variants<'v>(
+    config: &Path,
+    variants: impl Iterator<Item = (&'v str, Vec<String>)>,
+) -> ConfigErrors {
+    let per_variant: Vec<(String, ConfigErrors)> = variants
+        .filter_map(|(name, overrides)| {
+            Scenario::load_with(config, &overrides)
+                .err()
+                .map(|e| (name.to_string(), e))
+        })
+        .collect();
+    ConfigErrors::of_variants(per_variant)
+}
+
 /// Validates every variant (of the shard), then runs them; `done(variant)` is called as
 /// each ends, and `metrics(outcome)` gives each completed run's `[sweep.metrics]`. The
 /// outcomes are in the variants' order and also written to `sweep.json` and
@@ -387,15 +403,13 @@ pub fn run(
     let all = of_shard(&scenario.sweep, options.shard);
     let measured = measure(&all, &options.out.join(MEASURES_FOLDER), options)?;
     let variants = resolve(&all, &measured)?;
-    let invalid: Vec<ConfigErrors> = variants
-        .iter()
-        .filter_map(|v| {
-            Scenario::load_with(config, &options.overrides_of(&v.overrides))
-                .err()
-                .map(|e| e.in_variant(&v.name))
-        })
-        .collect();
-    if !invalid.is_empty() {
+    let invalid = invalid_variants(
+        config,
+        variants
+            .iter()
+            .map(|v| (v.name.as_str(), options.overrides_of(&v.overrides))),
+    );
+    if !invalid.0.is_empty() {
         return Err(SweepError::InvalidVariants(invalid));
     }
     let outcomes = parallel::map(

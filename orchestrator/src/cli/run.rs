@@ -129,6 +129,22 @@ pub fn check(args: &CheckArgs) -> i32 {
         }
         return EXIT_CONFIG;
     }
+    // Every variant of a sweep, as `sweep` validates them before it runs any (a scaled
+    // variant without the value it is given once measured).
+    let invalid = studies::sweep::invalid_variants(
+        &args.config,
+        scenario.sweep.iter().map(|v| {
+            let own = v.overrides_with(None);
+            (
+                v.name.as_str(),
+                args.overrides.iter().chain(&own).cloned().collect(),
+            )
+        }),
+    );
+    if !invalid.0.is_empty() {
+        eprintln!("{invalid}");
+        return EXIT_CONFIG;
+    }
     let verdicts = match scenario.verdicts.len() {
         0 => String::new(),
         1 => ", 1 verdict".to_string(),
