@@ -50,6 +50,12 @@ pub enum TransportError {
         service: String,
         detail: String,
     },
+    /// iceoryx2 failed inside its own bookkeeping of a service: the run's shared memory
+    /// is not what it wrote (altered or removed by another process).
+    Corrupted {
+        service: String,
+        detail: String,
+    },
     /// A connection's map does not list the value its output sent.
     Unmapped {
         detail: String,
@@ -72,7 +78,8 @@ impl TransportError {
             | TransportError::Notify { service, .. }
             | TransportError::Wait { service, .. }
             | TransportError::Protocol { service, .. }
-            | TransportError::Integrity { service, .. } => service,
+            | TransportError::Integrity { service, .. }
+            | TransportError::Corrupted { service, .. } => service,
             TransportError::Setup { .. } | TransportError::Unmapped { .. } => "",
         }
     }
@@ -145,6 +152,10 @@ impl fmt::Display for TransportError {
             TransportError::Integrity { service, detail } => {
                 write!(f, "integrity check failed on '{service}': {detail}")
             }
+            TransportError::Corrupted { service, detail } => write!(
+                f,
+                "the shared memory of the run was altered or removed (by another process of this user?): iceoryx2 failed on '{service}': {detail}"
+            ),
             TransportError::Setup { detail } | TransportError::Unmapped { detail } => {
                 f.write_str(detail)
             }

@@ -15,6 +15,7 @@
 //! * [`prefix`]: per-run isolation (a prefix and a private root folder) and the sweep of
 //!   what killed runs left;
 //! * [`probe`]: the far side of one component, for the conformance check;
+//! * `shield`: iceoryx2's panics on shared memory another process altered, as errors;
 //! * [`semaphore_ipc`] and [`datagram_ipc`]: the two service types, by what carries their
 //!   events.
 
@@ -29,6 +30,7 @@ pub mod prefix;
 pub mod probe;
 pub mod samples;
 pub mod semaphore_ipc;
+mod shield;
 pub mod wait;
 pub mod wiring;
 
@@ -41,4 +43,5 @@ pub use prefix::{
     files_of_run, leftover_prefixes, make_run_files_private, quiet_iceoryx_logging,
     remove_run_files, sweep_dead_runs, RunPrefix, PREFIX_START, ROOT_START, SHM_DIR,
 };
+pub use shield::shared_memory_corrupted;
 pub use wait::{EventFlavor, Spell, WaitStrategy, SPIN_BUDGET};

@@ -8,11 +8,13 @@ use iceoryx2::service::Service;
 
 use crate::error::TransportError;
 use crate::ports::{
-    block_on, port_error, service_error, service_name, ClockWriter, OutputReader, OutputSample,
-    OutputWriter, Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT, STATUS, WAKE,
+    block_on_at_most, port_error, service_error, service_name, ClockWriter, OutputReader,
+    OutputSample, OutputWriter, Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT,
+    STATUS, WAKE,
 };
 use crate::prefix::RunPrefix;
 use crate::samples::{Clock, Op, OutputHeader, StatusReport};
+use crate::shield::{shield, Shielded};
 use crate::wait::EventFlavor;
 use crate::wait::{Spell, WaitStrategy};
 use crate::wiring::Wiring;
@@ -71,14 +73,115 @@ pub fn create_master(
     strategy: WaitStrategy,
 ) -> Result<Box<dyn MasterExchange>, TransportError> {
     Ok(match flavor {
-        EventFlavor::Semaphore => Box::new(MasterPorts::<crate::semaphore_ipc::Service>::create(
-            run, wiring, strategy,
-        )?),
-        EventFlavor::Datagram => Box::new(MasterPorts::<crate::datagram_ipc::Service>::create(
-            run, wiring, strategy,
-        )?),
+        EventFlavor::Semaphore => Box::new(ShieldedMaster::new(MasterPorts::<
+            crate::semaphore_ipc::Service,
+        >::create(
+            run, wiring, strategy
+        )?)),
+        EventFlavor::Datagram => Box::new(ShieldedMaster::new(MasterPorts::<
+            crate::datagram_ipc::Service,
+        >::create(
+            run, wiring, strategy
+        )?)),
     })
 }
+
+/// The master's ports, each operation shielded: a panic of iceoryx2 on memory another
+/// process altered is a [`TransportError::Corrupted`] naming the service, and the ports
+/// are leaked from then on (see [`crate::shield`]).
+struct ShieldedMaster<S: Service> {
+    ports: Shielded<MasterPorts<S>>,
+    /// Per component, its name (for the service an error names).
+    names: Vec<String>,
+}
+
+impl<S: Service> ShieldedMaster<S> {
+    fn new(ports: MasterPorts<S>) -> Self {
+        ShieldedMaster {
+            names: ports
+                .wiring
+                .components
+                .iter()
+                .map(|c| c.name.clone())
+                .collect(),
+            ports: Shielded::new(ports),
+        }
+    }
+}
+
+impl<S: Service> MasterExchange for ShieldedMaster<S> {
+    fn release(
+        &mut self,
+        op: Op,
+        step: u64,
+        time: f64,
+        step_size: f64,
+        continuous: bool,
+    ) -> Result<(), TransportError> {
+        shield(
+            || format!("{MASTER}/{CLOCK}"),
+            || self.ports.release(op, step, time, step_size, continuous),
+        )
+    }
+
+    fn take_output(
+        &mut self,
+        c: usize,
+        values: &mut [f64],
+    ) -> Result<Option<OutputSample>, TransportError> {
+        let name = &self.names[c];
+        shield(
+            || format!("{name}/{OUT}"),
+            || self.ports.take_output(c, values),
+        )
+    }
+
+    fn take_status(&mut self, c: usize) -> Result<Option<Status>, TransportError> {
+        let name = &self.names[c];
+        shield(|| format!("{name}/{STATUS}"), || self.ports.take_status(c))
+    }
+
+    fn wait(&self, spell: &mut Spell) -> Result<Woken, TransportError> {
+        shield(|| format!("{MASTER}/{WAKE}"), || self.ports.wait(spell))
+    }
+
+    fn wake(&self, c: usize) -> Result<(), TransportError> {
+        let name = &self.names[c];
+        shield(|| format!("{name}/{WAKE}"), || self.ports.wake(c))
+    }
+
+    fn publish(
+        &mut self,
+        c: usize,
+        stage: crate::samples::Stage,
+        instant: u64,
+        time: f64,
+        compute_ns: u64,
+        values: &[f64],
+    ) -> Result<(), TransportError> {
+        let name = &self.names[c];
+        shield(
+            || format!("{name}/{OUT}"),
+            || {
+                self.ports
+                    .publish(c, stage, instant, time, compute_ns, values)
+            },
+        )
+    }
+
+    fn clean_up_dead_nodes(&self) {
+        let _ = shield(
+            || "the run's nodes".into(),
+            || {
+                self.ports.clean_up_dead_nodes();
+                Ok(())
+            },
+        );
+    }
+}
+
+/// The longest the master blocks before it looks at its deadlines again by itself.
+const MASTER_WAIT_BOUND: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// Every notification of a run uses event id 0: a wake-up says "look", never what to
 /// look at. A small id range keeps the listener's drain of its bitset short.
@@ -271,7 +374,10 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
             std::thread::yield_now();
             return Ok(Woken::Notified);
         }
-        block_on(&self.listener, &self.listener_service)
+        // Bounded: the watchdog's wake-ups travel through the run's shared memory, and
+        // memory another process altered can swallow them; the master then still looks
+        // at its deadlines twice a second.
+        block_on_at_most(&self.listener, &self.listener_service, MASTER_WAIT_BOUND)
     }
 
     fn wake(&self, c: usize) -> Result<(), TransportError> {
@@ -304,7 +410,7 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
 /// Wakes a waiting master from another thread of the orchestrator (its watchdog): made in
 /// that thread, with a node of its own, because iceoryx2's ports stay in their thread.
 pub struct MasterWaker {
-    wake: Box<dyn Fn() -> Result<(), TransportError>>,
+    wake: Shielded<Box<dyn Fn() -> Result<(), TransportError>>>,
 }
 
 impl MasterWaker {
@@ -328,14 +434,14 @@ impl MasterWaker {
             .map_err(|e| port_error(&name, "notifier", e))?;
         let waker = Waker::new(name, notifier);
         Ok(MasterWaker {
-            wake: Box::new(move || {
+            wake: Shielded::new(Box::new(move || {
                 let _keep = &node;
                 waker.wake()
-            }),
+            })),
         })
     }
 
     pub fn wake(&self) -> Result<(), TransportError> {
-        (self.wake)()
+        shield(|| format!("{MASTER}/{WAKE}"), || (self.wake)())
     }
 }

@@ -428,7 +428,21 @@ pub(crate) fn block_on<S: Service>(
     listener: &Listener<S>,
     service: &str,
 ) -> Result<Woken, TransportError> {
-    match listener.blocking_wait(|_| {}) {
+    woken(listener.blocking_wait(|_| {}), service)
+}
+
+/// Blocks until the listener is notified, a signal interrupts the wait, or `bound` has
+/// passed (told as a wake-up: the waiter looks and waits again).
+pub(crate) fn block_on_at_most<S: Service>(
+    listener: &Listener<S>,
+    service: &str,
+    bound: std::time::Duration,
+) -> Result<Woken, TransportError> {
+    woken(listener.timed_wait(|_| {}, bound), service)
+}
+
+fn woken(waited: Result<u64, ListenerWaitError>, service: &str) -> Result<Woken, TransportError> {
+    match waited {
         Ok(_) => Ok(Woken::Notified),
         Err(ListenerWaitError::InterruptSignal) => Ok(Woken::Signal),
         Err(e) => Err(TransportError::Wait {
