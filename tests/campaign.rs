@@ -580,6 +580,96 @@ fn shards_merged_equal_the_unsharded_campaign() {
     }
 }
 
+/// `--shard auto` takes the slice a scheduler gives in its environment: a Slurm job
+/// array's task, a Kubernetes Indexed Job's completion index (with the count given), a
+/// GitLab CI `parallel` node; each is the `--shard I/N` slice it names, told on stderr.
+#[test]
+fn a_scheduler_environment_gives_the_shard_the_flag_would() {
+    let dir = scratch("campaign-shard-auto");
+    let configs = campaign(&dir);
+    let names = |out: &Path| -> Vec<String> {
+        results(out)["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["name"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let slurm = [
+        ("SLURM_ARRAY_TASK_ID", "5"),
+        ("SLURM_ARRAY_TASK_MIN", "4"),
+        ("SLURM_ARRAY_TASK_MAX", "6"),
+        ("SLURM_ARRAY_TASK_COUNT", "3"),
+    ];
+    let kubernetes = [("JOB_COMPLETION_INDEX", "2")];
+    let gitlab = [("CI_NODE_INDEX", "1"), ("CI_NODE_TOTAL", "3")];
+    for (name, vars, shard, index, told) in [
+        ("slurm", &slurm[..], "auto", 2, "Slurm array task 5 of 4-6"),
+        (
+            "k8s",
+            &kubernetes[..],
+            "auto/3",
+            3,
+            "Kubernetes completion index 2 of 3",
+        ),
+        ("gitlab", &gitlab[..], "auto", 1, "GitLab CI node 1 of 3"),
+    ] {
+        let out = dir.join(name);
+        let mut command = orchestrator();
+        command
+            .arg("test")
+            .args(&configs)
+            .arg("--out")
+            .arg(&out)
+            .args(["--in-process", "--jobs", "1", "--shard", shard]);
+        for var in [
+            "SLURM_ARRAY_TASK_ID",
+            "JOB_COMPLETION_INDEX",
+            "CI_NODE_INDEX",
+        ] {
+            command.env_remove(var);
+        }
+        command.envs(vars.iter().copied());
+        let output = command.bounded_output().expect("orchestrator runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            matches!(output.status.code(), Some(0 | 1 | 4)),
+            "{name}: {stderr}"
+        );
+        assert!(
+            stderr.contains(&format!("shard {index}/3 ({told})")),
+            "{name}: {stderr}"
+        );
+        let expected: Vec<String> = CASES
+            .iter()
+            .skip(index - 1)
+            .step_by(3)
+            .map(|s| s.to_string())
+            .collect();
+        assert_eq!(names(&out), expected, "{name}");
+        assert_eq!(results(&out)["shard"]["index"], index, "{name}");
+    }
+    // No scheduler in the environment: refused before anything runs.
+    let mut command = orchestrator();
+    command
+        .arg("test")
+        .args(&configs)
+        .arg("--out")
+        .arg(dir.join("none"))
+        .args(["--in-process", "--shard", "auto"]);
+    for var in [
+        "SLURM_ARRAY_TASK_ID",
+        "JOB_COMPLETION_INDEX",
+        "CI_NODE_INDEX",
+    ] {
+        command.env_remove(var);
+    }
+    let output = command.bounded_output().expect("orchestrator runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no scheduler's slice"), "{stderr}");
+}
+
 #[test]
 fn failed_verdicts_exit_4_expected_ones_0_and_a_wrong_config_runs_nothing() {
     let dir = scratch("campaign-codes");

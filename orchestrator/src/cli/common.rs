@@ -55,3 +55,23 @@ pub fn this_executable() -> Result<PathBuf, i32> {
         EXIT_IO
     })
 }
+
+/// The slice `--shard` names (`I/N`, `auto`, `auto/N`), told on stderr when a scheduler's
+/// environment gave it; a bad one is the config exit code.
+pub fn shard(arg: Option<&str>) -> Result<Option<studies::campaign::Shard>, i32> {
+    let Some(text) = arg else {
+        return Ok(None);
+    };
+    match studies::campaign::Shard::resolve(text, |name| std::env::var(name).ok()) {
+        Ok(resolved) => {
+            if text.trim().starts_with("auto") {
+                eprintln!("shard {} ({})", resolved.shard, resolved.source);
+            }
+            Ok(Some(resolved.shard))
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Err(EXIT_CONFIG)
+        }
+    }
+}

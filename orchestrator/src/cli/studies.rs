@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use cosim::units::STANDARD_GRAVITY;
 use reporting::plots::study;
 use scenario::RunFlags;
-use studies::campaign::Shard;
 use studies::steady_state::{self, Options};
 use studies::sweep::{self as sweeps, SweepOptions};
 
@@ -36,8 +35,8 @@ pub struct SweepArgs {
     /// Override a config value, in TOML syntax, as `run` takes it (repeatable); laid over the base config, before each variant's own overrides.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
-    /// Run only slice I of N of the variants sorted by name (1 <= I <= N), e.g. --shard 2/4, as `test --shard`.
-    #[arg(long, value_name = "I/N")]
+    /// Run only slice I of N of the variants sorted by name (1 <= I <= N), e.g. --shard 2/4, or `auto`, as `test --shard`.
+    #[arg(long, value_name = "I/N|auto[/N]")]
     shard: Option<String>,
 }
 
@@ -118,12 +117,9 @@ impl AnalyzeArgs {
 }
 
 pub fn sweep(args: &SweepArgs) -> i32 {
-    let shard = match args.shard.as_deref().map(Shard::parse).transpose() {
+    let shard = match super::common::shard(args.shard.as_deref()) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_CONFIG;
-        }
+        Err(code) => return code,
     };
     let Some(scenario) = load(&args.config, &args.overrides, &RunFlags::default()) else {
         return EXIT_CONFIG;

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use studies::campaign::{self, CampaignError, CampaignOptions, CampaignResults, Shard};
+use studies::campaign::{self, CampaignError, CampaignOptions, CampaignResults};
 
 use super::common::{mark_study, results_folder, EXIT_CONFIG, EXIT_IO};
 
@@ -30,8 +30,8 @@ pub struct TestArgs {
     /// Write the results as JUnit XML to this file.
     #[arg(long, value_name = "FILE")]
     junit: Option<PathBuf>,
-    /// Run only slice I of N of the cases sorted by name (1 <= I <= N), e.g. --shard 2/4.
-    #[arg(long, value_name = "I/N")]
+    /// Run only slice I of N of the cases sorted by name (1 <= I <= N), e.g. --shard 2/4; `auto` takes it from a Slurm array, Kubernetes Indexed Job (`auto/N`) or GitLab `parallel`.
+    #[arg(long, value_name = "I/N|auto[/N]")]
     shard: Option<String>,
     /// Runs at once (default: the number of cores).
     #[arg(long)]
@@ -71,12 +71,9 @@ pub fn test(command: &TestCommand) -> i32 {
 }
 
 fn run(args: &TestArgs) -> i32 {
-    let shard = match args.shard.as_deref().map(Shard::parse).transpose() {
+    let shard = match super::common::shard(args.shard.as_deref()) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_CONFIG;
-        }
+        Err(code) => return code,
     };
     let out = match results_folder(args.out.as_deref(), "test", args.force) {
         Ok(dir) => dir,
