@@ -33,6 +33,26 @@ pub struct RunOptions {
     pub progress: Option<Progress>,
     /// The bench's version and commit, for the header of log.mf4 (empty: "unknown").
     pub bench: BenchIdentity,
+    /// One more observer, told each step after the log and the verdicts (a live view);
+    /// the run takes it.
+    pub watcher: Option<Watcher>,
+}
+
+/// An observer a caller adds to a run (see [`RunOptions::watcher`]). It runs on the
+/// master's thread, so it must not wait for anything.
+#[derive(Clone)]
+pub struct Watcher(pub Arc<Mutex<Option<Box<dyn StepObserver + Send>>>>);
+
+impl Watcher {
+    pub fn new(observer: Box<dyn StepObserver + Send>) -> Watcher {
+        Watcher(Arc::new(Mutex::new(Some(observer))))
+    }
+}
+
+impl std::fmt::Debug for Watcher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Watcher")
+    }
 }
 
 /// Which build of the bench ran: the command line's version and commit.
@@ -375,6 +395,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             .progress
             .clone()
             .map(|p| Ticker::new(p, scenario.run.steps)),
+        watcher: options.watcher.as_ref().and_then(|w| lock(&w.0).take()),
     }));
     let summary_file = Mutex::new(Some(summary_file));
     let mut observers = Locked(&observed);
@@ -886,6 +907,7 @@ struct Observers {
     groups: Vec<CsvLog>,
     verdicts: VerdictObserver,
     progress: Option<Ticker>,
+    watcher: Option<Box<dyn StepObserver + Send>>,
 }
 
 impl StepObserver for Observers {
@@ -897,7 +919,17 @@ impl StepObserver for Observers {
         for group in &mut self.groups {
             group.observe(step, time, outputs)?;
         }
-        self.verdicts.observe(step, time, outputs)
+        self.verdicts.observe(step, time, outputs)?;
+        match &mut self.watcher {
+            Some(watcher) => watcher.observe(step, time, outputs),
+            None => Ok(()),
+        }
+    }
+
+    fn paced(&mut self, step: u64, misses: u64) {
+        if let Some(watcher) = &mut self.watcher {
+            watcher.paced(step, misses);
+        }
     }
 }
 
@@ -910,6 +942,12 @@ impl StepObserver for Locked<'_> {
             Some(observers) => observers.observe(step, time, outputs),
             // Taken by the watchdog, which ends the run: nothing more is logged.
             None => Err(ObserverError::EndedByWatchdog),
+        }
+    }
+
+    fn paced(&mut self, step: u64, misses: u64) {
+        if let Some(observers) = lock(self.0).as_mut() {
+            observers.paced(step, misses);
         }
     }
 }

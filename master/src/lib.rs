@@ -13,6 +13,10 @@ use scenario::{NonFinitePolicy, Overrun, Scenario};
 /// cannot be written) stops the run.
 pub trait StepObserver {
     fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError>;
+
+    /// A paced run's step `step` was timed: `misses` deadlines missed so far (for a
+    /// live view; the summary has the full record).
+    fn paced(&mut self, _step: u64, _misses: u64) {}
 }
 
 /// Why an observer could not go on, or the run's results could not be written: a file
@@ -274,6 +278,7 @@ pub fn run(
             let timing = pacer.finish(k, scenario.run.time(k + 1), start_jitter_ns, exchange);
             record.record(offset, timing);
             record.slipped = Duration::from_nanos(pacer.slipped_ns());
+            observer.paced(k, record.miss_count);
             if timing.slack_ns < 0 && pacer.overrun() == Overrun::Abort {
                 let late = timing.slack_ns.unsigned_abs() as f64 / 1e3;
                 outcome.stop = Some(Stop::Failed {

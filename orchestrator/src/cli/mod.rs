@@ -18,6 +18,7 @@ mod ssp;
 mod studies;
 mod system;
 mod testing;
+mod web;
 
 use std::ffi::OsString;
 use std::path::Path;
@@ -115,6 +116,9 @@ enum Command {
     /// the bench made, never a run still going), keeping the newest N of each scenario;
     /// asks before removing more than a few (--yes).
     Clean(clean::CleanArgs),
+    /// Browse finished runs in a web browser: summaries, verdicts, figures, parameters,
+    /// signals of several runs overlaid (prints the address to open).
+    Serve(web::ServeArgs),
     /// Print a shell completion script: `orchestrator completions bash >
     /// ~/.local/share/bash-completion/completions/orchestrator`.
     Completions {
@@ -196,6 +200,7 @@ pub fn main() -> i32 {
         Some(Command::ExportFmu(args)) => fmu::export(&args),
         Some(Command::ExportSsp(args)) => ssp::export(&args),
         Some(Command::Clean(args)) => clean::clean(&args),
+        Some(Command::Serve(args)) => web::serve(&args),
         Some(Command::Completions { shell }) => {
             // The hidden commands (the orchestrator's own children) are not offered.
             let full = Cli::command();

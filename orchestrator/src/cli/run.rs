@@ -54,6 +54,13 @@ pub struct RunArgs {
     /// (an ASAM MDF 4 copy, log.mf4, beside log.csv).
     #[arg(long, value_name = "FORMATS", value_delimiter = ',')]
     log_format: Option<Vec<String>>,
+    /// Serve a live view of the run to a web browser (prints its address): on ADDR, by
+    /// default loopback and a free port (docs/WEB.md).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1")]
+    serve: Option<String>,
+    /// With --serve: keep the page up after the run, until Ctrl-C.
+    #[arg(long, requires = "serve")]
+    keep_serving: bool,
 }
 
 impl RunArgs {
@@ -100,6 +107,13 @@ pub fn run(args: &RunArgs) -> i32 {
     } else {
         super::studies::progress_bar(scenario.run.steps as usize, "steps")
     };
+    let live = match &args.serve {
+        Some(addr) => match super::web::LiveView::start(&scenario, addr) {
+            Ok(view) => Some(view),
+            Err(code) => return code,
+        },
+        None => None,
+    };
     let options = RunOptions {
         out_dir: args.out.clone(),
         existing: if args.force {
@@ -111,12 +125,25 @@ pub fn run(args: &RunArgs) -> i32 {
             execution::Progress(std::sync::Arc::new(move |step, _| bar.set_position(step)))
         }),
         bench: super::bench_identity(),
+        watcher: live
+            .as_ref()
+            .map(|view| execution::Watcher::new(Box::new(view.feed.observer()))),
     };
     let report = execution::execute(&scenario, &options);
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    execution::conclude(report, args.quiet)
+    let Some(view) = live else {
+        return execution::conclude(report, args.quiet);
+    };
+    let summary = match &report {
+        Ok(r) => serde_json::to_value(&r.summary).unwrap_or_default(),
+        Err(e) => serde_json::json!({"status": "failed", "error": e.to_string()}),
+    };
+    // The terminal is told first: with --keep-serving the page stays after.
+    let code = execution::conclude(report, args.quiet);
+    view.finish(summary, args.keep_serving);
+    code
 }
 
 pub fn check(args: &CheckArgs) -> i32 {
