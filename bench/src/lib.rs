@@ -9,7 +9,8 @@
 //!   defaults, beside the floor chain of the same length and in-process hosting;
 //! * the cost of the end-to-end check (CRC) of the scenario's samples, per step;
 //! * with `--realtime`, real-time pacing instead: wake-up latency and a soak ([`realtime`]);
-//! * with `--fixed-cost`, what a run costs besides its steps, start to exit ([`fixed_cost`]).
+//! * with `--fixed-cost`, what a run costs besides its steps, start to exit ([`fixed_cost`]);
+//! * with `--serve-cost`, what a live view costs the run it watches ([`serve`]).
 
 pub mod candidates;
 pub mod chain;
@@ -18,6 +19,7 @@ pub mod fixed_cost;
 pub mod process;
 pub mod realtime;
 pub mod scenario;
+pub mod serve;
 pub mod worker;
 
 pub use error::BenchError;

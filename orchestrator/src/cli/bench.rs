@@ -32,6 +32,11 @@ pub struct BenchArgs {
     /// beside the bare start of the binary; --runs of each.
     #[arg(long, conflicts_with = "realtime")]
     fixed_cost: bool,
+    /// What a live view (`run --serve`) costs the run instead: the scenario (default
+    /// configs/hw4_s1.toml) unpaced for --steps steps, without and with a live view and
+    /// a page reading 20 signals, --rounds of each.
+    #[arg(long, conflicts_with_all = ["realtime", "fixed_cost"])]
+    serve_cost: bool,
     /// With --fixed-cost: runs of each variant.
     #[arg(long, default_value_t = 100, requires = "fixed_cost")]
     runs: usize,
@@ -110,6 +115,13 @@ fn report(result: Result<(), BenchError>) -> i32 {
 pub fn run(args: &BenchArgs) -> i32 {
     if args.realtime {
         return run_realtime(args);
+    }
+    if args.serve_cost {
+        let config = args
+            .config
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_SOAK_CONFIG));
+        return report(::bench::serve::run(&config, args.steps, args.rounds));
     }
     if args.fixed_cost {
         let options = ::bench::fixed_cost::FixedCostOptions {
