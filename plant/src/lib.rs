@@ -3,6 +3,7 @@
 //! [`bicycle`].
 
 pub mod bicycle;
+pub mod commonroad;
 pub mod integrate;
 pub mod linear_bicycle;
 pub mod longitudinal;
