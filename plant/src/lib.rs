@@ -8,6 +8,7 @@ pub mod integrate;
 pub mod linear_bicycle;
 pub mod longitudinal;
 pub mod lookup;
+pub mod multibody;
 pub mod nonlinear_bicycle;
 pub mod planar;
 pub mod powertrain;
@@ -21,5 +22,6 @@ pub fn kinds() -> Vec<Kind> {
         linear_bicycle::KIND,
         nonlinear_bicycle::KIND,
         longitudinal::KIND,
+        multibody::KIND,
     ]
 }
