@@ -1,6 +1,7 @@
 //! Drivers, sources and controllers: the discrete components of the bench. Each is a
 //! typed [`cosim::typed::Model`] sampled and held at the communication step.
 
+pub mod brake_allocation;
 pub mod cruise_control;
 pub mod cruise_sources;
 pub mod lane_keeping;
@@ -22,6 +23,7 @@ pub fn kinds() -> Vec<Kind> {
         tracking_error::KIND,
         lane_keeping::KIND,
         sliding_mode::KIND,
+        brake_allocation::KIND,
         cruise_sources::SET_SPEED,
         cruise_sources::PRECEDING_VEHICLE,
         cruise_control::KIND,
