@@ -93,6 +93,16 @@ const CASES: &[Case] = &[
         component: "lead",
         tune: None,
     },
+    Case {
+        config: "cr_mb_swd_esc",
+        component: "plant",
+        tune: Some("I_z"),
+    },
+    Case {
+        config: "cr_mb_swd_esc",
+        component: "brakes",
+        tune: Some("T_b_max"),
+    },
 ];
 
 /// A value in TOML syntax, as `--set` takes it.
