@@ -3,10 +3,12 @@
 //! [`bicycle`].
 
 pub mod bicycle;
+pub mod commonroad;
 pub mod integrate;
 pub mod linear_bicycle;
 pub mod longitudinal;
 pub mod lookup;
+pub mod multibody;
 pub mod nonlinear_bicycle;
 pub mod planar;
 pub mod powertrain;
@@ -20,5 +22,6 @@ pub fn kinds() -> Vec<Kind> {
         linear_bicycle::KIND,
         nonlinear_bicycle::KIND,
         longitudinal::KIND,
+        multibody::KIND,
     ]
 }
