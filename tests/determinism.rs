@@ -16,7 +16,12 @@ fn repeated_runs_give_identical_logs() {
 
 #[test]
 fn process_and_in_process_hosting_give_identical_logs() {
-    for name in ["hw1_step_30kph", "hw1_lf_us2", "hw1_split_os1"] {
+    for name in [
+        "hw1_step_30kph",
+        "hw1_lf_us2",
+        "hw1_split_os1",
+        "cr_std_cruise",
+    ] {
         let processes = run(&config(name), &[]);
         let in_process = run(&config(name), &["--in-process"]);
         processes.assert_ok();

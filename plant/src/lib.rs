@@ -4,6 +4,7 @@
 
 pub mod bicycle;
 pub mod commonroad;
+pub mod drivetrain;
 pub mod integrate;
 pub mod linear_bicycle;
 pub mod longitudinal;
@@ -21,5 +22,7 @@ pub fn kinds() -> Vec<Kind> {
         linear_bicycle::KIND,
         nonlinear_bicycle::KIND,
         longitudinal::KIND,
+        commonroad::single_track_drift::KIND,
+        drivetrain::KIND,
     ]
 }

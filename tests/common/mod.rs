@@ -103,6 +103,7 @@ pub const FAILING_BY_DESIGN: &[(&str, &[&str])] = &[
     ("hw4_swd_open", &["yaw_rate_1s", "yaw_rate_1_75s"]),
     // The 80 -> 50 km/h step demands -3 m/s^2 at once: no jerk limit in the upper level.
     ("hw5_speed", &["jerk"]),
+    ("cr_std_cruise", &["jerk"]),
 ];
 
 /// The verdicts of shipped config `name` that fail by design (none for most); a

@@ -3,3 +3,5 @@
 //! parameter sets.
 
 pub mod parameters;
+pub mod single_track_drift;
+pub mod tire;
