@@ -93,6 +93,16 @@ const CASES: &[Case] = &[
         component: "lead",
         tune: None,
     },
+    Case {
+        config: "cr_std_cruise",
+        component: "plant",
+        tune: Some("I_z"),
+    },
+    Case {
+        config: "cr_std_cruise",
+        component: "drivetrain",
+        tune: Some("K_brake"),
+    },
 ];
 
 /// A value in TOML syntax, as `--set` takes it.

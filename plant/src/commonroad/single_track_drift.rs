@@ -425,8 +425,8 @@ pub struct SingleTrackDrift {
     state: State,
 }
 
-/// The value of an input the mode reads (0 unconnected), or an error if it is set while
-/// the mode reads another.
+/// The value of an input the mode reads (0 unconnected), or an error if an input the mode
+/// does not read is other than 0 (an FMU's importer may set every input to its start, 0).
 fn mode_input(
     value: Option<f64>,
     name: &str,
@@ -437,8 +437,9 @@ fn mode_input(
         (Some(x), true) if x.is_nan() => Err(ComponentError::new(format!("input '{name}' is NaN"))),
         (Some(x), true) => Ok(x),
         (None, _) => Ok(0.0),
-        (Some(_), false) => Err(ComponentError::new(format!(
-            "input '{name}' is connected but {setting}: connect the other input or change {setting}"
+        (Some(0.0), false) => Ok(0.0),
+        (Some(x), false) => Err(ComponentError::new(format!(
+            "input '{name}' = {x} but {setting} does not read it: connect the other input or change {setting}"
         ))),
     }
 }
@@ -680,9 +681,15 @@ mod tests {
         let e = model.command(&u).unwrap_err();
         assert!(
             e.message
-                .contains("'delta_f' is connected but steering_input = 'rate'"),
+                .contains("'delta_f' = 0.1 but steering_input = 'rate' does not read it"),
             "{e:?}"
         );
+        // A 0 there is what an FMU importer sets every input to: no error.
+        let zero = Inputs {
+            delta: Some(0.0),
+            ..u
+        };
+        assert!(model.command(&zero).is_ok());
         let u = Inputs {
             delta: None,
             t_brake: Some(-1.0),
@@ -699,15 +706,16 @@ mod tests {
             ..u
         };
         let c = model.command(&u).unwrap();
-        let torque = 3.0 * p.m * p.r_w;
-        assert_eq!(
-            c.drive,
-            Drive::Torque {
-                t_e: torque,
-                t_b: -0.0,
-                acceleration: 3.0
-            }
-        );
+        let Drive::Torque {
+            t_e,
+            t_b,
+            acceleration,
+        } = c.drive
+        else {
+            panic!("{c:?}")
+        };
+        assert_eq!((t_e, t_b), (3.0 * p.m * p.r_w, 0.0));
+        assert!((acceleration - 3.0).abs() < 1e-12, "{acceleration}");
     }
 
     #[test]
