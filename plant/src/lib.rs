@@ -4,6 +4,7 @@
 
 pub mod bicycle;
 pub mod commonroad;
+pub mod drivetrain;
 pub mod integrate;
 pub mod linear_bicycle;
 pub mod longitudinal;
@@ -23,5 +24,7 @@ pub fn kinds() -> Vec<Kind> {
         nonlinear_bicycle::KIND,
         longitudinal::KIND,
         multibody::KIND,
+        commonroad::single_track_drift::KIND,
+        drivetrain::KIND,
     ]
 }
