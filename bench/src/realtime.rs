@@ -165,6 +165,7 @@ fn soak(options: &RealtimeOptions, priority: &str) -> Result<(), BenchError> {
             existing: engine::run_dir::Existing::Clear,
             progress: None,
             bench: Default::default(),
+            control: None,
         },
     )
     .map_err(|e| BenchError::Variant {

@@ -33,6 +33,9 @@ pub struct RunOptions {
     pub progress: Option<Progress>,
     /// The bench's version and commit, for the header of log.mf4 (empty: "unknown").
     pub bench: BenchIdentity,
+    /// The handle that steers the run (pause, step, overrides, stop) and reads its
+    /// status from other threads; `None`: the run goes its own way.
+    pub control: Option<master::RunControl>,
 }
 
 /// Which build of the bench ran: the command line's version and commit.
@@ -111,6 +114,8 @@ impl Ending {
         match stop {
             None => Ending::Completed,
             Some(Stop::Interrupted { .. }) => Ending::Interrupted(signals::received().unwrap_or(2)),
+            // Stopped by its user: told as a Ctrl-C is.
+            Some(Stop::Stopped { .. }) => Ending::Interrupted(2),
             Some(Stop::Observer { .. }) | Some(Stop::Unwritable { .. }) => Ending::ResultsLost,
             // A component whose files could not be written: the results are lost.
             Some(Stop::Failed { faults, .. })
@@ -425,6 +430,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
         cpus: &cpus,
         cpus_chosen_by: chosen_by,
         realtime: component_realtime,
+        controlled: options.control.is_some(),
         calls: calls.clone(),
         prefix: &prefix,
     };
@@ -440,6 +446,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             backend,
             privileges.clone(),
             &mut phases,
+            options.control.as_ref(),
         );
         done.store(true, AtomicOrdering::Relaxed);
         if let Some(watchdog) = watchdog {
@@ -479,6 +486,15 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             });
         }
     }
+    // A run that could have overrides lists those applied (none: the header alone).
+    let may_override = options.control.is_some() || !scenario.overrides.is_empty();
+    if may_override && log_error.is_none() {
+        if let Err(e) = write_overrides(scenario, &outcome.overrides, &run_dir) {
+            log_error = Some(ObserverError::Overrides {
+                reason: e.to_string(),
+            });
+        }
+    }
     phases.results_s = phases::seconds(results_started.elapsed());
     let mut stop = outcome.stop.clone();
     if let (Some(error), None | Some(Stop::Observer { .. })) = (&log_error, &stop) {
@@ -508,6 +524,14 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             .as_ref()
             .map_or(scenario.run.time(scenario.run.steps), |e| e.last_logged),
     });
+    if let Some(control) = &options.control {
+        let verdicts = summary
+            .verdicts
+            .iter()
+            .map(|v| (v.name.clone(), v.result_text()))
+            .collect();
+        control.finish(verdicts, run_dir.display().to_string());
+    }
     if let Err(why) = summary_file.write(&summary) {
         // Told on the terminal with the run's own error, if it had one.
         summary.error = Some(match summary.error.take() {
@@ -629,6 +653,7 @@ fn host_and_run(
     backend: Result<Box<dyn Backend>, Vec<Fault>>,
     privileges: Option<realtime::Privileges>,
     phases: &mut Phases,
+    control: Option<&master::RunControl>,
 ) -> (Outcome, Hosted, Vec<Fault>) {
     let mut backend = match backend {
         Ok(b) => b,
@@ -648,7 +673,13 @@ fn host_and_run(
         }
     };
     let outcome = phases::timed(&mut phases.stepping_s, || {
-        master::run(scenario, backend.as_mut(), log, &signals::interrupted)
+        master::run_with(
+            scenario,
+            backend.as_mut(),
+            log,
+            &signals::interrupted,
+            control,
+        )
     });
     let shutdown_started = std::time::Instant::now();
     let faults = backend.shutdown();
@@ -673,6 +704,23 @@ fn pin(cpus: &[usize]) -> std::io::Result<()> {
             format!("cannot pin the run to CPUs {cpus:?}: {e}"),
         )
     })
+}
+
+/// `overrides.csv`: every override applied, at its step and grid time.
+fn write_overrides(
+    scenario: &Scenario,
+    applied: &[scenario::overrides::Override],
+    run_dir: &Path,
+) -> std::io::Result<()> {
+    let path = run_dir.join(scenario::run_folder::OVERRIDES_FILE);
+    let mut text = String::from(scenario::overrides::CSV_HEADER);
+    text.push('\n');
+    for o in applied {
+        text.push_str(&o.csv_line(&scenario.run));
+        text.push('\n');
+    }
+    std::fs::write(&path, text)
+        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
 }
 
 fn write_parameter_records(scenario: &Scenario, run_dir: &Path) -> std::io::Result<()> {
@@ -755,9 +803,21 @@ fn summarize(
             | Some(Stop::Observer { .. })
             | Some(Stop::Unwritable { .. }) => "failed",
             Some(Stop::Interrupted { .. }) => "interrupted",
+            Some(Stop::Stopped { .. }) => "stopped",
         }
         .into(),
         error: stop.map(|s| s.to_string()),
+        overrides: outcome
+            .overrides
+            .iter()
+            .map(|o| crate::summary::OverrideSummary {
+                step: o.step,
+                time_s: scenario.run.time(o.step),
+                signal: o.signal.clone(),
+                value: o.value,
+                who: o.who.clone(),
+            })
+            .collect(),
         ended_by: outcome.ended.as_ref().map(|e| EndedBy {
             component: e.component.clone(),
             time_s: e.at,

@@ -87,7 +87,7 @@ pub struct Summary {
     /// SHA-256 over the config file and every base it extends.
     pub config_hash: String,
     pub hosting: String,
-    /// `completed`, `failed` or `interrupted`.
+    /// `completed`, `failed`, `interrupted` or `stopped` (by its control handle).
     pub status: String,
     pub error: Option<String>,
     /// A completed run that a component asked to end before its stop time.
@@ -129,6 +129,21 @@ pub struct Summary {
     pub verdicts: Vec<observers::verdicts::Outcome>,
     /// The wall time of each phase of the run.
     pub phases: hosting::phases::Phases,
+    /// The overrides applied, in order (as `overrides.csv` lists them); left out when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<OverrideSummary>,
+}
+
+/// One override applied: from `step` (at `time_s`) on, `signal` held at `value`
+/// (`null`: released), asked for by `who`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct OverrideSummary {
+    pub step: u64,
+    pub time_s: f64,
+    pub signal: String,
+    pub value: Option<f64>,
+    pub who: String,
 }
 
 /// The component that asked to end the simulation, when, and why.

@@ -157,6 +157,7 @@ pub fn serve(command_line: &[OsString], bench: execution::BenchIdentity) -> i32 
         existing: Existing::Refuse,
         progress: None,
         bench,
+        control: None,
     };
     execution::conclude(execution::execute(&scenario, &options), true)
 }

@@ -140,7 +140,12 @@ pub fn main(command_line: &[OsString]) -> i32 {
             last_tick.store(started.elapsed().as_millis() as u64, Ordering::Relaxed);
         }),
     };
-    match transport::serve(&launch, component.as_mut(), kind.fingerprint(), &options) {
+    // Overrides reach a component process through the run's live file, if it has one.
+    let feed = crate::overrides::LiveFeed::open(&args.launch, launch.index);
+    let (inputs, outputs) = (description.inputs().count(), description.outputs().count());
+    let mut overridable =
+        crate::overrides::Overridable::new(component.as_mut(), feed, inputs, outputs);
+    match transport::serve(&launch, &mut overridable, kind.fingerprint(), &options) {
         Ok(transport::ServeEnd::Terminated) => exit::TERMINATED,
         Err(e) => fail(e.to_string()),
     }

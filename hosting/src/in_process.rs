@@ -176,6 +176,10 @@ impl Backend for InProcess {
         &self.compute
     }
 
+    fn set_override(&mut self, o: &scenario::overrides::Override) -> Result<(), Fault> {
+        self.components[o.target.component].set_override(o.target.port, o.value)
+    }
+
     fn shutdown(&mut self) -> Vec<Fault> {
         self.components
             .iter_mut()

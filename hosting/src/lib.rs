@@ -8,6 +8,7 @@ pub mod in_process;
 mod late;
 pub mod latency;
 mod local;
+pub mod overrides;
 pub mod phases;
 pub mod processes;
 pub mod realtime;
@@ -50,6 +51,10 @@ pub trait Backend {
         outputs: &mut [Vec<f64>],
         next: &mut [Vec<f64>],
     ) -> Result<Vec<EndRequest>, Vec<Fault>>;
+
+    /// Holds a component's input or output at a value (or releases it) from step
+    /// `o.step` on: called at the step boundary before that step.
+    fn set_override(&mut self, o: &scenario::overrides::Override) -> Result<(), Fault>;
 
     /// Terminates every component still alive; returns what went wrong doing so.
     fn shutdown(&mut self) -> Vec<Fault>;

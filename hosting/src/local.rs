@@ -24,6 +24,8 @@ pub(crate) struct Local {
     input_starts: Vec<f64>,
     /// The inputs of the next call, reused every step.
     inputs: Vec<f64>,
+    /// What overrides hold of its inputs and outputs.
+    held: crate::overrides::Held,
 }
 
 impl Local {
@@ -41,6 +43,10 @@ impl Local {
             sources: spec.inputs.clone(),
             input_starts: spec.input_starts.clone(),
             inputs: spec.input_starts.clone(),
+            held: crate::overrides::Held::new(
+                spec.description.inputs().count(),
+                spec.description.outputs().count(),
+            ),
         };
         set.map_err(|e| local.fault(e.to_string()))?;
         Ok(local)
@@ -76,7 +82,18 @@ impl Local {
                 InputSource::Fixed(x) => *x,
             };
         }
+        self.held.apply_inputs(&mut self.inputs);
         Ok(())
+    }
+
+    /// Holds one of its inputs or outputs at `value` (`None`: releases it) from its next
+    /// step on.
+    pub fn set_override(
+        &mut self,
+        port: scenario::overrides::Port,
+        value: Option<f64>,
+    ) -> Result<(), Fault> {
+        self.held.set(port, value).map_err(|e| self.fault(e))
     }
 
     /// Initialises it at `t0` with its inputs' start values; its outputs go to `out`.
@@ -102,6 +119,9 @@ impl Local {
         let result = guarded(|| component.do_step(request.time, request.step_size, inputs, out));
         calls.end();
         let took = started.elapsed();
+        if result.is_ok() {
+            self.held.apply_outputs(out);
+        }
         match result {
             Ok(Stepped::Done) => Ok((took, None)),
             Ok(Stepped::EndRequested { at, reason }) => Ok((

@@ -24,6 +24,8 @@ pub struct StartWith<'a> {
     pub cpus_chosen_by: &'static str,
     /// How the component processes of a paced run are scheduled.
     pub realtime: spawn::Realtime,
+    /// The run has a control handle (it may pause, and get overrides at any step).
+    pub controlled: bool,
     /// Where each call of a component inside the orchestrator is noted, for the watchdog
     /// of calls.
     pub calls: Arc<Calls>,
@@ -72,6 +74,7 @@ pub fn start_components(
         cpus: with.cpus,
         cpus_chosen_by: with.cpus_chosen_by,
         realtime: with.realtime,
+        controlled: with.controlled,
         calls: with.calls.clone(),
     };
     match Processes::launch(scenario, &launch, phases) {

@@ -1,12 +1,15 @@
+pub mod control;
 pub mod pacing;
 pub mod timing;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+pub use crate::control::{ControlError, OverrideRecord, RunControl, RunState, RunStatus};
 pub use crate::timing::PacingRecord;
 use hosting::latency::LatencyRecorder;
 use hosting::{Backend, EndRequest, Fault, FaultKind, StepRequest};
+use scenario::overrides::Override;
 use scenario::{NonFinitePolicy, Overrun, Scenario};
 
 /// Sees the signals of every step, in order. An observer that cannot go on (its file
@@ -32,6 +35,9 @@ pub enum ObserverError {
     /// The timing series could not be written (the reason names the file).
     #[error("{reason}")]
     Timing { reason: String },
+    /// The list of the overrides applied could not be written (the reason names the file).
+    #[error("{reason}")]
+    Overrides { reason: String },
     /// The watchdog took the observers: nothing more is logged.
     #[error("the run was ended by its watchdog")]
     EndedByWatchdog,
@@ -57,6 +63,8 @@ pub enum Stop {
     },
     /// The run's files could not be written before it started (a full disk).
     Unwritable { error: String },
+    /// Its control handle asked it to stop (`by`: who), before step `step`.
+    Stopped { step: u64, time: f64, by: String },
 }
 
 impl std::fmt::Display for Stop {
@@ -81,6 +89,11 @@ impl std::fmt::Display for Stop {
                 write!(f, "at step {step} (t = {} s): {error}", time_text(*time))
             }
             Stop::Unwritable { error } => write!(f, "before the start: {error}"),
+            Stop::Stopped { step, time, by } => write!(
+                f,
+                "stopped by {by} before step {step} (t = {} s)",
+                time_text(*time)
+            ),
         }
     }
 }
@@ -124,6 +137,8 @@ pub struct Outcome {
     pub final_outputs: Vec<Vec<f64>>,
     /// A component asked to end the simulation: the run ended there, completed.
     pub ended: Option<Ended>,
+    /// The overrides applied, in order.
+    pub overrides: Vec<Override>,
 }
 
 /// How a run that a component asked to end ended.
@@ -171,6 +186,7 @@ impl Outcome {
             pacing: None,
             final_outputs: Vec::new(),
             ended: None,
+            overrides: Vec::new(),
         }
     }
 }
@@ -191,6 +207,50 @@ pub fn run(
     backend: &mut dyn Backend,
     observer: &mut dyn StepObserver,
     interrupted: &dyn Fn() -> bool,
+) -> Outcome {
+    run_with(scenario, backend, observer, interrupted, None)
+}
+
+/// [`run`], steered through `control` if given: its commands are taken at each step
+/// boundary, and its status kept. The scenario's timed overrides apply either way.
+pub fn run_with(
+    scenario: &Scenario,
+    backend: &mut dyn Backend,
+    observer: &mut dyn StepObserver,
+    interrupted: &dyn Fn() -> bool,
+    control: Option<&RunControl>,
+) -> Outcome {
+    if let Some(control) = control {
+        control.begin(
+            scenario.override_table(),
+            scenario.run.steps,
+            scenario.run.start_time,
+            scenario.run.time(scenario.run.steps),
+            scenario.components.iter().map(|c| c.name.clone()).collect(),
+            scenario.verdicts.iter().map(|v| v.name.clone()).collect(),
+        );
+    }
+    let outcome = run_loop(scenario, backend, observer, interrupted, control);
+    if let Some(control) = control {
+        let why = match (&outcome.stop, &outcome.ended) {
+            (Some(stop), _) => stop.to_string(),
+            (None, Some(ended)) => ended.to_string(),
+            (None, None) => "completed".to_string(),
+        };
+        control.update(|s| {
+            s.state = RunState::Ended;
+            s.ended = Some(why);
+        });
+    }
+    outcome
+}
+
+fn run_loop(
+    scenario: &Scenario,
+    backend: &mut dyn Backend,
+    observer: &mut dyn StepObserver,
+    interrupted: &dyn Fn() -> bool,
+    control: Option<&RunControl>,
 ) -> Outcome {
     let started = Instant::now();
     let mut master = Master::new(scenario);
@@ -217,8 +277,66 @@ pub fn run(
     // The last instant: the planned one, or the one a component asks to end at.
     let mut last = scenario.run.steps;
     let mut k = 0;
+    // The next of the scenario's timed overrides, and how long the run was paused.
+    let mut scheduled = scenario.overrides.iter().peekable();
+    let mut paused = Duration::ZERO;
+    if let Some(control) = control {
+        control.update(|s| {
+            s.state = RunState::Running;
+            for c in &mut s.components {
+                c.1 = "stepping".into();
+            }
+        });
+    }
     while k <= last {
         let t = scenario.run.time(k);
+        let mut due: Vec<Override> = Vec::new();
+        while let Some(o) = scheduled.next_if(|o| o.step <= k) {
+            due.push(o.clone());
+        }
+        if let Some(control) = control {
+            let mut pause_began = None;
+            let boundary = control.boundary(t, h, interrupted, &mut |now_paused| {
+                if now_paused {
+                    pause_began = Some(Instant::now());
+                } else if let Some(began) = pause_began.take() {
+                    let pause = began.elapsed();
+                    paused += pause;
+                    if let Some(pacer) = &mut pacer {
+                        pacer.paused(pause);
+                    }
+                }
+            });
+            if let Some(by) = boundary.stop {
+                outcome.stop = Some(Stop::Stopped {
+                    step: k,
+                    time: t,
+                    by,
+                });
+                break;
+            }
+            if interrupted() {
+                outcome.stop = Some(Stop::Interrupted {
+                    step: Some(k),
+                    time: t,
+                });
+                break;
+            }
+            due.extend(
+                boundary
+                    .overrides
+                    .into_iter()
+                    .map(|o| Override { step: k, ..o }),
+            );
+        }
+        if let Err(fault) = apply_overrides(backend, due, &mut outcome, control, scenario) {
+            outcome.stop = Some(Stop::Failed {
+                step: Some(k),
+                time: t,
+                faults: vec![fault],
+            });
+            break;
+        }
         let mut start_jitter_ns = 0;
         if let Some(pacer) = &mut pacer {
             match pacer.start(t, interrupted) {
@@ -249,6 +367,20 @@ pub fn run(
         if let Some(stop) = master.finish_step(scenario, step, stepped, observer, &mut outcome) {
             outcome.stop = Some(stop);
             break;
+        }
+        if let Some(control) = control {
+            let running = started.elapsed().saturating_sub(paused).as_secs_f64();
+            let misses = outcome.pacing.as_ref().map_or(0, |p| p.miss_count);
+            control.update(|s| {
+                s.step = Some(k);
+                s.time = t;
+                s.real_time_factor = if running > 0.0 {
+                    (t - t0) / running
+                } else {
+                    0.0
+                };
+                s.deadline_misses = misses;
+            });
         }
         if let Some(request) = end_requests.first() {
             let ended = ending(scenario, request, k, last);
@@ -302,6 +434,32 @@ pub fn run(
     outcome.wall_time = started.elapsed();
     outcome.non_finite = master.non_finite;
     outcome
+}
+
+/// Holds what `due` says at the components, records each override, and tells the
+/// control handle; the first that cannot be applied is the fault returned.
+fn apply_overrides(
+    backend: &mut dyn Backend,
+    due: Vec<Override>,
+    outcome: &mut Outcome,
+    control: Option<&RunControl>,
+    scenario: &Scenario,
+) -> Result<(), Fault> {
+    for o in due {
+        backend.set_override(&o)?;
+        if let Some(control) = control {
+            let record = OverrideRecord {
+                step: o.step,
+                time: scenario.run.time(o.step),
+                signal: o.signal.clone(),
+                value: o.value,
+                who: o.who.clone(),
+            };
+            control.update(|s| s.overrides.push(record));
+        }
+        outcome.overrides.push(o);
+    }
+    Ok(())
 }
 
 /// Where a run ends that `request` asks to end in step `k` (of `last`): a discrete

@@ -159,6 +159,8 @@ pub struct Schedule {
     start_time: f64,
     /// Added by [`Schedule::rebase`]: how far the schedule has slipped [ns].
     slipped_ns: u64,
+    /// Added by [`Schedule::shift`]: how long the run was paused [ns].
+    paused_ns: u64,
 }
 
 impl Schedule {
@@ -168,13 +170,20 @@ impl Schedule {
             ns_per_second: 1e9 / factor,
             start_time,
             slipped_ns: 0,
+            paused_ns: 0,
         }
     }
 
     /// When the step that starts at simulated time `t` is due [ns, `CLOCK_MONOTONIC`].
     pub fn due(&self, t: f64) -> u64 {
         let offset = ((t - self.start_time) * self.ns_per_second).round();
-        self.origin_ns + offset.max(0.0) as u64 + self.slipped_ns
+        self.origin_ns + offset.max(0.0) as u64 + self.slipped_ns + self.paused_ns
+    }
+
+    /// Moves the rest of the schedule by a pause of `ns`: no deadline is missed for it,
+    /// and it is no slip.
+    pub fn shift(&mut self, ns: u64) {
+        self.paused_ns += ns;
     }
 
     /// Moves the rest of the schedule so that the step starting at `t` is due `now_ns`
@@ -246,6 +255,12 @@ impl Pacer {
         }
     }
 
+    /// The run was paused for `pause`: the schedule goes on from now.
+    pub fn paused(&mut self, pause: Duration) {
+        self.schedule
+            .shift(u64::try_from(pause.as_nanos()).unwrap_or(u64::MAX));
+    }
+
     pub fn overrun(&self) -> Overrun {
         self.overrun
     }
@@ -283,6 +298,14 @@ mod tests {
         // A step on time moves nothing.
         s.rebase(0.003, 3_000_000);
         assert_eq!(s.slipped_ns(), 300_000);
+    }
+
+    #[test]
+    fn a_pause_moves_every_later_step_and_is_no_slip() {
+        let mut s = Schedule::new(0, 0.0, 1.0);
+        s.shift(5_000_000);
+        assert_eq!(s.due(0.001), 6_000_000);
+        assert_eq!(s.slipped_ns(), 0);
     }
 
     #[test]

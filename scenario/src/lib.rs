@@ -12,6 +12,7 @@ pub mod inputs_file;
 pub mod kinds;
 mod load;
 mod model;
+pub mod overrides;
 pub mod params_file;
 pub mod phase_plane;
 pub mod plan;

@@ -136,6 +136,7 @@ impl Scenario {
             "phase_plane",
             "sweep",
             "verdicts",
+            "overrides",
         ];
         cx.check_keys(&document.root, "", &top_keys);
         let run = cx.run_settings(document.root.get("run"));
@@ -164,6 +165,14 @@ impl Scenario {
         );
         let sweep_metrics =
             sweep::read_metrics(&mut cx, document.root.get("sweep"), &logged, &verdicts);
+        let declared =
+            crate::overrides::read(&mut cx, document.root.get("overrides"), run.as_ref());
+        let table = crate::overrides::OverrideTable::of(
+            components.iter().map(|c| &c.spec),
+            run.as_ref()
+                .map_or(crate::model::Hosting::Processes, |r| r.hosting),
+        );
+        let overrides = crate::overrides::check_declared(&mut cx, declared, &table, run.as_ref());
         if !cx.errors.is_empty() {
             return Err(ConfigErrors(cx.errors));
         }
@@ -196,6 +205,7 @@ impl Scenario {
                 .iter()
                 .map(ToString::to_string)
                 .collect(),
+            overrides,
         })
     }
 }

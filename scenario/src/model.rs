@@ -233,6 +233,8 @@ pub struct Scenario {
     /// What its files hold that does not take effect, each with its place (an SSP's
     /// annotation of another tool), for `check` and the run to say.
     pub notes: Vec<String>,
+    /// The timed overrides of `[[overrides]]` (or of `--overrides FILE`), by step.
+    pub overrides: Vec<crate::overrides::Override>,
 }
 
 impl Scenario {

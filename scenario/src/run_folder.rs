@@ -11,6 +11,8 @@ pub const MF4_FILE: &str = "log.mf4";
 pub const SUMMARY_FILE: &str = "summary.json";
 /// The per-second series of a paced run's timing.
 pub const TIMING_FILE: &str = "timing.csv";
+/// The overrides applied, of a run that could have some (`scenario::overrides`).
+pub const OVERRIDES_FILE: &str = "overrides.csv";
 /// The folder of what each component was given: [`params_file_name`],
 /// [`inputs_file_name`] and [`launch_file_name`] of each.
 pub const COMPONENTS_FOLDER: &str = "components";

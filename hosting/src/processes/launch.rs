@@ -53,11 +53,32 @@ impl Processes {
         let paced_step = scenario.run.pacing.map_or(Duration::ZERO, |p| {
             Duration::from_secs_f64((scenario.run.step_size / p.factor).min(86_400.0))
         });
-        let idle_timeout = scenario.run.startup_timeout
-            + scenario.run.step_timeout * 2
-            + paced_step
-            + Duration::from_secs(5);
+        let idle_timeout = if launch.controlled {
+            // A paused run is silent for as long as its user likes; a master that is
+            // gone is still noticed at once (its components check their parent).
+            Duration::from_secs(86_400)
+        } else {
+            scenario.run.startup_timeout
+                + scenario.run.step_timeout * 2
+                + paced_step
+                + Duration::from_secs(5)
+        };
         let dir = launch.run_dir.join(run_folder::COMPONENTS_FOLDER);
+        // Before any process starts: each opens the file at its start, if it exists.
+        let live = if launch.controlled || !scenario.overrides.is_empty() {
+            std::fs::create_dir_all(&dir)
+                .and_then(|()| crate::overrides::LiveWriter::create(&dir))
+                .map(Some)
+                .map_err(|e| {
+                    vec![Fault {
+                        component: "orchestrator".into(),
+                        kind: FaultKind::Unwritable,
+                        detail: format!("cannot create {}: {e}", crate::overrides::LIVE_FILE),
+                    }]
+                })?
+        } else {
+            None
+        };
         // The components the master steps: set up first, before any process waits.
         let mut locals = Vec::new();
         let mut local_of = vec![None; scenario.components.len()];
@@ -134,6 +155,7 @@ impl Processes {
                 cpus_chosen_by: launch.cpus_chosen_by,
             },
             watchdog,
+            live,
             real_time: launch.realtime.priority.is_some(),
             _run_files: RunFiles(launch.prefix.clone()),
         };

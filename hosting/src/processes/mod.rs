@@ -94,6 +94,8 @@ pub struct Processes {
     scratch: Vec<Vec<f64>>,
     /// Per component, the names of its outputs (for messages).
     output_names: Vec<Vec<String>>,
+    /// The live file of overrides, in a run that can have them.
+    live: Option<crate::overrides::LiveWriter>,
     // Declared last: dropped after the exchange and the watchdog, when nothing of the run
     // uses its files any more.
     _run_files: RunFiles,
@@ -118,6 +120,9 @@ pub struct Launch<'a> {
     pub cpus_chosen_by: &'static str,
     /// How the component processes of a paced run are scheduled.
     pub realtime: spawn::Realtime,
+    /// The run is controlled (it may pause): its components wait for ticks without an
+    /// idle timeout, and it may get overrides at any step.
+    pub controlled: bool,
     /// Where the calls of components hosted in the orchestrator are noted.
     pub calls: Arc<Calls>,
 }
@@ -363,6 +368,19 @@ impl Backend for Processes {
 
     fn compute_times(&self) -> &[LatencyRecorder] {
         &self.compute
+    }
+
+    fn set_override(&mut self, o: &scenario::overrides::Override) -> Result<(), Fault> {
+        let c = o.target.component;
+        if let Some(l) = self.local_of[c] {
+            return self.locals[l].set_override(o.target.port, o.value);
+        }
+        match &mut self.live {
+            Some(live) => live.write(o).map_err(|e| self.master_fault(e)),
+            None => Err(self.master_fault(
+                "this run was started without overrides: it has no live file".into(),
+            )),
+        }
     }
 
     fn placement(&self) -> Placement {

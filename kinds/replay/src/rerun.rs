@@ -521,6 +521,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         log_groups: Vec::new(),
         load_time: std::time::Duration::ZERO,
         notes: Vec::new(),
+        overrides: Vec::new(),
     };
     Ok(Rerun {
         scenario,

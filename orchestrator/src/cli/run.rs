@@ -54,6 +54,10 @@ pub struct RunArgs {
     /// (an ASAM MDF 4 copy, log.mf4, beside log.csv).
     #[arg(long, value_name = "FORMATS", value_delimiter = ',')]
     log_format: Option<Vec<String>>,
+    /// Apply the overrides an earlier run recorded (its overrides.csv) at the same
+    /// steps, in place of the config's [[overrides]].
+    #[arg(long = "overrides", value_name = "FILE")]
+    overrides_file: Option<PathBuf>,
 }
 
 impl RunArgs {
@@ -84,10 +88,19 @@ pub fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    let scenario = match execution::load_to_run(path, &args.overrides, &args.flags()) {
+    let mut scenario = match execution::load_to_run(path, &args.overrides, &args.flags()) {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if let Some(file) = &args.overrides_file {
+        match scenario.read_overrides(file) {
+            Ok(overrides) => scenario.overrides = overrides,
+            Err(e) => {
+                eprintln!("error: --overrides {e}");
+                return EXIT_CONFIG;
+            }
+        }
+    }
     if !args.quiet {
         for note in &scenario.notes {
             eprintln!("note: {note}");
@@ -111,6 +124,7 @@ pub fn run(args: &RunArgs) -> i32 {
             execution::Progress(std::sync::Arc::new(move |step, _| bar.set_position(step)))
         }),
         bench: super::bench_identity(),
+        control: None,
     };
     let report = execution::execute(&scenario, &options);
     if let Some(bar) = &bar {

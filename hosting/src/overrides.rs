@@ -1,0 +1,345 @@
+//! Overrides where the components are: what each component has held ([`Held`]), applied
+//! to its inputs before a step and to its outputs after it, the same code in the
+//! orchestrator (in-process, and the components the master steps) and in a component
+//! process ([`Overridable`]), so that both hostings give the same log.
+//!
+//! A component process learns of the overrides from the run's live file
+//! (`components/overrides.live`, [`LIVE_FILE`]): the master appends an override's line
+//! before it ticks the step the override applies from, and the process reads the lines
+//! new since its last step before each step (one `fstat` per step; the file exists only
+//! in runs that can have overrides). The tick, sent after the write, orders the two.
+
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use cosim::{Component, ComponentError, Stepped};
+use scenario::overrides::{Override, Port};
+
+/// The live file of a run of processes, in its components folder.
+pub const LIVE_FILE: &str = "overrides.live";
+
+/// What one component has held: per input and per output, the value it is held at.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Held {
+    inputs: Vec<Option<f64>>,
+    outputs: Vec<Option<f64>>,
+    /// Whether anything is held (the common case, nothing, costs one branch per step).
+    any: bool,
+}
+
+impl Held {
+    pub fn new(inputs: usize, outputs: usize) -> Held {
+        Held {
+            inputs: vec![None; inputs],
+            outputs: vec![None; outputs],
+            any: false,
+        }
+    }
+
+    /// Holds `port` at `value`, or releases it (`None`). A port out of range is an error
+    /// (the master and the component disagree about the description).
+    pub fn set(&mut self, port: Port, value: Option<f64>) -> Result<(), String> {
+        let slot = match port {
+            Port::Input(i) => self.inputs.get_mut(i),
+            Port::Output(i) => self.outputs.get_mut(i),
+        };
+        let Some(slot) = slot else {
+            return Err(format!(
+                "override of {port:?}: the component has no such variable"
+            ));
+        };
+        *slot = value;
+        self.any = self.inputs.iter().chain(&self.outputs).any(Option::is_some);
+        Ok(())
+    }
+
+    pub fn apply_inputs(&self, inputs: &mut [f64]) {
+        if self.any {
+            hold(&self.inputs, inputs);
+        }
+    }
+
+    pub fn apply_outputs(&self, outputs: &mut [f64]) {
+        if self.any {
+            hold(&self.outputs, outputs);
+        }
+    }
+}
+
+fn hold(held: &[Option<f64>], values: &mut [f64]) {
+    for (value, held) in values.iter_mut().zip(held) {
+        if let Some(x) = held {
+            *value = *x;
+        }
+    }
+}
+
+/// A live file's line: `step,component,port,index,value` with port `i` or `o` and value
+/// a number or `release`.
+pub fn live_line(o: &Override) -> String {
+    let (port, index) = match o.target.port {
+        Port::Input(i) => ('i', i),
+        Port::Output(i) => ('o', i),
+    };
+    let value = o.value.map_or_else(
+        || scenario::overrides::RELEASE.to_string(),
+        |v| format!("{v:?}"),
+    );
+    format!("{},{},{port},{index},{value}\n", o.step, o.target.component)
+}
+
+/// One line of the live file, read back: `(step, component, port, value)`.
+fn parse_live_line(line: &str) -> Result<(u64, usize, Port, Option<f64>), String> {
+    let bad = || format!("bad line in {LIVE_FILE}: '{line}'");
+    let fields: Vec<&str> = line.split(',').collect();
+    let [step, component, port, index, value] = fields[..] else {
+        return Err(bad());
+    };
+    let step = step.parse().map_err(|_| bad())?;
+    let component = component.parse().map_err(|_| bad())?;
+    let index = index.parse().map_err(|_| bad())?;
+    let port = match port {
+        "i" => Port::Input(index),
+        "o" => Port::Output(index),
+        _ => return Err(bad()),
+    };
+    let value = match value {
+        scenario::overrides::RELEASE => None,
+        v => Some(v.parse::<f64>().map_err(|_| bad())?),
+    };
+    Ok((step, component, port, value))
+}
+
+/// The master's end of the live file.
+pub struct LiveWriter {
+    path: PathBuf,
+    file: File,
+}
+
+impl LiveWriter {
+    /// Creates the (empty) live file in `dir`, before any component process starts.
+    pub fn create(dir: &Path) -> std::io::Result<LiveWriter> {
+        let path = dir.join(LIVE_FILE);
+        let file = File::create(&path)?;
+        Ok(LiveWriter { path, file })
+    }
+
+    /// Appends `o`'s line; written (not buffered) when this returns.
+    pub fn write(&mut self, o: &Override) -> Result<(), String> {
+        self.file
+            .write_all(live_line(o).as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+    }
+}
+
+/// A component process's end of the live file: the lines for its component.
+pub struct LiveFeed {
+    file: File,
+    path: PathBuf,
+    component: usize,
+    read: u64,
+    partial: String,
+    /// Read but for a later step (never, as the master writes them; kept to be exact).
+    pending: Vec<(u64, Port, Option<f64>)>,
+}
+
+impl LiveFeed {
+    /// The feed of component `component` from the live file beside `launch_file`, if the
+    /// run has one.
+    pub fn open(launch_file: &Path, component: usize) -> Option<LiveFeed> {
+        let path = launch_file.parent()?.join(LIVE_FILE);
+        let file = File::open(&path).ok()?;
+        Some(LiveFeed {
+            file,
+            path,
+            component,
+            read: 0,
+            partial: String::new(),
+            pending: Vec::new(),
+        })
+    }
+
+    /// Applies to `held` every override of its component from step `step` or before
+    /// that the file holds now.
+    pub fn update(&mut self, step: u64, held: &mut Held) -> Result<(), String> {
+        let cannot = |e: std::io::Error| format!("cannot read {}: {e}", self.path.display());
+        let len = self.file.metadata().map_err(cannot)?.len();
+        if len > self.read {
+            let mut bytes = Vec::new();
+            (&self.file)
+                .take(len - self.read)
+                .read_to_end(&mut bytes)
+                .map_err(cannot)?;
+            self.read += bytes.len() as u64;
+            self.partial.push_str(&String::from_utf8_lossy(&bytes));
+            while let Some(end) = self.partial.find('\n') {
+                let line: String = self.partial.drain(..=end).collect();
+                let (at, component, port, value) = parse_live_line(line.trim_end())?;
+                if component == self.component {
+                    self.pending.push((at, port, value));
+                }
+            }
+        }
+        let mut i = 0;
+        while i < self.pending.len() {
+            if self.pending[i].0 <= step {
+                let (_, port, value) = self.pending.remove(i);
+                held.set(port, value)?;
+            } else {
+                i += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A component of a component process with the overrides of its live file applied.
+pub struct Overridable<'a> {
+    inner: &'a mut dyn Component,
+    feed: Option<LiveFeed>,
+    held: Held,
+    inputs: Vec<f64>,
+    t0: f64,
+}
+
+impl<'a> Overridable<'a> {
+    pub fn new(
+        inner: &'a mut dyn Component,
+        feed: Option<LiveFeed>,
+        inputs: usize,
+        outputs: usize,
+    ) -> Self {
+        Overridable {
+            inner,
+            feed,
+            held: Held::new(inputs, outputs),
+            inputs: vec![0.0; inputs],
+            t0: 0.0,
+        }
+    }
+}
+
+impl Component for Overridable<'_> {
+    fn set_parameters(
+        &mut self,
+        parameters: &cosim::values::Parameters,
+    ) -> Result<(), ComponentError> {
+        self.inner.set_parameters(parameters)
+    }
+
+    fn calculated_parameters(&self) -> Vec<(String, f64)> {
+        self.inner.calculated_parameters()
+    }
+
+    fn initialize(
+        &mut self,
+        t0: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), ComponentError> {
+        self.t0 = t0;
+        self.inner.initialize(t0, inputs, outputs)
+    }
+
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<Stepped, ComponentError> {
+        let Some(feed) = &mut self.feed else {
+            return self.inner.do_step(t, h, inputs, outputs);
+        };
+        // The step from the time the master computed as t0 + k·h.
+        let step = if h > 0.0 {
+            ((t - self.t0) / h).round().max(0.0) as u64
+        } else {
+            0
+        };
+        feed.update(step, &mut self.held)
+            .map_err(ComponentError::new)?;
+        self.inputs.clear();
+        self.inputs.extend_from_slice(inputs);
+        self.held.apply_inputs(&mut self.inputs);
+        let stepped = self.inner.do_step(t, h, &self.inputs, outputs)?;
+        self.held.apply_outputs(outputs);
+        Ok(stepped)
+    }
+
+    fn terminate(&mut self) -> Result<(), ComponentError> {
+        self.inner.terminate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scenario::overrides::Target;
+
+    fn o(step: u64, component: usize, port: Port, value: Option<f64>) -> Override {
+        Override {
+            step,
+            signal: "x.y".into(),
+            target: Target { component, port },
+            value,
+            who: "test".into(),
+        }
+    }
+
+    #[test]
+    fn held_values_replace_inputs_and_outputs_until_released() {
+        let mut held = Held::new(2, 1);
+        held.set(Port::Input(1), Some(0.4)).unwrap();
+        let mut inputs = [1.0, 2.0];
+        held.apply_inputs(&mut inputs);
+        assert_eq!(inputs, [1.0, 0.4]);
+        held.set(Port::Input(1), None).unwrap();
+        let mut inputs = [1.0, 2.0];
+        held.apply_inputs(&mut inputs);
+        assert_eq!(inputs, [1.0, 2.0]);
+        assert!(held.set(Port::Output(3), Some(1.0)).is_err());
+    }
+
+    #[test]
+    fn the_feed_reads_only_its_components_lines_and_only_whole_ones() {
+        let dir = std::env::temp_dir().join(format!("live-feed-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let launch = dir.join("a.launch.toml");
+        let mut writer = LiveWriter::create(&dir).unwrap();
+        let mut feed = LiveFeed::open(&launch, 1).unwrap();
+        let mut held = Held::new(1, 1);
+        writer.write(&o(3, 0, Port::Input(0), Some(9.0))).unwrap();
+        writer.write(&o(3, 1, Port::Output(0), Some(0.25))).unwrap();
+        feed.update(3, &mut held).unwrap();
+        let mut out = [1.0];
+        held.apply_outputs(&mut out);
+        assert_eq!(out, [0.25]);
+        let mut inputs = [5.0];
+        held.apply_inputs(&mut inputs);
+        assert_eq!(inputs, [5.0], "component 0's override is not component 1's");
+        // Half a line is kept until its end arrives.
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(LIVE_FILE))
+            .unwrap()
+            .write_all(b"4,1,o,0,rel")
+            .unwrap();
+        feed.update(4, &mut held).unwrap();
+        let mut out = [1.0];
+        held.apply_outputs(&mut out);
+        assert_eq!(out, [0.25]);
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(LIVE_FILE))
+            .unwrap()
+            .write_all(b"ease\n")
+            .unwrap();
+        feed.update(4, &mut held).unwrap();
+        let mut out = [1.0];
+        held.apply_outputs(&mut out);
+        assert_eq!(out, [1.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
