@@ -8,6 +8,9 @@
 //!
 //! The kinds of component are plug-ins (`scenario::kinds`): the binary registers them.
 
+/// The run's control handle (`execution::RunOptions::control`), from the master.
+pub use master::control;
+
 pub mod execution;
 pub mod owner;
 pub mod run_dir;

@@ -259,6 +259,16 @@ impl Scenario {
     /// The overrides of an `overrides.csv` (an earlier run's), checked against this
     /// scenario: each at the step the file gives, which must be at the same time here.
     pub fn read_overrides(&self, path: &Path) -> Result<Vec<Override>, OverrideError> {
+        self.read_overrides_of(path, None)
+    }
+
+    /// [`Scenario::read_overrides`], keeping only those of component `only` if given
+    /// (the re-run of one component of a run).
+    pub fn read_overrides_of(
+        &self,
+        path: &Path,
+        only: Option<&str>,
+    ) -> Result<Vec<Override>, OverrideError> {
         let file = |reason: String| OverrideError::File {
             path: path.to_path_buf(),
             reason,
@@ -292,6 +302,14 @@ impl Scenario {
                     fields.len()
                 )));
             };
+            let of = |c: &str| {
+                signal.len() > c.len()
+                    && signal.starts_with(c)
+                    && signal.as_bytes()[c.len()] == b'.'
+            };
+            if only.is_some_and(|c| !of(c)) {
+                continue;
+            }
             let step: u64 = step
                 .parse()
                 .map_err(|_| bad(format!("step '{step}' is not a whole number")))?;

@@ -96,6 +96,9 @@ pub enum RerunError {
     },
     #[error("the re-run has a loop")]
     Loop,
+    /// The run's overrides.csv does not apply to the re-run.
+    #[error("{0}")]
+    Overrides(scenario::overrides::OverrideError),
     #[error("the summary has no step size")]
     NoStepSize,
     #[error("the run's log keeps every {every}-th step only ([log] decimate or rate_hz): a replay needs every step")]
@@ -504,7 +507,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
     let scenario_name = Some(summary.scenario.as_str())
         .filter(|s| !s.is_empty())
         .unwrap_or("run");
-    let scenario = Scenario {
+    let mut scenario = Scenario {
         name: format!("{scenario_name}-replay-{component}"),
         path: run_dir.to_path_buf(),
         config_hash: String::new(),
@@ -523,6 +526,13 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         notes: Vec::new(),
         overrides: Vec::new(),
     };
+    // What overrides held of this component in the run, it is held at again.
+    let overrides_path = run_dir.join(scenario::run_folder::OVERRIDES_FILE);
+    if overrides_path.exists() {
+        scenario.overrides = scenario
+            .read_overrides_of(&overrides_path, Some(component))
+            .map_err(RerunError::Overrides)?;
+    }
     Ok(Rerun {
         scenario,
         recorded_log,
