@@ -549,24 +549,119 @@ fn a_running_run_is_seen_live_in_a_browser() {
     assert!(panels.as_u64().unwrap_or(0) >= 2, "{panels} panels");
     let fps = browser.eval("return document.getElementById('fps').textContent;");
     println!("charts at {fps} updates/s");
-    // What this build cannot do is shown disabled; stop is there.
+    // Every control is there: the run's control handle carries them out.
     let disabled = browser
         .eval("return [...document.querySelectorAll('button[data-command]')].filter(b => b.disabled).map(b => b.dataset.command).join(',');");
-    assert_eq!(
-        disabled,
-        "pause,resume,step,run_to,set_override,release_override"
-    );
+    assert_eq!(disabled, "", "controls shown disabled");
     let shot = dir.join("live-view.png");
     browser.screenshot(&shot);
     println!("screenshot: {}", shot.display());
 
-    // Stop from the page: the run ends at a step boundary as interrupted.
+    // Pause: the run waits at a step boundary, the page says so, and neither the time it
+    // shows nor the log moves while the page keeps polling.
+    browser.click("button[data-command=pause]");
+    let state = || {
+        browser
+            .eval("return document.getElementById('state').textContent;")
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert!(
+        wait_until(BOUND, || state() == "paused"),
+        "the page never said paused (it says {})",
+        state()
+    );
+    let log = out.join("log.csv");
+    let rows = || std::fs::read_to_string(&log).map_or(0, |t| t.lines().count());
+    let paused_at = shown_time(&browser);
+    let rows_paused = rows();
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(50));
+        assert_eq!(
+            shown_time(&browser),
+            paused_at,
+            "the time moved while paused"
+        );
+    }
+    assert_eq!(rows(), rows_paused, "the log grew while paused");
+
+    // Override road.mu from the page, then resume: the override is recorded with the
+    // step it applies from, and the log shows the held value from that step on.
+    browser.eval(
+        "document.getElementById('override-signal').value = 'road.mu';
+         document.getElementById('override-value').value = '0.4'; return 0;",
+    );
+    browser.click("button[data-command=set_override]");
+    browser.click("button[data-command=resume]");
+    // The page's status lists the override once the run applied it, with its step.
+    let at = origin(&url);
+    let mut applied = Value::Null;
+    assert!(
+        wait_until(BOUND, || {
+            applied = http(&at, "GET", "/api/live/status", &[], "").json()["overrides"][0].clone();
+            applied.is_object()
+        }),
+        "the run never applied the override"
+    );
+    assert_eq!(applied["signal"], "road.mu", "{applied}");
+    assert_eq!(applied["who"], "web", "{applied}");
+    let step = applied["step"].as_u64().expect("the override's step") as usize;
+    assert!(
+        step + 1 >= rows_paused,
+        "the override applies from the step after the pause ({applied}, {rows_paused} rows then)"
+    );
+    // Rows: the header, then step 0, 1, … — the row of step k is line k + 1.
+    assert!(
+        wait_until(BOUND, || rows() > step + 20),
+        "the run did not go on after resume"
+    );
+    let shot = dir.join("live-view-override.png");
+    browser.screenshot(&shot);
+    println!("screenshot: {}", shot.display());
+
+    // Stop from the page: the run ends at a step boundary, stopped by the web.
     browser.click("button[data-command=stop]");
     assert_eq!(run.exit_code(), Some(130));
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["status"], "interrupted", "{summary}");
+    assert_eq!(summary["status"], "stopped", "{summary}");
+    assert!(
+        summary["error"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("stopped by web"),
+        "{summary}"
+    );
     let stopped_at = summary["simulated_time_s"].as_f64().unwrap();
+    // The run's records: overrides.csv has the page's override at its step, and the log
+    // holds road.mu at 0.4 from that step on, not before.
+    let records = std::fs::read_to_string(out.join("overrides.csv")).expect("overrides.csv");
+    let record = format!("{step},");
+    let line = records
+        .lines()
+        .find(|l| l.starts_with(&record))
+        .unwrap_or_else(|| panic!("no override at step {step}: {records}"));
+    let fields: Vec<&str> = line.split(',').collect();
+    assert_eq!(
+        (fields[2], fields[3].parse::<f64>().ok(), fields[4]),
+        ("road.mu", Some(0.4), "web"),
+        "{line}"
+    );
+    let text = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let mu = header
+        .iter()
+        .position(|h| h.starts_with("road.mu"))
+        .expect("road.mu is logged");
+    let value = |k: usize| -> f64 {
+        let row = text.lines().nth(k + 1).expect("the row of the step");
+        row.split(',').nth(mu).unwrap().parse().unwrap()
+    };
+    assert_ne!(value(step - 1), 0.4, "held before its step");
+    for k in step..step + 20 {
+        assert_eq!(value(k), 0.4, "road.mu at step {k}");
+    }
     assert!(
         stopped_at >= later && stopped_at < 60.0,
         "stopped at {stopped_at} s, the page saw {later} s"

@@ -166,6 +166,7 @@ fn soak(options: &RealtimeOptions, priority: &str) -> Result<(), BenchError> {
             progress: None,
             bench: Default::default(),
             watcher: None,
+            control: None,
         },
     )
     .map_err(|e| BenchError::Variant {

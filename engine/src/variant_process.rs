@@ -158,6 +158,7 @@ pub fn serve(command_line: &[OsString], bench: execution::BenchIdentity) -> i32 
         progress: None,
         bench,
         watcher: None,
+        control: None,
     };
     execution::conclude(execution::execute(&scenario, &options), true)
 }

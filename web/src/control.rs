@@ -121,6 +121,11 @@ pub trait RunControl: Send + Sync {
     fn available(&self, command: &str) -> bool;
     /// Carries `command` out; the text says what was done.
     fn command(&self, command: &Command) -> Result<String, ControlError>;
+    /// What the run's owner knows of it beyond the feed, laid over the feed's status:
+    /// e.g. `{"state": "paused", "overrides": [...]}`. None: nothing more.
+    fn status(&self) -> Option<Value> {
+        None
+    }
 }
 
 /// The control of no run: the browser of finished runs.

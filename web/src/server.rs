@@ -399,7 +399,10 @@ fn route(request: &mut Request, shared: &Arc<Shared>) -> Result<Reply, Reject> {
             ))
         }
         (Method::Get, "/api/live/signals") => Ok(Reply::Json(200, live(site)?.signals_json())),
-        (Method::Get, "/api/live/status") => Ok(Reply::Json(200, live(site)?.status_json())),
+        (Method::Get, "/api/live/status") => {
+            live(site)?;
+            Ok(Reply::Json(200, live_status(site)))
+        }
         (Method::Get, "/api/live/feed") => {
             let feed = live(site)?;
             let signals = match param(&params, "signals") {
@@ -511,6 +514,24 @@ fn control_reject(e: ControlError) -> Reject {
     Reject::new(status, e.to_string())
 }
 
+/// The feed's status with what the run's control adds (paused, overrides) laid over it,
+/// until the run's summary, which has the last word.
+fn live_status(site: &Site) -> Value {
+    let Some((feed, control)) = &site.live else {
+        return Value::Null;
+    };
+    let mut status = feed.status_json();
+    if !feed.ended() {
+        if let (Some(Value::Object(more)), Value::Object(status)) = (control.status(), &mut status)
+        {
+            for (key, value) in more {
+                status.insert(key, value);
+            }
+        }
+    }
+    status
+}
+
 fn live(site: &Site) -> Result<&Arc<Feed>, Reject> {
     site.live.as_ref().map(|(f, _)| f).ok_or_else(|| {
         Reject::not_found("no run is live here (orchestrator serve shows finished runs)")
@@ -595,7 +616,10 @@ fn stream(mut out: Box<dyn Write + Send>, shared: &Shared, signals: &[usize], bu
         let now = Instant::now();
         if ended || status_at.is_none_or(|at| now.duration_since(at) >= STATUS_EVERY) {
             status_at = Some(now);
-            text.push_str(&format!("event: status\ndata: {}\n\n", feed.status_json()));
+            text.push_str(&format!(
+                "event: status\ndata: {}\n\n",
+                live_status(&shared.site)
+            ));
         }
         if ended && frames.is_empty() {
             text.push_str("event: end\ndata: {}\n\n");

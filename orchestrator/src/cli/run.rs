@@ -61,6 +61,10 @@ pub struct RunArgs {
     /// With --serve: keep the page up after the run, until Ctrl-C.
     #[arg(long, requires = "serve")]
     keep_serving: bool,
+    /// Apply the overrides an earlier run recorded (its overrides.csv) at the same
+    /// steps, in place of the config's [[overrides]].
+    #[arg(long = "overrides", value_name = "FILE")]
+    overrides_file: Option<PathBuf>,
 }
 
 impl RunArgs {
@@ -91,10 +95,19 @@ pub fn run(args: &RunArgs) -> i32 {
         eprintln!("error: no scenario config given");
         return EXIT_CONFIG;
     };
-    let scenario = match execution::load_to_run(path, &args.overrides, &args.flags()) {
+    let mut scenario = match execution::load_to_run(path, &args.overrides, &args.flags()) {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if let Some(file) = &args.overrides_file {
+        match scenario.read_overrides(file) {
+            Ok(overrides) => scenario.overrides = overrides,
+            Err(e) => {
+                eprintln!("error: --overrides {e}");
+                return EXIT_CONFIG;
+            }
+        }
+    }
     if !args.quiet {
         for note in &scenario.notes {
             eprintln!("note: {note}");
@@ -107,12 +120,16 @@ pub fn run(args: &RunArgs) -> i32 {
     } else {
         super::studies::progress_bar(scenario.run.steps as usize, "steps")
     };
-    let live = match &args.serve {
-        Some(addr) => match super::web::LiveView::start(&scenario, addr) {
-            Ok(view) => Some(view),
-            Err(code) => return code,
-        },
-        None => None,
+    // A live view steers the run (pause, step, overrides, stop) through its handle.
+    let control = args.serve.is_some().then(engine::control::RunControl::new);
+    let live = match (&args.serve, &control) {
+        (Some(addr), Some(control)) => {
+            match super::web::LiveView::start(&scenario, addr, control) {
+                Ok(view) => Some(view),
+                Err(code) => return code,
+            }
+        }
+        _ => None,
     };
     let options = RunOptions {
         out_dir: args.out.clone(),
@@ -128,6 +145,7 @@ pub fn run(args: &RunArgs) -> i32 {
         watcher: live
             .as_ref()
             .map(|view| execution::Watcher::new(Box::new(view.feed.observer()))),
+        control: control.clone(),
     };
     let report = execution::execute(&scenario, &options);
     if let Some(bar) = &bar {

@@ -25,26 +25,70 @@ pub struct ServeArgs {
     addr: String,
 }
 
-/// The commands this build carries out on a run: stop, as a Ctrl-C would (the run ends
-/// at the next step boundary, as interrupted). Pause, step and overrides need the
-/// engine's run control, which this build does not have.
-struct SignalControl;
+/// The page's commands, carried out by the run's control handle: each takes effect at
+/// the next step boundary, and an override is recorded with `who = web`.
+struct EngineControl(engine::control::RunControl);
 
-impl RunControl for SignalControl {
-    fn available(&self, command: &str) -> bool {
-        command == "stop"
+/// Who the run's records name for what the page did.
+const WHO: &str = "web";
+
+impl RunControl for EngineControl {
+    fn available(&self, _command: &str) -> bool {
+        true
     }
 
     fn command(&self, command: &Command) -> Result<String, ControlError> {
-        match command {
-            Command::Stop => {
-                // To the process, not a thread: the master's thread takes it.
-                nix::sys::signal::kill(nix::unistd::getpid(), nix::sys::signal::Signal::SIGINT)
-                    .map_err(|e| ControlError::Refused(format!("cannot stop the run: {e}")))?;
-                Ok("stopping at the next step boundary".into())
-            }
-            other => Err(ControlError::NotAvailable(other.name())),
+        let refused = |e: engine::control::ControlError| ControlError::Refused(e.to_string());
+        if self.0.status().state == engine::control::RunState::Ended {
+            return Err(ControlError::NoRun);
         }
+        Ok(match command {
+            Command::Pause => {
+                self.0.pause();
+                "pausing at the next step boundary".into()
+            }
+            Command::Resume => {
+                self.0.resume();
+                "running".into()
+            }
+            Command::Step => {
+                self.0.step();
+                "one step".into()
+            }
+            Command::RunTo(t) => {
+                self.0.run_to(*t);
+                format!("running to t = {t} s")
+            }
+            Command::Stop => {
+                self.0.stop(WHO);
+                "stopping at the next step boundary".into()
+            }
+            Command::SetOverride { signal, value } => {
+                self.0.set_override(signal, *value, WHO).map_err(refused)?;
+                format!("{signal} held at {value} from the next step")
+            }
+            Command::ReleaseOverride { signal } => {
+                self.0.release_override(signal, WHO).map_err(refused)?;
+                format!("{signal} released at the next step")
+            }
+        })
+    }
+
+    fn status(&self) -> Option<serde_json::Value> {
+        use engine::control::RunState;
+        let status = self.0.status();
+        let state = match status.state {
+            RunState::Starting => "starting",
+            RunState::Running => "running",
+            RunState::Paused => "paused",
+            RunState::Ended => return None,
+        };
+        let mut more = serde_json::json!({ "state": state, "overrides": status.overrides });
+        // The engine's factor leaves the pauses out; the feed's cannot tell them.
+        if status.real_time_factor.is_finite() && status.real_time_factor > 0.0 {
+            more["real_time_factor"] = status.real_time_factor.into();
+        }
+        Some(more)
     }
 }
 
@@ -56,10 +100,14 @@ pub struct LiveView {
 }
 
 impl LiveView {
-    pub fn start(scenario: &scenario::Scenario, addr: &str) -> Result<LiveView, i32> {
+    pub fn start(
+        scenario: &scenario::Scenario,
+        addr: &str,
+        control: &engine::control::RunControl,
+    ) -> Result<LiveView, i32> {
         let feed = Feed::new(scenario);
         let runs = RunsFolder::open(std::path::Path::new(RUNS_FOLDER)).ok();
-        let site = Site::live(feed.clone(), Arc::new(SignalControl), runs);
+        let site = Site::live(feed.clone(), Arc::new(EngineControl(control.clone())), runs);
         let server = WebServer::start(addr, site).map_err(|e| {
             eprintln!("error: --serve: {e}");
             EXIT_CONFIG
