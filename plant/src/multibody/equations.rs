@@ -6,8 +6,8 @@
 
 use nalgebra::SVector;
 
-use super::tire;
 use crate::commonroad::parameters::VehicleParameters as Vehicle;
+use crate::commonroad::tire;
 
 /// CommonRoad's gravity (not the bench's standard 9.80665: the package's equations and
 /// its static initial state use 9.81).
@@ -192,11 +192,11 @@ pub fn tires(p: &Vehicle, x: &State) -> Tires {
         ..Tires::default()
     };
     for w in 0..4 {
-        let f0_x = tire::longitudinal(&p.tire, slip[w], camber[w], f_z[w]);
-        let (f0_y, mu_y) = tire::lateral(&p.tire, alpha[w], camber[w], f_z[w]);
-        t.f_x[w] = tire::longitudinal_combined(&p.tire, slip[w], alpha[w], f0_x);
+        let f0_x = tire::longitudinal(slip[w], camber[w], f_z[w], &p.tire);
+        let (f0_y, mu_y) = tire::lateral(alpha[w], camber[w], f_z[w], &p.tire);
+        t.f_x[w] = tire::longitudinal_combined(slip[w], alpha[w], f0_x, &p.tire);
         t.f_y[w] =
-            tire::lateral_combined(&p.tire, slip[w], alpha[w], camber[w], mu_y, f_z[w], f0_y);
+            tire::lateral_combined(slip[w], alpha[w], camber[w], mu_y, f_z[w], f0_y, &p.tire);
     }
     t
 }

@@ -9,7 +9,6 @@
 //! ([`crate::commonroad::parameters::VehicleParameters`]). docs/MODELS.md has the list.
 
 pub mod equations;
-pub mod tire;
 
 use cosim::typed::{params, ports, Model};
 use cosim::{ComponentError, Kind, Role, StepTiming};

@@ -1,4 +1,5 @@
 use super::*;
+use crate::commonroad::tire;
 
 fn bmw() -> VehicleParameters {
     VehicleParameters::bmw_320i()
@@ -200,17 +201,17 @@ fn tires_have_the_magic_formulas_slopes() {
     let f_z = 3000.0;
     // Small slip: F ≈ K·slip with K = p_k·F_z (B·C·D = K), less the small shifts.
     let k = 1e-4;
-    let f_x = tire::longitudinal(&t, -k, 0.0, f_z) - tire::longitudinal(&t, k, 0.0, f_z);
+    let f_x = tire::longitudinal(-k, 0.0, f_z, &t) - tire::longitudinal(k, 0.0, f_z, &t);
     assert!(
         (f_x / (2.0 * k) - t.p_kx1 * f_z).abs() < 1e-3 * t.p_kx1 * f_z,
         "{f_x}"
     );
-    let (plus, mu) = tire::lateral(&t, k, 0.0, f_z);
-    let (minus, _) = tire::lateral(&t, -k, 0.0, f_z);
+    let (plus, mu) = tire::lateral(k, 0.0, f_z, &t);
+    let (minus, _) = tire::lateral(-k, 0.0, f_z, &t);
     assert!(((plus - minus) / (2.0 * k) - t.p_ky1 * f_z).abs() < 1e-3 * (t.p_ky1 * f_z).abs());
     assert_eq!(mu, t.p_dy1);
     // Pure slip: the combined-slip reductions are 1 at zero of the other slip.
-    let f0 = tire::longitudinal(&t, -0.05, 0.0, f_z);
-    let combined = tire::longitudinal_combined(&t, -0.05, 0.0, f0);
+    let f0 = tire::longitudinal(-0.05, 0.0, f_z, &t);
+    let combined = tire::longitudinal_combined(-0.05, 0.0, f0, &t);
     assert!((combined - f0).abs() < 1e-3 * f0.abs());
 }
