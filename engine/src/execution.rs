@@ -737,7 +737,7 @@ fn write_overrides(
     let mut text = String::from(scenario::overrides::CSV_HEADER);
     text.push('\n');
     for o in applied {
-        text.push_str(&o.csv_line(&scenario.run));
+        text.push_str(&o.csv_line(scenario.run.time(o.step)));
         text.push('\n');
     }
     std::fs::write(&path, text)

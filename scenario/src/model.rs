@@ -234,7 +234,7 @@ pub struct Scenario {
     /// annotation of another tool), for `check` and the run to say.
     pub notes: Vec<String>,
     /// The timed overrides of `[[overrides]]` (or of `--overrides FILE`), by step.
-    pub overrides: Vec<crate::overrides::Override>,
+    pub overrides: Vec<crate::held::Override>,
 }
 
 impl Scenario {
