@@ -93,7 +93,9 @@ impl Local {
         port: scenario::overrides::Port,
         value: Option<f64>,
     ) -> Result<(), Fault> {
-        self.held.set(port, value).map_err(|e| self.fault(e))
+        self.held
+            .set(port, value)
+            .map_err(|e| self.fault(e.to_string()))
     }
 
     /// Initialises it at `t0` with its inputs' start values; its outputs go to `out`.

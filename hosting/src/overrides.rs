@@ -39,15 +39,13 @@ impl Held {
 
     /// Holds `port` at `value`, or releases it (`None`). A port out of range is an error
     /// (the master and the component disagree about the description).
-    pub fn set(&mut self, port: Port, value: Option<f64>) -> Result<(), String> {
+    pub fn set(&mut self, port: Port, value: Option<f64>) -> Result<(), HeldError> {
         let slot = match port {
             Port::Input(i) => self.inputs.get_mut(i),
             Port::Output(i) => self.outputs.get_mut(i),
         };
         let Some(slot) = slot else {
-            return Err(format!(
-                "override of {port:?}: the component has no such variable"
-            ));
+            return Err(HeldError::NoSuchVariable(port));
         };
         *slot = value;
         self.any = self.inputs.iter().chain(&self.outputs).any(Option::is_some);
@@ -89,9 +87,26 @@ pub fn live_line(o: &Override) -> String {
     format!("{},{},{port},{index},{value}\n", o.step, o.target.component)
 }
 
+/// What can go wrong holding overrides or carrying them through the live file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HeldError {
+    /// The master and the component disagree about the description.
+    #[error("override of {0:?}: the component has no such variable")]
+    NoSuchVariable(Port),
+    #[error("bad line in {LIVE_FILE}: '{0}'")]
+    BadLine(String),
+    #[error("cannot {doing} {}: {source}", path.display())]
+    Io {
+        doing: &'static str,
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}
+
 /// One line of the live file, read back: `(step, component, port, value)`.
-fn parse_live_line(line: &str) -> Result<(u64, usize, Port, Option<f64>), String> {
-    let bad = || format!("bad line in {LIVE_FILE}: '{line}'");
+fn parse_live_line(line: &str) -> Result<(u64, usize, Port, Option<f64>), HeldError> {
+    let bad = || HeldError::BadLine(line.to_string());
     let fields: Vec<&str> = line.split(',').collect();
     let [step, component, port, index, value] = fields[..] else {
         return Err(bad());
@@ -126,10 +141,14 @@ impl LiveWriter {
     }
 
     /// Appends `o`'s line; written (not buffered) when this returns.
-    pub fn write(&mut self, o: &Override) -> Result<(), String> {
+    pub fn write(&mut self, o: &Override) -> Result<(), HeldError> {
         self.file
             .write_all(live_line(o).as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+            .map_err(|source| HeldError::Io {
+                doing: "write",
+                path: self.path.clone(),
+                source,
+            })
     }
 }
 
@@ -162,8 +181,12 @@ impl LiveFeed {
 
     /// Applies to `held` every override of its component from step `step` or before
     /// that the file holds now.
-    pub fn update(&mut self, step: u64, held: &mut Held) -> Result<(), String> {
-        let cannot = |e: std::io::Error| format!("cannot read {}: {e}", self.path.display());
+    pub fn update(&mut self, step: u64, held: &mut Held) -> Result<(), HeldError> {
+        let cannot = |source| HeldError::Io {
+            doing: "read",
+            path: self.path.clone(),
+            source,
+        };
         let len = self.file.metadata().map_err(cannot)?.len();
         if len > self.read {
             let mut bytes = Vec::new();
@@ -259,7 +282,7 @@ impl Component for Overridable<'_> {
             0
         };
         feed.update(step, &mut self.held)
-            .map_err(ComponentError::new)?;
+            .map_err(|e| ComponentError::new(e.to_string()))?;
         self.inputs.clear();
         self.inputs.extend_from_slice(inputs);
         self.held.apply_inputs(&mut self.inputs);

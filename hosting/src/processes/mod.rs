@@ -376,7 +376,7 @@ impl Backend for Processes {
             return self.locals[l].set_override(o.target.port, o.value);
         }
         match &mut self.live {
-            Some(live) => live.write(o).map_err(|e| self.master_fault(e)),
+            Some(live) => live.write(o).map_err(|e| self.master_fault(e.to_string())),
             None => Err(self.master_fault(
                 "this run was started without overrides: it has no live file".into(),
             )),
