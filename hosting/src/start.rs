@@ -39,6 +39,24 @@ pub fn start_components(
     with: &StartWith,
     phases: &mut Phases,
 ) -> Result<Box<dyn Backend>, Vec<Fault>> {
+    // Until the agent can host them, a component on another host is refused before
+    // anything starts, naming it and its host.
+    let remote: Vec<Fault> = (0..scenario.components.len())
+        .filter_map(|c| {
+            let host = scenario.host_of(c)?;
+            Some(Fault {
+                component: scenario.components[c].name.clone(),
+                kind: FaultKind::Transport,
+                detail: format!(
+                    "it is on host '{}' ({}), and this orchestrator cannot start components on other hosts yet: run it here (--set components.{}.host=\"local\")",
+                    host.name, host.endpoint, scenario.components[c].name
+                ),
+            })
+        })
+        .collect();
+    if !remote.is_empty() {
+        return Err(remote);
+    }
     if scenario.all_in_process() {
         return timed(&mut phases.spawn_s, || {
             InProcess::new(scenario, with.calls.clone()).map_err(|f| vec![f])

@@ -23,6 +23,8 @@ pub struct Resolved {
     parameters_from: Option<(String, Origin)>,
     /// Whether reading the table found errors (then the dry set-up is skipped).
     faulty: bool,
+    /// Where `host` was written, checked against `[hosts]` once they are all read.
+    pub host_origin: Option<Origin>,
     /// `K_us_lin = "plant.K_us"`: parameters that take another component's (calculated)
     /// parameter, resolved once that component is set up.
     references: Vec<Reference>,
@@ -50,6 +52,10 @@ const KIND: &str = "kind";
 /// `hosting = "in-process"`: where this component runs, if not where the run's others do.
 const HOSTING: &str = "hosting";
 const PARAMETERS_FROM: &str = "parameters_from";
+/// `host = "NAME"`: the `[hosts.NAME]` whose agent runs this component.
+const HOST: &str = "host";
+/// `host = "local"`: this machine (so that `--set` can bring a remote component back).
+pub const LOCAL_HOST: &str = "local";
 
 pub fn read(cx: &mut Context, entry: Option<&Entry>) -> Vec<Resolved> {
     let Some(entry) = entry else {
@@ -446,6 +452,7 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
     let mut parameters_from = None;
     let mut references: Vec<Reference> = Vec::new();
     let mut hosting = None;
+    let mut host: Option<(String, Origin)> = None;
 
     let entries = expand_arrays(cx, &description.variables, &path, &table.entries);
     for e in &entries {
@@ -460,6 +467,11 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
                         "{kind_label} runs only in a process of its own: it cannot be hosted in-process"
                     );
                     cx.error(e.item.origin, &key, message);
+                }
+            }
+            HOST => {
+                if let Some(text) = cx.string(&e.item, &key) {
+                    host = Some((text.to_string(), e.item.origin));
                 }
             }
             PARAMETERS_FROM => {
@@ -628,6 +640,15 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
             }
         }
     }
+    // `host = "local"` is this machine, as no `host` is.
+    let host = host.filter(|(h, _)| h != LOCAL_HOST);
+    if let (Some((h, origin)), Some(Hosting::InProcess)) = (&host, hosting) {
+        let message = format!(
+            "'{name}' is on host '{h}', in a process there: it cannot also be hosted in-process"
+        );
+        cx.error(*origin, &join(&path, HOST), message);
+    }
+    let host_origin = host.as_ref().map(|(_, o)| *o);
     let spec = ComponentSpec {
         name: name.to_string(),
         kind,
@@ -640,8 +661,10 @@ fn read_component(cx: &mut Context, entry: &Entry) -> Option<Resolved> {
         calculated: Vec::new(),
         description,
         hosting,
+        host: host.map(|(h, _)| h),
     };
     Some(Resolved {
+        host_origin,
         origin: entry.key_origin,
         input_connected: vec![false; input_has_value.len()],
         input_has_value,

@@ -8,6 +8,7 @@ mod components;
 mod context;
 pub mod document;
 pub mod error;
+mod hosts;
 pub mod inputs_file;
 pub mod kinds;
 mod load;

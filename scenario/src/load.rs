@@ -132,6 +132,7 @@ impl Scenario {
             "run",
             "components",
             "connections",
+            "hosts",
             "log",
             "phase_plane",
             "sweep",
@@ -140,7 +141,9 @@ impl Scenario {
         cx.check_keys(&document.root, "", &top_keys);
         let run = cx.run_settings(document.root.get("run"));
         cx.check_replaced(&document.replaced);
+        let hosts = crate::hosts::read(&mut cx, document.root.get("hosts"));
         let mut components = components::read(&mut cx, document.root.get("components"));
+        check_hosts(&mut cx, &hosts, &components);
         wiring::connect(&mut cx, document.root.get("connections"), &mut components);
         let logged = wiring::logged_signals(&mut cx, document.root.get("log"), &components);
         let log_mf4 = wiring::log_formats(&mut cx, document.root.get("log"));
@@ -189,6 +192,7 @@ impl Scenario {
             log_mf4,
             log_every,
             log_groups,
+            hosts: hosts.into_iter().map(|(h, _)| h).collect(),
             load_time: std::time::Duration::ZERO,
             notes: document
                 .sources
@@ -197,6 +201,43 @@ impl Scenario {
                 .map(ToString::to_string)
                 .collect(),
         })
+    }
+}
+
+/// Every component's `host` names a `[hosts.NAME]`; `local` is this machine's name and no
+/// table's.
+fn check_hosts(
+    cx: &mut Context,
+    hosts: &[(crate::model::HostSpec, crate::document::Origin)],
+    components: &[components::Resolved],
+) {
+    for (h, origin) in hosts {
+        if h.name == components::LOCAL_HOST {
+            let message = format!(
+                "'{}' is this machine's name (host = \"{}\" runs a component here): name the host otherwise",
+                h.name, h.name
+            );
+            cx.error(*origin, &format!("hosts.{}", h.name), message);
+        }
+    }
+    for c in components {
+        let (Some(host), Some(origin)) = (&c.spec.host, c.host_origin) else {
+            continue;
+        };
+        if hosts.iter().any(|(h, _)| &h.name == host) {
+            continue;
+        }
+        let names: Vec<&str> = hosts.iter().map(|(h, _)| h.name.as_str()).collect();
+        let known = if names.is_empty() {
+            "the scenario has no [hosts.NAME] table".to_string()
+        } else {
+            format!("known hosts: {}", names.join(", "))
+        };
+        let message = format!(
+            "unknown host '{host}'; {known}{}",
+            crate::suggest::did_you_mean(host, names.iter().copied())
+        );
+        cx.error(origin, &format!("components.{}.host", c.spec.name), message);
     }
 }
 

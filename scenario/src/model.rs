@@ -30,6 +30,55 @@ impl Hosting {
     }
 }
 
+/// `[hosts.NAME]`: another machine, where an `orchestrator agent` listens.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostSpec {
+    pub name: String,
+    /// Where its agent listens.
+    pub endpoint: Locator,
+    /// The run's side of mutual TLS; `Some` exactly for a `tls/` endpoint.
+    pub tls: Option<HostTls>,
+}
+
+/// The files of the run's side of mutual TLS with an agent (PEM, absolute or relative to
+/// the working directory, as resolved against the config file).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostTls {
+    /// The run's certificate, shown to the agent.
+    pub certificate: std::path::PathBuf,
+    /// Its private key.
+    pub key: std::path::PathBuf,
+    /// The authority whose signature the agent's certificate must carry.
+    pub ca: std::path::PathBuf,
+}
+
+/// A zenoh locator the bench links over: `tls/ADDRESS:PORT` or `tcp/ADDRESS:PORT`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Locator {
+    pub protocol: LocatorProtocol,
+    /// An IPv4 address, a bracketed IPv6 address (`[2001:db8::1]`) or a host name.
+    pub address: String,
+    pub port: u16,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LocatorProtocol {
+    /// Plain TCP: neither authenticated nor encrypted (a closed lab network only).
+    Tcp,
+    /// TLS with mutual certificate authentication.
+    Tls,
+}
+
+impl std::fmt::Display for Locator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let protocol = match self.protocol {
+            LocatorProtocol::Tcp => "tcp",
+            LocatorProtocol::Tls => "tls",
+        };
+        write!(f, "{protocol}/{}:{}", self.address, self.port)
+    }
+}
+
 /// The `[run]` table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSettings {
@@ -172,6 +221,8 @@ pub struct ComponentSpec {
     /// Its own `hosting`, if it has one (else it is hosted as the run says: see
     /// [`Scenario::hosting_of`]).
     pub hosting: Option<Hosting>,
+    /// `host = "NAME"`: the `[hosts.NAME]` whose agent runs it; `None` on this machine.
+    pub host: Option<String>,
 }
 
 /// A logged signal: an output of a component.
@@ -227,6 +278,9 @@ pub struct Scenario {
     pub log_every: u64,
     /// `[log.groups.NAME]`, in the order of the config.
     pub log_groups: Vec<LogGroup>,
+    /// `[hosts.NAME]`: the other machines components may run on, in the order of the
+    /// config.
+    pub hosts: Vec<HostSpec>,
     /// How long reading and validating it took, FMUs unpacked included (zero for a
     /// scenario made in code).
     pub load_time: std::time::Duration,
@@ -236,9 +290,24 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Where component `c` runs: its own `hosting`, else the run's.
+    /// Where component `c` runs: its own `hosting`, else the run's; a component on
+    /// another host is in a process there.
     pub fn hosting_of(&self, c: usize) -> Hosting {
+        if self.components[c].host.is_some() {
+            return Hosting::Processes;
+        }
         self.components[c].hosting.unwrap_or(self.run.hosting)
+    }
+
+    /// The `[hosts.NAME]` component `c` runs on, `None` for this machine.
+    pub fn host_of(&self, c: usize) -> Option<&HostSpec> {
+        let name = self.components[c].host.as_deref()?;
+        self.hosts.iter().find(|h| h.name == name)
+    }
+
+    /// Whether some component runs on another host.
+    pub fn has_remote(&self) -> bool {
+        self.components.iter().any(|c| c.host.is_some())
     }
 
     /// Whether every component runs inside the orchestrator.

@@ -407,6 +407,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
             description,
             kind,
             hosting: None,
+            host: None,
         });
     }
     let index = specs.len();
@@ -456,6 +457,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         inputs,
         input_starts,
         hosting: None,
+        host: None,
     });
     let timings: Vec<_> = specs.iter().map(|s| s.description.timing).collect();
     let wiring: Vec<_> = specs.iter().map(|s| s.inputs.clone()).collect();
@@ -519,6 +521,7 @@ pub fn prepare(run_dir: &Path, component: &str, sets: &[String]) -> Result<Rerun
         log_mf4: false,
         log_every: 1,
         log_groups: Vec::new(),
+        hosts: Vec::new(),
         load_time: std::time::Duration::ZERO,
         notes: Vec::new(),
     };
