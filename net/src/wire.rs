@@ -36,7 +36,7 @@ pub fn encode_output(header: &OutputHeader, values: &[f64], out: &mut Vec<u8>) {
 /// values are written into `values` (cleared first).
 pub fn decode_output(bytes: &[u8], values: &mut Vec<f64>) -> Result<OutputHeader, NetError> {
     const KIND: &str = "output";
-    if bytes.len() < OUTPUT_HEADER_BYTES || (bytes.len() - OUTPUT_HEADER_BYTES) % 8 != 0 {
+    if bytes.len() < OUTPUT_HEADER_BYTES || !(bytes.len() - OUTPUT_HEADER_BYTES).is_multiple_of(8) {
         return Err(NetError::Malformed {
             kind: KIND,
             len: bytes.len(),
