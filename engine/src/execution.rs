@@ -621,6 +621,7 @@ fn ended_before_start(
         pids: Vec::new(),
         compute: Vec::new(),
         placement: Placement::default(),
+        network: Vec::new(),
         privileges: None,
     };
     let outcome = Outcome::new(Some(stop.clone()));
@@ -664,6 +665,8 @@ struct Hosted {
     compute: Vec<LatencyRecorder>,
     placement: Placement,
     privileges: Option<realtime::Privileges>,
+    /// Per other host, the network part of its hand-offs.
+    network: Vec<hosting::remote::NetworkFigures>,
 }
 
 /// Runs the master over a backend that could be set up, and shuts it down; `privileges`
@@ -688,6 +691,7 @@ fn host_and_run(
                 pids: Vec::new(),
                 compute: Vec::new(),
                 placement: Placement::default(),
+                network: Vec::new(),
                 privileges,
             };
             return (outcome, hosted, Vec::new());
@@ -708,6 +712,7 @@ fn host_and_run(
         pids: backend.pids(),
         compute: backend.compute_times().to_vec(),
         placement: backend.placement(),
+        network: backend.network(),
         privileges,
     };
     // Its ports and node go with it.
@@ -837,6 +842,23 @@ fn summarize(
                 signal: o.signal.clone(),
                 value: o.value,
                 who: o.who.clone(),
+            })
+            .collect(),
+        network: hosted
+            .network
+            .iter()
+            .map(|n| {
+                let figures = crate::summary::NetworkSummary {
+                    endpoint: n.endpoint.clone(),
+                    hand_offs: n.hand_offs,
+                    p50_us: n.p50_us,
+                    p99_us: n.p99_us,
+                    floor_p50_us: n.floor_p50_us,
+                    floor_p99_us: n.floor_p99_us,
+                    floor_round_trips: n.floor_round_trips,
+                    ratio: n.ratio(),
+                };
+                (n.host.clone(), figures)
             })
             .collect(),
         ended_by: outcome.ended.as_ref().map(|e| EndedBy {
@@ -1111,6 +1133,7 @@ fn end_abandoned(abandoned: &Abandoned, stop: &Stop) -> ! {
         pids: Vec::new(),
         compute: Vec::new(),
         placement: Placement::default(),
+        network: Vec::new(),
         privileges: abandoned.privileges.clone(),
     };
     let mut summary = summarize(

@@ -132,6 +132,27 @@ pub struct Summary {
     /// The overrides applied, in order (as `overrides.csv` lists them); left out when none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<OverrideSummary>,
+    /// Per host of components on other machines: the network part of their hand-offs
+    /// beside zenoh's own round trip over the same link; left out when none.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub network: BTreeMap<String, NetworkSummary>,
+}
+
+/// The hand-offs to one other host: each one's round trip minus the remote component's
+/// compute time (from its sample's header), and zenoh's round trip over the same link
+/// measured at the start of the run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct NetworkSummary {
+    pub endpoint: String,
+    pub hand_offs: u64,
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub floor_p50_us: f64,
+    pub floor_p99_us: f64,
+    pub floor_round_trips: u64,
+    /// p50 over floor_p50 (the target is at most 1.5).
+    pub ratio: f64,
 }
 
 /// One override applied: from `step` (at `time_s`) on, `signal` held at `value`

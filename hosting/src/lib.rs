@@ -12,6 +12,7 @@ pub mod overrides;
 pub mod phases;
 pub mod processes;
 pub mod realtime;
+pub mod remote;
 pub mod signals;
 pub mod spawn;
 pub mod start;
@@ -70,6 +71,11 @@ pub trait Backend {
     /// What the hosting chose that a user should know (events, wait, CPUs), for the summary.
     fn placement(&self) -> Placement {
         Placement::default()
+    }
+
+    /// Per host of components on other machines, the network part of their hand-offs.
+    fn network(&self) -> Vec<remote::NetworkFigures> {
+        Vec::new()
     }
 }
 

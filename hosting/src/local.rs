@@ -19,51 +19,42 @@ pub(crate) struct Local {
     pub index: usize,
     name: String,
     component: Box<dyn Component>,
-    /// Where each input comes from.
-    sources: Vec<InputSource>,
     input_starts: Vec<f64>,
-    /// The inputs of the next call, reused every step.
-    inputs: Vec<f64>,
-    /// What overrides hold of its inputs and outputs.
-    held: crate::overrides::Held,
+    /// Its inputs, gathered before each call.
+    inputs: Inputs,
 }
 
-impl Local {
-    /// Instantiates component `c` and gives it its parameters.
-    pub fn set_up(scenario: &Scenario, c: usize, calls: &Calls) -> Result<Local, Fault> {
+/// The inputs of a component the master steps in its place (here, or on another host):
+/// gathered from the outputs of the instant, as the connections transform them, with
+/// what overrides hold of its inputs and outputs.
+pub(crate) struct Inputs {
+    name: String,
+    /// Where each input comes from.
+    sources: Vec<InputSource>,
+    /// The inputs of the next call, reused every step.
+    pub values: Vec<f64>,
+    /// What overrides hold of its inputs and outputs.
+    pub held: crate::overrides::Held,
+}
+
+impl Inputs {
+    pub fn of(scenario: &Scenario, c: usize) -> Inputs {
         let spec = &scenario.components[c];
-        calls.begin(c, Call::SetUp, 0);
-        let mut component = spec.kind.instantiate(&spec.name);
-        let set = guarded(|| component.set_parameters(&spec.parameters));
-        calls.end();
-        let local = Local {
-            index: c,
+        Inputs {
             name: spec.name.clone(),
-            component,
             sources: spec.inputs.clone(),
-            input_starts: spec.input_starts.clone(),
-            inputs: spec.input_starts.clone(),
+            values: spec.input_starts.clone(),
             held: crate::overrides::Held::new(
                 spec.description.inputs().count(),
                 spec.description.outputs().count(),
             ),
-        };
-        set.map_err(|e| local.fault(e.to_string()))?;
-        Ok(local)
-    }
-
-    pub fn fault(&self, detail: String) -> Fault {
-        Fault {
-            component: self.name.clone(),
-            kind: FaultKind::Failed,
-            detail,
         }
     }
 
-    /// Reads its inputs from `outputs`, the outputs of the instant; a value a
-    /// connection's map does not list fails it (as it fails a component's process).
+    /// Reads the inputs from `outputs`, the outputs of the instant; a value a
+    /// connection's map does not list fails the component (as it fails its process).
     pub fn gather(&mut self, outputs: &[Vec<f64>]) -> Result<(), Fault> {
-        for (value, source) in self.inputs.iter_mut().zip(&self.sources) {
+        for (value, source) in self.values.iter_mut().zip(&self.sources) {
             *value = match source {
                 InputSource::Connected {
                     component,
@@ -82,8 +73,41 @@ impl Local {
                 InputSource::Fixed(x) => *x,
             };
         }
-        self.held.apply_inputs(&mut self.inputs);
+        self.held.apply_inputs(&mut self.values);
         Ok(())
+    }
+}
+
+impl Local {
+    /// Instantiates component `c` and gives it its parameters.
+    pub fn set_up(scenario: &Scenario, c: usize, calls: &Calls) -> Result<Local, Fault> {
+        let spec = &scenario.components[c];
+        calls.begin(c, Call::SetUp, 0);
+        let mut component = spec.kind.instantiate(&spec.name);
+        let set = guarded(|| component.set_parameters(&spec.parameters));
+        calls.end();
+        let local = Local {
+            index: c,
+            name: spec.name.clone(),
+            component,
+            input_starts: spec.input_starts.clone(),
+            inputs: Inputs::of(scenario, c),
+        };
+        set.map_err(|e| local.fault(e.to_string()))?;
+        Ok(local)
+    }
+
+    pub fn fault(&self, detail: String) -> Fault {
+        Fault {
+            component: self.name.clone(),
+            kind: FaultKind::Failed,
+            detail,
+        }
+    }
+
+    /// Reads its inputs from `outputs`, the outputs of the instant.
+    pub fn gather(&mut self, outputs: &[Vec<f64>]) -> Result<(), Fault> {
+        self.inputs.gather(outputs)
     }
 
     /// Holds one of its inputs or outputs at `value` (`None`: releases it) from its next
@@ -93,7 +117,8 @@ impl Local {
         port: scenario::overrides::Port,
         value: Option<f64>,
     ) -> Result<(), Fault> {
-        self.held
+        self.inputs
+            .held
             .set(port, value)
             .map_err(|e| self.fault(e.to_string()))
     }
@@ -115,14 +140,14 @@ impl Local {
         out: &mut [f64],
         calls: &Calls,
     ) -> Result<(Duration, Option<EndRequest>), Fault> {
-        let (component, inputs) = (&mut self.component, &self.inputs);
+        let (component, inputs) = (&mut self.component, &self.inputs.values);
         let started = Instant::now();
         calls.begin_at(self.index, Call::Step, request.step, started);
         let result = guarded(|| component.do_step(request.time, request.step_size, inputs, out));
         calls.end();
         let took = started.elapsed();
         if result.is_ok() {
-            self.held.apply_outputs(out);
+            self.inputs.held.apply_outputs(out);
         }
         match result {
             Ok(Stepped::Done) => Ok((took, None)),

@@ -35,16 +35,28 @@ pub fn component_command(
             command
         }
         ProcessEntry::Own { arguments } => {
-            let mut command = Command::new(executable);
-            command
-                .arg0(role.as_str())
-                .arg("component")
-                .args(["--instance", instance])
-                .args(["--kind", kind.name()])
-                .args(arguments);
-            command
+            own_command(executable, role.as_str(), instance, kind.name(), arguments)
         }
     }
+}
+
+/// `orchestrator component --instance INSTANCE --kind KIND ARGUMENTS…`, shown by `ps` as
+/// `role`: how the orchestrator, or an agent on another host, runs a kind of its own.
+pub fn own_command(
+    executable: &Path,
+    role: &str,
+    instance: &str,
+    kind: &str,
+    arguments: impl IntoIterator<Item = impl AsRef<std::ffi::OsStr>>,
+) -> Command {
+    let mut command = Command::new(executable);
+    command
+        .arg0(role)
+        .arg("component")
+        .args(["--instance", instance])
+        .args(["--kind", kind])
+        .args(arguments);
+    command
 }
 
 /// How a component process of a paced run is scheduled: its `SCHED_FIFO` priority, and

@@ -1,8 +1,8 @@
 //! Which hosting a run gets, and its start: the one place that knows the hostings.
 //!
 //! Every component inside the orchestrator: [`InProcess`]. Otherwise [`Processes`], whose
-//! master steps the components hosted in-process itself. A new hosting (a component on
-//! another machine) is a [`Backend`] of its own and one more branch here.
+//! master steps the components hosted in-process itself, and those on other hosts over
+//! the network (see [`crate::remote`]).
 
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
@@ -41,24 +41,6 @@ pub fn start_components(
     with: &StartWith,
     phases: &mut Phases,
 ) -> Result<Box<dyn Backend>, Vec<Fault>> {
-    // Until the agent can host them, a component on another host is refused before
-    // anything starts, naming it and its host.
-    let remote: Vec<Fault> = (0..scenario.components.len())
-        .filter_map(|c| {
-            let host = scenario.host_of(c)?;
-            Some(Fault {
-                component: scenario.components[c].name.clone(),
-                kind: FaultKind::Transport,
-                detail: format!(
-                    "it is on host '{}' ({}), and this orchestrator cannot start components on other hosts yet: run it here (--set components.{}.host=\"local\")",
-                    host.name, host.endpoint, scenario.components[c].name
-                ),
-            })
-        })
-        .collect();
-    if !remote.is_empty() {
-        return Err(remote);
-    }
     if scenario.all_in_process() {
         return timed(&mut phases.spawn_s, || {
             InProcess::new(scenario, with.calls.clone()).map_err(|f| vec![f])

@@ -1,7 +1,6 @@
 //! The bench across machines: its samples over [zenoh](https://zenoh.io).
 //!
-//! A component on another host is to be run there by an `orchestrator agent` (not built
-//! yet); between the two machines its samples travel as zenoh payloads holding exactly the bytes they have in
+//! A component on another host is run there by an `orchestrator agent`; between the two machines its samples travel as zenoh payloads holding exactly the bytes they have in
 //! shared memory (`docs/PROTOCOL.md`), header, alive counter and CRC included, so that the
 //! far side checks them as a local reader does.
 //!
@@ -9,13 +8,17 @@
 //! * [`link`]: a zenoh session over TCP or mutual TLS, with publishers and subscribers
 //!   of those bytes, and presences that tell when the other side or the link is gone;
 //!   zenoh's types stay inside this crate;
+//! * [`remote`]: the messages between a run and an agent;
 //! * [`floor`]: zenoh's own round-trip time over a link, the floor a remote hand-off is
 //!   measured against.
 
 mod error;
 pub mod floor;
 pub mod link;
+pub mod remote;
 pub mod wire;
 
 pub use error::NetError;
-pub use link::{Link, LinkConfig, LinkTls, Presence, Receiver, Seen, Sender, Watch};
+pub use link::{
+    Link, LinkConfig, LinkTls, Presence, Receiver, Request, Requests, Seen, Sender, Watch,
+};

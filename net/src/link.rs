@@ -37,7 +37,8 @@ pub struct LinkConfig {
     pub lease: Duration,
 }
 
-/// An open session.
+/// An open session (a handle: clones share it).
+#[derive(Clone)]
 pub struct Link {
     session: zenoh::Session,
 }
@@ -66,6 +67,16 @@ pub enum Seen {
 pub struct Watch {
     subscriber:
         zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+}
+
+/// The requests made to a key this side answers (see [`Link::answer`]).
+pub struct Requests {
+    queryable: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+}
+
+/// One request, to be answered once.
+pub struct Request {
+    query: zenoh::query::Query,
 }
 
 /// Receives the sample bytes published on one key, in order.
@@ -197,6 +208,45 @@ impl Link {
         Ok(Watch { subscriber })
     }
 
+    /// Asks whoever answers `key` (see [`Link::answer`]) with `payload`, waiting at most
+    /// `timeout` for the answer; `None` when nobody answered (no one answers there yet,
+    /// or the answer did not come in time).
+    pub fn request(
+        &self,
+        key: &str,
+        payload: &[u8],
+        timeout: Duration,
+    ) -> Result<Option<Vec<u8>>, NetError> {
+        let replies = self
+            .session
+            .get(key.to_string())
+            .payload(payload.to_vec())
+            .timeout(timeout)
+            .wait()
+            .map_err(|e| NetError::zenoh(format!("request on {key}"), e))?;
+        // The channel closes when the request is over: answered, timed out or unanswerable.
+        let Ok(reply) = replies.recv() else {
+            return Ok(None);
+        };
+        match reply.result() {
+            Ok(sample) => Ok(Some(sample.payload().to_bytes().into_owned())),
+            Err(e) => Err(NetError::zenoh(
+                format!("request on {key}"),
+                String::from_utf8_lossy(&e.payload().to_bytes()),
+            )),
+        }
+    }
+
+    /// Answers the requests made to `key` (see [`Requests::next`]).
+    pub fn answer(&self, key: &str) -> Result<Requests, NetError> {
+        let queryable = self
+            .session
+            .declare_queryable(key.to_string())
+            .wait()
+            .map_err(|e| NetError::zenoh(format!("answering on {key}"), e))?;
+        Ok(Requests { queryable })
+    }
+
     /// The zenoh ids of the peers this session is connected to.
     pub fn peers(&self) -> Vec<String> {
         self.session
@@ -222,6 +272,47 @@ impl Sender {
             .put(bytes.to_vec())
             .wait()
             .map_err(|e| NetError::zenoh(format!("put on {}", self.publisher.key_expr()), e))
+    }
+}
+
+impl Sender {
+    /// Whether a receiver on the other side is known to this one yet (a sample sent
+    /// before would reach nobody).
+    pub fn is_heard(&self) -> Result<bool, NetError> {
+        self.publisher
+            .matching_status()
+            .wait()
+            .map(|s| s.matching())
+            .map_err(|e| NetError::zenoh(format!("receivers of {}", self.publisher.key_expr()), e))
+    }
+}
+
+impl Requests {
+    /// The next request, or `None` when none came within `timeout`.
+    pub fn next(&self, timeout: Duration) -> Result<Option<Request>, NetError> {
+        let query = self.queryable.recv_timeout(timeout).map_err(|e| {
+            NetError::zenoh(format!("requests on {}", self.queryable.key_expr()), e)
+        })?;
+        Ok(query.map(|query| Request { query }))
+    }
+}
+
+impl Request {
+    /// What was asked.
+    pub fn payload(&self) -> Vec<u8> {
+        self.query
+            .payload()
+            .map(|p| p.to_bytes().into_owned())
+            .unwrap_or_default()
+    }
+
+    /// Answers it (the asker may have given up meanwhile: then nobody hears).
+    pub fn answer(self, bytes: &[u8]) -> Result<(), NetError> {
+        let key = self.query.key_expr().clone();
+        self.query
+            .reply(key.clone(), bytes.to_vec())
+            .wait()
+            .map_err(|e| NetError::zenoh(format!("answer on {key}"), e))
     }
 }
 

@@ -2,9 +2,9 @@
 //! its place of the step's sequence and publishes its outputs on its service, as its
 //! process would.
 
-use transport::samples::Stage;
+use transport::samples::{Op, Stage};
 
-use super::super::{Fault, StepRequest};
+use super::super::{EndRequest, Fault, StepRequest};
 use super::Processes;
 
 impl Processes {
@@ -60,5 +60,79 @@ impl Processes {
         self.exchange
             .publish(c, stage, instant, time, compute_ns, &from[c])
             .map_err(|e| self.master_fault(e.to_string()))
+    }
+}
+
+impl Processes {
+    /// Steps remote component `remotes[r]`: its inputs of the instant from `outputs` sent
+    /// with the tick, its outputs awaited and published for the processes that read them
+    /// (a failure too, so that none waits).
+    pub(super) fn step_remote(
+        &mut self,
+        r: usize,
+        request: &StepRequest,
+        outputs: &mut [Vec<f64>],
+        next: &mut [Vec<f64>],
+    ) -> Result<(), Vec<Fault>> {
+        let remotes = self.remotes.as_mut().expect("a run with remote components");
+        let c = remotes.component(r);
+        let sent = remotes.gather(r, outputs).and_then(|()| {
+            remotes.send(
+                r,
+                Op::Step,
+                request.step,
+                request.time,
+                request.step_size,
+                request.continuous,
+            )
+        });
+        let (into, instant, time) = if self.is_continuous(c) {
+            (next, request.step + 1, request.time + request.step_size)
+        } else {
+            (outputs, request.step, request.time)
+        };
+        let remotes = self.remotes.as_mut().expect("a run with remote components");
+        let answer = sent.and_then(|()| remotes.receive(r, Stage::Step, instant, &mut into[c]));
+        match answer {
+            Ok(answer) => {
+                self.compute[c].record_ns(answer.compute_ns);
+                if let Some(reason) = answer.ended {
+                    self.ended.push(EndRequest {
+                        component: c,
+                        at: answer.time,
+                        reason,
+                    });
+                }
+                self.publish(
+                    c,
+                    answer.stage,
+                    instant,
+                    answer.time,
+                    answer.compute_ns,
+                    into,
+                )
+                .map_err(|f| vec![f])
+            }
+            Err(fault) => {
+                let _ = self
+                    .exchange
+                    .publish(c, Stage::Failed, instant, time, 0, &[]);
+                Err(vec![fault])
+            }
+        }
+    }
+
+    /// Awaits remote component `remotes[r]`'s initial outputs (its tick was sent) and
+    /// publishes them.
+    pub(super) fn initialize_remote(
+        &mut self,
+        r: usize,
+        t0: f64,
+        outputs: &mut [Vec<f64>],
+    ) -> Result<(), Fault> {
+        let remotes = self.remotes.as_mut().expect("a run with remote components");
+        let c = remotes.component(r);
+        let answer = remotes.receive(r, Stage::Init, 0, &mut outputs[c])?;
+        self.publish(c, Stage::Init, 0, t0, answer.compute_ns, outputs)
     }
 }

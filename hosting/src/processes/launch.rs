@@ -83,13 +83,25 @@ impl Processes {
         let mut locals = Vec::new();
         let mut local_of = vec![None; scenario.components.len()];
         for (index, spec) in scenario.components.iter().enumerate() {
-            if !wiring.in_master[index] {
+            if !wiring.in_master[index] || scenario.host_of(index).is_some() {
                 continue;
             }
             write_parameters(spec, &dir).map_err(|f| vec![f])?;
             local_of[index] = Some(locals.len());
             locals.push(Local::set_up(scenario, index, &launch.calls).map_err(|f| vec![f])?);
         }
+        // The components on other hosts, before any process here waits for a tick.
+        let remotes = if scenario.has_remote() {
+            let started = timed(&mut phases.handshake_s, || {
+                crate::remote::Remotes::start(scenario, &wiring, idle_timeout)
+            })?;
+            Some(started)
+        } else {
+            None
+        };
+        let remote_of = (0..scenario.components.len())
+            .map(|c| remotes.as_ref().and_then(|r| r.index_of(c)))
+            .collect();
         let mut processes = Vec::new();
         let mut process_of = vec![None; scenario.components.len()];
         for (index, spec) in scenario.components.iter().enumerate() {
@@ -141,6 +153,8 @@ impl Processes {
             process_of,
             locals,
             local_of,
+            remotes,
+            remote_of,
             calls: launch.calls.clone(),
             ended: Vec::new(),
             step_order: super::step_orders(&wiring),

@@ -75,6 +75,10 @@ pub struct Processes {
     locals: Vec<Local>,
     /// Per component, its place in `locals`, if the master steps it.
     local_of: Vec<Option<usize>>,
+    /// The components on other hosts, which the master steps over the network.
+    remotes: Option<crate::remote::Remotes>,
+    /// Per component, its place in `remotes`, if it is on another host.
+    remote_of: Vec<Option<usize>>,
     /// Where the calls of `locals` are noted for the watchdog of calls.
     calls: Arc<Calls>,
     /// The requests to end the simulation of the step going on.
@@ -212,8 +216,18 @@ impl Backend for Processes {
         self.exchange
             .release(Op::Initialize, 0, t0, step_size, true)
             .map_err(|e| vec![self.master_fault(e.to_string())])?;
-        // The master's own components meanwhile: none reads another's initial outputs.
+        // Those on other hosts start at once, the master's own ones meanwhile: none reads
+        // another's initial outputs.
         let mut faults = Vec::new();
+        let mut remote_started = Vec::new();
+        if let Some(remotes) = &mut self.remotes {
+            for r in 0..remotes.len() {
+                match remotes.send(r, Op::Initialize, 0, t0, step_size, true) {
+                    Ok(()) => remote_started.push(r),
+                    Err(fault) => faults.push(fault),
+                }
+            }
+        }
         for l in 0..self.locals.len() {
             let c = self.locals[l].index;
             let initialized = self.locals[l].initialize(t0, &mut outputs[c], &self.calls);
@@ -231,6 +245,11 @@ impl Backend for Processes {
         let mut unused: Vec<Vec<f64>> = Vec::new();
         let collected = self.collect(&expected, outputs, &mut unused, "Initialize", false);
         faults.extend(collected.err().into_iter().flatten());
+        for r in remote_started {
+            if let Err(fault) = self.initialize_remote(r, t0, outputs) {
+                faults.push(fault);
+            }
+        }
         self.in_order(faults)
     }
 
@@ -257,7 +276,7 @@ impl Backend for Processes {
         let mut expected = Vec::new();
         for i in 0..self.step_order[order].len() {
             let c = self.step_order[order][i];
-            let Some(l) = self.local_of[c] else {
+            if !self.wiring.in_master[c] {
                 let (instant, into_next) = if self.is_continuous(c) {
                     (k + 1, true)
                 } else {
@@ -265,15 +284,19 @@ impl Backend for Processes {
                 };
                 expected.push((c, Stage::Step, instant, into_next));
                 continue;
-            };
+            }
             if !expected.is_empty() {
                 self.collect(&expected, outputs, next, "Step", true)?;
                 expected.clear();
             }
-            self.step_local(l, request, outputs, next)?;
+            match (self.local_of[c], self.remote_of[c]) {
+                (Some(l), _) => self.step_local(l, request, outputs, next)?,
+                (None, Some(r)) => self.step_remote(r, request, outputs, next)?,
+                (None, None) => unreachable!("a component the master steps is local or remote"),
+            }
             // The next of the sequence, if it has a process, has its turn now.
             if let Some(&n) = self.step_order[order].get(i + 1) {
-                if self.local_of[n].is_none() && self.strategy.notifies() {
+                if !self.wiring.in_master[n] && self.strategy.notifies() {
                     self.exchange
                         .wake(n)
                         .map_err(|e| vec![self.master_fault(e.to_string())])?;
@@ -292,6 +315,9 @@ impl Backend for Processes {
             .iter_mut()
             .filter_map(|local| local.terminate(&self.calls).err())
             .collect();
+        if let Some(remotes) = &mut self.remotes {
+            faults.extend(remotes.terminate());
+        }
         // Every component, then the master, back at normal scheduling before anything is
         // waited for or reaped: the run's real time is over.
         self.end_real_time();
@@ -375,6 +401,9 @@ impl Backend for Processes {
         if let Some(l) = self.local_of[c] {
             return self.locals[l].set_override(o.target.port, o.value);
         }
+        if let (Some(r), Some(remotes)) = (self.remote_of[c], &mut self.remotes) {
+            return remotes.set_override(r, o.target.port, o.value);
+        }
         match &mut self.live {
             Some(live) => live.write(o).map_err(|e| self.master_fault(e.to_string())),
             None => Err(self.master_fault(
@@ -385,6 +414,13 @@ impl Backend for Processes {
 
     fn placement(&self) -> Placement {
         self.placement.clone()
+    }
+
+    fn network(&self) -> Vec<crate::remote::NetworkFigures> {
+        self.remotes
+            .as_ref()
+            .map(|r| r.network())
+            .unwrap_or_default()
     }
 }
 

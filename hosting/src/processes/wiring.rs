@@ -44,8 +44,9 @@ pub fn wiring_of(scenario: &Scenario) -> Wiring {
         .chain(&plan.continuous)
         .copied()
         .collect();
+    // A component on another host is stepped by the master too, over the network.
     let in_master: Vec<bool> = (0..scenario.components.len())
-        .map(|c| scenario.hosting_of(c) == Hosting::InProcess)
+        .map(|c| scenario.hosting_of(c) == Hosting::InProcess || scenario.host_of(c).is_some())
         .collect();
     Wiring::with_master_hosting(components, &sequence, &in_master)
 }

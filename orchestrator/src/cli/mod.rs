@@ -6,6 +6,7 @@
 //! started); 3 the results could not be written; 4 the run completed but a verdict failed
 //! (or a replay differs); 128 + n stopped by signal n (130 for Ctrl-C, 143 for SIGTERM).
 
+mod agent;
 mod bench;
 mod clean;
 mod common;
@@ -126,6 +127,9 @@ enum Command {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+    /// Serve runs of other machines: start the components they place on this host
+    /// (`host = "NAME"`), only of the kinds allowed, over zenoh (docs/REMOTE.md).
+    Agent(agent::AgentArgs),
     /// Host one component (started by the orchestrator itself).
     #[command(hide = true)]
     Component {
@@ -201,6 +205,7 @@ pub fn main() -> i32 {
         Some(Command::ExportSsp(args)) => ssp::export(&args),
         Some(Command::Clean(args)) => clean::clean(&args),
         Some(Command::Serve(args)) => web::serve(&args),
+        Some(Command::Agent(args)) => agent::agent(&args),
         Some(Command::Completions { shell }) => {
             // The hidden commands (the orchestrator's own children) are not offered.
             let full = Cli::command();

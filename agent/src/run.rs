@@ -1,0 +1,203 @@
+//! One run an agent serves: its request checked, its components started, watched until
+//! the run ends or its orchestrator is gone, and everything of it removed.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
+
+use net::remote::{self, Open, OpenReply, Refusal};
+use net::{Link, Request, Seen};
+
+use crate::bridge::{self, Bridge};
+use crate::AgentConfig;
+
+/// How often the run looks at its orchestrator's presence and its components.
+const WATCH_POLL: Duration = Duration::from_millis(100);
+
+/// Answers `request` and serves the run it opens; never panics on what it is sent.
+pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
+    let open = match Open::decode(&request.payload()) {
+        Ok(open) => open,
+        Err(e) => {
+            eprintln!("agent: refused a malformed request: {e}");
+            refuse(request, None, Refusal::Malformed, e.to_string());
+            return;
+        }
+    };
+    let run = open.run.clone();
+    eprintln!(
+        "agent: run {run} asks for {} on host '{}'",
+        names(&open),
+        open.host
+    );
+    if let Some(c) = open
+        .components
+        .iter()
+        .find(|c| !config.allow.contains(&c.kind))
+    {
+        let detail = format!(
+            "kind '{}' is not allowed there (allowed: {})",
+            c.kind,
+            config.allow.join(", ")
+        );
+        eprintln!("agent: run {run}: refused '{}': {detail}", c.wiring.name);
+        refuse(
+            request,
+            Some(c.wiring.name.clone()),
+            Refusal::NotAllowed,
+            detail,
+        );
+        return;
+    }
+    if let Some(c) = open
+        .components
+        .iter()
+        .find(|c| c.wiring.name == bridge::FEED)
+    {
+        let detail = format!("'{}' is a name this agent uses itself", c.wiring.name);
+        refuse(
+            request,
+            Some(c.wiring.name.clone()),
+            Refusal::Malformed,
+            detail,
+        );
+        return;
+    }
+    let folder = config.work_dir.join(format!("run-{run}"));
+    if let Err(e) = crate::make_private_dir(&folder) {
+        refuse(request, None, Refusal::Transport, e.to_string());
+        return;
+    }
+    serve_in(link, config, request, &open, &folder);
+    if let Err(e) = std::fs::remove_dir_all(&folder) {
+        eprintln!("agent: run {run}: cannot remove {}: {e}", folder.display());
+    }
+    eprintln!("agent: run {run} is over, its folder and files removed");
+}
+
+fn names(open: &Open) -> String {
+    open.components
+        .iter()
+        .map(|c| format!("'{}' ({})", c.wiring.name, c.kind))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn refuse(request: Request, component: Option<String>, reason: Refusal, detail: String) {
+    let reply = OpenReply::Refused {
+        component,
+        reason,
+        detail,
+    };
+    if let Err(e) = request.answer(&reply.encode()) {
+        eprintln!("agent: cannot answer a run: {e}");
+    }
+}
+
+/// Starts the components, answers, and watches the run until it ends.
+fn serve_in(link: &Link, config: &AgentConfig, request: Request, open: &Open, folder: &Path) {
+    let run = &open.run;
+    let fail = |request: Request, why: String| refuse(request, None, Refusal::Transport, why);
+    // Watched from before anything starts: an orchestrator that goes during the start
+    // is seen going.
+    let watch = match link.watch(&remote::orchestrator_presence(run)) {
+        Ok(w) => w,
+        Err(e) => return fail(request, e.to_string()),
+    };
+    let echo = match net::floor::Echo::start(link, &remote::floor_name(run)) {
+        Ok(e) => e,
+        Err(e) => return fail(request, e.to_string()),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let mut threads = Vec::new();
+    for start in &open.components {
+        let bridge = Bridge {
+            link: link.clone(),
+            run: run.clone(),
+            start: start.clone(),
+            folder: folder.to_path_buf(),
+            executable: config.executable.clone(),
+            stop: stop.clone(),
+        };
+        let ready = ready_tx.clone();
+        let name = start.wiring.name.clone();
+        match std::thread::Builder::new()
+            .name(format!("bridge-{name}"))
+            .spawn(move || bridge.serve(ready))
+        {
+            Ok(t) => threads.push(t),
+            Err(e) => {
+                let _ = ready_tx.send((name, Err((Refusal::Transport, e.to_string()))));
+            }
+        }
+    }
+    drop(ready_tx);
+    // Every component says Ready, or why not, within its start-up timeout (the bridge
+    // bounds it); the bound here is a backstop.
+    let longest = open
+        .components
+        .iter()
+        .map(|c| c.startup_timeout_s)
+        .fold(0.0, f64::max);
+    let deadline = Instant::now() + Duration::from_secs_f64(longest) + Duration::from_secs(5);
+    let mut refusal = None;
+    let mut ready = 0;
+    while ready < open.components.len() && refusal.is_none() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match ready_rx.recv_timeout(left) {
+            Ok((_, Ok(()))) => ready += 1,
+            Ok((name, Err((reason, detail)))) => refusal = Some((Some(name), reason, detail)),
+            Err(_) => {
+                refusal = Some((
+                    None,
+                    Refusal::TimedOut,
+                    "the components did not start in time".into(),
+                ))
+            }
+        }
+    }
+    let presence = match &refusal {
+        Some(_) => None,
+        None => match link.announce(&remote::agent_presence(run)) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                refusal = Some((None, Refusal::Transport, e.to_string()));
+                None
+            }
+        },
+    };
+    match refusal {
+        Some((component, reason, detail)) => {
+            eprintln!("agent: run {run}: {detail}");
+            stop.store(true, Ordering::Relaxed);
+            refuse(request, component, reason, detail);
+        }
+        None => {
+            if let Err(e) = request.answer(&OpenReply::Accepted.encode()) {
+                eprintln!("agent: run {run}: cannot answer: {e}");
+                stop.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+    // Until every bridge ended (the run terminated them) or the orchestrator is gone.
+    while !threads.iter().all(|t| t.is_finished()) {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        match watch.next(WATCH_POLL) {
+            Ok(Some(Seen::Went)) | Err(_) => {
+                eprintln!("agent: run {run}: its orchestrator is gone: ending its components");
+                stop.store(true, Ordering::Relaxed);
+            }
+            Ok(_) => {}
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    for t in threads {
+        let _ = t.join();
+    }
+    drop(presence);
+    drop(echo);
+}

@@ -1,0 +1,492 @@
+//! What a run and an `orchestrator agent` say to each other.
+//!
+//! * Opening: the run asks the agent's queryable [`OPEN_KEY`] with an [`Open`] (JSON: it
+//!   happens once) and gets an [`OpenReply`] once every component it asked for is started
+//!   and has said Ready, or a refusal saying why.
+//! * Stepping: per component, the run publishes [`ToAgent`] on [`to_component`] (the
+//!   master's tick and, for a step, the component's inputs as one output sample of the
+//!   wire layout, with its alive counter and CRC), and the agent answers on
+//!   [`from_component`] with a [`FromAgent`]: the component's output sample (same layout,
+//!   checked the same way) or a report of what went wrong there.
+//! * Liveness: both sides announce a presence ([`orchestrator_presence`],
+//!   [`agent_presence`]) and watch the other's: a lost link or a killed side is seen
+//!   within the link's lease.
+
+use serde::{Deserialize, Serialize};
+use transport::samples::{Clock, OutputHeader};
+use transport::wiring::ComponentWiring;
+
+use crate::wire::{self, CLOCK_BYTES};
+use crate::NetError;
+
+/// Version of these messages; an agent refuses a run that speaks another.
+pub const REMOTE_PROTOCOL: u32 = 1;
+
+/// The agent's queryable for [`Open`].
+pub const OPEN_KEY: &str = "simbench/agent/open";
+
+/// Largest [`Open`] an agent reads [bytes] (parameters of a few components).
+pub const MAX_OPEN_BYTES: usize = 4 << 20;
+
+pub fn to_component(run: &str, component: &str) -> String {
+    format!("simbench/run/{run}/{component}/to")
+}
+
+pub fn from_component(run: &str, component: &str) -> String {
+    format!("simbench/run/{run}/{component}/from")
+}
+
+pub fn orchestrator_presence(run: &str) -> String {
+    format!("simbench/run/{run}/orchestrator")
+}
+
+pub fn agent_presence(run: &str) -> String {
+    format!("simbench/run/{run}/agent")
+}
+
+/// The name zenoh's round-trip floor is measured under for a run (see [`crate::floor`]).
+pub fn floor_name(run: &str) -> String {
+    format!("run-{run}")
+}
+
+/// Whether `text` may be a run id or a component name in a key: no key-expression
+/// characters (`/`, `*`, `$`, `?`, `#`), not empty, not long.
+pub fn valid_key_part(text: &str) -> bool {
+    !text.is_empty()
+        && text.len() <= 64
+        && text
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+}
+
+/// A run asks an agent to start its components there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Open {
+    pub protocol: u32,
+    /// The run's id: unique, a key part ([`valid_key_part`]).
+    pub run: String,
+    /// The host's name in the run's scenario, for messages.
+    pub host: String,
+    pub components: Vec<ComponentStart>,
+}
+
+/// Everything an agent needs to start one component.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentStart {
+    /// Its index in the run's scenario.
+    pub index: usize,
+    /// The kind's name (what the agent's allowlist lists).
+    pub kind: String,
+    /// `plant`, `controller` or `source`: the process's name.
+    pub role: String,
+    /// The kind's arguments after `orchestrator component --instance N --kind K`.
+    pub arguments: Vec<String>,
+    /// Its parameter file (TOML), as the run wrote it.
+    pub parameters: String,
+    /// Its place in the run's dataflow (the agent feeds its inputs itself).
+    pub wiring: ComponentWiring,
+    /// The kind's fingerprint: its Ready must carry the same.
+    pub fingerprint: u64,
+    /// `blocking`, `yield` or `spin`.
+    pub wait: String,
+    pub startup_timeout_s: f64,
+    pub step_timeout_s: f64,
+    pub idle_timeout_s: f64,
+}
+
+/// The agent's answer to an [`Open`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reply", rename_all = "snake_case")]
+pub enum OpenReply {
+    /// Every component started and said Ready.
+    Accepted,
+    /// Nothing runs: why, and the component concerned if one is.
+    Refused {
+        component: Option<String>,
+        reason: Refusal,
+        detail: String,
+    },
+}
+
+/// Why an agent refused or stopped a component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Refusal {
+    /// Its kind is not on the agent's allowlist.
+    NotAllowed,
+    /// The request is malformed or speaks another protocol.
+    Malformed,
+    /// Its process could not start, or died before it was ready.
+    Died,
+    /// It did not say Ready within the start-up timeout.
+    TimedOut,
+    /// Ready with another fingerprint, or a transport failure on the agent.
+    Transport,
+    /// Its code reported an error.
+    Failed,
+}
+
+/// The run to the agent, per component.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ToAgent {
+    /// A tick of the master's clock; a step's carries the component's inputs.
+    Tick {
+        clock: Clock,
+        inputs: Option<(OutputHeader, Vec<f64>)>,
+    },
+}
+
+/// The agent to the run, per component.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FromAgent {
+    /// Its output sample of the tick (Init, Step or Ended), and for Ended why.
+    Output {
+        header: OutputHeader,
+        values: Vec<f64>,
+        ended: Option<String>,
+    },
+    /// It terminated (its terminate's error, if any).
+    Terminated { message: String },
+    /// What went wrong with it there.
+    Fault { reason: Refusal, detail: String },
+}
+
+const TICK: u8 = b'T';
+const OUTPUT: u8 = b'O';
+const ENDED: u8 = b'E';
+const TERMINATED: u8 = b'X';
+const FAULT: u8 = b'F';
+
+impl ToAgent {
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        let ToAgent::Tick { clock, inputs } = self;
+        out.clear();
+        out.push(TICK);
+        out.extend_from_slice(&wire::encode_clock(clock));
+        if let Some((header, values)) = inputs {
+            let mut sample = Vec::new();
+            wire::encode_output(header, values, &mut sample);
+            out.extend_from_slice(&sample);
+        }
+    }
+
+    /// A message, once its tick's and its sample's length and CRC are right.
+    pub fn decode(bytes: &[u8]) -> Result<ToAgent, NetError> {
+        let malformed = |why: &str| NetError::Malformed {
+            kind: "to-agent",
+            len: bytes.len(),
+            why: why.to_string(),
+        };
+        match bytes.first() {
+            Some(&TICK) if bytes.len() > CLOCK_BYTES => {
+                let clock = wire::decode_clock(&bytes[1..1 + CLOCK_BYTES])?;
+                let rest = &bytes[1 + CLOCK_BYTES..];
+                let inputs = if rest.is_empty() {
+                    None
+                } else {
+                    let mut values = Vec::new();
+                    let header = wire::decode_output(rest, &mut values)?;
+                    Some((header, values))
+                };
+                Ok(ToAgent::Tick { clock, inputs })
+            }
+            Some(&TICK) => Err(malformed("a tick is cut short")),
+            _ => Err(malformed("not a tick")),
+        }
+    }
+}
+
+impl FromAgent {
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        out.clear();
+        match self {
+            FromAgent::Output {
+                header,
+                values,
+                ended,
+            } => {
+                let mut sample = Vec::new();
+                wire::encode_output(header, values, &mut sample);
+                match ended {
+                    None => out.push(OUTPUT),
+                    Some(reason) => {
+                        out.push(ENDED);
+                        out.extend_from_slice(&(reason.len() as u32).to_le_bytes());
+                        out.extend_from_slice(reason.as_bytes());
+                    }
+                }
+                out.extend_from_slice(&sample);
+            }
+            FromAgent::Terminated { message } => {
+                out.push(TERMINATED);
+                out.extend_from_slice(message.as_bytes());
+            }
+            FromAgent::Fault { reason, detail } => {
+                out.push(FAULT);
+                let text = serde_json::to_string(&(reason, detail)).unwrap_or_default();
+                out.extend_from_slice(text.as_bytes());
+            }
+        }
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<FromAgent, NetError> {
+        let malformed = |why: String| NetError::Malformed {
+            kind: "from-agent",
+            len: bytes.len(),
+            why,
+        };
+        let text = |b: &[u8]| {
+            String::from_utf8(b.to_vec()).map_err(|_| malformed("text not UTF-8".into()))
+        };
+        let output = |sample: &[u8], ended: Option<String>| {
+            let mut values = Vec::new();
+            let header = wire::decode_output(sample, &mut values)?;
+            Ok(FromAgent::Output {
+                header,
+                values,
+                ended,
+            })
+        };
+        match bytes.split_first() {
+            Some((&OUTPUT, rest)) => output(rest, None),
+            Some((&ENDED, rest)) if rest.len() >= 4 => {
+                let len = u32::from_le_bytes(rest[..4].try_into().expect("4 bytes")) as usize;
+                if rest.len() < 4 + len {
+                    return Err(malformed("its reason is cut short".into()));
+                }
+                let reason = text(&rest[4..4 + len])?;
+                output(&rest[4 + len..], Some(reason))
+            }
+            Some((&TERMINATED, rest)) => Ok(FromAgent::Terminated {
+                message: text(rest)?,
+            }),
+            Some((&FAULT, rest)) => {
+                let (reason, detail): (Refusal, String) = serde_json::from_slice(rest)
+                    .map_err(|e| malformed(format!("a fault report: {e}")))?;
+                Ok(FromAgent::Fault { reason, detail })
+            }
+            _ => Err(malformed("not a message of an agent".into())),
+        }
+    }
+}
+
+impl Open {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).unwrap_or_default()
+    }
+
+    /// A request, once it is one of this protocol with usable names.
+    pub fn decode(bytes: &[u8]) -> Result<Open, NetError> {
+        let malformed = |why: String| NetError::Malformed {
+            kind: "open",
+            len: bytes.len(),
+            why,
+        };
+        if bytes.len() > MAX_OPEN_BYTES {
+            return Err(malformed(format!(
+                "at most {MAX_OPEN_BYTES} bytes are read"
+            )));
+        }
+        // The protocol first, so that another version is named as such.
+        #[derive(Deserialize)]
+        struct Version {
+            protocol: u32,
+        }
+        let version: Version =
+            serde_json::from_slice(bytes).map_err(|e| malformed(e.to_string()))?;
+        if version.protocol != REMOTE_PROTOCOL {
+            return Err(malformed(format!(
+                "protocol {} where this agent speaks {REMOTE_PROTOCOL}",
+                version.protocol
+            )));
+        }
+        let open: Open = serde_json::from_slice(bytes).map_err(|e| malformed(e.to_string()))?;
+        if !valid_key_part(&open.run) {
+            return Err(malformed(format!("'{}' is not a run id", open.run)));
+        }
+        if open.components.is_empty() {
+            return Err(malformed("no component to start".into()));
+        }
+        for c in &open.components {
+            if !valid_key_part(&c.wiring.name) {
+                return Err(malformed(format!(
+                    "'{}' is not a component name",
+                    c.wiring.name
+                )));
+            }
+            if c.wiring.inputs.len() != c.wiring.input_starts.len() {
+                return Err(malformed(format!(
+                    "'{}' has {} inputs and {} start values",
+                    c.wiring.name,
+                    c.wiring.inputs.len(),
+                    c.wiring.input_starts.len()
+                )));
+            }
+            for t in [c.startup_timeout_s, c.step_timeout_s, c.idle_timeout_s] {
+                if !(t.is_finite() && t > 0.0 && t <= 1e6) {
+                    return Err(malformed(format!(
+                        "'{}': a timeout of {t} s",
+                        c.wiring.name
+                    )));
+                }
+            }
+        }
+        Ok(open)
+    }
+}
+
+impl OpenReply {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).unwrap_or_default()
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<OpenReply, NetError> {
+        serde_json::from_slice(bytes).map_err(|e| NetError::Malformed {
+            kind: "open reply",
+            len: bytes.len(),
+            why: e.to_string(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use transport::integrity;
+    use transport::samples::{Op, Stage};
+    use transport::wiring::{InputWire, Timing, Transform};
+
+    fn clock(op: Op) -> Clock {
+        let mut c = Clock {
+            alive: 4,
+            step: 3,
+            time: 0.003,
+            step_size: 0.001,
+            op: op as u32,
+            continuous: 1,
+            crc: 0,
+            reserved: 0,
+        };
+        c.crc = integrity::clock_crc(&c);
+        c
+    }
+
+    fn sample(values: &[f64]) -> OutputHeader {
+        let mut h = OutputHeader {
+            instant: 3,
+            time: 0.003,
+            alive: 4,
+            compute_ns: 12,
+            stage: Stage::Step as u32,
+            count: values.len() as u32,
+            crc: 0,
+            reserved: 0,
+        };
+        h.crc = integrity::output_crc(&h, values);
+        h
+    }
+
+    #[test]
+    fn ticks_and_outputs_round_trip_and_are_checked() {
+        let values = vec![1.5, -0.0];
+        let tick = ToAgent::Tick {
+            clock: clock(Op::Step),
+            inputs: Some((sample(&values), values.clone())),
+        };
+        let mut bytes = Vec::new();
+        tick.encode(&mut bytes);
+        assert_eq!(ToAgent::decode(&bytes).unwrap(), tick);
+        let mut altered = bytes.clone();
+        altered[60] ^= 4;
+        assert!(ToAgent::decode(&altered).is_err());
+        assert!(ToAgent::decode(&bytes[..10]).is_err());
+        let bare = ToAgent::Tick {
+            clock: clock(Op::Terminate),
+            inputs: None,
+        };
+        bare.encode(&mut bytes);
+        assert_eq!(ToAgent::decode(&bytes).unwrap(), bare);
+
+        for message in [
+            FromAgent::Output {
+                header: sample(&values),
+                values: values.clone(),
+                ended: None,
+            },
+            FromAgent::Output {
+                header: sample(&values),
+                values: values.clone(),
+                ended: Some("reached the end".into()),
+            },
+            FromAgent::Terminated {
+                message: String::new(),
+            },
+            FromAgent::Fault {
+                reason: Refusal::Died,
+                detail: "killed by SIGKILL".into(),
+            },
+        ] {
+            message.encode(&mut bytes);
+            assert_eq!(FromAgent::decode(&bytes).unwrap(), message);
+        }
+        assert!(FromAgent::decode(b"E\xff\xff\xff\xff").is_err());
+        assert!(FromAgent::decode(b"").is_err());
+        assert!(FromAgent::decode(b"Fnot json").is_err());
+    }
+
+    #[test]
+    fn an_open_is_checked() {
+        let open = Open {
+            protocol: REMOTE_PROTOCOL,
+            run: "r1-abc".into(),
+            host: "ecu".into(),
+            components: vec![ComponentStart {
+                index: 1,
+                kind: "pid".into(),
+                role: "controller".into(),
+                arguments: vec![],
+                parameters: "k = 1.0\n".into(),
+                wiring: ComponentWiring {
+                    name: "controller".into(),
+                    timing: Timing::Discrete,
+                    outputs: 1,
+                    inputs: vec![InputWire::Connected {
+                        from: "plant".into(),
+                        output: 0,
+                        transform: Transform::IDENTITY,
+                    }],
+                    input_starts: vec![0.0],
+                    readers: vec![],
+                    wakes: String::new(),
+                    wakes_at_last_instant: String::new(),
+                    after: String::new(),
+                },
+                fingerprint: 7,
+                wait: "blocking".into(),
+                startup_timeout_s: 10.0,
+                step_timeout_s: 5.0,
+                idle_timeout_s: 30.0,
+            }],
+        };
+        assert_eq!(Open::decode(&open.encode()).unwrap(), open);
+        let mut bad = open.clone();
+        bad.run = "a/b".into();
+        assert!(Open::decode(&bad.encode())
+            .unwrap_err()
+            .to_string()
+            .contains("run id"));
+        let mut other = open.clone();
+        other.protocol = 99;
+        assert!(Open::decode(&other.encode())
+            .unwrap_err()
+            .to_string()
+            .contains("protocol 99"));
+        let mut timeouts = open;
+        timeouts.components[0].step_timeout_s = f64::NAN;
+        assert!(Open::decode(&timeouts.encode()).is_err());
+        assert!(Open::decode(b"{").is_err());
+        assert!(Open::decode(b"[1,2]").is_err());
+    }
+}
