@@ -364,8 +364,7 @@ fn fault_mid_run(name: &str, fault: impl FnOnce(&Namespaces, &mut Agent, u32), s
         agent.stderr_text()
     );
     let component = component.expect("found");
-    // Some steps first.
-    std::thread::sleep(Duration::from_millis(500));
+    stepping(&out, &agent);
     let at = Instant::now();
     fault(&ns, &mut agent, component);
     let ended = wait_until(STEP_TIMEOUT + Duration::from_secs(30), || {
@@ -389,6 +388,17 @@ fn fault_mid_run(name: &str, fault: impl FnOnce(&Namespaces, &mut Agent, u32), s
     }
     let log = std::fs::read_to_string(out.join("log.csv")).expect("log.csv kept");
     assert!(log.lines().count() > 10, "{} lines", log.lines().count());
+}
+
+/// Waits until the run in `out` steps: its log has rows on disk.
+fn stepping(out: &Path, agent: &Agent) {
+    let log = out.join("log.csv");
+    assert!(
+        wait_until(Duration::from_secs(60), || std::fs::metadata(&log)
+            .is_ok_and(|m| m.len() > 20_000)),
+        "the run does not step:\n{}",
+        agent.stderr_text()
+    );
 }
 
 #[test]
@@ -448,7 +458,7 @@ fn the_agent_ends_the_component_when_the_orchestrator_is_killed() {
         agent.stderr_text()
     );
     let component = component.expect("found");
-    std::thread::sleep(Duration::from_millis(300));
+    stepping(&dir.join("out"), &agent);
     // `ip netns exec` became the orchestrator.
     let at = Instant::now();
     send_signal(run.id(), "KILL");

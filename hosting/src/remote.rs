@@ -310,9 +310,11 @@ impl Remotes {
             &host.link,
             &remote::floor_name(&open.run),
             FLOOR_ROUND_TRIPS,
+            // Each round trip within the step timeout: a link lost meanwhile is named soon.
             deadline
                 .saturating_duration_since(Instant::now())
-                .max(Duration::from_secs(1)),
+                .min(self.step_timeout)
+                .max(Duration::from_millis(100)),
         )
         .map_err(|e| {
             names(
@@ -502,6 +504,8 @@ impl Remotes {
                     })
                 }
                 FromAgent::Fault { reason, detail } => {
+                    // The agent has ended it: there is nothing to terminate.
+                    c.terminated = true;
                     Err(fault(&c.name, kind_of(reason), host, detail))
                 }
                 FromAgent::Terminated { .. } => Err(fault(
@@ -649,4 +653,18 @@ fn component_start(
         step_timeout_s: scenario.run.step_timeout.as_secs_f64(),
         idle_timeout_s: idle_timeout.as_secs_f64(),
     })
+}
+
+impl Drop for Remotes {
+    /// A session whose link was lost closes on a thread of its own: its close waits on
+    /// the dead link for seconds, and the run's end must not.
+    fn drop(&mut self) {
+        for host in std::mem::take(&mut self.hosts) {
+            if host.lost.is_some() {
+                let _ = std::thread::Builder::new()
+                    .name("zenoh-close".into())
+                    .spawn(move || drop(host));
+            }
+        }
+    }
 }
