@@ -10,12 +10,16 @@
 //!   of those bytes, and presences that tell when the other side or the link is gone;
 //!   zenoh's types stay inside this crate;
 //! * [`floor`]: zenoh's own round-trip time over a link, the floor a remote hand-off is
-//!   measured against.
+//!   measured against;
+//! * [`pki`]: the certificate authority and the agent's and a run's certificates that
+//!   `orchestrator agent --init` makes for mutual TLS.
 
 mod error;
 pub mod floor;
 pub mod link;
+pub mod pki;
 pub mod wire;
 
 pub use error::NetError;
 pub use link::{Link, LinkConfig, LinkTls, Presence, Receiver, Seen, Sender, Watch};
+pub use pki::PkiError;
