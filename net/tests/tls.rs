@@ -1,7 +1,8 @@
 //! Mutual TLS over a [`net::Link`] on loopback, with the certificates `agent --init` makes
 //! ([`net::pki`]): a run holding a certificate of the agent's authority connects and its
 //! samples flow; a peer with another authority's certificate, or with none, is refused;
-//! a run refuses an agent whose certificate does not name the address it connects to.
+//! a run refuses an agent whose certificate does not name the address it connects to,
+//! and an agent's certificate does not pass for a run's.
 //! And a `tcp/` link lets anyone in.
 
 use std::path::Path;
@@ -216,6 +217,21 @@ fn a_run_refuses_an_agent_whose_certificate_does_not_name_the_address() {
     let agent = agent(&locator, keys.agent_tls());
     let started = Instant::now();
     assert_refused(run(&locator, keys.run_tls()), &locator, started);
+    assert!(agent.peers().is_empty());
+    agent.close().unwrap();
+}
+
+#[test]
+fn an_agents_certificate_does_not_pass_for_a_runs() {
+    // Same authority, but the agent's certificate is a server's only: a key taken from
+    // an agent's machine cannot start anything on another agent as a run.
+    let tmp = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let keys = keys(tmp.path(), &["127.0.0.1"], port);
+    let locator = format!("tls/127.0.0.1:{port}");
+    let agent = agent(&locator, keys.agent_tls());
+    let started = Instant::now();
+    assert_refused(run(&locator, keys.agent_tls()), &locator, started);
     assert!(agent.peers().is_empty());
     agent.close().unwrap();
 }
