@@ -228,6 +228,50 @@ fn a_stall_is_noticed_by_the_lease_alone() {
 }
 
 #[test]
+fn a_tls_link_works_through_the_relay() {
+    // The relay forwards bytes, so mutual TLS passes through it untouched (the agent's
+    // certificate names 127.0.0.1, the relay's address).
+    let tmp = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let keys = net::pki::init(
+        tmp.path(),
+        &net::pki::AgentInit {
+            host: "agent1".into(),
+            names: vec!["127.0.0.1".into()],
+            port,
+            valid_for: net::pki::DEFAULT_VALIDITY,
+        },
+    )
+    .expect("init");
+    let agent = Link::open(&LinkConfig {
+        listen: vec![format!("tls/127.0.0.1:{port}")],
+        tls: Some(keys.agent_tls()),
+        lease: LEASE,
+        ..LinkConfig::default()
+    })
+    .expect("agent listens");
+    let mut relay = Relay::start(&format!("127.0.0.1:{port}"));
+    let run = Link::open(&LinkConfig {
+        connect: vec![format!("tls/{}", relay.address)],
+        connect_timeout: BOUND,
+        tls: Some(keys.run_tls()),
+        lease: LEASE,
+        ..LinkConfig::default()
+    })
+    .expect("run connects through the relay");
+    let _echo = net::floor::Echo::start(&agent, "tls").expect("echo");
+    let before = p50(&run, "tls", 300);
+    relay.command("delay 500");
+    let delayed = p50(&run, "tls", 50);
+    eprintln!(
+        "zenoh floor over TLS through the relay: p50 {before:?}, with 0.5 ms each way {delayed:?}"
+    );
+    assert!(delayed >= Duration::from_micros(1000), "{delayed:?}");
+    run.close().unwrap();
+    agent.close().unwrap();
+}
+
+#[test]
 fn a_bad_command_is_answered_and_the_relay_goes_on() {
     let (agent, mut relay, run) = through_relay();
     let stdin = relay.stdin.as_mut().expect("stdin");
