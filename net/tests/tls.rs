@@ -261,3 +261,24 @@ fn a_tcp_link_lets_anyone_in() {
     anyone.close().unwrap();
     agent.close().unwrap();
 }
+
+#[test]
+fn the_printed_endpoint_is_one_a_scenario_reads() {
+    // The endpoint --init prints for [hosts.NAME] is read by the scenario's own parser as
+    // a tls/ locator at the first name and the port (IPv6 bracketed).
+    let tmp = tempfile::tempdir().unwrap();
+    for (dir, names, address) in [
+        ("v4", vec!["192.0.2.7", "agent1.lab"], "192.0.2.7"),
+        ("dns", vec!["agent1.lab"], "agent1.lab"),
+        ("v6", vec!["2001:db8::7"], "[2001:db8::7]"),
+    ] {
+        let keys = keys(&tmp.path().join(dir), &names, 7447);
+        let locator = scenario::Locator::parse(&keys.endpoint)
+            .unwrap_or_else(|e| panic!("{}: {e}", keys.endpoint));
+        assert_eq!(locator.protocol, scenario::LocatorProtocol::Tls);
+        assert_eq!((locator.address.as_str(), locator.port), (address, 7447));
+        assert!(keys
+            .hosts_table()
+            .contains(&format!("endpoint = \"{}\"", keys.endpoint)));
+    }
+}
