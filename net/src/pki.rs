@@ -280,17 +280,26 @@ pub fn init(dir: &Path, request: &AgentInit) -> Result<Initialized, PkiError> {
             private,
         });
     }
+    // Absolute, so that the printed command line and paths hold from any folder.
+    let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+    let files = written
+        .into_iter()
+        .map(|w| Written {
+            path: dir.join(w.path.file_name().unwrap_or_default()),
+            ..w
+        })
+        .collect();
     let first = &request.names[0];
     let address = match first.parse::<IpAddr>() {
         Ok(IpAddr::V6(v6)) => format!("[{v6}]"),
         _ => first.clone(),
     };
     Ok(Initialized {
-        dir: dir.to_path_buf(),
+        dir,
         host: request.host.clone(),
         endpoint: format!("tls/{address}:{}", request.port),
         names: request.names.clone(),
-        files: written,
+        files,
         not_after,
     })
 }
