@@ -10,11 +10,14 @@
 //!   zenoh's types stay inside this crate;
 //! * [`remote`]: the messages between a run and an agent;
 //! * [`floor`]: zenoh's own round-trip time over a link, the floor a remote hand-off is
-//!   measured against.
+//!   measured against;
+//! * [`pki`]: the certificate authority and the agent's and a run's certificates that
+//!   `orchestrator agent --init` makes for mutual TLS.
 
 mod error;
 pub mod floor;
 pub mod link;
+pub mod pki;
 pub mod remote;
 pub mod wire;
 
@@ -22,3 +25,4 @@ pub use error::NetError;
 pub use link::{
     Link, LinkConfig, LinkTls, Presence, Receiver, Request, Requests, Seen, Sender, Watch,
 };
+pub use pki::PkiError;
