@@ -12,7 +12,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{config, python, run, scratch, write, Bounded};
+use common::{assert_hostings_agree, config, python, run, scratch, write, Bounded};
 
 /// A maneuver: the plant's set-up and the inputs it gets, as a function of time.
 struct Maneuver {
@@ -308,15 +308,6 @@ fn brake_stability_control_keeps_the_car_that_spins_alone() {
 #[test]
 fn the_multi_body_configs_give_identical_logs_in_process_and_as_processes() {
     for name in ["cr_mb_swd", "cr_mb_swd_esc"] {
-        let processes = run(&config(name), &[]);
-        let in_process = run(&config(name), &["--in-process"]);
-        processes.assert_ok();
-        in_process.assert_ok();
-        assert_eq!(processes.summary()["hosting"], "processes");
-        assert_eq!(in_process.summary()["hosting"], "in-process");
-        assert!(
-            processes.log_bytes() == in_process.log_bytes(),
-            "{name}: hostings differ"
-        );
+        assert_hostings_agree(name);
     }
 }

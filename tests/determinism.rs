@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{config, run};
+use common::{assert_hostings_agree, config, run};
 
 #[test]
 fn repeated_runs_give_identical_logs() {
@@ -22,16 +22,7 @@ fn process_and_in_process_hosting_give_identical_logs() {
         "hw1_split_os1",
         "cr_std_cruise",
     ] {
-        let processes = run(&config(name), &[]);
-        let in_process = run(&config(name), &["--in-process"]);
-        processes.assert_ok();
-        in_process.assert_ok();
-        assert_eq!(processes.summary()["hosting"], "processes");
-        assert_eq!(in_process.summary()["hosting"], "in-process");
-        assert!(
-            processes.log_bytes() == in_process.log_bytes(),
-            "{name}: hostings differ"
-        );
+        assert_hostings_agree(name);
     }
 }
 

@@ -592,7 +592,7 @@ pub fn read_metrics(
         let expr = match MetricExpr::parse(text) {
             Ok(x) => x,
             Err(why) => {
-                cx.error(e.item.origin, &key, why);
+                cx.error(e.item.origin, &key, why.to_string());
                 continue;
             }
         };
@@ -669,34 +669,37 @@ impl Reduction {
     }
 }
 
+/// Why a text is not a metric.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MetricError {
+    #[error("'verdict.' names no verdict")]
+    NoVerdict,
+    #[error("'{text}' is not a metric: write verdict.<name>, or one of {} followed by a signal, its magnitude in bars: max|plant.beta|, mean plant.gamma", Reduction::NAMES.join(", "))]
+    NotAMetric { text: String },
+    #[error("unknown reduction '{op}'; expected one of: {}{}", Reduction::NAMES.join(", "), crate::suggest::did_you_mean(op, Reduction::NAMES))]
+    UnknownReduction { op: String },
+}
+
 impl MetricExpr {
     /// `verdict.<name>`, or `<reduction> <signal>` / `<reduction>|<signal>|` with a
     /// reduction of max, min, mean, rms, final.
-    pub fn parse(text: &str) -> Result<MetricExpr, String> {
+    pub fn parse(text: &str) -> Result<MetricExpr, MetricError> {
         let text = text.trim();
         if let Some(name) = text.strip_prefix("verdict.") {
             if name.is_empty() {
-                return Err("'verdict.' names no verdict".into());
+                return Err(MetricError::NoVerdict);
             }
             return Ok(MetricExpr::Verdict(name.to_string()));
         }
-        let wrong = || {
-            format!(
-                "'{text}' is not a metric: write verdict.<name>, or one of {} followed by a signal, its magnitude in bars: max|plant.beta|, mean plant.gamma",
-                Reduction::NAMES.join(", ")
-            )
+        let wrong = || MetricError::NotAMetric {
+            text: text.to_string(),
         };
         let split = text
             .find(|c: char| c == '|' || c.is_whitespace())
             .ok_or_else(wrong)?;
         let (op, rest) = text.split_at(split);
-        let reduction = Reduction::parse(op).ok_or_else(|| {
-            format!(
-                "unknown reduction '{op}'; expected one of: {}{}",
-                Reduction::NAMES.join(", "),
-                crate::suggest::did_you_mean(op, Reduction::NAMES)
-            )
-        })?;
+        let reduction = Reduction::parse(op)
+            .ok_or_else(|| MetricError::UnknownReduction { op: op.to_string() })?;
         let rest = rest.trim();
         let (magnitude, signal) = match rest.strip_prefix('|') {
             Some(inner) => (true, inner.strip_suffix('|').ok_or_else(wrong)?.trim()),

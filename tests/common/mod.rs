@@ -227,6 +227,21 @@ pub fn run(config: &Path, extra: &[&str]) -> Run {
     }
 }
 
+/// Runs config `name` as processes and in-process: both succeed, each summary names its
+/// hosting, and the two logs are byte for byte the same.
+pub fn assert_hostings_agree(name: &str) {
+    let processes = run(&config(name), &[]);
+    let in_process = run(&config(name), &["--in-process"]);
+    processes.assert_ok();
+    in_process.assert_ok();
+    assert_eq!(processes.summary()["hosting"], "processes");
+    assert_eq!(in_process.summary()["hosting"], "in-process");
+    assert!(
+        processes.log_bytes() == in_process.log_bytes(),
+        "{name}: hostings differ"
+    );
+}
+
 /// A signal log: header names without units, and the rows.
 pub struct Log {
     pub header: Vec<String>,
