@@ -115,7 +115,10 @@ fn parse_kind(name: &str, text: &str) -> Kind {
             };
             Row {
                 name: field(v, "name"),
-                causality: field(v, "causality"),
+                causality: match v["tunable"].as_bool() {
+                    Some(true) => format!("tunable {}", field(v, "causality")),
+                    _ => field(v, "causality"),
+                },
                 ty: field(v, "type"),
                 unit: field(v, "unit"),
                 default: field(v, "default"),

@@ -166,7 +166,7 @@ fn bad_overrides_are_config_errors_with_their_place() {
     refused(
         &toml("[[overrides]]\nat = 2.0\nsignal = \"road.muu\"\nvalue = 0.4\n"),
         &[],
-        "key 'overrides[0].signal': unknown signal 'road.muu': component 'road' has no input or output 'muu'; did you mean 'mu'?",
+        "key 'overrides[0].signal': unknown signal 'road.muu': component 'road' has no input, output or tunable parameter 'muu'; did you mean 'mu'?",
     );
     refused(
         &toml("[[overrides]]\nat = 2.0\nsignal = \"road.mu\"\nvalue = \"low\"\n"),
@@ -197,7 +197,7 @@ fn bad_overrides_are_config_errors_with_their_place() {
     refused(
         &config("hw4_s1"),
         &["--overrides", bad_signal.to_str().unwrap()],
-        "line 2: unknown signal 'road.mux': component 'road' has no input or output 'mux'; did you mean 'mu'?",
+        "line 2: unknown signal 'road.mux': component 'road' has no input, output or tunable parameter 'mux'; did you mean 'mu'?",
     );
     let bad_value = file("value.csv", &format!("{header}5,0.005,road.mu,abc,file\n"));
     refused(
@@ -321,4 +321,355 @@ fn a_thread_pauses_steps_overrides_and_stops_an_in_process_run() {
     );
     // Commands after the end are refused, never queued for nothing.
     assert!(control.set_override("road.mu", 0.2, "test").is_err());
+}
+
+/// The sliding gain K of hw4_s1's controller (2, a tunable parameter) set to 20 from 2 s
+/// on and released at 3 s.
+const TUNED: &str = r#"
+[[overrides]]
+at = 2.0
+signal = "controller.K"
+value = 20.0
+
+[[overrides]]
+at = 3.0
+signal = "controller.K"
+release = true
+"#;
+
+/// `I_z·K` as the controller's logged outputs show it at each row of `rows` where the law
+/// is neither at its limit nor at s = 0: M_z = M_z_eq − I_z·K·sat(s/Φ), Φ = 0.05 rad/s.
+fn gain_seen(log: &Log, rows: std::ops::Range<usize>) -> Vec<f64> {
+    let (m_z, m_z_eq, s) = (
+        log.column("controller.M_z"),
+        log.column("controller.M_z_eq"),
+        log.column("controller.s"),
+    );
+    rows.filter_map(|r| {
+        let sat = (s[r] / 0.05).clamp(-1.0, 1.0);
+        (m_z[r].abs() < 9_999.0 && sat.abs() >= 1e-6).then(|| (m_z_eq[r] - m_z[r]) / sat)
+    })
+    .collect()
+}
+
+#[test]
+fn a_tunable_parameter_changes_the_log_from_its_step_in_both_hostings_and_reruns_alike() {
+    let dir = scratch("tuned-overrides");
+    let plain = run(&config("hw4_s1"), &[]);
+    completed(&plain);
+    let tuned = run(&hw4_with(&dir, TUNED), &[]);
+    completed(&tuned);
+    let (a, b) = (
+        text_of(&plain.dir.join("log.csv")),
+        text_of(&tuned.dir.join("log.csv")),
+    );
+    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    assert_eq!(a.len(), b.len());
+    // Line k + 1 is the row of step k: the discrete controller's step 2000 is the first
+    // with K = 20.
+    assert_eq!(
+        a[..2001],
+        b[..2001],
+        "a row before the override's step changed"
+    );
+    assert_ne!(a[2001], b[2001], "the row of step 2000 shows no new K");
+    // The law's own terms give I_z·K at every row: K = 2 before 2 s and after the
+    // release at 3 s, K = 20 between.
+    let log = tuned.log();
+    let before = gain_seen(&log, 0..2000);
+    let during = gain_seen(&log, 2000..3000);
+    let after = gain_seen(&log, 3000..log.rows.len());
+    for (name, seen) in [("before", &before), ("during", &during), ("after", &after)] {
+        assert!(
+            seen.len() >= 100,
+            "{name}: only {} rows show the gain",
+            seen.len()
+        );
+    }
+    let i_z_k = before[0];
+    let near = |x: f64, expected: f64| ((x - expected) / expected).abs() < 1e-6;
+    assert!(
+        before.iter().chain(&after).all(|&g| near(g, i_z_k)),
+        "K = 2 outside 2-3 s"
+    );
+    assert!(
+        during.iter().all(|&g| near(g, 10.0 * i_z_k)),
+        "K = 20 within 2-3 s"
+    );
+    let recorded = tuned.dir.join("overrides.csv");
+    assert_eq!(
+        text_of(&recorded),
+        "step,time,signal,value,who\n\
+         2000,2,controller.K,20.0,scenario\n\
+         3000,3,controller.K,release,scenario\n"
+    );
+    let listed = tuned.summary()["overrides"].clone();
+    assert_eq!(listed[0]["signal"], "controller.K");
+    assert_eq!(listed[0]["value"], 20.0);
+    assert_eq!(listed[1]["value"], serde_json::Value::Null);
+    // The same in-process, and re-run from the recorded file in both hostings.
+    let in_process = run(&hw4_with(&dir, TUNED), &["--in-process"]);
+    completed(&in_process);
+    let bytes = tuned.log_bytes();
+    assert!(bytes == in_process.log_bytes(), "the hostings differ");
+    let recorded_arg = recorded.to_str().expect("a UTF-8 path");
+    for hosting in [&[][..], &["--in-process"][..]] {
+        let mut extra = vec!["--overrides", recorded_arg];
+        extra.extend_from_slice(hosting);
+        let rerun = run(&config("hw4_s1"), &extra);
+        completed(&rerun);
+        assert!(bytes == rerun.log_bytes(), "the re-run {hosting:?} differs");
+        assert_eq!(
+            text_of(&rerun.dir.join("overrides.csv")),
+            text_of(&recorded)
+        );
+    }
+}
+
+#[test]
+fn replay_reapplies_the_overrides_of_the_replayed_component() {
+    let dir = scratch("replay-overrides");
+    let extra =
+        format!("{TUNED}\n[[overrides]]\nat = 2.5\nsignal = \"plant.delta_f\"\nvalue = 0.05\n");
+    let recorded = run(&hw4_with(&dir, &extra), &[]);
+    completed(&recorded);
+    for component in ["controller", "plant"] {
+        let out = dir.join(format!("replay-{component}"));
+        let output = orchestrator()
+            .arg("replay")
+            .arg(&recorded.dir)
+            .args(["--component", component])
+            .arg("--out")
+            .arg(&out)
+            .bounded_output()
+            .expect("orchestrator runs");
+        let (stdout, stderr) = (
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr),
+        );
+        assert_eq!(
+            output.status.code(),
+            Some(0),
+            "{component}:\n{stdout}\n{stderr}"
+        );
+        assert!(
+            stdout.contains("identical  10001 rows"),
+            "{component}: {stdout}"
+        );
+        // The replay applied what the run recorded of this component, no more.
+        let applied = text_of(&out.join("overrides.csv"));
+        let of_it = text_of(&recorded.dir.join("overrides.csv"))
+            .lines()
+            .filter(|l| l.starts_with("step,") || l.contains(&format!(",{component}.")))
+            .map(|l| format!("{l}\n"))
+            .collect::<String>();
+        assert_eq!(applied, of_it, "{component}");
+    }
+}
+
+#[test]
+fn a_parameter_that_is_not_tunable_is_refused_naming_the_tunable_ones() {
+    let dir = scratch("untunable-overrides");
+    refused(
+        &hw4_with(&dir, "[[overrides]]\nat = 1.0\nsignal = \"controller.v_x\"\nvalue = 20\n"),
+        &[],
+        "'controller.v_x' cannot be overridden: it is a parameter that is not tunable; the tunable parameters of component 'controller' are K, Phi, rho, M_z_max",
+    );
+    refused(
+        &hw4_with(
+            &dir,
+            "[[overrides]]\nat = 1.0\nsignal = \"plant.m\"\nvalue = 1500\n",
+        ),
+        &[],
+        "component 'plant' has no tunable parameter",
+    );
+    let file = write(
+        &dir,
+        "untunable.csv",
+        "step,time,signal,value,who\n5,0.005,controller.surface,1,file\n",
+    );
+    refused(
+        &config("hw4_s1"),
+        &["--overrides", file.to_str().unwrap()],
+        "line 2: 'controller.surface' cannot be overridden: it is a parameter that is not tunable",
+    );
+}
+
+/// The Reference FMU StateSpace (FMI 3, arrays) with its tunable matrices set by
+/// `parameters` and `[[overrides]]`, 2 s at 0.1 s, in `dir`.
+fn state_space(dir: &Path, name: &str, parameters: &str, overrides: &str) -> PathBuf {
+    let fmu = common::fmu::fixture("fmi3", "StateSpace");
+    write(
+        dir,
+        &format!("{name}.toml"),
+        &format!(
+            "[run]\nstop_time = 2.0\nstep_size = 0.1\n\n[components.m]\nkind = \"fmu\"\nfmu = {:?}\n{parameters}\n{overrides}",
+            fmu.display().to_string()
+        ),
+    )
+}
+
+/// D[1,1] (tunable) set to 3 at 1 s and released at 1.5 s.
+const D_OVERRIDES: &str = r#"
+[[overrides]]
+at = 1.0
+signal = "m.D[1,1]"
+value = 3.0
+
+[[overrides]]
+at = 1.5
+signal = "m.D[1,1]"
+release = true
+"#;
+
+/// FMI 3 (fmi3SetFloat64 of an array element) in Co-Simulation and Model Exchange, both
+/// hostings: with A = B = C = 0 the StateSpace FMU is y = D·u, u = (1, 2, 3) held, so
+/// y[1] = D[1,1]: 1, then 3 from the override's step (the FMU's outputs after the step
+/// from 1 s, the row of 1.1 s), then 1 again after the release.
+#[test]
+fn an_fmu_tunable_parameter_overridden_mid_run_changes_its_output() {
+    let dir = scratch("fmu-tunable");
+    let zeros = "A = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nB = [0, 0, 0, 0, 0, 0, 0, 0, 0]\nC = [0, 0, 0, 0, 0, 0, 0, 0, 0]\n";
+    let mut logs = Vec::new();
+    for interface in ["co-simulation", "model-exchange"] {
+        let parameters = format!("interface = \"{interface}\"\n{zeros}");
+        let path = state_space(&dir, interface, &parameters, D_OVERRIDES);
+        for hosting in [&[][..], &["--in-process"][..]] {
+            let done = run(&path, hosting);
+            assert_eq!(
+                done.code(),
+                Some(0),
+                "{interface} {hosting:?}:\n{}",
+                done.stderr()
+            );
+            let log = done.log();
+            let (time, y1, y2) = (
+                log.column("time"),
+                log.column("m.y[1]"),
+                log.column("m.y[2]"),
+            );
+            for (r, &t) in time.iter().enumerate() {
+                let expected = if (11..=15).contains(&r) { 3.0 } else { 1.0 };
+                assert_eq!(y1[r], expected, "{interface} {hosting:?}: y[1] at t = {t}");
+                assert_eq!(y2[r], 2.0, "{interface} {hosting:?}: y[2] at t = {t}");
+            }
+            assert_eq!(
+                text_of(&done.dir.join("overrides.csv")),
+                "step,time,signal,value,who\n10,1,m.D[1,1],3.0,scenario\n15,1.5,m.D[1,1],release,scenario\n"
+            );
+            logs.push((done.log_bytes(), done.dir.join("overrides.csv")));
+        }
+    }
+    assert!(logs[0].0 == logs[1].0, "Co-Simulation: the hostings differ");
+    assert!(
+        logs[2].0 == logs[3].0,
+        "Model Exchange: the hostings differ"
+    );
+    // The recorded file (its signal holds a comma) re-runs to the same log.
+    let path = state_space(
+        &dir,
+        "rerun",
+        &format!("interface = \"co-simulation\"\n{zeros}"),
+        "",
+    );
+    let recorded = logs[0].1.to_str().expect("a UTF-8 path").to_string();
+    let rerun = run(&path, &["--overrides", &recorded]);
+    assert_eq!(rerun.code(), Some(0), "{}", rerun.stderr());
+    assert!(rerun.log_bytes() == logs[0].0, "the re-run differs");
+}
+
+/// A tunable parameter that changes the dynamics, under Model Exchange: StateSpace with
+/// A = B = C = D = I, x0 = 0 is x' = x + u, y = x + u; B[1,1] = 0 from t_1 = 1 s on
+/// makes x[1]' = x[1]: x[1] = u_1 (e^t − 1) before t_1 and x[1](t_1) e^(t − t_1) after,
+/// the closed form the bench's dopri5 gives to 1e-5, relative.
+#[test]
+fn an_fmu_tunable_parameter_changes_the_dynamics_as_the_closed_form_says() {
+    let dir = scratch("fmu-tunable-dynamics");
+    let overrides = "[[overrides]]\nat = 1.0\nsignal = \"m.B[1,1]\"\nvalue = 0.0\n";
+    let path = state_space(
+        &dir,
+        "dynamics",
+        "interface = \"model-exchange\"\n",
+        overrides,
+    );
+    let done = run(&path, &[]);
+    assert_eq!(done.code(), Some(0), "{}", done.stderr());
+    let log = done.log();
+    let (time, y1, y2) = (
+        log.column("time"),
+        log.column("m.y[1]"),
+        log.column("m.y[2]"),
+    );
+    let x1_at_t1 = 1f64.exp() - 1.0;
+    for (r, &t) in time.iter().enumerate() {
+        let x1 = if t <= 1.0 + 1e-12 {
+            t.exp() - 1.0
+        } else {
+            x1_at_t1 * (t - 1.0).exp()
+        };
+        let expected = x1 + 1.0;
+        assert!(
+            ((y1[r] - expected) / expected).abs() < 1e-5,
+            "y[1] at t = {t}: {} vs {expected}",
+            y1[r]
+        );
+        // x[2] keeps its input: y[2] = 2 (e^t − 1) + 2 = 2 e^t.
+        let expected = 2.0 * t.exp();
+        assert!(
+            ((y2[r] - expected) / expected).abs() < 1e-5,
+            "y[2] at t = {t}"
+        );
+    }
+}
+
+/// FMI 2 (fmi2SetReal): the Reference FMU BouncingBall's coefficient of restitution e
+/// (tunable, 0.7) set to 0.9 at 0.2 s, before the first bounce (t = sqrt(2 h_0/g) =
+/// 0.45 s): the log is the plain run's up to the bounce; after it the ball leaves
+/// faster by (0.9 − 0.7)·v_impact, v_impact = sqrt(2 g h_0), and gravity adds the same
+/// to both, so the speed difference stays constant until the next bounce.
+#[test]
+fn an_fmi2_tunable_parameter_changes_the_bounce() {
+    let dir = scratch("fmu-tunable-fmi2");
+    let fmu = common::fmu::fixture("fmi2", "BouncingBall");
+    let base = format!(
+        "[run]\nstop_time = 1.0\nstep_size = 0.01\n\n[components.ball]\nkind = \"fmu\"\nfmu = {:?}\n",
+        fmu.display().to_string()
+    );
+    let plain = run(&write(&dir, "plain.toml", &base), &[]);
+    assert_eq!(plain.code(), Some(0), "{}", plain.stderr());
+    let overridden = format!("{base}\n[[overrides]]\nat = 0.2\nsignal = \"ball.e\"\nvalue = 0.9\n");
+    let tuned = run(&write(&dir, "tuned.toml", &overridden), &[]);
+    assert_eq!(tuned.code(), Some(0), "{}", tuned.stderr());
+    let (a, b) = (plain.log(), tuned.log());
+    let (va, vb, time) = (a.column("ball.v"), b.column("ball.v"), a.column("time"));
+    // The first row after the bounce: the velocity points up.
+    let bounce = va.iter().position(|&v| v > 0.0).expect("a bounce");
+    assert!(
+        (0.44..0.47).contains(&time[bounce]),
+        "bounce at {}",
+        time[bounce]
+    );
+    assert_eq!(
+        a.rows[..bounce],
+        b.rows[..bounce],
+        "a row before the bounce changed"
+    );
+    let next = (bounce..va.len())
+        .find(|&r| r > bounce && (va[r] > va[r - 1] + 0.5 || vb[r] > vb[r - 1] + 0.5))
+        .unwrap_or(va.len());
+    assert!(next > bounce + 10, "too few rows between the bounces");
+    let difference = vb[bounce] - va[bounce];
+    let g = 9.81;
+    let expected = 0.2 * (2.0 * g * 1.0f64).sqrt();
+    assert!(
+        ((difference - expected) / expected).abs() < 0.02,
+        "{difference} vs {expected}"
+    );
+    for r in bounce..next - 1 {
+        assert!(
+            (vb[r] - va[r] - difference).abs() < 1e-9,
+            "at t = {}",
+            time[r]
+        );
+    }
 }

@@ -108,6 +108,7 @@ cosim::parameters! {
             "1/s",
             "speed mode: a_des = speed_gain·(v_set − v)",
         )
+            .tunable()
             .range(0.0, 100.0)
         .positive(),
         pub standstill_distance: f64 = params::real(
@@ -119,6 +120,7 @@ cosim::parameters! {
         .positive(),
         pub time_gap: f64 =
             params::real("time_gap", "s", "desired clearance c_des = c_0 + time_gap·v")
+            .tunable()
             .range(0.0, 60.0)
                 .positive(),
         pub clearance_gain: f64 = params::real(
@@ -126,6 +128,7 @@ cosim::parameters! {
             "1/s^2",
             "distance mode: a_des = clearance_gain·(c − c_des) + relative_speed_gain·(v_p − v)",
         )
+            .tunable()
             .range(0.0, 100.0)
         .positive(),
         pub relative_speed_gain: f64 = params::real(
@@ -133,6 +136,7 @@ cosim::parameters! {
             "1/s",
             "distance mode: gain on the speed difference v_p − v",
         )
+            .tunable()
             .range(0.0, 100.0)
         .positive(),
         pub a_min: f64 =
@@ -386,6 +390,13 @@ impl Model for SmartCruiseControl {
             lower: p.lower,
             with_lead: p.with_lead,
         })
+    }
+
+    /// The upper level's gains and time gap between samples; the lower level (its mode
+    /// and integrators) keeps its state.
+    fn retune(&mut self, p: Params) -> Result<(), ComponentError> {
+        self.upper = p.upper;
+        Ok(())
     }
 
     fn step(&mut self, _t: f64, h: f64, u: Inputs) -> Result<Outputs, ComponentError> {

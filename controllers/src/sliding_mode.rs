@@ -66,18 +66,22 @@ cosim::parameters! {
         ),
         pub k: f64 = params::real("K", "rad/s^2", "sliding gain")
             .range(0.0, 1e4)
+            .tunable()
             .default(DEFAULT_K)
             .non_negative(),
         pub phi: f64 = params::real("Phi", "rad/s", "boundary layer width")
             .range(1e-6, 100.0)
+            .tunable()
             .default(DEFAULT_PHI)
             .positive(),
         pub rho: f64 = params::real("rho", "1/s", "body slip weight of s2 (negative)")
             .range(-1e3, 0.0)
+            .tunable()
             .default(DEFAULT_RHO)
             .finite(),
         pub m_z_max: f64 = params::real("M_z_max", "N*m", "yaw moment limit")
             .range(0.0, 1e6)
+            .tunable()
             .default(DEFAULT_M_Z_MAX)
             .positive(),
         pub enabled: bool =
@@ -247,6 +251,13 @@ impl Model for SlidingModeYaw {
         Calculated {
             k_us_lin: self.law.model.vehicle.understeer_gradient(),
         }
+    }
+
+    /// K, Phi, rho and M_z_max between samples (the law keeps no state of its own),
+    /// checked as at set-up.
+    fn retune(&mut self, law: SlidingModeLaw) -> Result<(), ComponentError> {
+        self.law = law.checked()?;
+        Ok(())
     }
 
     fn step(&mut self, _t: f64, _h: f64, u: Inputs) -> Result<Command, ComponentError> {

@@ -57,6 +57,16 @@ pub trait Component: Send {
         outputs: &mut [f64],
     ) -> Result<Stepped, ComponentError>;
 
+    /// Takes a new value of the tunable parameter `name` (SI) between two steps, after
+    /// [`Component::initialize`]: the next `do_step` uses it, every state is kept. Only
+    /// a variable the description marks [`crate::Variable::tunable`] is ever asked for;
+    /// this default refuses, for a component that has none.
+    fn set_tunable(&mut self, name: &str, _value: f64) -> Result<(), ComponentError> {
+        Err(ComponentError::new(format!(
+            "'{name}' is not a tunable parameter: this component takes no parameter during a run"
+        )))
+    }
+
     fn terminate(&mut self) -> Result<(), ComponentError> {
         Ok(())
     }

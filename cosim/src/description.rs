@@ -96,6 +96,9 @@ pub struct Variable {
     /// What the integer values of an enumerated output mean (`0 = "speed"`): the log's
     /// MDF 4 copy shows them as text. Empty for an ordinary number.
     pub labels: Vec<(i64, String)>,
+    /// A real parameter the component takes a new value of between steps
+    /// ([`crate::Component::set_tunable`]), keeping its state: what an override may hold.
+    pub tunable: bool,
 }
 
 impl Variable {
@@ -118,7 +121,20 @@ impl Variable {
             alias: None,
             description: description.into(),
             labels: Vec::new(),
+            tunable: false,
         }
+    }
+
+    /// Marks a real parameter as tunable: changed between steps by an override, the
+    /// component keeping its state ([`Variable::tunable`]).
+    pub fn tunable(mut self) -> Self {
+        self.tunable = true;
+        self
+    }
+
+    /// Whether an override may set this variable during a run: a tunable real parameter.
+    pub fn is_tunable(&self) -> bool {
+        self.tunable && self.causality == Causality::Parameter && self.ty == VariableType::Real
     }
 
     /// An enumerated variable: `labels` say what its integer values mean.
@@ -435,6 +451,12 @@ impl ModelDescription {
 
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs().position(|v| v.name == name)
+    }
+
+    /// The tunable parameters, in description order: an override's
+    /// `Port::Parameter(i)` is the `i`-th of them.
+    pub fn tunables(&self) -> impl Iterator<Item = &Variable> {
+        self.variables.iter().filter(|v| v.is_tunable())
     }
 
     /// Every parameter and settable state that has a default, at that default: what a

@@ -142,9 +142,8 @@ pub fn main(command_line: &[OsString]) -> i32 {
     };
     // Overrides reach a component process through the run's live file, if it has one.
     let feed = crate::overrides::LiveFeed::open(&args.launch, launch.index);
-    let (inputs, outputs) = (description.inputs().count(), description.outputs().count());
     let mut overridable =
-        crate::overrides::Overridable::new(component.as_mut(), feed, inputs, outputs);
+        crate::overrides::Overridable::new(component.as_mut(), feed, &description, &parameters);
     match transport::serve(&launch, &mut overridable, kind.fingerprint(), &options) {
         Ok(transport::ServeEnd::Terminated) => exit::TERMINATED,
         Err(e) => fail(e.to_string()),

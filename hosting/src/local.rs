@@ -43,10 +43,7 @@ impl Local {
             sources: spec.inputs.clone(),
             input_starts: spec.input_starts.clone(),
             inputs: spec.input_starts.clone(),
-            held: crate::overrides::Held::new(
-                spec.description.inputs().count(),
-                spec.description.outputs().count(),
-            ),
+            held: crate::overrides::Held::of(&spec.description, &spec.parameters),
         };
         set.map_err(|e| local.fault(e.to_string()))?;
         Ok(local)
@@ -86,8 +83,8 @@ impl Local {
         Ok(())
     }
 
-    /// Holds one of its inputs or outputs at `value` (`None`: releases it) from its next
-    /// step on.
+    /// Holds one of its inputs or outputs at `value` (`None`: releases it), or sets a
+    /// tunable parameter, from its next step on.
     pub fn set_override(
         &mut self,
         port: scenario::overrides::Port,
@@ -115,10 +112,13 @@ impl Local {
         out: &mut [f64],
         calls: &Calls,
     ) -> Result<(Duration, Option<EndRequest>), Fault> {
-        let (component, inputs) = (&mut self.component, &self.inputs);
+        let (component, inputs, held) = (&mut self.component, &self.inputs, &mut self.held);
         let started = Instant::now();
         calls.begin_at(self.index, Call::Step, request.step, started);
-        let result = guarded(|| component.do_step(request.time, request.step_size, inputs, out));
+        let result = guarded(|| {
+            held.retune(component.as_mut())?;
+            component.do_step(request.time, request.step_size, inputs, out)
+        });
         calls.end();
         let took = started.elapsed();
         if result.is_ok() {

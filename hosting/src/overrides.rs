@@ -1,5 +1,6 @@
 //! Overrides where the components are: what each component has held ([`Held`]), applied
-//! to its inputs before a step and to its outputs after it, the same code in the
+//! to its inputs before a step and to its outputs after it, and the tunable parameters
+//! set since its last step, given to it before the step; the same code in the
 //! orchestrator (in-process, and the components the master steps) and in a component
 //! process ([`Overridable`]), so that both hostings give the same log.
 //!
@@ -13,19 +14,25 @@ use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use cosim::{Component, ComponentError, Stepped};
+use cosim::{Component, ComponentError, ModelDescription, Parameters, Stepped, Value};
 use scenario::overrides::{Override, Port};
 
 /// The live file of a run of processes, in its components folder.
 pub const LIVE_FILE: &str = "overrides.live";
 
-/// What one component has held: per input and per output, the value it is held at.
+/// What one component has held: per input and per output, the value it is held at; and
+/// the tunable parameters to set before its next step.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Held {
     inputs: Vec<Option<f64>>,
     outputs: Vec<Option<f64>>,
     /// Whether anything is held (the common case, nothing, costs one branch per step).
     any: bool,
+    /// Per tunable parameter (description order): its name and the value it had before
+    /// any override, which a release sets back (`None`: the component was given none).
+    tunables: Vec<(String, Option<f64>)>,
+    /// Tunable parameters set since the last step: `(index, value)`.
+    retune: Vec<(usize, f64)>,
 }
 
 impl Held {
@@ -33,22 +40,69 @@ impl Held {
         Held {
             inputs: vec![None; inputs],
             outputs: vec![None; outputs],
-            any: false,
+            ..Held::default()
         }
     }
 
-    /// Holds `port` at `value`, or releases it (`None`). A port out of range is an error
-    /// (the master and the component disagree about the description).
+    /// What a component of `description`, given `parameters`, can have held.
+    pub fn of(description: &ModelDescription, parameters: &Parameters) -> Held {
+        let tunables = description
+            .tunables()
+            .map(|v| {
+                let given = match parameters.get(&v.name).or(v.start.as_ref()) {
+                    Some(Value::Real(x)) => Some(*x),
+                    Some(Value::Integer(n)) => Some(*n as f64),
+                    _ => None,
+                };
+                (v.name.clone(), given)
+            })
+            .collect();
+        Held {
+            tunables,
+            ..Held::new(description.inputs().count(), description.outputs().count())
+        }
+    }
+
+    /// Holds `port` at `value`, or releases it (`None`); a tunable parameter is set
+    /// before the next step, a release back to its value before the first override. A
+    /// port out of range is an error (the master and the component disagree about the
+    /// description).
     pub fn set(&mut self, port: Port, value: Option<f64>) -> Result<(), HeldError> {
         let slot = match port {
             Port::Input(i) => self.inputs.get_mut(i),
             Port::Output(i) => self.outputs.get_mut(i),
+            Port::Parameter(i) => {
+                let Some((name, before)) = self.tunables.get(i) else {
+                    return Err(HeldError::NoSuchVariable(port));
+                };
+                let Some(x) = value.or(*before) else {
+                    return Err(HeldError::NothingToReturnTo(name.clone()));
+                };
+                self.retune.retain(|(j, _)| *j != i);
+                self.retune.push((i, x));
+                return Ok(());
+            }
         };
         let Some(slot) = slot else {
             return Err(HeldError::NoSuchVariable(port));
         };
         *slot = value;
         self.any = self.inputs.iter().chain(&self.outputs).any(Option::is_some);
+        Ok(())
+    }
+
+    /// Gives `component` the tunable parameters set since its last step, in the order
+    /// they were set. Called just before its step.
+    pub fn retune(&mut self, component: &mut dyn Component) -> Result<(), ComponentError> {
+        if self.retune.is_empty() {
+            return Ok(());
+        }
+        for (i, x) in std::mem::take(&mut self.retune) {
+            let name = &self.tunables[i].0;
+            component.set_tunable(name, x).map_err(|e| {
+                ComponentError::new(format!("setting parameter {name} = {x:?}: {e}"))
+            })?;
+        }
         Ok(())
     }
 
@@ -73,12 +127,14 @@ fn hold(held: &[Option<f64>], values: &mut [f64]) {
     }
 }
 
-/// A live file's line: `step,component,port,index,value` with port `i` or `o` and value
+/// A live file's line: `step,component,port,index,value` with port `i`, `o` or `p` (a
+/// tunable parameter) and value
 /// a number or `release`.
 pub fn live_line(o: &Override) -> String {
     let (port, index) = match o.target.port {
         Port::Input(i) => ('i', i),
         Port::Output(i) => ('o', i),
+        Port::Parameter(i) => ('p', i),
     };
     let value = o.value.map_or_else(
         || scenario::overrides::RELEASE.to_string(),
@@ -94,6 +150,9 @@ pub enum HeldError {
     /// The master and the component disagree about the description.
     #[error("override of {0:?}: the component has no such variable")]
     NoSuchVariable(Port),
+    /// A release of a tunable parameter the component was never given a value of.
+    #[error("release of parameter {0}: it had no value before the override to return to")]
+    NothingToReturnTo(String),
     #[error("bad line in {LIVE_FILE}: '{0}'")]
     BadLine(String),
     #[error("cannot {doing} {}: {source}", path.display())]
@@ -117,6 +176,7 @@ fn parse_live_line(line: &str) -> Result<(u64, usize, Port, Option<f64>), HeldEr
     let port = match port {
         "i" => Port::Input(index),
         "o" => Port::Output(index),
+        "p" => Port::Parameter(index),
         _ => return Err(bad()),
     };
     let value = match value {
@@ -227,16 +287,18 @@ pub struct Overridable<'a> {
 }
 
 impl<'a> Overridable<'a> {
+    /// `inner`, of `description`, was given `parameters`.
     pub fn new(
         inner: &'a mut dyn Component,
         feed: Option<LiveFeed>,
-        inputs: usize,
-        outputs: usize,
+        description: &ModelDescription,
+        parameters: &Parameters,
     ) -> Self {
+        let inputs = description.inputs().count();
         Overridable {
             inner,
             feed,
-            held: Held::new(inputs, outputs),
+            held: Held::of(description, parameters),
             inputs: vec![0.0; inputs],
             t0: 0.0,
         }
@@ -286,6 +348,7 @@ impl Component for Overridable<'_> {
         self.inputs.clear();
         self.inputs.extend_from_slice(inputs);
         self.held.apply_inputs(&mut self.inputs);
+        self.held.retune(self.inner)?;
         let stepped = self.inner.do_step(t, h, &self.inputs, outputs)?;
         self.held.apply_outputs(outputs);
         Ok(stepped)
@@ -323,6 +386,82 @@ mod tests {
         held.apply_inputs(&mut inputs);
         assert_eq!(inputs, [1.0, 2.0]);
         assert!(held.set(Port::Output(3), Some(1.0)).is_err());
+    }
+
+    /// A component that records the tunable parameters it is given.
+    #[derive(Default)]
+    struct Tuned(Vec<(String, f64)>);
+
+    impl Component for Tuned {
+        fn set_parameters(&mut self, _: &Parameters) -> Result<(), ComponentError> {
+            Ok(())
+        }
+
+        fn do_step(
+            &mut self,
+            _: f64,
+            _: f64,
+            _: &[f64],
+            _: &mut [f64],
+        ) -> Result<Stepped, ComponentError> {
+            Ok(Stepped::Done)
+        }
+
+        fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), ComponentError> {
+            self.0.push((name.to_string(), value));
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_tunable_parameter_is_set_before_the_next_step_and_released_to_its_value_before() {
+        let description = ModelDescription {
+            kind: "k".into(),
+            role: cosim::Role::Controller,
+            timing: cosim::StepTiming::Discrete,
+            summary: String::new(),
+            variables: vec![
+                cosim::Variable::parameter("fixed", "1", "").default(1.0),
+                cosim::Variable::parameter("K", "1", "")
+                    .default(2.0)
+                    .tunable(),
+                cosim::Variable::parameter("Phi", "1", "").tunable(),
+            ],
+        };
+        let mut given = Parameters::new();
+        given.set("K", Value::Real(2.5));
+        let mut held = Held::of(&description, &given);
+        let mut component = Tuned::default();
+        held.retune(&mut component).unwrap();
+        assert!(component.0.is_empty(), "nothing set, nothing given");
+        held.set(Port::Parameter(0), Some(4.0)).unwrap();
+        held.set(Port::Parameter(0), Some(5.0)).unwrap();
+        held.retune(&mut component).unwrap();
+        assert_eq!(
+            component.0,
+            [("K".to_string(), 5.0)],
+            "the last value of a step"
+        );
+        held.set(Port::Parameter(0), None).unwrap();
+        held.retune(&mut component).unwrap();
+        held.retune(&mut component).unwrap();
+        assert_eq!(
+            component.0[1..],
+            [("K".to_string(), 2.5)],
+            "back to its value before"
+        );
+        // Phi was never given a value: a release has none to return to.
+        let e = held.set(Port::Parameter(1), None).unwrap_err();
+        assert!(e.to_string().contains("no value before"), "{e}");
+        assert!(held.set(Port::Parameter(2), Some(1.0)).is_err());
+        // Inputs and outputs are untouched by a parameter.
+        let mut out = [7.0];
+        held.apply_outputs(&mut out);
+        assert_eq!(out, [7.0]);
+        assert_eq!(
+            parse_live_line("3,1,p,0,0.5").unwrap(),
+            (3, 1, Port::Parameter(0), Some(0.5))
+        );
     }
 
     #[test]

@@ -18,6 +18,10 @@ pub enum Port {
     Input(usize),
     /// Its output `i`: the value its readers and the log see.
     Output(usize),
+    /// Its tunable parameter `i` (description order among the tunable ones): set on the
+    /// component before its step; a release sets it back to its value before the first
+    /// override.
+    Parameter(usize),
 }
 
 /// The variable an override holds.

@@ -1,5 +1,6 @@
 //! Overrides (libcosim's "manipulators"): a component's input or output held at a value
-//! from a step boundary on, or released again. They come from the scenario's
+//! from a step boundary on, or released again; or a tunable parameter set from a step
+//! boundary on (released: back to its value before the first override). They come from the scenario's
 //! `[[overrides]]`, from an `overrides.csv` of an earlier run (`--overrides FILE`), or
 //! from a run's control handle; every one applied is recorded in the run folder's
 //! `overrides.csv`, which is also the file `--overrides` reads, so that a re-run applies
@@ -77,7 +78,7 @@ impl OverrideTable {
             let component = signal.split_once('.').map_or(signal, |(c, _)| c);
             let names = self.components.iter().map(|c| c.name.as_str());
             return Err(unknown(format!(
-                "no component '{component}'{}; a signal is component.input or component.output",
+                "no component '{component}'{}; a signal is component.input, component.output or component.parameter (a tunable one)",
                 did_you_mean(component, names)
             )));
         };
@@ -98,7 +99,7 @@ impl OverrideTable {
                     .filter(|(_, p)| p.is_ok())
                     .map(|(n, _)| n.as_str());
                 Err(unknown(format!(
-                    "component '{}' has no input or output '{variable}'{}",
+                    "component '{}' has no input, output or tunable parameter '{variable}'{}",
                     spec.name,
                     did_you_mean(variable, candidates)
                 )))
@@ -106,7 +107,8 @@ impl OverrideTable {
         }
     }
 
-    /// Every signal an override can hold, in the components' order, inputs first.
+    /// Every signal an override can hold, in the components' order: inputs, outputs,
+    /// then tunable parameters.
     pub fn names(&self) -> Vec<String> {
         self.components
             .iter()
@@ -183,10 +185,25 @@ impl OverrideTable {
                 for (i, v) in d.outputs().enumerate() {
                     variables.push((v.name.clone(), reachable(Port::Output(i))));
                 }
+                for (i, v) in d.tunables().enumerate() {
+                    variables.push((v.name.clone(), reachable(Port::Parameter(i))));
+                }
+                let tunable: Vec<&str> = d.tunables().map(|v| v.name.as_str()).collect();
+                let not_tunable = if tunable.is_empty() {
+                    format!(
+                        "it is a parameter that is not tunable, and component '{}' has no tunable parameter; only inputs, outputs and tunable parameters can be overridden (set a parameter with --set before the run)",
+                        spec.name
+                    )
+                } else {
+                    format!(
+                        "it is a parameter that is not tunable; the tunable parameters of component '{}' are {} (set another parameter with --set before the run)",
+                        spec.name,
+                        tunable.join(", ")
+                    )
+                };
                 for v in &d.variables {
-                    if v.causality == cosim::Causality::Parameter {
-                        let why = "it is a parameter, and only inputs and outputs can be overridden (set a parameter with --set before the run)";
-                        variables.push((v.name.clone(), Err(why.into())));
+                    if v.causality == cosim::Causality::Parameter && !v.is_tunable() {
+                        variables.push((v.name.clone(), Err(not_tunable.clone())));
                     }
                 }
                 TableComponent {
@@ -245,12 +262,18 @@ impl Scenario {
                 reason,
             };
             let fields: Vec<&str> = line.split(',').collect();
-            let [step, time, signal, value, who] = fields[..] else {
+            if fields.len() < 5 {
                 return Err(bad(format!(
                     "{} fields where '{CSV_HEADER}' has 5",
                     fields.len()
                 )));
-            };
+            }
+            // Only the signal may hold commas (a matrix element, `m.D[1,2]`): the two
+            // fields before it and the two after it are numbers and words.
+            let n = fields.len();
+            let (step, time, value, who) = (fields[0], fields[1], fields[n - 2], fields[n - 1]);
+            let signal = &line[fields[0].len() + fields[1].len() + 2
+                ..line.len() - fields[n - 1].len() - fields[n - 2].len() - 2];
             let of = |c: &str| {
                 signal.len() > c.len()
                     && signal.starts_with(c)

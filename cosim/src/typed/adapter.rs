@@ -5,6 +5,7 @@
 use crate::component::{Component, Kind, Stepped};
 use crate::error::ComponentError;
 use crate::typed::model::{describe, Model};
+use crate::typed::params::ParameterSet;
 use crate::typed::ports::{PortValue, Ports};
 use crate::values::Parameters;
 
@@ -12,11 +13,20 @@ use crate::values::Parameters;
 /// error, not a panic), then the one [`Model::new`] built.
 pub struct Adapter<M> {
     model: Option<M>,
+    /// The parameters the model was made with (then tuned with): what a tunable
+    /// parameter's new value is read together with.
+    parameters: Parameters,
+    /// Whether `initialize` was called: a tunable parameter changes between steps only.
+    initialized: bool,
 }
 
 impl<M> Default for Adapter<M> {
     fn default() -> Self {
-        Adapter { model: None }
+        Adapter {
+            model: None,
+            parameters: Parameters::new(),
+            initialized: false,
+        }
     }
 }
 
@@ -56,7 +66,9 @@ fn wrong_len(what: &str, expected: usize, got: usize) -> ComponentError {
 impl<M: Model> Component for Adapter<M> {
     fn set_parameters(&mut self, parameters: &Parameters) -> Result<(), ComponentError> {
         self.model = None;
+        self.initialized = false;
         self.model = Some(M::from_parameters(parameters)?);
+        self.parameters = parameters.clone();
         Ok(())
     }
 
@@ -82,6 +94,45 @@ impl<M: Model> Component for Adapter<M> {
         if let Some(at_start) = model.initialize(t0, M::Inputs::read(inputs))? {
             at_start.write(outputs);
         }
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), ComponentError> {
+        if self.model.is_none() {
+            return Err(not_set());
+        }
+        if !self.initialized {
+            return Err(ComponentError::new(format!(
+                "parameter '{name}' set during the run before initialize"
+            )));
+        }
+        let variables = M::Params::variables();
+        let Some(variable) = variables.iter().find(|v| v.name == name && v.is_tunable()) else {
+            let tunable: Vec<&str> = variables
+                .iter()
+                .filter(|v| v.is_tunable())
+                .map(|v| v.name.as_str())
+                .collect();
+            let list = if tunable.is_empty() {
+                "it has none".to_string()
+            } else {
+                format!("its tunable ones are {}", tunable.join(", "))
+            };
+            return Err(ComponentError::new(format!(
+                "'{name}' is not a tunable parameter of {} ({list})",
+                M::NAME
+            )));
+        };
+        if let Some(why) = variable.out_of_range(value) {
+            return Err(ComponentError::new(format!("parameter {why}")));
+        }
+        let mut tuned = self.parameters.clone();
+        tuned.set(name, crate::Value::Real(value));
+        // Read and checked as at set-up; a refused value leaves the model as it was.
+        let params = M::Params::from_parameters(&tuned)?;
+        self.configured()?.retune(params)?;
+        self.parameters = tuned;
         Ok(())
     }
 
@@ -151,7 +202,7 @@ mod tests {
 
     crate::parameters! {
         struct SpringParams {
-            k: f64 = params::real("k", "N/m", "stiffness").positive(),
+            k: f64 = params::real("k", "N/m", "stiffness").tunable().positive(),
             preload: Option<f64> = params::real("F_0", "N", "preload").finite().optional(),
             law: Law = params::choice("law", Law::Linear, "force law"),
             start: Travel = params::start_values(),
@@ -212,6 +263,11 @@ mod tests {
             SpringCalculated {
                 k_3: self.p.k * 1e-3,
             }
+        }
+
+        fn retune(&mut self, p: SpringParams) -> Result<(), ComponentError> {
+            self.p = p;
+            Ok(())
         }
 
         fn step(
@@ -392,6 +448,51 @@ mod tests {
         let mut out = [7.0; 2];
         spring.initialize(0.0, &[0.0; 3], &mut out).unwrap();
         assert_eq!(out, [7.0; 2]);
+    }
+
+    #[test]
+    fn a_tunable_parameter_changes_between_steps_and_the_state_stays() {
+        let d = describe::<Spring>();
+        let tunable: Vec<_> = d.tunables().map(|v| v.name.as_str()).collect();
+        assert_eq!(tunable, ["k"]);
+        let mut spring = configured(&[("x", Value::Real(0.01))]);
+        let e = spring.set_tunable("k", 200.0).unwrap_err();
+        assert_eq!(
+            e.message,
+            "parameter 'k' set during the run before initialize"
+        );
+        let mut out = [0.0; 2];
+        spring
+            .initialize(0.0, &[0.0, 1.0, f64::NAN], &mut out)
+            .unwrap();
+        spring
+            .do_step(0.0, 0.5, &[0.02, 1.0, f64::NAN], &mut out)
+            .unwrap();
+        assert!((out[0] - 100.0 * 0.02).abs() < 1e-12);
+        spring.set_tunable("k", 300.0).unwrap();
+        spring
+            .do_step(0.5, 0.5, &[0.0, 1.0, f64::NAN], &mut out)
+            .unwrap();
+        // x kept (0.02), k new.
+        assert!((out[1] - 0.02).abs() < 1e-15);
+        assert!((out[0] - 300.0 * 0.02).abs() < 1e-12);
+        // Refused values leave the model as it was.
+        let e = spring.set_tunable("k", 0.0).unwrap_err();
+        assert_eq!(e.message, "parameter 'k' must be > 0, got 0");
+        let e = spring.set_tunable("F_0", 1.0).unwrap_err();
+        assert_eq!(
+            e.message,
+            "'F_0' is not a tunable parameter of spring (its tunable ones are k)"
+        );
+        spring
+            .do_step(1.0, 0.0, &[0.0, 1.0, f64::NAN], &mut out)
+            .unwrap();
+        assert!((out[0] - 300.0 * 0.02).abs() < 1e-12);
+        let mut unset = Adapter::<Spring>::default();
+        assert_eq!(
+            unset.set_tunable("k", 1.0).unwrap_err().message,
+            "parameters were not set"
+        );
     }
 
     #[test]

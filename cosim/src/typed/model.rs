@@ -36,6 +36,18 @@ pub trait Model: Sized + Send + 'static {
         Self::Calculated::default()
     }
 
+    /// Takes new parameters between steps, keeping its state: `params` are the ones it
+    /// was made with but for a tunable one ([`crate::typed::Param::tunable`]), read and
+    /// checked again. A model that marks a parameter tunable implements this; the default
+    /// refuses (the adapter never asks a model that marks none).
+    fn retune(&mut self, params: Self::Params) -> Result<(), ComponentError> {
+        let _ = params;
+        Err(ComponentError::new(format!(
+            "{} takes no parameter during a run",
+            Self::NAME
+        )))
+    }
+
     /// Enters the run at `t0` with the inputs' start values. A continuous model returns
     /// its outputs at `t0`; a discrete one returns `None`, as this default does (its first
     /// step produces them).

@@ -152,6 +152,12 @@ impl Param<f64> {
         self.edit(|v| v.default(value))
     }
 
+    /// May change during a run (an override): the model takes the new value in
+    /// [`crate::typed::Model::retune`], its checks applied as at set-up.
+    pub fn tunable(self) -> Self {
+        self.edit(Variable::tunable)
+    }
+
     /// The other name a config may use, with the factor that converts it to this one.
     pub fn alias(self, name: &'static str, factor: f64) -> Self {
         self.edit(|v| v.alias(name, factor))

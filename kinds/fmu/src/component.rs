@@ -238,6 +238,52 @@ fn set_array_parameter(
         .map_err(|e| ComponentError::new(format!("{}: {e}", variable.name)))
 }
 
+/// Sets the tunable parameter `name` to `value` (SI) between steps, in the FMU's unit; an
+/// array's element by reading the array, changing it and setting it whole.
+pub(crate) fn set_tunable(
+    instance: &mut fmi::Instance,
+    fmu: &fmi::Fmu,
+    map: &FmuDescription,
+    name: &str,
+    value: f64,
+    scratch: &mut Vec<f64>,
+) -> Result<(), ComponentError> {
+    let tunable = map
+        .description
+        .variable(name)
+        .is_some_and(|v| v.is_tunable());
+    let mapped = map.settable.iter().find(|(key, _)| key == name);
+    let (Some((_, mapped)), true) = (mapped, tunable) else {
+        let names: Vec<&str> = map
+            .description
+            .tunables()
+            .map(|v| v.name.as_str())
+            .collect();
+        return Err(ComponentError::new(format!(
+            "'{name}' is not a tunable parameter of the FMU (tunable: {})",
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        )));
+    };
+    let variable = &fmu.description().variables()[mapped.fmi];
+    let x = mapped.unit.from_si(value);
+    let set = match mapped.element {
+        None => instance.set_f64(variable, x),
+        Some(element) => {
+            scratch.clear();
+            scratch.resize(element.count, 0.0);
+            instance.get_f64_array(variable, scratch).and_then(|()| {
+                scratch[element.index] = x;
+                instance.set_f64_array(variable, scratch)
+            })
+        }
+    };
+    set.map_err(|e| ComponentError::new(format!("{name}: {e}")))
+}
+
 pub(crate) fn fmu_error(e: fmi::FmuError) -> ComponentError {
     ComponentError::new(e.to_string())
 }
@@ -295,6 +341,13 @@ impl Component for FmuComponent {
         }
         self.get_outputs(outputs)?;
         Ok(stepped)
+    }
+
+    /// Between steps: the FMU is in Step Mode, where FMI allows tunable parameters.
+    fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), ComponentError> {
+        let (fmu, map) = (self.fmu.clone(), self.map.clone());
+        let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
+        set_tunable(instance, &fmu, &map, name, value, &mut self.scratch)
     }
 
     fn terminate(&mut self) -> Result<(), ComponentError> {

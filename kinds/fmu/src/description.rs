@@ -262,6 +262,10 @@ pub fn map(fmu: &fmi::ModelDescription, source: &str) -> FmuDescription {
                         var.start = default.map(|(n, _)| Value::Text(n.clone()));
                     } else {
                         var.start = start_si.map(Value::Real);
+                        // FMI lets a tunable parameter be set while stepping; the bench
+                        // sets the floats (an override's value is a real).
+                        var.tunable = v.variability == fmi::Variability::Tunable
+                            && v.variable_type.is_float();
                     }
                     var.range = range;
                     settable.push((name.clone(), mapped));

@@ -20,7 +20,9 @@ use std::sync::Arc;
 
 use cosim::{Component, ComponentError, Parameters, Stepped};
 
-use crate::component::{fmu_error, get_outputs, not_instantiated, set_inputs, set_parameters};
+use crate::component::{
+    fmu_error, get_outputs, not_instantiated, set_inputs, set_parameters, set_tunable,
+};
 use crate::description::FmuDescription;
 use crate::events;
 use crate::solver::{Integrator, Method, Rhs, SolverError};
@@ -91,6 +93,9 @@ pub struct ModelExchangeComponent {
     discrete_inputs: Vec<Option<f64>>,
     /// The FMU asked to end at this time during the initial event iteration.
     end_at_start: Option<f64>,
+    /// Tunable parameters set since the last step: an event at the next step's start,
+    /// where FMI allows them (Event Mode).
+    tuned: Vec<(String, f64)>,
     /// One array's values between the bench and the FMU (kept: no allocation per step).
     scratch: Vec<f64>,
 }
@@ -106,6 +111,7 @@ impl ModelExchangeComponent {
             state: None,
             discrete_inputs: Vec::new(),
             end_at_start: None,
+            tuned: Vec::new(),
             scratch: Vec::new(),
         }
     }
@@ -282,7 +288,7 @@ impl ModelExchangeComponent {
     /// At `t` with new inputs: the continuous ones set as they are, a change of a
     /// discrete one as an event; `Some(t)` if the FMU asked to end.
     fn take_inputs(&mut self, t: f64, inputs: &[f64]) -> Result<Option<f64>, ComponentError> {
-        let discrete_changed = self.changed_discrete_inputs(inputs);
+        let discrete_changed = self.changed_discrete_inputs(inputs) || !self.tuned.is_empty();
         let (fmu, map) = (self.fmu.clone(), self.map.clone());
         let (Some(instance), Some(state)) = (self.instance.as_mut(), self.state.as_mut()) else {
             return Err(not_instantiated());
@@ -302,6 +308,14 @@ impl ModelExchangeComponent {
             set_inputs(instance, &fmu, &map, inputs, &mut self.scratch, |v| {
                 !Self::is_continuous(v)
             })?;
+            let tuned = std::mem::take(&mut self.tuned);
+            for (name, x) in &tuned {
+                set_tunable(instance, &fmu, &map, name, *x, &mut self.scratch)?;
+            }
+            if !tuned.is_empty() {
+                // The derivatives changed: no step of the integrator's memory is valid.
+                state.integrator.restart();
+            }
             if Self::event_iteration(instance, state)? {
                 return Ok(Some(t));
             }
@@ -391,6 +405,29 @@ impl Component for ModelExchangeComponent {
         let instance = self.instance.as_mut().ok_or_else(not_instantiated)?;
         get_outputs(instance, &fmu, &map, outputs, &mut self.scratch)?;
         Ok(ended.map_or(Stepped::Done, Self::end))
+    }
+
+    /// Kept for the next step's start, set there in Event Mode (an event: the
+    /// integrator restarts from it).
+    fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), ComponentError> {
+        if self.state.is_none() {
+            return Err(ComponentError::new(format!(
+                "parameter '{name}' set during the run before initialize"
+            )));
+        }
+        let known = self
+            .map
+            .description
+            .variable(name)
+            .is_some_and(|v| v.is_tunable());
+        if !known {
+            return Err(ComponentError::new(format!(
+                "'{name}' is not a tunable parameter of the FMU"
+            )));
+        }
+        self.tuned.retain(|(n, _)| n != name);
+        self.tuned.push((name.to_string(), value));
+        Ok(())
     }
 
     fn terminate(&mut self) -> Result<(), ComponentError> {

@@ -361,6 +361,8 @@ fn description_json(
             json!({
                 "name": v.name,
                 "causality": v.causality.as_str(),
+                // Set during a run by an override (a real parameter only).
+                "tunable": v.is_tunable(),
                 "type": v.ty.name(),
                 "unit": v.unit,
                 "default": default_text(v),
@@ -432,10 +434,15 @@ fn print_description(d: &cosim::ModelDescription, unsupported: &[(String, String
             .as_ref()
             .map(|(a, f)| format!(" (alias {a}, x{f})"))
             .unwrap_or_default();
+        let causality = if v.is_tunable() {
+            "tunable parameter"
+        } else {
+            v.causality.as_str()
+        };
         println!(
             "  {:<22} {:<20} {:<8} {:<12} {:<10} {:<16} {}{alias}",
             v.name,
-            v.causality.as_str(),
+            causality,
             v.ty.name(),
             v.unit,
             default_text(v),
