@@ -701,7 +701,7 @@ fn the_page_overrides_a_tunable_parameter() {
     // Overrides are checked against the components: once the run steps.
     assert!(
         wait_until(BOUND, || {
-            http(&at, "GET", "/api/live/status", &[], "").json()["step"].is_u64()
+            http(&at, "GET", "/api/live/status", &[], "").json()["state"] == "running"
         }),
         "the run never started stepping"
     );
