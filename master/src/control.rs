@@ -275,8 +275,9 @@ impl RunControl {
         self.send(Command::Stop(who.to_string()));
     }
 
-    /// Holds `signal` (`component.input` or `component.output`) at `value` from the next
-    /// step boundary on, recorded with `who`. The name and value are checked now.
+    /// Holds `signal` (`component.input` or `component.output`) at `value`, or sets a
+    /// tunable `component.parameter`, from the next step boundary on, recorded with
+    /// `who`. The name and value are checked now.
     pub fn set_override(&self, signal: &str, value: f64, who: &str) -> Result<(), ControlError> {
         self.queue_override(signal, Some(value), who)
     }

@@ -1,10 +1,10 @@
 //! Overrides (libcosim's "manipulators"): a component's input or output held at a value
 //! from a step boundary on, or released again; or a tunable parameter set from a step
-//! boundary on (released: back to its value before the first override). They come from the scenario's
-//! `[[overrides]]`, from an `overrides.csv` of an earlier run (`--overrides FILE`), or
-//! from a run's control handle; every one applied is recorded in the run folder's
-//! `overrides.csv`, which is also the file `--overrides` reads, so that a re-run applies
-//! the same overrides at the same steps.
+//! boundary on (released: back to its value before the first override). They come from
+//! the scenario's `[[overrides]]`, from an `overrides.csv` of an earlier run
+//! (`--overrides FILE`), or from a run's control handle; every one applied is recorded in
+//! the run folder's `overrides.csv`, which is also the file `--overrides` reads, so that a
+//! re-run applies the same overrides at the same steps.
 
 use std::path::{Path, PathBuf};
 
