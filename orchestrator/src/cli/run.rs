@@ -434,15 +434,12 @@ fn print_description(d: &cosim::ModelDescription, unsupported: &[(String, String
             .as_ref()
             .map(|(a, f)| format!(" (alias {a}, x{f})"))
             .unwrap_or_default();
-        let causality = if v.is_tunable() {
-            "tunable parameter"
-        } else {
-            v.causality.as_str()
-        };
+        // After the description, as an alias: the columns stay one word each.
+        let tunable = if v.is_tunable() { " (tunable)" } else { "" };
         println!(
-            "  {:<22} {:<20} {:<8} {:<12} {:<10} {:<16} {}{alias}",
+            "  {:<22} {:<20} {:<8} {:<12} {:<10} {:<16} {}{alias}{tunable}",
             v.name,
-            causality,
+            v.causality.as_str(),
             v.ty.name(),
             v.unit,
             default_text(v),
