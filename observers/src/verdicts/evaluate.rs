@@ -10,6 +10,9 @@
 //!
 //! [`MAX_BUFFERED_SAMPLES`]: scenario::verdict::spec::MAX_BUFFERED_SAMPLES
 
+use std::sync::Arc;
+
+use super::live::{Board, EarlyFailure, Known};
 use super::outcome::{Outcome, Status};
 use master::{time_text, ObserverError, StepObserver};
 use scenario::verdict::checks::{time_tolerance, Found, Report, Sample, Statistic};
@@ -25,11 +28,18 @@ pub struct RunEnd {
     pub planned_end: f64,
 }
 
+/// A verdict observer that publishes to a [`Board`] looks at what it knows every this
+/// many steps: a check's message is formatted to judge it, too dear for every step.
+pub const PROBE_EVERY: u64 = 16;
+
 /// The observer: every verdict of a scenario and its running state.
 pub struct VerdictObserver {
     running: Vec<Running>,
     /// The last instant observed.
     last_time: Option<f64>,
+    /// Where the results known before the end go (a live view), if anywhere.
+    board: Option<Arc<Board>>,
+    since_probe: u64,
 }
 
 struct Running {
@@ -37,6 +47,8 @@ struct Running {
     state: Box<dyn Statistic>,
     /// The window's first sample time.
     first_time: Option<f64>,
+    /// Put on the board already.
+    settled: bool,
 }
 
 impl VerdictObserver {
@@ -48,9 +60,42 @@ impl VerdictObserver {
                     state: spec.check.start(),
                     spec: spec.clone(),
                     first_time: None,
+                    settled: false,
                 })
                 .collect(),
             last_time: None,
+            board: None,
+            since_probe: 0,
+        }
+    }
+
+    /// Puts each verdict's result on `board` as soon as it is known (see
+    /// [`super::live`]); the results at the end are the same as without.
+    pub fn publishing(mut self, board: Arc<Board>) -> Self {
+        self.board = Some(board);
+        self
+    }
+
+    /// Puts on the board what became known by `step`.
+    pub fn probe(&mut self, step: u64) {
+        let (Some(board), Some(last)) = (&self.board, self.last_time) else {
+            return;
+        };
+        for (index, r) in self.running.iter_mut().enumerate() {
+            if r.settled {
+                continue;
+            }
+            if let Some(outcome) = r.known_early(last) {
+                r.settled = true;
+                board.settle(
+                    index,
+                    Known {
+                        outcome,
+                        step,
+                        time: last,
+                    },
+                );
+            }
         }
     }
 
@@ -93,13 +138,15 @@ impl VerdictObserver {
 }
 
 impl StepObserver for VerdictObserver {
-    fn observe(
-        &mut self,
-        _step: u64,
-        time: f64,
-        outputs: &[Vec<f64>],
-    ) -> Result<(), ObserverError> {
+    fn observe(&mut self, step: u64, time: f64, outputs: &[Vec<f64>]) -> Result<(), ObserverError> {
         self.sample(time, outputs);
+        if self.board.is_some() {
+            self.since_probe += 1;
+            if self.since_probe >= PROBE_EVERY {
+                self.since_probe = 0;
+                self.probe(step);
+            }
+        }
         Ok(())
     }
 }
@@ -112,8 +159,47 @@ fn in_window(spec: &VerdictSpec, t: f64) -> bool {
 
 impl Running {
     fn finish(self, last: Option<f64>, end: RunEnd) -> Outcome {
+        if let Some(reason) = self.missing_data(last, end) {
+            let mut outcome = self.empty_outcome();
+            outcome.message = reason;
+            return outcome;
+        }
+        self.judged(last)
+    }
+
+    /// The result, if it is known at `last` before the run's end (see [`super::live`]),
+    /// with what the scenario expects of it.
+    fn known_early(&self, last: f64) -> Option<Outcome> {
         let spec = &self.spec;
-        let mut outcome = Outcome {
+        let expecting = |o: Outcome| o.expecting(spec.expect_failure.as_deref());
+        let complete = self.state.decided()
+            || spec
+                .needs_until()
+                .is_some_and(|u| last >= u - time_tolerance(u));
+        if complete {
+            return Some(expecting(self.judged(Some(last))));
+        }
+        let early = EarlyFailure::of(spec)?;
+        let outcome = self.judged(Some(last));
+        let failed = outcome.status == Status::Fail
+            && match early {
+                EarlyFailure::AboveMax => outcome
+                    .value
+                    .zip(spec.max)
+                    .is_some_and(|(v, max)| v.is_nan() || v > max),
+                EarlyFailure::BelowMin => outcome
+                    .value
+                    .zip(spec.min)
+                    .is_some_and(|(v, min)| v.is_nan() || v < min),
+                EarlyFailure::LeavesBand => true,
+            };
+        failed.then(|| expecting(outcome))
+    }
+
+    /// Nothing known yet: not evaluated, no value.
+    fn empty_outcome(&self) -> Outcome {
+        let spec = &self.spec;
+        Outcome {
             name: spec.name.clone(),
             description: spec.description.clone(),
             check: spec.check.name().to_string(),
@@ -133,11 +219,13 @@ impl Running {
             expect: Default::default(),
             reason: None,
             as_expected: true,
-        };
-        if let Some(reason) = self.missing_data(last, end) {
-            outcome.message = reason;
-            return outcome;
         }
+    }
+
+    /// What the samples so far give, judged against the bounds.
+    fn judged(&self, last: Option<f64>) -> Outcome {
+        let spec = &self.spec;
+        let mut outcome = self.empty_outcome();
         let found = self.found(last);
         outcome.value = found.value;
         outcome.time = found.time;
@@ -280,8 +368,11 @@ mod tests {
     use scenario::verdict::checks::count::Count;
     use scenario::verdict::checks::extreme::{Extreme, Which};
     use scenario::verdict::checks::final_value::Final;
+    use scenario::verdict::checks::gap::Gap;
+    use scenario::verdict::checks::overshoot::Overshoot;
     use scenario::verdict::checks::rate::{Direction, Rate};
     use scenario::verdict::checks::settling_time::SettlingTime;
+    use scenario::verdict::checks::within::Within;
     use scenario::verdict::checks::Check;
     use scenario::verdict::spec::{Event, Source, Target, Tolerance};
 
@@ -517,5 +608,252 @@ mod tests {
             "{}",
             outcomes[4].message
         );
+    }
+
+    /// A bounded `spec`.
+    fn bounded(
+        check: impl Check + 'static,
+        from: Option<f64>,
+        until: Option<f64>,
+        min: Option<f64>,
+        max: Option<f64>,
+    ) -> VerdictSpec {
+        VerdictSpec {
+            min,
+            max,
+            ..spec(check, from, until)
+        }
+    }
+
+    /// Runs `specs` over the signal for `steps` steps (planned: 1000) as the master would,
+    /// publishing to a board; what the board held before the end, and the results at the
+    /// end, which must be those of an observer without a board.
+    fn evaluate_live(
+        specs: &[VerdictSpec],
+        steps: u64,
+        completed: bool,
+    ) -> (Vec<Option<Known>>, Vec<Outcome>) {
+        let board = Board::new(specs);
+        let mut observer = VerdictObserver::new(specs).publishing(board.clone());
+        let mut plain = VerdictObserver::new(specs);
+        for k in 0..=steps {
+            let t = k as f64 * H;
+            let outputs = [vec![signal(t), 1.0]];
+            observer.observe(k, t, &outputs).unwrap();
+            plain.observe(k, t, &outputs).unwrap();
+        }
+        let known = (0..specs.len()).map(|i| board.known(i).cloned()).collect();
+        let end = RunEnd {
+            completed,
+            planned_end: 10.0,
+        };
+        let outcomes = observer.finish(end);
+        assert_eq!(outcomes, plain.finish(end), "the board changed a result");
+        (known, outcomes)
+    }
+
+    /// The first step at which `broken` holds of the signal (from `from` on).
+    fn first_step(from: f64, broken: impl Fn(f64) -> bool) -> u64 {
+        (0..=1000u64)
+            .find(|&k| k as f64 * H >= from - 1e-9 && broken(signal(k as f64 * H)))
+            .expect("the signal breaks the bound")
+    }
+
+    fn extreme(which: Which) -> Extreme {
+        Extreme { which, average: 1 }
+    }
+
+    /// Known as failed within a probe of `step`, with the final's reason.
+    fn failed_near(known: &Option<Known>, step: u64, last: &Outcome) {
+        let known = known.as_ref().expect("known before the end");
+        assert_eq!(
+            known.outcome.status,
+            Status::Fail,
+            "{}",
+            known.outcome.message
+        );
+        assert!(
+            known.step >= step && known.step < step + PROBE_EVERY,
+            "known at step {}, broken at {step}",
+            known.step
+        );
+        assert!(!known.outcome.message.is_empty());
+        assert_eq!(last.status, Status::Fail, "{}", last.message);
+        assert_eq!(known.outcome.check, last.check);
+    }
+
+    #[test]
+    fn a_bound_a_monotone_statistic_breaks_fails_at_once() {
+        let level = 1.5;
+        let specs = [
+            bounded(extreme(Which::Max), None, None, None, Some(level)),
+            bounded(extreme(Which::AbsMax), None, None, None, Some(level)),
+            bounded(extreme(Which::Min), Some(1.0), None, Some(-0.5), None),
+            bounded(
+                Rate {
+                    samples: 20,
+                    direction: Direction::Rising,
+                },
+                None,
+                None,
+                None,
+                Some(2.0),
+            ),
+            bounded(Count { level: Some(0.5) }, None, None, None, Some(3.0)),
+            spec(
+                Within {
+                    lower: -0.5,
+                    upper: 1.5,
+                },
+                Some(1.0),
+                None,
+            ),
+            bounded(
+                Gap {
+                    speed: Source::Output {
+                        component: 0,
+                        output: 1,
+                    },
+                    lead_speed: None,
+                },
+                None,
+                None,
+                Some(0.0),
+                None,
+            ),
+        ];
+        let (known, outcomes) = evaluate_live(&specs, 1000, true);
+        failed_near(&known[0], first_step(0.0, |x| x > level), &outcomes[0]);
+        failed_near(
+            &known[1],
+            first_step(0.0, |x| x.abs() > level),
+            &outcomes[1],
+        );
+        failed_near(&known[2], first_step(1.0, |x| x < -0.5), &outcomes[2]);
+        // The rate and the count: before the end, within a probe of the first rate over
+        // 2 m/s (checked against the samples) and of the fourth crossing.
+        let rising: Vec<f64> = (0..=1000u64).map(|k| signal(k as f64 * H)).collect();
+        let rate_step = (20..=1000usize)
+            .find(|&k| (rising[k] - rising[k - 20]) / (20.0 * H) > 2.0)
+            .unwrap() as u64;
+        failed_near(&known[3], rate_step, &outcomes[3]);
+        let crossings: Vec<u64> = (1..=1000usize)
+            .filter(|&k| (rising[k] > 0.5) != (rising[k - 1] > 0.5))
+            .map(|k| k as u64)
+            .collect();
+        failed_near(&known[4], crossings[3], &outcomes[4]);
+        failed_near(
+            &known[5],
+            first_step(1.0, |x| !(-0.5..=1.5).contains(&x)),
+            &outcomes[5],
+        );
+        failed_near(&known[6], first_step(0.0, |x| x / 1.0 < 0.0), &outcomes[6]);
+        assert!(known[6]
+            .as_ref()
+            .unwrap()
+            .outcome
+            .message
+            .contains("time gap"));
+    }
+
+    #[test]
+    fn what_later_samples_can_change_stays_pending() {
+        let specs = [
+            // The largest value is below 3 so far, but a later one may not be: only the
+            // end says. The same of the smallest against its max, of a final value, a
+            // settling time and an overshoot.
+            bounded(extreme(Which::Max), None, None, Some(3.0), None),
+            bounded(extreme(Which::Min), None, None, None, Some(-5.0)),
+            bounded(Final, None, None, Some(5.0), None),
+            bounded(
+                SettlingTime {
+                    target: Target::Value(10.0),
+                    tolerance: Tolerance::Absolute(0.05),
+                },
+                None,
+                None,
+                None,
+                Some(1.0),
+            ),
+            bounded(
+                Overshoot {
+                    target: Target::Value(0.5),
+                },
+                None,
+                None,
+                None,
+                Some(1.0),
+            ),
+            // Passing so far is no pass: the maximum may still break its bound.
+            bounded(extreme(Which::Max), None, None, None, Some(100.0)),
+        ];
+        let (known, outcomes) = evaluate_live(&specs, 1000, true);
+        for (k, o) in known.iter().zip(&outcomes) {
+            assert!(k.is_none(), "{} known early: {:?}", o.name, k);
+        }
+        // At the end, most of them fail (or pass) as before.
+        assert_eq!(outcomes[0].status, Status::Fail);
+        assert_eq!(outcomes[1].status, Status::Fail);
+        assert_eq!(outcomes[2].status, Status::Fail);
+        assert_eq!(outcomes[5].status, Status::Pass);
+    }
+
+    #[test]
+    fn a_verdict_whose_data_is_all_in_is_known_pass_or_fail() {
+        let at_event = AtEvent {
+            event: Event {
+                quantity: Quantity {
+                    name: "c.x".into(),
+                    source: Source::Output {
+                        component: 0,
+                        output: 0,
+                    },
+                    reference: None,
+                    unit: "m".into(),
+                },
+                level: 1.0,
+                text: "c.x reaches 1 m".into(),
+            },
+        };
+        let specs = [
+            // A window that ends at 2 s: judged there, passing.
+            bounded(extreme(Which::Max), None, Some(2.0), None, Some(100.0)),
+            // A value at 3 s, failing its bound (which no statistic could tell before).
+            bounded(At { time: 3.0 }, None, None, Some(50.0), None),
+            // An event's value, once it happened.
+            bounded(at_event, None, None, Some(0.0), None),
+        ];
+        let (known, outcomes) = evaluate_live(&specs, 1000, true);
+        let window = known[0].as_ref().expect("known at the window's end");
+        assert_eq!(window.outcome.status, Status::Pass);
+        assert!(
+            window.step >= 200 && window.step < 200 + PROBE_EVERY,
+            "{}",
+            window.step
+        );
+        let at = known[1].as_ref().expect("known at its time");
+        assert_eq!(at.outcome.status, Status::Fail);
+        assert!(at.step >= 300 && at.step < 300 + PROBE_EVERY, "{}", at.step);
+        let event = known[2].as_ref().expect("known once it happened");
+        assert_eq!(event.outcome.status, Status::Pass);
+        assert!(event.step < 1000);
+        // The same as at the end, value and all.
+        for (k, o) in known.iter().zip(&outcomes) {
+            let k = &k.as_ref().unwrap().outcome;
+            assert_eq!(
+                (k.status, k.value, &k.message),
+                (o.status, o.value, &o.message)
+            );
+        }
+    }
+
+    #[test]
+    fn an_expected_failure_is_known_as_expected() {
+        let mut expected = bounded(extreme(Which::Max), None, None, None, Some(1.5));
+        expected.expect_failure = Some("by design".into());
+        let (known, outcomes) = evaluate_live(&[expected], 1000, true);
+        let k = &known[0].as_ref().unwrap().outcome;
+        assert!(k.expected_failure() && k.as_expected, "{k:?}");
+        assert!(outcomes[0].expected_failure());
     }
 }
