@@ -547,8 +547,24 @@ fn a_running_run_is_seen_live_in_a_browser() {
     );
     let panels = browser.eval("return document.querySelectorAll('.panel canvas').length;");
     assert!(panels.as_u64().unwrap_or(0) >= 2, "{panels} panels");
-    let fps = browser.eval("return document.getElementById('fps').textContent;");
-    println!("charts at {fps} updates/s");
+    // The page's own redraw rate, over a few seconds of its clock: printed (a loaded
+    // machine's browser draws what it can), but it must draw.
+    let count = "return [live.redraws, live.plotDraws, performance.now(), live.panels.length];";
+    let before = browser.eval(count);
+    std::thread::sleep(Duration::from_secs(3));
+    let after = browser.eval(count);
+    let delta = |i: usize| after[i].as_f64().unwrap() - before[i].as_f64().unwrap();
+    let seconds = delta(2) / 1000.0;
+    let fps = delta(0) / seconds;
+    let canvases = delta(1) / seconds / after[3].as_f64().unwrap().max(1.0);
+    println!(
+        "the page redrew its charts {fps:.1} times a second ({canvases:.1} draws a second per panel, over {seconds:.1} s; load {})",
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+    );
+    assert!(
+        delta(0) > 0.0 && delta(1) > 0.0,
+        "the page drew nothing in {seconds} s"
+    );
     // Every control is there: the run's control handle carries them out.
     let disabled = browser
         .eval("return [...document.querySelectorAll('button[data-command]')].filter(b => b.disabled).map(b => b.dataset.command).join(',');");
@@ -616,6 +632,20 @@ fn a_running_run_is_seen_live_in_a_browser() {
         wait_until(BOUND, || rows() > step + 20),
         "the run did not go on after resume"
     );
+    // beta_small (|beta| <= 10 deg from 5 s on) fails for good soon after 5 s: the page
+    // says so while the run goes on.
+    let beta = "const r = document.querySelector('#verdicts tr[data-verdict=beta_small]');
+        return r ? [r.dataset.state, r.cells[1].textContent, document.getElementById('state').textContent] : null;";
+    let mut seen = Value::Null;
+    assert!(
+        wait_until(BOUND, || {
+            seen = browser.eval(beta);
+            seen[0] == "fail"
+        }),
+        "the page never showed beta_small failed ({seen})"
+    );
+    assert_eq!(seen[2], "running", "{seen}");
+    assert!(seen[1].as_str().unwrap().starts_with("fail (at "), "{seen}");
     let shot = dir.join("live-view-override.png");
     browser.screenshot(&shot);
     println!("screenshot: {}", shot.display());
@@ -665,5 +695,222 @@ fn a_running_run_is_seen_live_in_a_browser() {
     assert!(
         stopped_at >= later && stopped_at < 60.0,
         "stopped at {stopped_at} s, the page saw {later} s"
+    );
+}
+
+/// The live view's event stream as it comes: its `status` events.
+struct Events {
+    lines: std::io::Lines<BufReader<TcpStream>>,
+    /// The last status read.
+    last: Value,
+}
+
+impl Events {
+    fn open(origin: &str) -> Events {
+        let host = origin.trim_start_matches("http://");
+        let mut stream = TcpStream::connect(host).unwrap_or_else(|e| panic!("connect {host}: {e}"));
+        stream.set_read_timeout(Some(BOUND)).unwrap();
+        write!(
+            stream,
+            "GET /api/live/feed?signals=0 HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut lines = BufReader::new(stream).lines();
+        let status = lines.next().expect("a reply").expect("read the reply");
+        assert!(status.contains(" 200 "), "{status}");
+        for line in lines.by_ref() {
+            if line.expect("read the head").is_empty() {
+                break;
+            }
+        }
+        Events {
+            lines,
+            last: Value::Null,
+        }
+    }
+
+    /// The next status event; `None` once the stream says `end` (or closes).
+    fn next_status(&mut self) -> Option<Value> {
+        let mut event = String::new();
+        for line in self.lines.by_ref() {
+            let line = line.expect("read the stream");
+            if let Some(name) = line.strip_prefix("event: ") {
+                event = name.to_string();
+                if event == "end" {
+                    return None;
+                }
+            } else if let Some(data) = line.strip_prefix("data: ") {
+                if event == "status" {
+                    self.last = serde_json::from_str(data).expect("a status as JSON");
+                    return Some(self.last.clone());
+                }
+            }
+        }
+        None
+    }
+
+    /// The first status of which `holds` holds, within [`BOUND`].
+    fn until(&mut self, what: &str, holds: impl Fn(&Value) -> bool) -> Value {
+        let deadline = Instant::now() + BOUND;
+        while Instant::now() < deadline {
+            match self.next_status() {
+                Some(s) if holds(&s) => return s,
+                Some(_) => {}
+                None => panic!("the stream ended before {what}; last status {}", self.last),
+            }
+        }
+        panic!("not within {BOUND:?}: {what}; last status {}", self.last);
+    }
+
+    /// Reads to the stream's end; the last status.
+    fn read_to_the_end(&mut self) -> Value {
+        let deadline = Instant::now() + BOUND;
+        while self.next_status().is_some() {
+            assert!(Instant::now() < deadline, "the stream did not end");
+        }
+        self.last.clone()
+    }
+}
+
+fn verdict<'a>(status: &'a Value, name: &str) -> &'a Value {
+    status["verdicts"]
+        .as_array()
+        .and_then(|list| list.iter().find(|v| v["name"] == name))
+        .unwrap_or_else(|| panic!("no verdict {name} in {status}"))
+}
+
+fn command(at: &str, token: &str, body: Value) {
+    let reply = http(
+        at,
+        "POST",
+        "/api/control",
+        &[("X-Bench-Token", token)],
+        &body.to_string(),
+    );
+    assert_eq!(
+        reply.status,
+        200,
+        "{body}: {}",
+        String::from_utf8_lossy(&reply.body)
+    );
+}
+
+/// On the live view's event stream (no browser): hw4_s1's `beta_small` (|beta| <= 10
+/// deg from 5 s on, failing by design) shows `fail` while the run still goes, the
+/// verdicts that pass stay pending; then a pause of a few seconds of the paced run adds
+/// no deadline miss of its size, and the stream's count of misses is the summary's.
+#[test]
+fn a_verdict_fails_live_and_a_pause_misses_no_deadline() {
+    let dir = scratch("web-verdicts-pause");
+    let out = dir.join("run");
+    let hw4 = config("hw4_s1");
+    // Paced at real time, a minute long (stopped long before), and `skip`: a late step
+    // re-bases the schedule, so that a loaded machine's lateness does not pile up and
+    // the worst miss is one step's, or what a pause would add were it counted.
+    let args = [
+        "run",
+        hw4.to_str().unwrap(),
+        "--realtime",
+        "--set",
+        "run.stop_time=60",
+        "--set",
+        "run.overrun=\"skip\"",
+        "--serve",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (mut run, url) = start_serving(&args, "live view");
+    let (at, token) = (origin(&url), token(&url));
+    let mut events = Events::open(&at);
+
+    let failed = events.until("beta_small failed", |s| {
+        verdict(s, "beta_small")["state"] == "fail"
+    });
+    let beta = verdict(&failed, "beta_small");
+    assert_eq!(failed["state"], "running", "{failed}");
+    assert_eq!(beta["final"], false, "{beta}");
+    assert_eq!(beta["expect"], "fail", "{beta}");
+    let known_at = beta["known_at_s"].as_f64().expect("when it was known");
+    assert!((5.0..60.0).contains(&known_at), "{beta}");
+    assert!(failed["time_s"].as_f64().unwrap() < 60.0, "{failed}");
+    assert!(
+        beta["message"].as_str().unwrap().contains("above 10 deg"),
+        "{beta}"
+    );
+    // These pass at the end: nothing before it can say so.
+    for name in ["in_boundary_layer", "tracks_gamma_des", "yaw_moment_limit"] {
+        assert_eq!(verdict(&failed, name)["state"], "pending", "{failed}");
+    }
+    println!(
+        "beta_small failed at {known_at} s, seen at {} s",
+        failed["time_s"]
+    );
+
+    command(&at, &token, json!({"command": "pause"}));
+    let paused = events.until("paused", |s| s["state"] == "paused");
+    let paused_time = paused["time_s"].as_f64().unwrap();
+    let pause_began = Instant::now();
+    std::thread::sleep(Duration::from_secs(3));
+    command(&at, &token, json!({"command": "resume"}));
+    let pause = pause_began.elapsed();
+    let resumed = events.until("a simulated second after the pause", |s| {
+        s["time_s"].as_f64().unwrap() >= paused_time + 1.0
+    });
+    // An override from the page is in overrides.csv as soon as the run applied it, not
+    // only at the end (a killed run keeps it).
+    command(
+        &at,
+        &token,
+        json!({"command": "set_override", "signal": "road.mu", "value": 0.3}),
+    );
+    let applied = events.until("the override applied", |s| s["overrides"][0].is_object());
+    let step = applied["overrides"][0]["step"].as_u64().unwrap();
+    let records = std::fs::read_to_string(out.join("overrides.csv")).expect("overrides.csv");
+    assert!(
+        records.starts_with("step,time,signal,value,who\n")
+            && records
+                .lines()
+                .any(|l| l.starts_with(&format!("{step},")) && l.ends_with(",road.mu,0.3,web")),
+        "while the run goes: {records}"
+    );
+    command(&at, &token, json!({"command": "stop"}));
+    assert_eq!(run.exit_code(), Some(130));
+    let last = events.read_to_the_end();
+    assert_eq!(
+        std::fs::read_to_string(out.join("overrides.csv")).unwrap(),
+        records,
+        "the end writes what the run wrote as it went"
+    );
+
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let realtime = &summary["realtime"];
+    let worst_us = realtime["worst_miss_us"].as_f64().unwrap();
+    println!(
+        "deadline misses: {} at the pause, {} a second after it, {} at the end; worst {worst_us:.0} us; paused {pause:?}",
+        paused["deadline_misses"], resumed["deadline_misses"], realtime["deadline_misses"]
+    );
+    // Counted, the pause would make the first step after it late by all of it.
+    assert!(
+        worst_us < pause.as_secs_f64() * 1e6 / 2.0,
+        "a step late by {worst_us:.0} us after a pause of {pause:?}: {realtime}"
+    );
+    assert_eq!(
+        last["deadline_misses"], realtime["deadline_misses"],
+        "{last}"
+    );
+    assert_eq!(last["state"], "stopped", "{last}");
+    // At the end, the summary's results: stopped before its window's end (the run's),
+    // beta_small is not evaluated there, and the stream says it had failed.
+    let verdicts = summary["verdicts"].as_array().unwrap();
+    let in_summary = verdicts.iter().find(|v| v["name"] == "beta_small").unwrap();
+    let beta = verdict(&last, "beta_small");
+    assert_eq!(beta["state"], in_summary["status"], "{beta} {in_summary}");
+    assert_eq!(beta["final"], true, "{beta}");
+    assert_eq!(in_summary["status"], "not_evaluated", "{in_summary}");
+    assert_eq!(
+        (&beta["live_state"], beta["known_at_s"].as_f64()),
+        (&json!("fail"), Some(known_at)),
+        "{beta}"
     );
 }

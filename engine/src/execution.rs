@@ -373,9 +373,13 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
         if scenario.all_in_process() {
             write_parameter_records(scenario, &run_dir)?;
         }
-        Ok((log, groups))
+        let may_override = options.control.is_some() || !scenario.overrides.is_empty();
+        let overrides = may_override
+            .then(|| OverridesFile::create(&run_dir.join(scenario::run_folder::OVERRIDES_FILE)))
+            .transpose()?;
+        Ok((log, groups, overrides))
     });
-    let (log, groups) = match started {
+    let (log, groups, overrides) = match started {
         Ok(logs) => logs,
         Err(e) => {
             let stop = Stop::Unwritable {
@@ -401,6 +405,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
             .clone()
             .map(|p| Ticker::new(p, scenario.run.steps)),
         watcher: options.watcher.as_ref().and_then(|w| lock(&w.0).take()),
+        overrides,
     }));
     let summary_file = Mutex::new(Some(summary_file));
     let mut observers = Locked(&observed);
@@ -968,6 +973,33 @@ struct Observers {
     verdicts: VerdictObserver,
     progress: Option<Ticker>,
     watcher: Option<Box<dyn StepObserver + Send>>,
+    /// `overrides.csv` as the run goes, when it may have overrides.
+    overrides: Option<OverridesFile>,
+}
+
+/// `overrides.csv` written as the run goes: the header at the start, each override's line
+/// as it is applied, straight to the file (no buffer), so that a run killed on its way
+/// keeps them; the end writes the whole file again ([`write_overrides`]).
+struct OverridesFile(std::fs::File);
+
+impl OverridesFile {
+    fn create(path: &Path) -> std::io::Result<OverridesFile> {
+        use std::io::Write;
+        let named =
+            |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+        let mut file = std::fs::File::create(path).map_err(named)?;
+        file.write_all(format!("{}\n", scenario::overrides::CSV_HEADER).as_bytes())
+            .map_err(named)?;
+        Ok(OverridesFile(file))
+    }
+
+    fn add(&mut self, o: &scenario::overrides::Override, time: f64) {
+        use std::io::Write;
+        // A failure here is told by the end's write of the whole file.
+        let _ = self
+            .0
+            .write_all(format!("{}\n", o.csv_line(time)).as_bytes());
+    }
 }
 
 impl StepObserver for Observers {
@@ -991,6 +1023,12 @@ impl StepObserver for Observers {
             watcher.paced(step, misses);
         }
     }
+
+    fn overridden(&mut self, o: &scenario::overrides::Override, time: f64) {
+        if let Some(file) = &mut self.overrides {
+            file.add(o, time);
+        }
+    }
 }
 
 /// The observers as the master's thread sees them, locked for each step.
@@ -1008,6 +1046,12 @@ impl StepObserver for Locked<'_> {
     fn paced(&mut self, step: u64, misses: u64) {
         if let Some(observers) = lock(self.0).as_mut() {
             observers.paced(step, misses);
+        }
+    }
+
+    fn overridden(&mut self, o: &scenario::overrides::Override, time: f64) {
+        if let Some(observers) = lock(self.0).as_mut() {
+            observers.overridden(o, time);
         }
     }
 }

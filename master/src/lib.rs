@@ -20,6 +20,10 @@ pub trait StepObserver {
     /// A paced run's step `step` was timed: `misses` deadlines missed so far (for a
     /// live view; the summary has the full record).
     fn paced(&mut self, _step: u64, _misses: u64) {}
+
+    /// Override `o` was applied before its step, at the step's grid time `time` (so that
+    /// its record is kept at once, not only at the end).
+    fn overridden(&mut self, _o: &Override, _time: f64) {}
 }
 
 /// Why an observer could not go on, or the run's results could not be written: a file
@@ -333,7 +337,8 @@ fn run_loop(
                     .map(|o| Override { step: k, ..o }),
             );
         }
-        if let Err(fault) = apply_overrides(backend, due, &mut outcome, control, scenario) {
+        if let Err(fault) = apply_overrides(backend, due, &mut outcome, control, scenario, observer)
+        {
             outcome.stop = Some(Stop::Failed {
                 step: Some(k),
                 time: t,
@@ -441,17 +446,19 @@ fn run_loop(
     outcome
 }
 
-/// Holds what `due` says at the components, records each override, and tells the
-/// control handle; the first that cannot be applied is the fault returned.
+/// Holds what `due` says at the components, records each override, tells the observer
+/// and the control handle; the first that cannot be applied is the fault returned.
 fn apply_overrides(
     backend: &mut dyn Backend,
     due: Vec<Override>,
     outcome: &mut Outcome,
     control: Option<&RunControl>,
     scenario: &Scenario,
+    observer: &mut dyn StepObserver,
 ) -> Result<(), Fault> {
     for o in due {
         backend.set_override(&o)?;
+        observer.overridden(&o, scenario.run.time(o.step));
         if let Some(control) = control {
             let record = OverrideRecord {
                 step: o.step,

@@ -39,8 +39,11 @@ const live = {
   streamed: [],       // signal indices of the open stream, in its order
   t: [], v: [],       // the stream's points: times, and per streamed signal
   dirty: false,
-  draws: 0,
+  draws: 0,           // chart updates in the last second, for the status
+  redraws: 0,         // chart updates since the page opened (one per animation frame at most)
+  plotDraws: 0,       // canvases drawn since the page opened (uPlot's draw hook, every panel)
   missed: 0,
+  shown: {},          // the status as last put on the page, per part: unchanged parts are left alone
 };
 
 function chartWidth() {
@@ -68,6 +71,7 @@ function makePlot(panel) {
     series,
     scales: { x: { time: false } },
     axes: [{ label: "time [s]" }, { label: unitsOf(panel.chosen), size: 60 }],
+    hooks: { draw: [() => { live.plotDraws++; }] },
   };
   panel.plot = new uPlot(opts, [[], ...panel.chosen.map(() => [])], panel.chart);
 }
@@ -165,6 +169,8 @@ function trim() {
   }
 }
 
+// At most one redraw per animation frame, whatever number of frame events came since:
+// each panel's plot is kept and given its new data (uPlot redraws its canvas only).
 function draw() {
   if (live.dirty) {
     live.dirty = false;
@@ -174,38 +180,61 @@ function draw() {
       p.plot.setData([live.t, ...cols]);
     }
     live.draws++;
+    live.redraws++;
   }
   requestAnimationFrame(draw);
 }
 
+// Sets an element's text only when it changed: an unchanged text costs no layout.
+function text(id, value) {
+  const el = $(id);
+  const t = value === undefined || value === null ? "" : String(value);
+  if (el.textContent !== t) el.textContent = t;
+}
+
+// Rebuilds a table's rows only when what they show changed.
+function rows(id, list, fill) {
+  const key = JSON.stringify(list);
+  if (live.shown[id] === key) return;
+  live.shown[id] = key;
+  const body = $(id).tBodies[0];
+  body.replaceChildren();
+  for (const item of list) fill(body.insertRow(), item);
+}
+
+function verdictState(v) {
+  if (v.final && v.live_state) return `${v.state} (${v.live_state} at ${fmt(v.known_at_s, 3)} s)`;
+  if (v.state === "pending" || v.final) return v.state;
+  // Known before the end: it can no longer change.
+  return `${v.state} (at ${fmt(v.known_at_s, 3)} s)`;
+}
+
 function showStatus(s) {
-  $("title").textContent = `bench: ${s.scenario}`;
+  text("title", `bench: ${s.scenario}`);
   const state = $("state");
-  state.textContent = s.state;
-  state.className = `badge ${s.state}`;
-  $("sim-time").textContent = fmt(s.time_s, 3);
-  $("end-time").textContent = fmt(s.end_time_s, 3);
-  $("step").textContent = s.step;
-  $("steps").textContent = s.steps_planned;
-  $("rtf").textContent = s.real_time_factor === null ? "-" :
-    fmt(s.real_time_factor, 2) + (s.paced_factor ? ` (paced at ${s.paced_factor})` : " (not paced)");
-  $("misses").textContent = s.deadline_misses === null ? "- (not paced)" : s.deadline_misses;
-  $("missed").textContent = `${live.missed} (run side: ${s.batches_dropped})`;
-  $("error").textContent = s.error || "";
-  const comps = $("components").tBodies[0];
-  comps.replaceChildren();
-  for (const c of s.components) {
-    const row = comps.insertRow();
+  text("state", s.state);
+  if (state.className !== `badge ${s.state}`) state.className = `badge ${s.state}`;
+  text("sim-time", fmt(s.time_s, 3));
+  text("end-time", fmt(s.end_time_s, 3));
+  text("step", s.step);
+  text("steps", s.steps_planned);
+  text("rtf", s.real_time_factor === null ? "-" :
+    fmt(s.real_time_factor, 2) + (s.paced_factor ? ` (paced at ${s.paced_factor})` : " (not paced)"));
+  text("misses", s.deadline_misses === null ? "- (not paced)" : s.deadline_misses);
+  text("missed", `${live.missed} (run side: ${s.batches_dropped})`);
+  text("error", s.error || "");
+  rows("components", s.components, (row, c) => {
     cell(row, c.name); cell(row, c.kind); cell(row, c.hosting); cell(row, c.state);
-  }
-  const verdicts = $("verdicts").tBodies[0];
-  verdicts.replaceChildren();
-  for (const v of s.verdicts) {
-    const row = verdicts.insertRow();
+  });
+  rows("verdicts", s.verdicts, (row, v) => {
+    row.dataset.verdict = v.name;
+    row.dataset.state = v.state;
     cell(row, v.name);
-    cell(row, v.state, v.state === "fail" ? "fail" : v.state === "pass" ? "pass" : "pending");
+    const st = cell(row, verdictState(v), v.state === "fail" ? "fail" : v.state === "pass" ? "pass" : "pending");
+    if (v.message) st.title = v.message;
     cell(row, v.shown);
-  }
+    cell(row, v.message);
+  });
 }
 
 async function command(name) {
@@ -246,7 +275,7 @@ async function startLive(info) {
   showStatus(await getJson("/api/live/status"));
   openStream();
   requestAnimationFrame(draw);
-  setInterval(() => { $("fps").textContent = live.draws; live.draws = 0; }, 1000);
+  setInterval(() => { text("fps", live.draws); live.draws = 0; }, 1000);
   window.addEventListener("resize", () => {
     for (const p of live.panels) if (p.plot) p.plot.setSize({ width: chartWidth(), height: 220 });
   });

@@ -8,6 +8,10 @@
 //! at a later step; a batch that grew past [`MAX_BATCH_ROWS`] (a reader that held the
 //! lock for seconds) is dropped and counted. The ring of frames is bounded: a slow
 //! page misses the oldest frames, and its stream says how many.
+//!
+//! The observer also runs a verdict observer of its own, publishing to a
+//! [`Board`]: each verdict's result shows as soon as it can no longer change (the run's
+//! own verdicts, and its summary, are judged apart and are the same as without a view).
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -15,6 +19,7 @@ use std::sync::{Arc, Mutex, OnceLock, TryLockError};
 use std::time::{Duration, Instant};
 
 use master::{ObserverError, StepObserver};
+use observers::verdicts::{Board, VerdictObserver, VerdictSpec};
 use scenario::Scenario;
 use serde_json::{json, Value};
 
@@ -80,7 +85,9 @@ pub struct Feed {
     /// Signals of the run beyond [`MAX_SIGNALS`], not fed.
     signals_left_out: usize,
     components: Vec<(String, String, String)>,
-    verdicts: Vec<String>,
+    verdicts: Vec<VerdictSpec>,
+    /// What is known of the verdicts before the end.
+    board: Arc<Board>,
     start_time: f64,
     step_size: f64,
     steps_planned: u64,
@@ -136,7 +143,8 @@ impl Feed {
                     )
                 })
                 .collect(),
-            verdicts: scenario.verdicts.iter().map(|v| v.name.clone()).collect(),
+            verdicts: scenario.verdicts.clone(),
+            board: Board::new(&scenario.verdicts),
             start_time: scenario.run.start_time,
             step_size: scenario.run.step_size,
             steps_planned: scenario.run.steps,
@@ -162,6 +170,7 @@ impl Feed {
             batch_v: vec![Vec::new(); self.signals.len()],
             last_frame: None,
             since_clock: 0,
+            verdicts: VerdictObserver::new(&self.verdicts).publishing(self.board.clone()),
         }
     }
 
@@ -208,25 +217,50 @@ impl Feed {
             (None, 0) => "starting".into(),
             (None, _) => "running".into(),
         };
-        // Verdicts are judged at the end of the run: pending until its summary.
+        // A verdict's result: the summary's at the end; before, what the board knows
+        // (a verdict that can no longer change), else pending.
         let verdicts: Vec<Value> = self
             .verdicts
             .iter()
-            .map(|name| {
+            .enumerate()
+            .map(|(i, spec)| {
+                let name = &spec.name;
                 let outcome = summary.as_ref().and_then(|s| {
                     s.get("verdicts")?
                         .as_array()?
                         .iter()
                         .find(|v| v.get("name").and_then(Value::as_str) == Some(name))
                 });
-                match outcome {
-                    Some(o) => json!({
+                let known = self.board.known(i);
+                if let Some(o) = outcome {
+                    let mut v = json!({
                         "name": name,
                         "state": o.get("status").cloned().unwrap_or(Value::Null),
                         "shown": o.get("shown").cloned().unwrap_or(Value::Null),
                         "expect": o.get("expect").cloned().unwrap_or(Value::Null),
+                        "message": o.get("message").cloned().unwrap_or(Value::Null),
+                        "final": true,
+                    });
+                    // A run stopped before a verdict's data was all in leaves it not
+                    // evaluated, even one that had failed for good: the page says both.
+                    if let Some(k) = known.filter(|k| json!(k.outcome.status) != v["state"]) {
+                        v["live_state"] = json!(k.outcome.status);
+                        v["known_at_s"] = json!(k.time);
+                    }
+                    return v;
+                }
+                match known {
+                    Some(known) => json!({
+                        "name": name,
+                        "state": known.outcome.status,
+                        "shown": known.outcome.shown,
+                        "expect": known.outcome.expect,
+                        "message": known.outcome.message,
+                        "final": false,
+                        "known_at_step": known.step,
+                        "known_at_s": known.time,
                     }),
-                    None => json!({"name": name, "state": "pending"}),
+                    None => json!({"name": name, "state": "pending", "final": false}),
                 }
             })
             .collect();
@@ -280,6 +314,8 @@ pub struct LiveObserver {
     batch_v: Vec<Vec<f64>>,
     last_frame: Option<Instant>,
     since_clock: u64,
+    /// The live view's own copy of the run's verdicts, publishing to the feed's board.
+    verdicts: VerdictObserver,
 }
 
 impl LiveObserver {
@@ -416,6 +452,7 @@ impl StepObserver for LiveObserver {
         }
         feed.last_step.store(step, Ordering::Relaxed);
         feed.last_time.store(time.to_bits(), Ordering::Relaxed);
+        self.verdicts.observe(step, time, outputs)?;
         self.since_clock += 1;
         let first = self.last_frame.is_none();
         if first || self.since_clock >= CLOCK_EVERY || step >= feed.steps_planned {
