@@ -549,7 +549,7 @@ fn a_running_run_is_seen_live_in_a_browser() {
     assert!(panels.as_u64().unwrap_or(0) >= 2, "{panels} panels");
     // The page's own redraw rate, over a few seconds of its clock: printed (a loaded
     // machine's browser draws what it can), but it must draw.
-    let count = "return [live.redraws, live.plotDraws, performance.now(), live.panels.length];";
+    let count = "return [live.redraws, live.plotDraws, performance.now(), live.panels.length, live.frameEvents];";
     let before = browser.eval(count);
     std::thread::sleep(Duration::from_secs(3));
     let after = browser.eval(count);
@@ -557,8 +557,10 @@ fn a_running_run_is_seen_live_in_a_browser() {
     let seconds = delta(2) / 1000.0;
     let fps = delta(0) / seconds;
     let canvases = delta(1) / seconds / after[3].as_f64().unwrap().max(1.0);
+    // It redraws once per frame event at most: as often as data comes, if it keeps up.
+    let events = delta(4) / seconds;
     println!(
-        "the page redrew its charts {fps:.1} times a second ({canvases:.1} draws a second per panel, over {seconds:.1} s; load {})",
+        "the page redrew its charts {fps:.1} times a second for {events:.1} frame events a second ({canvases:.1} draws a second per panel, over {seconds:.1} s; load {})",
         std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
     );
     assert!(
@@ -644,7 +646,8 @@ fn a_running_run_is_seen_live_in_a_browser() {
         }),
         "the page never showed beta_small failed ({seen})"
     );
-    assert_eq!(seen[2], "running", "{seen}");
+    // Before the run's end (the page's status may be a moment behind the resume).
+    assert!(seen[2] == "running" || seen[2] == "paused", "{seen}");
     assert!(seen[1].as_str().unwrap().starts_with("fail (at "), "{seen}");
     let shot = dir.join("live-view-override.png");
     browser.screenshot(&shot);

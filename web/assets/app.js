@@ -42,6 +42,7 @@ const live = {
   draws: 0,           // chart updates in the last second, for the status
   redraws: 0,         // chart updates since the page opened (one per animation frame at most)
   plotDraws: 0,       // canvases drawn since the page opened (uPlot's draw hook, every panel)
+  frameEvents: 0,     // frame events received since the page opened
   missed: 0,
   shown: {},          // the status as last put on the page, per part: unchanged parts are left alone
 };
@@ -144,6 +145,7 @@ function openStream(force) {
   live.source = new EventSource(`/api/live/feed?signals=${wanted.join(",")}&bucket=${bucket}`);
   live.source.addEventListener("frame", (e) => {
     const f = JSON.parse(e.data);
+    live.frameEvents++;
     for (const x of f.t) live.t.push(x);
     f.v.forEach((col, k) => { for (const y of col) live.v[k].push(y); });
     live.missed = f.missed;
