@@ -44,10 +44,7 @@ impl Inputs {
             name: spec.name.clone(),
             sources: spec.inputs.clone(),
             values: spec.input_starts.clone(),
-            held: crate::overrides::Held::new(
-                spec.description.inputs().count(),
-                spec.description.outputs().count(),
-            ),
+            held: crate::overrides::Held::of(&spec.description, &spec.parameters),
         }
     }
 
@@ -110,8 +107,8 @@ impl Local {
         self.inputs.gather(outputs)
     }
 
-    /// Holds one of its inputs or outputs at `value` (`None`: releases it) from its next
-    /// step on.
+    /// Holds one of its inputs or outputs at `value` (`None`: releases it), or sets a
+    /// tunable parameter, from its next step on.
     pub fn set_override(
         &mut self,
         port: scenario::overrides::Port,
@@ -140,10 +137,17 @@ impl Local {
         out: &mut [f64],
         calls: &Calls,
     ) -> Result<(Duration, Option<EndRequest>), Fault> {
-        let (component, inputs) = (&mut self.component, &self.inputs.values);
+        let (component, inputs, held) = (
+            &mut self.component,
+            &self.inputs.values,
+            &mut self.inputs.held,
+        );
         let started = Instant::now();
         calls.begin_at(self.index, Call::Step, request.step, started);
-        let result = guarded(|| component.do_step(request.time, request.step_size, inputs, out));
+        let result = guarded(|| {
+            held.retune(component.as_mut())?;
+            component.do_step(request.time, request.step_size, inputs, out)
+        });
         calls.end();
         let took = started.elapsed();
         if result.is_ok() {

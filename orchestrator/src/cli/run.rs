@@ -361,6 +361,8 @@ fn description_json(
             json!({
                 "name": v.name,
                 "causality": v.causality.as_str(),
+                // Set during a run by an override (a real parameter only).
+                "tunable": v.is_tunable(),
                 "type": v.ty.name(),
                 "unit": v.unit,
                 "default": default_text(v),
@@ -432,8 +434,10 @@ fn print_description(d: &cosim::ModelDescription, unsupported: &[(String, String
             .as_ref()
             .map(|(a, f)| format!(" (alias {a}, x{f})"))
             .unwrap_or_default();
+        // After the description, as an alias: the columns stay one word each.
+        let tunable = if v.is_tunable() { " (tunable)" } else { "" };
         println!(
-            "  {:<22} {:<20} {:<8} {:<12} {:<10} {:<16} {}{alias}",
+            "  {:<22} {:<20} {:<8} {:<12} {:<10} {:<16} {}{alias}{tunable}",
             v.name,
             v.causality.as_str(),
             v.ty.name(),
