@@ -701,15 +701,6 @@ fn a_running_run_is_seen_live_in_a_browser() {
     );
 }
 
-/// Over the page's API (no browser needed): a served hw4_s1 takes an override of a
-/// tunable parameter (`controller.K`) from the web, applies it at a step boundary and
-/// records it with `who = web`; a parameter that is not tunable is refused with the
-/// tunable ones named, and the run goes on.
-#[test]
-fn the_page_overrides_a_tunable_parameter() {
-    let dir = scratch("web-tunable");
-    let out = dir.join("run");
-    let hw4 = config("hw4_s1");
 /// The live view's event stream as it comes: its `status` events.
 struct Events {
     lines: std::io::Lines<BufReader<TcpStream>>,
@@ -833,67 +824,6 @@ fn a_verdict_fails_live_and_a_pause_misses_no_deadline() {
     ];
     let (mut run, url) = start_serving(&args, "live view");
     let (at, token) = (origin(&url), token(&url));
-    let control = |body: Value| {
-        http(
-            &at,
-            "POST",
-            "/api/control",
-            &[("X-Bench-Token", token.as_str())],
-            &body.to_string(),
-        )
-    };
-    // Overrides are checked against the components: once the run steps.
-    assert!(
-        wait_until(BOUND, || {
-            http(&at, "GET", "/api/live/status", &[], "").json()["state"] == "running"
-        }),
-        "the run never started stepping"
-    );
-    let refused =
-        control(json!({"command": "set_override", "signal": "controller.v_x", "value": 20.0}));
-    assert!(
-        (400..500).contains(&refused.status),
-        "status {}",
-        refused.status
-    );
-    let why = String::from_utf8_lossy(&refused.body).into_owned();
-    assert!(
-        why.contains("the tunable parameters of component 'controller' are K, Phi, rho, M_z_max"),
-        "{why}"
-    );
-    let set = control(json!({"command": "set_override", "signal": "controller.K", "value": 20.0}));
-    assert_eq!(set.status, 200, "{}", String::from_utf8_lossy(&set.body));
-    let mut applied = Value::Null;
-    assert!(
-        wait_until(BOUND, || {
-            applied = http(&at, "GET", "/api/live/status", &[], "").json()["overrides"][0].clone();
-            applied.is_object()
-        }),
-        "the run never applied the override"
-    );
-    assert_eq!(
-        (&applied["signal"], &applied["value"], &applied["who"]),
-        (&json!("controller.K"), &json!(20.0), &json!("web")),
-        "{applied}"
-    );
-    let step = applied["step"].as_u64().expect("its step");
-    assert!(
-        wait_until(BOUND, || {
-            http(&at, "GET", "/api/live/status", &[], "").json()["step"]
-                .as_u64()
-                .is_some_and(|k| k > step + 200)
-        }),
-        "the run did not go on"
-    );
-    let stop = control(json!({"command": "stop"}));
-    assert_eq!(stop.status, 200);
-    assert_eq!(run.exit_code(), Some(130));
-    let records = std::fs::read_to_string(out.join("overrides.csv")).expect("overrides.csv");
-    let lines: Vec<&str> = records.lines().collect();
-    assert_eq!(lines.len(), 2, "{records}");
-    assert!(
-        lines[1].starts_with(&format!("{step},")) && lines[1].ends_with(",controller.K,20.0,web"),
-        "{records}"
     let mut events = Events::open(&at);
 
     let failed = events.until("beta_small failed", |s| {
@@ -985,5 +915,90 @@ fn a_verdict_fails_live_and_a_pause_misses_no_deadline() {
         (&beta["live_state"], beta["known_at_s"].as_f64()),
         (&json!("fail"), Some(known_at)),
         "{beta}"
+    );
+}
+
+/// Over the page's API (no browser needed): a served hw4_s1 takes an override of a
+/// tunable parameter (`controller.K`) from the web, applies it at a step boundary and
+/// records it with `who = web`; a parameter that is not tunable is refused with the
+/// tunable ones named, and the run goes on.
+#[test]
+fn the_page_overrides_a_tunable_parameter() {
+    let dir = scratch("web-tunable");
+    let out = dir.join("run");
+    let hw4 = config("hw4_s1");
+    let args = [
+        "run",
+        hw4.to_str().unwrap(),
+        "--realtime",
+        "--set",
+        "run.stop_time=60",
+        "--serve",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (mut run, url) = start_serving(&args, "live view");
+    let (at, token) = (origin(&url), token(&url));
+    let control = |body: Value| {
+        http(
+            &at,
+            "POST",
+            "/api/control",
+            &[("X-Bench-Token", token.as_str())],
+            &body.to_string(),
+        )
+    };
+    // Overrides are checked against the components: once the run steps.
+    assert!(
+        wait_until(BOUND, || {
+            http(&at, "GET", "/api/live/status", &[], "").json()["state"] == "running"
+        }),
+        "the run never started stepping"
+    );
+    let refused =
+        control(json!({"command": "set_override", "signal": "controller.v_x", "value": 20.0}));
+    assert!(
+        (400..500).contains(&refused.status),
+        "status {}",
+        refused.status
+    );
+    let why = String::from_utf8_lossy(&refused.body).into_owned();
+    assert!(
+        why.contains("the tunable parameters of component 'controller' are K, Phi, rho, M_z_max"),
+        "{why}"
+    );
+    let set = control(json!({"command": "set_override", "signal": "controller.K", "value": 20.0}));
+    assert_eq!(set.status, 200, "{}", String::from_utf8_lossy(&set.body));
+    let mut applied = Value::Null;
+    assert!(
+        wait_until(BOUND, || {
+            applied = http(&at, "GET", "/api/live/status", &[], "").json()["overrides"][0].clone();
+            applied.is_object()
+        }),
+        "the run never applied the override"
+    );
+    assert_eq!(
+        (&applied["signal"], &applied["value"], &applied["who"]),
+        (&json!("controller.K"), &json!(20.0), &json!("web")),
+        "{applied}"
+    );
+    let step = applied["step"].as_u64().expect("its step");
+    assert!(
+        wait_until(BOUND, || {
+            http(&at, "GET", "/api/live/status", &[], "").json()["step"]
+                .as_u64()
+                .is_some_and(|k| k > step + 200)
+        }),
+        "the run did not go on"
+    );
+    let stop = control(json!({"command": "stop"}));
+    assert_eq!(stop.status, 200);
+    assert_eq!(run.exit_code(), Some(130));
+    let records = std::fs::read_to_string(out.join("overrides.csv")).expect("overrides.csv");
+    let lines: Vec<&str> = records.lines().collect();
+    assert_eq!(lines.len(), 2, "{records}");
+    assert!(
+        lines[1].starts_with(&format!("{step},")) && lines[1].ends_with(",controller.K,20.0,web"),
+        "{records}"
     );
 }

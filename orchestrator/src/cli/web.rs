@@ -65,7 +65,7 @@ impl RunControl for EngineControl {
             }
             Command::SetOverride { signal, value } => {
                 self.0.set_override(signal, *value, WHO).map_err(refused)?;
-                format!("{signal} held at {value} from the next step")
+                format!("{signal} = {value} from the next step on")
             }
             Command::ReleaseOverride { signal } => {
                 self.0.release_override(signal, WHO).map_err(refused)?;
