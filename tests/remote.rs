@@ -146,14 +146,22 @@ struct Agent {
 }
 
 impl Agent {
+    /// An agent on `tcp/` (`--insecure`).
     fn start(ns: &Namespaces, allow: &str, dir: &Path) -> Agent {
+        let listen = format!("tcp/{AGENT_ADDRESS}:7447");
+        Agent::start_with(ns, allow, dir, &["--listen", &listen, "--insecure"])
+    }
+
+    /// An agent listening as `listen` says (`--listen …` and its TLS files).
+    fn start_with(ns: &Namespaces, allow: &str, dir: &Path, listen: &[&str]) -> Agent {
         let work = dir.join("agent-work");
         let stderr = dir.join("agent.stderr");
         let mut child = Command::new("ip")
             .args(["netns", "exec", &ns.agent])
             .arg(env!("CARGO_BIN_EXE_orchestrator"))
-            .args(["agent", "--listen", &format!("tcp/{AGENT_ADDRESS}:7447")])
-            .args(["--insecure", "--allow", allow])
+            .arg("agent")
+            .args(listen)
+            .args(["--allow", allow])
             .arg("--work-dir")
             .arg(&work)
             .stdin(Stdio::null())
@@ -210,15 +218,15 @@ impl Drop for Agent {
     }
 }
 
-/// The variant of hw4_s1 with `component` on the agent's host.
+/// The variant of hw4_s1 with `component` on the agent's host, over `tcp/`.
 fn remote_variant(dir: &Path, component: &str, extra: &str) -> PathBuf {
-    variant(
-        dir,
-        "hw4_s1",
-        &format!(
-            "[hosts.ecu]\nendpoint = \"tcp/{AGENT_ADDRESS}:7447\"\n\n[components.{component}]\nhost = \"ecu\"\n{extra}"
-        ),
-    )
+    let host = format!("[hosts.ecu]\nendpoint = \"tcp/{AGENT_ADDRESS}:7447\"\n");
+    variant(dir, "hw4_s1", &on_host(&host, component, extra))
+}
+
+/// A `[hosts.ecu]` table, then `component` on it.
+fn on_host(host: &str, component: &str, extra: &str) -> String {
+    format!("{host}\n[components.{component}]\nhost = \"ecu\"\n{extra}")
 }
 
 /// The orchestrator in the run's namespace.
@@ -251,11 +259,9 @@ fn summary_of(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("summary is JSON")
 }
 
-/// hw4_s1 with `component` remote gives the local run's log.csv byte for byte and the
-/// same verdicts; the network part of its hand-offs is in the summary.
-fn same_as_local(component: &str) {
-    let Some(ns) = namespaces() else { return };
-    let dir = scratch(&format!("remote-{component}"));
+/// hw4_s1 on this machine, into `dir/local`: that folder and its exit code (4: one of
+/// its verdicts fails by design).
+fn run_locally(dir: &Path) -> (PathBuf, Option<i32>) {
     let local = dir.join("local");
     let output = common::orchestrator()
         .arg(config("hw4_s1"))
@@ -263,12 +269,21 @@ fn same_as_local(component: &str) {
         .arg(&local)
         .bounded_output()
         .expect("the local run");
-    let local_code = output.status.code();
+    let code = output.status.code();
     assert!(
-        matches!(local_code, Some(0 | 4)),
+        matches!(code, Some(0 | 4)),
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+    (local, code)
+}
+
+/// hw4_s1 with `component` remote gives the local run's log.csv byte for byte and the
+/// same verdicts; the network part of its hand-offs is in the summary.
+fn same_as_local(component: &str) {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch(&format!("remote-{component}"));
+    let (local, local_code) = run_locally(&dir);
     let agent = Agent::start(&ns, &format!("{PLANT_KIND},{CONTROLLER_KIND}"), &dir);
     let remote = dir.join("remote");
     let config = remote_variant(&dir, component, "");
@@ -480,4 +495,122 @@ fn the_agent_ends_the_component_when_the_orchestrator_is_killed() {
             .unwrap_or(true)),
         "the agent kept the run's folder"
     );
+}
+
+/// `agent --init` into `dir/name` for host `ecu` at the agent's address: the folder.
+fn init_keys(dir: &Path, name: &str) -> PathBuf {
+    let keys = dir.join(name);
+    let output = common::orchestrator()
+        .args(["agent", "--init"])
+        .arg(&keys)
+        .args(["--host", "ecu", "--names", AGENT_ADDRESS])
+        .bounded_output()
+        .expect("agent --init");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains(&format!(
+            "[hosts.ecu]\nendpoint = \"tls/{AGENT_ADDRESS}:7447\""
+        )),
+        "{stdout}"
+    );
+    keys
+}
+
+/// The `[hosts.ecu]` table over mutual TLS with the run's certificate and key from
+/// `run_keys`, trusting the authority of `agent_keys`.
+fn tls_host(run_keys: &Path, agent_keys: &Path) -> String {
+    format!(
+        "[hosts.ecu]\nendpoint = \"tls/{AGENT_ADDRESS}:7447\"\ncertificate = {:?}\nkey = {:?}\nca = {:?}\n",
+        run_keys.join("run.pem").display().to_string(),
+        run_keys.join("run.key").display().to_string(),
+        agent_keys.join("ca.pem").display().to_string()
+    )
+}
+
+/// With the keys `agent --init` made (a second `--init` in the same folder replaces
+/// nothing), hw4_s1 with the controller on an agent over mutual TLS gives the local log
+/// byte for byte; a run whose certificate another authority signed gets no component
+/// started there, and says which host refused it.
+#[test]
+fn over_mutual_tls_the_log_is_the_same_and_a_stranger_gets_nothing() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-tls");
+    let keys = init_keys(&dir, "keys");
+    let again = common::orchestrator()
+        .args(["agent", "--init"])
+        .arg(&keys)
+        .args(["--host", "ecu", "--names", AGENT_ADDRESS])
+        .bounded_output()
+        .expect("a second agent --init");
+    let why = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(again.status.code(), Some(2), "{why}");
+    assert!(
+        why.contains("exists already") && why.contains("nothing was written"),
+        "{why}"
+    );
+    let (local, local_code) = run_locally(&dir);
+    let listen = format!("tls/{AGENT_ADDRESS}:7447");
+    let file = |name: &str| keys.join(name).display().to_string();
+    let (certificate, key, ca) = (file("agent.pem"), file("agent.key"), file("ca.pem"));
+    let agent = Agent::start_with(
+        &ns,
+        CONTROLLER_KIND,
+        &dir,
+        &[
+            "--listen",
+            &listen,
+            "--certificate",
+            &certificate,
+            "--key",
+            &key,
+            "--ca",
+            &ca,
+        ],
+    );
+    let trusted = variant(
+        &dir,
+        "hw4_s1",
+        &on_host(&tls_host(&keys, &keys), "controller", ""),
+    );
+    let remote = dir.join("remote");
+    let output = orchestrator_in(&ns, &trusted, &remote, &[])
+        .bounded_output()
+        .expect("the run over TLS");
+    assert_eq!(
+        output.status.code(),
+        local_code,
+        "{}\nagent:\n{}",
+        String::from_utf8_lossy(&output.stderr),
+        agent.stderr_text()
+    );
+    assert!(
+        std::fs::read(local.join("log.csv")).expect("local log")
+            == std::fs::read(remote.join("log.csv")).expect("remote log"),
+        "log.csv differs over TLS"
+    );
+    // A stranger: its own authority signed its certificate; it trusts the agent's.
+    let other = init_keys(&dir, "other-keys");
+    let stranger_dir = scratch("remote-tls-stranger");
+    let stranger = variant(
+        &stranger_dir,
+        "hw4_s1",
+        &on_host(&tls_host(&other, &keys), "controller", ""),
+    );
+    let started = Instant::now();
+    let output = orchestrator_in(&ns, &stranger, &stranger_dir.join("out"), &[])
+        .bounded_output()
+        .expect("the stranger's run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    eprintln!("a stranger refused in {:?}: {stderr}", started.elapsed());
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("'ecu'") && stderr.contains("refusing this run's certificate"),
+        "{stderr}"
+    );
+    assert!(agent.component("controller").is_none());
 }

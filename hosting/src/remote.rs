@@ -179,10 +179,16 @@ impl Remotes {
                 }),
                 lease: LINK_LEASE,
             };
+            // zenoh does not tell a refused handshake from silence: say what it may be.
+            let tls_hint = if config.tls.is_some() {
+                " (over tls/ this is also what the agent refusing this run's certificate, or a certificate of the agent not made for this address, looks like)"
+            } else {
+                ""
+            };
             let link = Link::open(&config).map_err(|e| {
                 names(
                     format!(
-                        "its agent did not answer within the start-up timeout of {} s: {e}",
+                        "its agent did not answer within the start-up timeout of {} s{tls_hint}: {e}",
                         timeout.as_secs_f64()
                     ),
                     FaultKind::TimedOut,

@@ -144,7 +144,7 @@ impl Initialized {
     pub fn agent_command(&self) -> String {
         let tls = self.agent_tls();
         format!(
-            "orchestrator agent --listen {} --certificate {} --key {} --ca {}",
+            "orchestrator agent --listen {} --certificate {} --key {} --ca {} --allow KIND[,KIND…]",
             self.endpoint,
             tls.certificate.display(),
             tls.key.display(),

@@ -9,8 +9,8 @@ pub struct AgentArgs {
     /// The one zenoh locator to listen on: tls/ADDRESS:PORT (mutual TLS, needs
     /// --certificate, --key and --ca), or tcp/ADDRESS:PORT with --insecure. Nothing else
     /// is bound: no multicast scouting, no other interface.
-    #[arg(long, value_name = "LOCATOR")]
-    listen: String,
+    #[arg(long, value_name = "LOCATOR", required_unless_present = "init")]
+    listen: Option<String>,
     /// This agent's certificate (PEM), shown to the runs.
     #[arg(long, value_name = "FILE")]
     certificate: Option<PathBuf>,
@@ -31,16 +31,45 @@ pub struct AgentArgs {
         long,
         value_name = "KIND[,KIND…]",
         value_delimiter = ',',
-        required = true
+        required_unless_present = "init"
     )]
     allow: Vec<String>,
     /// Where each run gets its private folder (0700); default: the user's runtime folder
     /// ($XDG_RUNTIME_DIR, else the temporary folder)/simbench-agent-UID.
     #[arg(long, value_name = "DIR")]
     work_dir: Option<PathBuf>,
+    /// Instead of serving: make in DIR a certificate authority, this agent's certificate
+    /// and a run's (never replacing a file), print which file goes where, and exit.
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with_all = ["listen", "certificate", "key", "ca", "insecure", "allow", "work_dir"]
+    )]
+    init: Option<PathBuf>,
+    /// With --init: the agent's name in scenarios (`[hosts.NAME]`).
+    #[arg(long, value_name = "NAME", requires = "init", default_value = "agent")]
+    host: String,
+    /// With --init: the IP addresses and DNS names the agent is reached at (its
+    /// certificate names them; the first is the endpoint's).
+    #[arg(
+        long,
+        value_name = "ADDRESS[,NAME…]",
+        value_delimiter = ',',
+        requires = "init"
+    )]
+    names: Vec<String>,
+    /// With --init: the port the agent will listen on.
+    #[arg(long, requires = "init", default_value_t = 7447)]
+    port: u16,
+    /// With --init: how many days the certificates are valid.
+    #[arg(long, requires = "init", default_value_t = 365)]
+    days: u64,
 }
 
 pub fn agent(args: &AgentArgs) -> i32 {
+    if let Some(dir) = &args.init {
+        return init(dir, args);
+    }
     match config_of(args) {
         Ok(config) => {
             hosting::signals::install();
@@ -69,15 +98,41 @@ pub fn agent(args: &AgentArgs) -> i32 {
     }
 }
 
+/// `agent --init DIR`: the keys of mutual TLS, and what to do with them.
+fn init(dir: &std::path::Path, args: &AgentArgs) -> i32 {
+    if args.names.is_empty() {
+        eprintln!("error: agent --init: --names is missing: the addresses (and DNS names) the agent is reached at, e.g. --names 192.0.2.7,agent1.lab");
+        return EXIT_CONFIG;
+    }
+    let request = net::pki::AgentInit {
+        host: args.host.clone(),
+        names: args.names.clone(),
+        port: args.port,
+        valid_for: std::time::Duration::from_secs(args.days.saturating_mul(24 * 3600)),
+    };
+    match net::pki::init(dir, &request) {
+        Ok(made) => {
+            print!("{made}");
+            0
+        }
+        Err(e) => {
+            eprintln!("error: agent --init: {e}");
+            EXIT_CONFIG
+        }
+    }
+}
+
 fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
-    let locator = scenario::Locator::parse(&args.listen)?;
+    // clap requires --listen without --init.
+    let listen = args.listen.as_deref().unwrap_or_default();
+    let locator = scenario::Locator::parse(listen)?;
     let files = [&args.certificate, &args.key, &args.ca];
     let tls = match locator.protocol {
         scenario::LocatorProtocol::Tls => {
             let [Some(certificate), Some(key), Some(ca)] = files else {
                 return Err(format!(
                     "{} is a TLS locator: --certificate, --key and --ca are all needed (mutual authentication)",
-                    args.listen
+                    listen
                 ));
             };
             Some(net::LinkTls {
@@ -90,7 +145,7 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
             if !args.insecure {
                 return Err(format!(
                     "{} is unauthenticated and unencrypted: anyone who reaches it could start the allowed kinds; use tls/ with --certificate, --key and --ca, or say --insecure",
-                    args.listen
+                    listen
                 ));
             }
             if files.iter().any(|f| f.is_some()) {
@@ -118,7 +173,7 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
     let executable = std::env::current_exe()
         .map_err(|e| format!("cannot find the orchestrator executable: {e}"))?;
     Ok(agent::AgentConfig {
-        listen: args.listen.clone(),
+        listen: listen.to_string(),
         tls,
         allow,
         work_dir: args
