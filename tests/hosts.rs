@@ -278,3 +278,41 @@ fn a_component_on_the_local_host_runs_as_one_without_a_host() {
     c.assert_ok();
     assert_eq!(a.log_bytes(), c.log_bytes(), "the logs differ");
 }
+
+/// An override may hold a remote component's inputs and outputs (on this side of the
+/// link), not set its tunable parameters: the agent sets none during a run.
+#[test]
+fn a_remote_components_tunable_parameter_is_not_overridden() {
+    let dir = scratch("hosts_tunable_remote");
+    let hw4 = common::config("hw4_s1");
+    let text = format!(
+        "extends = {:?}\n\n[hosts.ecu]\nendpoint = \"tcp/192.0.2.7:7447\"\n\n[components.controller]\nhost = \"ecu\"\n\n[[overrides]]\nat = 1.0\nsignal = \"controller.K\"\nvalue = 20.0\n",
+        hw4.display().to_string()
+    );
+    let path = write(&dir, "remote_tunable.toml", &text);
+    let output = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .bounded_output()
+        .expect("orchestrator runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("component 'controller' runs on host 'ecu', and a tunable parameter is set only on components of this machine"),
+        "{stderr}"
+    );
+    // Its output, held here, is fine.
+    let output_held = text.replace("controller.K", "controller.M_z");
+    let path = write(&dir, "remote_output.toml", &output_held);
+    let output = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .bounded_output()
+        .expect("orchestrator runs");
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}

@@ -186,7 +186,16 @@ impl OverrideTable {
                     variables.push((v.name.clone(), reachable(Port::Output(i))));
                 }
                 for (i, v) in d.tunables().enumerate() {
-                    variables.push((v.name.clone(), reachable(Port::Parameter(i))));
+                    // The agent sets no parameter mid-run: its inputs and outputs are held
+                    // here, on this side of the link.
+                    let port = match &spec.host {
+                        Some(host) => Err(format!(
+                            "component '{}' runs on host '{host}', and a tunable parameter is set only on components of this machine (its inputs and outputs can be overridden)",
+                            spec.name
+                        )),
+                        None => reachable(Port::Parameter(i)),
+                    };
+                    variables.push((v.name.clone(), port));
                 }
                 let tunable: Vec<&str> = d.tunables().map(|v| v.name.as_str()).collect();
                 let not_tunable = if tunable.is_empty() {
