@@ -933,7 +933,7 @@ fn a_mistyped_key_gets_the_nearest_suggested() {
             format!("{VALID}\n[logg]\nsignals = [\"plant.beta\"]\n"),
             "[logg]",
             "logg",
-            "unknown key; expected one of: run, components, connections, log, phase_plane, sweep, verdicts, overrides; did you mean 'log'?",
+            "unknown key; expected one of: run, components, connections, hosts, log, phase_plane, sweep, verdicts, overrides; did you mean 'log'?",
         ),
         (
             "run",

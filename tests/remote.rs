@@ -425,6 +425,17 @@ fn a_remote_component_killed_mid_run_is_named() {
     );
 }
 
+/// Stopped by SIGSTOP on the agent's side, the remote component hangs: the agent gives
+/// it up at the step timeout and the run names it.
+#[test]
+fn a_remote_component_that_hangs_is_named() {
+    fault_mid_run(
+        "remote-component-hangs",
+        |_, _, component| send_signal(component, "STOP"),
+        &["timed out"],
+    );
+}
+
 #[test]
 fn the_agent_killed_mid_run_is_named() {
     let mut orphan = None;
