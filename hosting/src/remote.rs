@@ -214,7 +214,7 @@ impl Remotes {
             for &c in &on_host {
                 starts.push(
                     component_start(scenario, wiring, c, idle_timeout)
-                        .map_err(|why| names(why, FaultKind::Transport))?,
+                        .map_err(|why| names(why.to_string(), FaultKind::Transport))?,
                 );
                 let name = &scenario.components[c].name;
                 let link = &remotes.hosts[host].link;
@@ -621,28 +621,33 @@ fn what(stage: Stage, instant: u64) -> String {
     }
 }
 
+/// Why a component cannot be started on another host.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum Unstartable {
+    #[error("its kind's argument {0:?} is not UTF-8")]
+    NotUtf8(std::ffi::OsString),
+    #[error("an external program ({command}) is not run on other hosts: run it here (--set components.{component}.host=\"local\")")]
+    Program { command: String, component: String },
+}
+
 /// What host's agent needs to start scenario component `c`.
 fn component_start(
     scenario: &Scenario,
     wiring: &Wiring,
     c: usize,
     idle_timeout: Duration,
-) -> Result<ComponentStart, String> {
+) -> Result<ComponentStart, Unstartable> {
     let spec = &scenario.components[c];
     let arguments = match spec.kind.process() {
         scenario::kinds::ProcessEntry::Own { arguments } => arguments
             .into_iter()
-            .map(|a| {
-                a.into_string()
-                    .map_err(|a| format!("its kind's argument {a:?} is not UTF-8"))
-            })
+            .map(|a| a.into_string().map_err(Unstartable::NotUtf8))
             .collect::<Result<Vec<_>, _>>()?,
         scenario::kinds::ProcessEntry::Program { command } => {
-            return Err(format!(
-                "an external program ({}) is not run on other hosts: run it here (--set components.{}.host=\"local\")",
-                command.join(" "),
-                spec.name
-            ))
+            return Err(Unstartable::Program {
+                command: command.join(" "),
+                component: spec.name.clone(),
+            })
         }
     };
     let parameters = scenario::params_file::to_string(&spec.parameters);

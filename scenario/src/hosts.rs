@@ -47,7 +47,7 @@ fn read_host(cx: &mut Context, entry: &Entry) -> Option<(HostSpec, Origin)> {
     let locator = match Locator::parse(text) {
         Ok(l) => l,
         Err(why) => {
-            cx.error(endpoint.item.origin, &key, why);
+            cx.error(endpoint.item.origin, &key, why.to_string());
             return None;
         }
     };
@@ -115,36 +115,55 @@ fn valid_host_name(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
+/// Why a text is not a locator a bench links over.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LocatorError {
+    #[error("'{text}' is not a zenoh locator: expected tls/ADDRESS:PORT or tcp/ADDRESS:PORT")]
+    NotALocator { text: String },
+    #[error("'{text}': protocol '{protocol}' is not one the bench links over; expected tls or tcp{}", crate::suggest::did_you_mean(protocol, ["tls", "tcp"]))]
+    Protocol { text: String, protocol: String },
+    #[error("'{text}': locator metadata (?…) and configuration (#…) are not taken; the TLS files are keys of the host's table")]
+    Extras { text: String },
+    #[error("'{text}': the port is missing (ADDRESS:PORT)")]
+    NoPort { text: String },
+    #[error("'{text}': '{port}' is not a port (1…65535)")]
+    Port { text: String, port: String },
+    #[error("'{text}': '{host}' is not an IPv4 address, a bracketed IPv6 address or a host name")]
+    Address { text: String, host: String },
+}
+
 impl Locator {
     /// `tcp/ADDRESS:PORT` or `tls/ADDRESS:PORT`, the address an IPv4 address, a bracketed
-    /// IPv6 address or a DNS name; the message says what is wrong.
-    pub fn parse(text: &str) -> Result<Locator, String> {
+    /// IPv6 address or a DNS name.
+    pub fn parse(text: &str) -> Result<Locator, LocatorError> {
+        let owned = || text.to_string();
         let Some((protocol, address)) = text.split_once('/') else {
-            return Err(format!(
-                "'{text}' is not a zenoh locator: expected tls/ADDRESS:PORT or tcp/ADDRESS:PORT"
-            ));
+            return Err(LocatorError::NotALocator { text: owned() });
         };
         let protocol = match protocol {
             "tcp" => LocatorProtocol::Tcp,
             "tls" => LocatorProtocol::Tls,
             other => {
-                return Err(format!(
-                    "'{text}': protocol '{other}' is not one the bench links over; expected tls or tcp{}",
-                    crate::suggest::did_you_mean(other, ["tls", "tcp"])
-                ))
+                return Err(LocatorError::Protocol {
+                    text: owned(),
+                    protocol: other.to_string(),
+                })
             }
         };
         if address.contains(['?', '#']) {
-            return Err(format!(
-                "'{text}': locator metadata (?…) and configuration (#…) are not taken; the TLS files are keys of the host's table"
-            ));
+            return Err(LocatorError::Extras { text: owned() });
         }
         let Some((host, port)) = address.rsplit_once(':') else {
-            return Err(format!("'{text}': the port is missing (ADDRESS:PORT)"));
+            return Err(LocatorError::NoPort { text: owned() });
         };
         let port: u16 = match port.parse() {
             Ok(p) if p > 0 => p,
-            _ => return Err(format!("'{text}': '{port}' is not a port (1…65535)")),
+            _ => {
+                return Err(LocatorError::Port {
+                    text: owned(),
+                    port: port.to_string(),
+                })
+            }
         };
         let address_ok = if let Some(inner) = host.strip_prefix('[') {
             inner
@@ -156,9 +175,10 @@ impl Locator {
             valid_dns_name(host)
         };
         if !address_ok {
-            return Err(format!(
-                "'{text}': '{host}' is not an IPv4 address, a bracketed IPv6 address or a host name"
-            ));
+            return Err(LocatorError::Address {
+                text: owned(),
+                host: host.to_string(),
+            });
         }
         Ok(Locator {
             protocol,
@@ -232,7 +252,7 @@ mod tests {
         ];
         for (text, expected) in cases {
             let e = Locator::parse(text).expect_err(text);
-            assert!(e.contains(expected), "{text}: {e}");
+            assert!(e.to_string().contains(expected), "{text}: {e}");
         }
     }
 

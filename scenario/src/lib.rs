@@ -31,6 +31,7 @@ mod wiring;
 pub use context::{join, listed, Context};
 pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table};
 pub use error::{ConfigError, ConfigErrors};
+pub use hosts::LocatorError;
 pub use load::{component_settings, RunFlags, SettingError};
 pub use model::*;
 pub use plan::{InputSource, Linear, Transform, ValueMap};

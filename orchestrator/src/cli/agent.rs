@@ -125,7 +125,7 @@ fn init(dir: &std::path::Path, args: &AgentArgs) -> i32 {
 fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
     // clap requires --listen without --init.
     let listen = args.listen.as_deref().unwrap_or_default();
-    let locator = scenario::Locator::parse(listen)?;
+    let locator = scenario::Locator::parse(listen).map_err(|e| e.to_string())?;
     let files = [&args.certificate, &args.key, &args.ca];
     let tls = match locator.protocol {
         scenario::LocatorProtocol::Tls => {
