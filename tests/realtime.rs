@@ -45,6 +45,21 @@ fn privileged() -> bool {
         .is_some_and(|caps| caps & (1 << 23) != 0)
 }
 
+/// The tests of this file run in parallel threads, and a run at SCHED_FIFO owns its CPU:
+/// a chain at priority 40 on CPU 0 (or the spinner below) leaves nothing of it to a run
+/// beside it, which then times out. Runs that take real-time priority hold the CPUs
+/// alone; the others share them.
+static CPUS: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+fn holding_the_cpus() -> std::sync::RwLockWriteGuard<'static, ()> {
+    CPUS.write()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn sharing_the_cpus() -> std::sync::RwLockReadGuard<'static, ()> {
+    CPUS.read().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 fn have(program: &str) -> bool {
     Command::new(program)
         .arg("--version")
@@ -54,6 +69,7 @@ fn have(program: &str) -> bool {
 
 #[test]
 fn a_paced_log_is_the_golden_log_under_every_overrun_policy() {
+    let _cpus = sharing_the_cpus();
     // hw4_s1 at ten times real time: 100 us per step, so steps overrun and each policy's
     // rule is exercised.
     let name = config("hw4_s1");
@@ -94,6 +110,7 @@ fn a_paced_log_is_the_golden_log_under_every_overrun_policy() {
 
 #[test]
 fn skip_gives_the_lost_time_up_and_warn_makes_it_up() {
+    let _cpus = sharing_the_cpus();
     // A microsecond per step: every step overruns.
     let name = config("hw1_step_50kph");
     let base = ["--realtime=1000", "--set", "run.stop_time=0.5", "-q"];
@@ -118,6 +135,7 @@ fn skip_gives_the_lost_time_up_and_warn_makes_it_up() {
 
 #[test]
 fn a_paced_run_reports_like_a_rig() {
+    let _cpus = sharing_the_cpus();
     let name = config("hw1_step_50kph");
     let paced = run(&name, &["--realtime=2", "--set", "run.stop_time=1.0"]);
     paced.assert_ok();
@@ -200,6 +218,7 @@ fn a_paced_run_reports_like_a_rig() {
 
 #[test]
 fn real_time_privileges_are_taken_where_permitted() {
+    let _cpus = holding_the_cpus();
     if !privileged() {
         eprintln!("skipped: not root with CAP_SYS_NICE");
         return;
@@ -245,6 +264,7 @@ fn real_time_privileges_are_taken_where_permitted() {
 
 #[test]
 fn without_the_privilege_the_run_goes_on_and_says_once_what_to_do() {
+    let _cpus = sharing_the_cpus();
     if !privileged() || !have("setpriv") || !have("prlimit") {
         eprintln!("skipped: needs root, setpriv and prlimit to drop the privileges");
         return;
@@ -301,6 +321,7 @@ fn without_the_privilege_the_run_goes_on_and_says_once_what_to_do() {
 
 #[test]
 fn realtime_settings_are_checked_with_file_and_line() {
+    let _cpus = sharing_the_cpus();
     let dir = scratch("realtime-config");
     let scenario = |extra: &str| {
         format!(
@@ -384,6 +405,7 @@ fn realtime_settings_are_checked_with_file_and_line() {
 
 #[test]
 fn bench_realtime_measures_wake_ups_and_soaks_for_a_bounded_time() {
+    let _cpus = holding_the_cpus();
     let dir = scratch("bench-realtime");
     let output = orchestrator()
         .args(["bench", "--realtime", "--duration", "0.5"])
@@ -442,6 +464,7 @@ fn spinner() -> String {
 
 #[test]
 fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
+    let _cpus = holding_the_cpus();
     if !privileged() || !have("python3") {
         eprintln!("skipped: needs root and python3");
         return;
