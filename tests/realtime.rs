@@ -524,3 +524,95 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "failed");
 }
+
+/// Waits (at most 60 s) until a child of process `argv[1]` runs at SCHED_FIFO, then holds
+/// CPU 0 at SCHED_FIFO 39 for at most 20 s.
+const CPU_HOLDER: &str = r#"
+import os, sys, time
+parent, deadline = int(sys.argv[1]), time.time() + 60
+def a_child_at_fifo():
+    for p in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            fields = open(f'/proc/{p}/stat').read().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == parent and fields[38] == '1':
+            return True
+    return False
+while not a_child_at_fifo():
+    if time.time() > deadline:
+        sys.exit('no component of the run took SCHED_FIFO within 60 s')
+    time.sleep(0.01)
+os.sched_setaffinity(0, {0})
+os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(39))
+end = time.time() + 20
+while time.time() < end:
+    pass
+"#;
+
+#[test]
+fn a_component_starved_by_another_real_time_task_names_that_task() {
+    if !privileged() || !have("python3") {
+        eprintln!("skipped: needs root and python3");
+        return;
+    }
+    let _cpus = holding_the_cpus();
+    // The run on CPU 0, its components at FIFO 39; once they are, another process takes
+    // CPU 0 at FIFO 39 too and does not yield it for 20 s: the component waiting for a CPU
+    // is named with the task that holds it, and the run ends while it still holds it.
+    let dir = scratch("fifo-holder");
+    let run = orchestrator()
+        .arg(config("hw1_step_50kph"))
+        .arg("--out")
+        .arg(dir.join("run"))
+        .args([
+            "--realtime",
+            "--realtime-priority",
+            "auto",
+            "--cpus",
+            "0",
+            "-q",
+        ])
+        .args(["--set", "run.stop_time=60", "--set", "run.step_timeout=1.0"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let holder = std::process::Command::new("python3")
+        .args(["-c", CPU_HOLDER, &run.id().to_string()])
+        .spawn()
+        .unwrap();
+    let holder_pid = holder.id();
+    let mut holder = KillOnDrop(holder);
+    let mut run = KillOnDrop(run);
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = run.0.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the run went on beside a task holding its CPU"
+        );
+        // Its components are killed off that CPU: none waits for it to end.
+        if let Some(ended) = holder.0.try_wait().unwrap() {
+            panic!("the run ended only once the CPU was free again (the holder {ended})");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    use std::io::Read;
+    run.0
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "the machine did not schedule it; CPU 0 is held by pid {holder_pid} (python3) at SCHED_FIFO 39"
+        )),
+        "{stderr}"
+    );
+}

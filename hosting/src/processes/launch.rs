@@ -170,7 +170,6 @@ impl Processes {
             },
             watchdog,
             live,
-            real_time: launch.realtime.priority.is_some(),
             _run_files: RunFiles(launch.prefix.clone()),
         };
         phases.spawn_s += crate::phases::seconds(spawn_started.elapsed());
@@ -287,14 +286,15 @@ fn write_parameters(spec: &scenario::ComponentSpec, dir: &Path) -> Result<PathBu
     Ok(path)
 }
 
-/// Kills and reaps processes started before the run could begin, each at normal
-/// scheduling, and the master too before it reaps (see [`Processes::kill_and_reap`]).
+/// Kills and reaps processes started before the run could begin, each freed from the
+/// run's scheduling and CPUs, and the master too before it reaps (see
+/// [`Processes::kill_and_reap`]).
 fn kill_all(processes: &mut [ComponentProcess]) {
     for p in processes.iter_mut() {
-        crate::realtime::set_normal_of(p.child.id());
+        super::os::release(p.child.id());
         let _ = p.child.kill();
     }
-    crate::realtime::set_normal();
+    super::os::release(0);
     for p in processes.iter_mut() {
         let _ = p.child.wait();
     }

@@ -92,8 +92,6 @@ pub struct Processes {
     placement: Placement,
     compute: Vec<LatencyRecorder>,
     watchdog: Watchdog,
-    /// The components were started under `SCHED_FIFO`.
-    real_time: bool,
     /// Per component, a buffer as long as its outputs.
     scratch: Vec<Vec<f64>>,
     /// Per component, the names of its outputs (for messages).
@@ -174,20 +172,20 @@ impl Processes {
     }
 
     /// Kills every component not yet reaped, then reaps them: all killed first, each
-    /// back at normal scheduling (see [`crate::realtime::set_normal_of`]), so that no
-    /// killed one waits for the CPU behind another. Then the master goes back to normal
-    /// scheduling before it reaps: a wait for a process to end is none of the run's
-    /// timeouts, and at `SCHED_FIFO` it could hold the CPU that process needs to end.
-    /// (In that order: a master at normal priority could be kept by a component still
-    /// at `SCHED_FIFO` from ever putting it back.)
+    /// freed from the run's scheduling and CPUs (see [`os::release`]), so that no killed
+    /// one waits for a CPU behind another or behind a real-time task of another program.
+    /// Then the master is freed before it reaps: a wait for a process to end is none of
+    /// the run's timeouts, and at `SCHED_FIFO` it could hold the CPU that process needs
+    /// to end. (In that order: a master at normal priority could be kept by a component
+    /// still at `SCHED_FIFO` from ever putting it back.)
     fn kill_and_reap(&mut self) {
         for process in &mut self.processes {
             if process.exit.is_none() {
-                crate::realtime::set_normal_of(process.child.id());
+                os::release(process.child.id());
                 let _ = process.child.kill();
             }
         }
-        crate::realtime::set_normal();
+        os::release(0);
         for process in &mut self.processes {
             if process.exit.is_none() {
                 process.exit = process.child.wait().ok();
@@ -195,13 +193,12 @@ impl Processes {
         }
     }
 
-    /// The run is over: every component back at normal scheduling, so that a stuck one
-    /// cannot keep the others from terminating.
-    fn end_real_time(&self) {
-        if self.real_time {
-            for process in &self.processes {
-                crate::realtime::set_normal_of(process.child.id());
-            }
+    /// The run is over: every component freed from the run's scheduling and CPUs, so that
+    /// a stuck one, or a real-time task of another program on their CPU, cannot keep
+    /// them from terminating.
+    fn release_components(&self) {
+        for process in &self.processes {
+            os::release(process.child.id());
         }
     }
 }
@@ -318,10 +315,10 @@ impl Backend for Processes {
         if let Some(remotes) = &mut self.remotes {
             faults.extend(remotes.terminate());
         }
-        // Every component, then the master, back at normal scheduling before anything is
-        // waited for or reaped: the run's real time is over.
-        self.end_real_time();
-        crate::realtime::set_normal();
+        // Every component, then the master, freed before anything is waited for or
+        // reaped: the run's real time is over.
+        self.release_components();
+        os::release(0);
         // Components known to be hung are killed, not asked; so are stopped ones (a
         // stopped process cannot answer until someone continues it).
         for p in &mut self.processes {

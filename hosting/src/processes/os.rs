@@ -1,9 +1,12 @@
 //! What the processes of a run are, seen from the operating system: how one ended, and
-//! the CPUs they are pinned to.
+//! the CPUs they are pinned to, and how they are freed from them.
 
 use std::os::unix::process::ExitStatusExt;
 use std::process::ExitStatus;
 
+use std::sync::OnceLock;
+
+use nix::sched::CpuSet;
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 
@@ -38,10 +41,53 @@ pub fn cpu_set(cpus: &[usize]) -> nix::Result<Option<nix::sched::CpuSet>> {
     Ok(Some(set))
 }
 
+/// The CPUs the orchestrator had before it first pinned a run: where a run's processes go
+/// back to when the run is over.
+static BEFORE_PINNING: OnceLock<CpuSet> = OnceLock::new();
+
 /// Pins the calling thread (and the threads it starts later) to `cpus`.
 pub fn pin_current_thread(cpus: &[usize]) -> nix::Result<()> {
     match cpu_set(cpus)? {
-        Some(set) => nix::sched::sched_setaffinity(Pid::from_raw(0), &set),
+        Some(set) => {
+            if let Ok(before) = nix::sched::sched_getaffinity(Pid::from_raw(0)) {
+                BEFORE_PINNING.get_or_init(|| before);
+            }
+            nix::sched::sched_setaffinity(Pid::from_raw(0), &set)
+        }
         None => Ok(()),
+    }
+}
+
+/// Frees process `pid` (0: the orchestrator) from the run: each of its threads back at
+/// normal scheduling and on the CPUs the orchestrator had before it pinned the run. A
+/// killed process still has to run its exit: at `SCHED_FIFO`, or pinned to a CPU that a
+/// real-time task of another program holds, it would wait for that CPU as long as the
+/// task holds it, and so would the orchestrator reaping it.
+pub fn release(pid: u32) {
+    let tasks = if pid == 0 {
+        "/proc/self/task".to_string()
+    } else {
+        format!("/proc/{pid}/task")
+    };
+    let threads: Vec<u32> = std::fs::read_dir(tasks)
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter_map(|e| e.file_name().to_str()?.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    // A process gone already has nothing to free; one whose threads cannot be listed is
+    // at least freed by its main thread.
+    let threads = if threads.is_empty() {
+        vec![pid]
+    } else {
+        threads
+    };
+    for tid in threads {
+        crate::realtime::set_normal_of(tid);
+        if let Some(set) = BEFORE_PINNING.get() {
+            let _ = nix::sched::sched_setaffinity(Pid::from_raw(tid as i32), set);
+        }
     }
 }
