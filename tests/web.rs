@@ -904,15 +904,15 @@ fn a_verdict_fails_live_and_a_pause_misses_no_deadline() {
     );
     assert_eq!(last["state"], "stopped", "{last}");
     // At the end, the summary's results: stopped before its window's end (the run's),
-    // beta_small is not evaluated there, and the stream says it had failed.
+    // beta_small had failed for good, and the summary says so as the stream did.
     let verdicts = summary["verdicts"].as_array().unwrap();
     let in_summary = verdicts.iter().find(|v| v["name"] == "beta_small").unwrap();
     let beta = verdict(&last, "beta_small");
     assert_eq!(beta["state"], in_summary["status"], "{beta} {in_summary}");
     assert_eq!(beta["final"], true, "{beta}");
-    assert_eq!(in_summary["status"], "not_evaluated", "{in_summary}");
+    assert_eq!(in_summary["status"], "fail", "{in_summary}");
     assert_eq!(
-        (&beta["live_state"], beta["known_at_s"].as_f64()),
+        (&beta["state"], beta["known_at_s"].as_f64()),
         (&json!("fail"), Some(known_at)),
         "{beta}"
     );

@@ -205,9 +205,8 @@ function rows(id, list, fill) {
 }
 
 function verdictState(v) {
-  if (v.final && v.live_state) return `${v.state} (${v.live_state} at ${fmt(v.known_at_s, 3)} s)`;
-  if (v.state === "pending" || v.final) return v.state;
   // Known before the end: it can no longer change.
+  if (v.state === "pending" || v.known_at_s === undefined) return v.state;
   return `${v.state} (at ${fmt(v.known_at_s, 3)} s)`;
 }
 

@@ -241,10 +241,9 @@ impl Feed {
                         "message": o.get("message").cloned().unwrap_or(Value::Null),
                         "final": true,
                     });
-                    // A run stopped before a verdict's data was all in leaves it not
-                    // evaluated, even one that had failed for good: the page says both.
-                    if let Some(k) = known.filter(|k| json!(k.outcome.status) != v["state"]) {
-                        v["live_state"] = json!(k.outcome.status);
+                    // Known before the end: the summary has the same result (it could
+                    // no longer change), and the page says when it was known.
+                    if let Some(k) = known {
                         v["known_at_s"] = json!(k.time);
                     }
                     return v;

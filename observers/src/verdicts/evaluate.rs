@@ -160,6 +160,14 @@ fn in_window(spec: &VerdictSpec, t: f64) -> bool {
 impl Running {
     fn finish(self, last: Option<f64>, end: RunEnd) -> Outcome {
         if let Some(reason) = self.missing_data(last, end) {
+            // Failed for good before the data ran out: no later sample could undo it.
+            if let Some(mut failed) = last.and_then(|l| self.failed_for_good(l)) {
+                failed.message = format!(
+                    "{}; known before its data ran out: {reason}",
+                    failed.message
+                );
+                return failed;
+            }
             let mut outcome = self.empty_outcome();
             outcome.message = reason;
             return outcome;
@@ -179,6 +187,12 @@ impl Running {
         if complete {
             return Some(expecting(self.judged(Some(last))));
         }
+        self.failed_for_good(last).map(expecting)
+    }
+
+    /// The verdict's failure at `last`, if no later sample can undo it ([`EarlyFailure`]).
+    fn failed_for_good(&self, last: f64) -> Option<Outcome> {
+        let spec = &self.spec;
         let early = EarlyFailure::of(spec)?;
         let outcome = self.judged(Some(last));
         let failed = outcome.status == Status::Fail
@@ -193,7 +207,7 @@ impl Running {
                     .is_some_and(|(v, min)| v.is_nan() || v < min),
                 EarlyFailure::LeavesBand => true,
             };
-        failed.then(|| expecting(outcome))
+        failed.then_some(outcome)
     }
 
     /// Nothing known yet: not evaluated, no value.
@@ -594,8 +608,27 @@ mod tests {
                 None,
             ),
         ];
+        let mut failed_for_good = spec(
+            Extreme {
+                which: Which::Max,
+                average: 1,
+            },
+            Some(0.0),
+            Some(6.0),
+        );
+        failed_for_good.max = Some(0.5);
+        let specs: Vec<VerdictSpec> = specs.into_iter().chain([failed_for_good]).collect();
         // The run stops at 5 s (500 steps) of its planned 10 s.
         let (outcomes, _) = evaluate(&specs, 500, false);
+        // Above its max before the stop: no later sample could bring it back.
+        assert_eq!(outcomes[5].status, Status::Fail, "{}", outcomes[5].message);
+        assert!(
+            outcomes[5]
+                .message
+                .contains("known before its data ran out: needs data up to 6 s"),
+            "{}",
+            outcomes[5].message
+        );
         assert_eq!(outcomes[0].status, Status::Fail, "{}", outcomes[0].message);
         assert_eq!(outcomes[1].status, Status::NotEvaluated);
         assert!(outcomes[1].message.contains("needs data up to 6 s"));
