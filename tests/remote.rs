@@ -1,8 +1,10 @@
 //! Components on another machine: an `orchestrator agent` in one network namespace, the
 //! run in another, joined by a veth pair (192.0.2.1 and .2, TEST-NET), as two machines on
 //! a cable. hw4_s1 with the controller, then the plant, on the other host gives the log
-//! of the same run on one machine byte for byte; faults (a kind not allowed, a component
-//! or the agent killed, the link cut, the orchestrator killed) are named within bounds.
+//! of the same run on one machine byte for byte, and so does an FMU the run sends to an
+//! agent that has no copy of it; faults (a kind not allowed, a run of another build, a
+//! component or the agent killed, the link cut, the orchestrator killed) are named within
+//! bounds.
 //! Skipped, saying why, where namespaces cannot be made (not root, no `ip`).
 
 mod common;
@@ -154,10 +156,34 @@ impl Agent {
 
     /// An agent listening as `listen` says (`--listen …` and its TLS files).
     fn start_with(ns: &Namespaces, allow: &str, dir: &Path, listen: &[&str]) -> Agent {
+        Agent::start_masked(ns, allow, dir, listen, &[])
+    }
+
+    /// An agent that cannot see what is in the folders `hidden` (each under an empty
+    /// tmpfs, in a mount namespace of its own).
+    fn start_masked(
+        ns: &Namespaces,
+        allow: &str,
+        dir: &Path,
+        listen: &[&str],
+        hidden: &[&Path],
+    ) -> Agent {
         let work = dir.join("agent-work");
         let stderr = dir.join("agent.stderr");
-        let mut child = Command::new("ip")
-            .args(["netns", "exec", &ns.agent])
+        let mut command = Command::new("ip");
+        command.args(["netns", "exec", &ns.agent]);
+        if !hidden.is_empty() {
+            // unshare and sh exec: the agent keeps this process's pid.
+            command
+                .args(["unshare", "--mount", "--propagation", "private", "sh", "-c"])
+                .arg(
+                    "set -e; while [ \"$1\" != -- ]; do mount -t tmpfs tmpfs \"$1\"; shift; done; shift; exec \"$@\"",
+                )
+                .arg("sh")
+                .args(hidden)
+                .arg("--");
+        }
+        let mut child = command
             .arg(env!("CARGO_BIN_EXE_orchestrator"))
             .arg("agent")
             .args(listen)
@@ -624,4 +650,340 @@ fn over_mutual_tls_the_log_is_the_same_and_a_stranger_gets_nothing() {
         "{stderr}"
     );
     assert!(agent.component("controller").is_none());
+}
+
+/// `agent --listen tls/… ` with the agent's files from `keys`.
+fn tls_listen(keys: &Path) -> Vec<String> {
+    let file = |name: &str| keys.join(name).display().to_string();
+    vec![
+        "--listen".into(),
+        format!("tls/{AGENT_ADDRESS}:7447"),
+        "--certificate".into(),
+        file("agent.pem"),
+        "--key".into(),
+        file("agent.key"),
+        "--ca".into(),
+        file("ca.pem"),
+    ]
+}
+
+/// The Reference FMU BouncingBall on the agent's host: the run sends it (over mutual TLS,
+/// the only way an agent takes an FMU) to an agent that cannot see the FMU's folder, and
+/// the log is the local run's byte for byte; the copy goes with the run's folder.
+#[test]
+fn an_fmu_sent_to_an_agent_without_it_gives_the_local_log() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-fmu");
+    let fmu = common::repo().join("tests/fixtures/fmus/fmi3/BouncingBall.fmu");
+    assert!(fmu.is_file(), "{}", fmu.display());
+    let local = dir.join("local");
+    let output = common::orchestrator()
+        .arg(config("fmu_bouncing_ball"))
+        .arg("--out")
+        .arg(&local)
+        .bounded_output()
+        .expect("the local run");
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let keys = init_keys(&dir, "keys");
+    let listen = tls_listen(&keys);
+    let listen: Vec<&str> = listen.iter().map(String::as_str).collect();
+    let hidden = fmu.parent().expect("its folder");
+    let agent = Agent::start_masked(&ns, "fmu", &dir, &listen, &[hidden]);
+    let remote = dir.join("remote");
+    let config = variant(
+        &dir,
+        "fmu_bouncing_ball",
+        &on_host(&tls_host(&keys, &keys), "ball", ""),
+    );
+    let output = orchestrator_in(&ns, &config, &remote, &[])
+        .bounded_output()
+        .expect("the remote run");
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}\nagent:\n{}",
+        String::from_utf8_lossy(&output.stderr),
+        agent.stderr_text()
+    );
+    let local_log = std::fs::read(local.join("log.csv")).expect("local log");
+    let remote_log = std::fs::read(remote.join("log.csv")).expect("remote log");
+    assert!(local_log.len() > 1000);
+    assert!(
+        local_log == remote_log,
+        "log.csv differs with the FMU remote"
+    );
+    let network = &summary_of(&remote)["network"]["ecu"];
+    eprintln!("FMU remote, network part of a hand-off: {network}");
+    // 3 s at 10 ms.
+    assert!(
+        network["hand_offs"].as_u64().expect("hand-offs") >= 299,
+        "{network}"
+    );
+    assert!(
+        wait_until(Duration::from_secs(10), || std::fs::read_dir(&agent.work)
+            .map(|d| d.count() == 0)
+            .unwrap_or(true)),
+        "the agent's work folder still holds a run"
+    );
+}
+
+/// `--allow fmu` over tcp/ is refused: anyone reaching the port could send native code.
+#[test]
+fn an_agent_takes_fmus_only_over_tls() {
+    let output = common::orchestrator()
+        .args(["agent", "--listen", "tcp/127.0.0.1:7447", "--insecure"])
+        .args(["--allow", &format!("{CONTROLLER_KIND},fmu")])
+        .bounded_output()
+        .expect("the agent");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--allow fmu") && stderr.contains("tls/"),
+        "{stderr}"
+    );
+}
+
+/// Where a run of another build would send its request: a relay in the agent's
+/// namespace that forwards to the agent and alters each `"fingerprint":N` the run sends.
+const RELAY_PORT: u16 = 7448;
+
+/// The bytes of a run's side of a link, with the last digit of each fingerprint in a
+/// request changed (same length: zenoh over tcp/ frames by length, with no checksum of
+/// its own); a possible beginning of one is held until its end comes (or a short wait).
+#[derive(Default)]
+struct Alter {
+    held: Vec<u8>,
+    altered: usize,
+}
+
+impl Alter {
+    const PATTERN: &'static [u8] = b"\"fingerprint\":";
+
+    /// What may go on now of what came.
+    fn push(&mut self, chunk: &[u8]) -> Vec<u8> {
+        self.held.extend_from_slice(chunk);
+        let find = |hay: &[u8]| {
+            hay.windows(Self::PATTERN.len())
+                .position(|w| w == Self::PATTERN)
+        };
+        let mut from = 0;
+        let mut open = None;
+        while let Some(at) = find(&self.held[from..]).map(|p| p + from) {
+            let digits = at + Self::PATTERN.len();
+            let end = digits
+                + self.held[digits..]
+                    .iter()
+                    .take_while(|b| b.is_ascii_digit())
+                    .count();
+            if end == self.held.len() {
+                open = Some(at);
+                break;
+            }
+            if end > digits {
+                // Down by one (0 up): never beyond u64.
+                let d = &mut self.held[end - 1];
+                *d = if *d > b'0' { *d - 1 } else { b'1' };
+                self.altered += 1;
+            }
+            from = end;
+        }
+        let keep = open.unwrap_or_else(|| {
+            let len = self.held.len();
+            (1..Self::PATTERN.len())
+                .rev()
+                .find(|&n| len >= n && self.held.ends_with(&Self::PATTERN[..n]))
+                .map_or(len, |n| len - n)
+        });
+        self.held.drain(..keep).collect()
+    }
+
+    fn flush(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.held)
+    }
+}
+
+#[test]
+fn the_relay_alters_fingerprints_across_reads() {
+    let text = br#"{"x":1,"fingerprint":1234567,"y":"fingerprint","fingerprint":90}"#;
+    for cut in 0..text.len() {
+        let mut alter = Alter::default();
+        let mut out = alter.push(&text[..cut]);
+        out.extend(alter.push(&text[cut..]));
+        out.extend(alter.flush());
+        assert_eq!(
+            out, br#"{"x":1,"fingerprint":1234566,"y":"fingerprint","fingerprint":91}"#,
+            "cut at {cut}"
+        );
+        assert_eq!(alter.altered, 2);
+    }
+}
+
+/// The relay: its thread enters the agent's network namespace (only that thread) and
+/// serves each connection with two more; all end when it is dropped.
+struct Relay {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    altered: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Relay {
+    fn start(ns: &Namespaces) -> Relay {
+        use std::net::{TcpListener, TcpStream};
+        use std::sync::atomic::{AtomicBool, AtomicUsize};
+        use std::sync::Arc;
+        let stop = Arc::new(AtomicBool::new(false));
+        let altered = Arc::new(AtomicUsize::new(0));
+        let netns = PathBuf::from("/var/run/netns").join(&ns.agent);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (s, a) = (stop.clone(), altered.clone());
+        let thread = std::thread::spawn(move || {
+            let listener = (|| -> std::io::Result<TcpListener> {
+                let file = std::fs::File::open(&netns)?;
+                nix::sched::setns(&file, nix::sched::CloneFlags::CLONE_NEWNET)?;
+                let listener = TcpListener::bind((AGENT_ADDRESS, RELAY_PORT))?;
+                listener.set_nonblocking(true)?;
+                Ok(listener)
+            })();
+            let listener = match listener {
+                Ok(l) => {
+                    let _ = tx.send(Ok(()));
+                    l
+                }
+                Err(e) => {
+                    let _ = tx.send(Err(e.to_string()));
+                    return;
+                }
+            };
+            let mut pipes = Vec::new();
+            while !s.load(Ordering::Relaxed) {
+                match listener.accept() {
+                    Ok((run, _)) => {
+                        // Made on this thread: in the agent's namespace.
+                        let Ok(agent) = TcpStream::connect((AGENT_ADDRESS, 7447)) else {
+                            continue;
+                        };
+                        let (Ok(run2), Ok(agent2)) = (run.try_clone(), agent.try_clone()) else {
+                            continue;
+                        };
+                        let (s1, s2, a1) = (s.clone(), s.clone(), a.clone());
+                        pipes.push(std::thread::spawn(move || {
+                            forward(run, agent, &s1, Some(&a1))
+                        }));
+                        pipes.push(std::thread::spawn(move || forward(agent2, run2, &s2, None)));
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                        std::thread::sleep(Duration::from_millis(10))
+                    }
+                    Err(_) => break,
+                }
+            }
+            for p in pipes {
+                let _ = p.join();
+            }
+        });
+        let ready = rx.recv_timeout(COMMAND_TIMEOUT).expect("the relay starts");
+        ready.expect("the relay listens in the agent's namespace");
+        Relay {
+            stop,
+            altered,
+            thread: Some(thread),
+        }
+    }
+
+    fn altered(&self) -> usize {
+        self.altered.load(Ordering::Relaxed)
+    }
+}
+
+/// Copies `from` to `to` until either ends or `stop`; alters fingerprints when `altered`
+/// counts them.
+fn forward(
+    mut from: std::net::TcpStream,
+    mut to: std::net::TcpStream,
+    stop: &std::sync::atomic::AtomicBool,
+    altered: Option<&std::sync::atomic::AtomicUsize>,
+) {
+    use std::io::{Read, Write};
+    let _ = from.set_read_timeout(Some(Duration::from_millis(20)));
+    let mut alter = Alter::default();
+    let mut buffer = vec![0u8; 64 * 1024];
+    while !stop.load(Ordering::Relaxed) {
+        let out = match from.read(&mut buffer) {
+            Ok(0) => break,
+            Ok(n) if altered.is_some() => alter.push(&buffer[..n]),
+            Ok(n) => buffer[..n].to_vec(),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) =>
+            {
+                alter.flush()
+            }
+            Err(_) => break,
+        };
+        if let Some(count) = altered {
+            count.store(alter.altered, Ordering::Relaxed);
+        }
+        if !out.is_empty() && to.write_all(&out).is_err() {
+            break;
+        }
+    }
+    let _ = to.write_all(&alter.flush());
+    let _ = to.shutdown(std::net::Shutdown::Both);
+    let _ = from.shutdown(std::net::Shutdown::Both);
+}
+
+impl Drop for Relay {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// A run whose request says another fingerprint than the agent's build gives its
+/// component (a run of another build, as the relay makes it) is refused at the start:
+/// exit 1 within the start-up timeout, naming the host and the component; nothing of it
+/// stays on the agent.
+#[test]
+fn a_run_of_another_build_is_refused_at_the_start() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-fingerprint");
+    let agent = Agent::start(&ns, CONTROLLER_KIND, &dir);
+    let relay = Relay::start(&ns);
+    let host = format!("[hosts.ecu]\nendpoint = \"tcp/{AGENT_ADDRESS}:{RELAY_PORT}\"\n");
+    let config = variant(&dir, "hw4_s1", &on_host(&host, "controller", ""));
+    let started = Instant::now();
+    let output = orchestrator_in(&ns, &config, &dir.join("out"), &[])
+        .bounded_output()
+        .expect("the run");
+    let took = started.elapsed();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    eprintln!("another build refused in {took:?}:\n{stderr}");
+    assert!(relay.altered() >= 1, "the relay altered no fingerprint");
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("host 'ecu' refuses component 'controller'")
+            && stderr.contains("model description differs"),
+        "{stderr}\nagent:\n{}",
+        agent.stderr_text()
+    );
+    // hw4_s1's start-up timeout (the default).
+    assert!(took < Duration::from_secs(10), "{took:?}");
+    assert!(
+        wait_until(Duration::from_secs(10), || agent
+            .component("controller")
+            .is_none()
+            && std::fs::read_dir(&agent.work)
+                .map(|d| d.count() == 0)
+                .unwrap_or(true)),
+        "the agent kept the refused run's component or folder"
+    );
 }

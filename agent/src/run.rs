@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use net::remote::{self, Open, OpenReply, Refusal};
+use net::remote::{self, ComponentStart, Open, OpenReply, Refusal};
 use net::{Link, Request, Seen};
 
 use crate::bridge::{self, Bridge};
@@ -17,7 +17,7 @@ const WATCH_POLL: Duration = Duration::from_millis(100);
 
 /// Answers `request` and serves the run it opens; never panics on what it is sent.
 pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
-    let open = match Open::decode(&request.payload()) {
+    let mut open = match Open::decode(&request.payload()) {
         Ok(open) => open,
         Err(e) => {
             eprintln!("agent: refused a malformed request: {e}");
@@ -69,11 +69,72 @@ pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
         refuse(request, None, Refusal::Transport, e.to_string());
         return;
     }
-    serve_in(link, config, request, &open, &folder);
+    let placed = open
+        .components
+        .iter_mut()
+        .try_for_each(|c| place_file(&folder, c).map_err(|e| (c.wiring.name.clone(), e)));
+    match placed {
+        Ok(()) => serve_in(link, config, request, &open, &folder),
+        Err((name, detail)) => {
+            eprintln!("agent: run {run}: refused '{name}': {detail}");
+            refuse(request, Some(name), Refusal::File, detail);
+        }
+    }
     if let Err(e) = std::fs::remove_dir_all(&folder) {
         eprintln!("agent: run {run}: cannot remove {}: {e}", folder.display());
     }
     eprintln!("agent: run {run} is over, its folder and files removed");
+}
+
+/// Checks the hash of the file sent for `start` (if one was), writes it in a private
+/// folder of its own in the run's, and puts that copy's path in its arguments: the
+/// process never sees the run's path. Its bytes are dropped once written.
+pub(crate) fn place_file(folder: &Path, start: &mut ComponentStart) -> Result<(), String> {
+    use std::io::Write;
+    use std::os::unix::fs::OpenOptionsExt;
+    let Some(file) = start.file.as_mut() else {
+        return Ok(());
+    };
+    let got = remote::sha256_hex(&file.bytes);
+    if got != file.sha256 || file.bytes.len() as u64 != file.size {
+        return Err(format!(
+            "the {} bytes received for its file {} do not match what the run sent ({} bytes, SHA-256 {}; received SHA-256 {got})",
+            file.bytes.len(),
+            file.name,
+            file.size,
+            file.sha256
+        ));
+    }
+    // Two components may be sent files of the same name.
+    let own = folder.join(format!("{}.files", start.wiring.name));
+    crate::make_private_dir(&own).map_err(|e| e.to_string())?;
+    let copy = own.join(&file.name);
+    let written = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(&copy)
+        .and_then(|mut f| f.write_all(&file.bytes).and_then(|()| f.sync_all()));
+    if let Err(e) = written {
+        return Err(format!(
+            "cannot write its file {} there ({}): {e}",
+            file.name,
+            copy.display()
+        ));
+    }
+    let path = copy
+        .to_str()
+        .ok_or_else(|| format!("the work folder {} is not UTF-8", folder.display()))?
+        .to_string();
+    let Some(argument) = start.arguments.get_mut(file.argument) else {
+        return Err(format!(
+            "its file goes in argument {}, which it has not",
+            file.argument
+        ));
+    };
+    *argument = path;
+    file.bytes = Vec::new();
+    Ok(())
 }
 
 fn names(open: &Open) -> String {
@@ -200,4 +261,88 @@ fn serve_in(link: &Link, config: &AgentConfig, request: Request, open: &Open, fo
     }
     drop(presence);
     drop(echo);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use net::remote::SentFile;
+    use std::os::unix::fs::PermissionsExt;
+    use transport::wiring::{ComponentWiring, Timing};
+
+    fn start_with(bytes: &[u8], sha256: String) -> ComponentStart {
+        ComponentStart {
+            index: 0,
+            kind: "fmu".into(),
+            role: "fmu".into(),
+            arguments: vec!["--fmu-copy".into(), "/the/run's/x.fmu".into()],
+            parameters: String::new(),
+            wiring: ComponentWiring {
+                name: "ball".into(),
+                timing: Timing::Continuous,
+                outputs: 1,
+                inputs: vec![],
+                input_starts: vec![],
+                readers: vec![],
+                wakes: String::new(),
+                wakes_at_last_instant: String::new(),
+                after: String::new(),
+            },
+            fingerprint: 1,
+            wait: "blocking".into(),
+            startup_timeout_s: 1.0,
+            step_timeout_s: 1.0,
+            idle_timeout_s: 1.0,
+            file: Some(SentFile {
+                name: "x.fmu".into(),
+                size: bytes.len() as u64,
+                sha256,
+                argument: 1,
+                bytes: bytes.to_vec(),
+            }),
+        }
+    }
+
+    fn folder(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("agent-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        crate::make_private_dir(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_sent_file_is_checked_written_privately_and_named_in_the_arguments() {
+        let dir = folder("placed");
+        let bytes = b"PK\x03\x04 an archive".to_vec();
+        let mut start = start_with(&bytes, remote::sha256_hex(&bytes));
+        place_file(&dir, &mut start).unwrap();
+        let copy = dir.join("ball.files").join("x.fmu");
+        assert_eq!(start.arguments[1], copy.to_str().unwrap());
+        assert_eq!(std::fs::read(&copy).unwrap(), bytes);
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&copy), 0o600);
+        assert_eq!(mode(copy.parent().unwrap()), 0o700);
+        assert!(start.file.unwrap().bytes.is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_whose_hash_differs_or_that_cannot_be_written_is_refused() {
+        let dir = folder("refused");
+        let bytes = b"PK\x03\x04 an archive".to_vec();
+        let mut altered = start_with(&bytes, remote::sha256_hex(b"other bytes"));
+        let why = place_file(&dir, &mut altered).unwrap_err();
+        assert!(
+            why.contains("do not match") && why.contains("x.fmu"),
+            "{why}"
+        );
+        assert!(!dir.join("ball.files").join("x.fmu").exists());
+        assert_eq!(altered.arguments[1], "/the/run's/x.fmu");
+        // A file where its folder would go.
+        std::fs::write(dir.join("ball.files"), b"").unwrap();
+        let mut start = start_with(&bytes, remote::sha256_hex(&bytes));
+        let why = place_file(&dir, &mut start).unwrap_err();
+        assert!(why.contains("ball.files"), "{why}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use net::remote::{self, ComponentStart, FromAgent, Open, OpenReply, Refusal, ToAgent};
+use net::remote::{self, ComponentStart, FromAgent, Open, OpenReply, Refusal, SentFile, ToAgent};
 use net::{Link, LinkConfig, LinkTls, Presence, Receiver, Seen, Sender, Watch};
 use transport::integrity::{self, AliveCounter};
 use transport::samples::{Clock, Op, OutputHeader, Stage};
@@ -123,7 +123,9 @@ fn kind_of(reason: Refusal) -> FaultKind {
         Refusal::Died => FaultKind::Died,
         Refusal::TimedOut => FaultKind::TimedOut,
         Refusal::Failed => FaultKind::Failed,
-        Refusal::NotAllowed | Refusal::Malformed | Refusal::Transport => FaultKind::Transport,
+        Refusal::NotAllowed | Refusal::Malformed | Refusal::Transport | Refusal::File => {
+            FaultKind::Transport
+        }
     }
 }
 
@@ -211,12 +213,20 @@ impl Remotes {
                 floor: LatencyRecorder::new(),
             });
             let mut starts = Vec::new();
+            let mut sent = 0;
             for &c in &on_host {
-                starts.push(
-                    component_start(scenario, wiring, c, idle_timeout)
-                        .map_err(|why| names(why.to_string(), FaultKind::Transport))?,
-                );
                 let name = &scenario.components[c].name;
+                let unstartable = |why: Unstartable| {
+                    vec![Fault {
+                        component: name.clone(),
+                        kind: FaultKind::Transport,
+                        detail: format!("on host '{}' ({}): {why}", spec.name, spec.endpoint),
+                    }]
+                };
+                let start =
+                    component_start(scenario, wiring, c, idle_timeout).map_err(unstartable)?;
+                sent += start.file.as_ref().map_or(0, |f| f.size);
+                starts.push(start);
                 let link = &remotes.hosts[host].link;
                 let ports = link
                     .sender(&remote::to_component(&run, name))
@@ -239,6 +249,15 @@ impl Remotes {
                     terminated: false,
                     bytes: Vec::new(),
                 });
+            }
+            if sent > remote::MAX_SENT_BYTES {
+                return Err(names(
+                    format!(
+                        "the files its components need there are {sent} bytes in all, beyond the {} MiB one host is sent",
+                        remote::MAX_SENT_BYTES >> 20
+                    ),
+                    FaultKind::Transport,
+                ));
             }
             let open = Open {
                 protocol: remote::REMOTE_PROTOCOL,
@@ -628,6 +647,29 @@ enum Unstartable {
     NotUtf8(std::ffi::OsString),
     #[error("an external program ({command}) is not run on other hosts: run it here (--set components.{component}.host=\"local\")")]
     Program { command: String, component: String },
+    #[error("{path} is to be sent there, but {why}")]
+    File {
+        path: std::path::PathBuf,
+        why: String,
+    },
+}
+
+/// The file at `path`, read to be sent (bounded before it is read).
+fn read_sent(path: &std::path::Path) -> Result<Vec<u8>, Unstartable> {
+    let fail = |why: String| Unstartable::File {
+        path: path.to_path_buf(),
+        why,
+    };
+    let size = std::fs::metadata(path)
+        .map_err(|e| fail(format!("cannot be read: {e}")))?
+        .len();
+    if size > remote::MAX_SENT_BYTES {
+        return Err(fail(format!(
+            "it is {size} bytes, beyond the {} MiB an agent is sent",
+            remote::MAX_SENT_BYTES >> 20
+        )));
+    }
+    std::fs::read(path).map_err(|e| fail(format!("cannot be read: {e}")))
 }
 
 /// What host's agent needs to start scenario component `c`.
@@ -638,17 +680,41 @@ fn component_start(
     idle_timeout: Duration,
 ) -> Result<ComponentStart, Unstartable> {
     let spec = &scenario.components[c];
-    let arguments = match spec.kind.process() {
-        scenario::kinds::ProcessEntry::Own { arguments } => arguments
+    let utf8 = |arguments: Vec<std::ffi::OsString>| {
+        arguments
             .into_iter()
             .map(|a| a.into_string().map_err(Unstartable::NotUtf8))
-            .collect::<Result<Vec<_>, _>>()?,
-        scenario::kinds::ProcessEntry::Program { command } => {
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let (arguments, file) = match (spec.kind.on_another_host(), spec.kind.process()) {
+        (_, scenario::kinds::ProcessEntry::Program { command }) => {
             return Err(Unstartable::Program {
                 command: command.join(" "),
                 component: spec.name.clone(),
             })
         }
+        (Some(entry), _) => {
+            let bytes = read_sent(&entry.file)?;
+            let name = entry
+                .file
+                .file_name()
+                .and_then(|n| n.to_str())
+                .filter(|n| remote::valid_file_name(n))
+                .ok_or_else(|| Unstartable::File {
+                    path: entry.file.clone(),
+                    why: "its name is not a plain UTF-8 file name".into(),
+                })?
+                .to_string();
+            let file = SentFile {
+                name,
+                size: bytes.len() as u64,
+                sha256: remote::sha256_hex(&bytes),
+                argument: entry.file_argument,
+                bytes,
+            };
+            (utf8(entry.arguments)?, Some(file))
+        }
+        (None, scenario::kinds::ProcessEntry::Own { arguments }) => (utf8(arguments)?, None),
     };
     let parameters = scenario::params_file::to_string(&spec.parameters);
     Ok(ComponentStart {
@@ -663,6 +729,7 @@ fn component_start(
         startup_timeout_s: scenario.run.startup_timeout.as_secs_f64(),
         step_timeout_s: scenario.run.step_timeout.as_secs_f64(),
         idle_timeout_s: idle_timeout.as_secs_f64(),
+        file,
     })
 }
 
@@ -677,5 +744,34 @@ impl Drop for Remotes {
                     .spawn(move || drop(host));
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_to_send_is_bounded_before_it_is_read() {
+        let dir = std::env::temp_dir().join(format!("hosting-sent-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let big = dir.join("big.fmu");
+        // Sparse: nothing of it is written.
+        let file = std::fs::File::create(&big).unwrap();
+        file.set_len(remote::MAX_SENT_BYTES + 1).unwrap();
+        let why = read_sent(&big).unwrap_err().to_string();
+        assert!(
+            why.contains("big.fmu") && why.contains("beyond the 256 MiB"),
+            "{why}"
+        );
+        let missing = read_sent(&dir.join("gone.fmu")).unwrap_err().to_string();
+        assert!(
+            missing.contains("gone.fmu") && missing.contains("cannot be read"),
+            "{missing}"
+        );
+        let small = dir.join("small.fmu");
+        std::fs::write(&small, b"PK").unwrap();
+        assert_eq!(read_sent(&small).unwrap(), b"PK");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

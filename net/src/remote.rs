@@ -2,7 +2,10 @@
 //!
 //! * Opening: the run asks the agent's queryable [`OPEN_KEY`] with an [`Open`] (JSON: it
 //!   happens once) and gets an [`OpenReply`] once every component it asked for is started
-//!   and has said Ready, or a refusal saying why.
+//!   and has said Ready, or a refusal saying why. The files a component needs there (an
+//!   FMU's archive, [`SentFile`]) follow the JSON in the same request, after a NUL byte:
+//!   zenoh fragments a large request and reassembles it (requests block rather than drop
+//!   under congestion), up to its 1 GiB message size; [`MAX_SENT_BYTES`] bounds them here.
 //! * Stepping: per component, the run publishes [`ToAgent`] on [`to_component`] (the
 //!   master's tick and, for a step, the component's inputs as one output sample of the
 //!   wire layout, with its alive counter and CRC), and the agent answers on
@@ -20,13 +23,30 @@ use crate::wire::{self, CLOCK_BYTES};
 use crate::NetError;
 
 /// Version of these messages; an agent refuses a run that speaks another.
-pub const REMOTE_PROTOCOL: u32 = 1;
+pub const REMOTE_PROTOCOL: u32 = 2;
 
 /// The agent's queryable for [`Open`].
 pub const OPEN_KEY: &str = "simbench/agent/open";
 
-/// Largest [`Open`] an agent reads [bytes] (parameters of a few components).
+/// Largest [`Open`] an agent reads [bytes] (parameters of a few components), its files
+/// aside.
 pub const MAX_OPEN_BYTES: usize = 4 << 20;
+
+/// Most bytes of files one [`Open`] carries, all its components' together (FMUs are a
+/// few MB; the agent holds them in memory until they are written).
+pub const MAX_SENT_BYTES: u64 = 256 << 20;
+
+/// Between an [`Open`]'s JSON and its files' bytes (JSON never has a raw NUL).
+const FILES_START: u8 = 0;
+
+/// The SHA-256 of `bytes`, in lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
 
 pub fn to_component(run: &str, component: &str) -> String {
     format!("simbench/run/{run}/{component}/to")
@@ -94,6 +114,34 @@ pub struct ComponentStart {
     pub startup_timeout_s: f64,
     pub step_timeout_s: f64,
     pub idle_timeout_s: f64,
+    /// A file of the run's machine that its process needs (an FMU's archive), sent along.
+    pub file: Option<SentFile>,
+}
+
+/// A file sent with an [`Open`] for a component: the agent checks its hash, writes it in
+/// the run's private folder under `name`, and puts that copy's path in its arguments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SentFile {
+    /// Its file name (no folder): the copy keeps it (an FMU's description names it).
+    pub name: String,
+    pub size: u64,
+    /// SHA-256 of its bytes ([`sha256_hex`]).
+    pub sha256: String,
+    /// Which of the component's arguments the agent replaces by its copy's path.
+    pub argument: usize,
+    /// Its bytes, carried after the request's JSON.
+    #[serde(skip)]
+    pub bytes: Vec<u8>,
+}
+
+/// Whether `name` may be a sent file's name: one plain path component.
+pub fn valid_file_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 255
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\0'])
 }
 
 /// The agent's answer to an [`Open`].
@@ -126,6 +174,8 @@ pub enum Refusal {
     Transport,
     /// Its code reported an error.
     Failed,
+    /// The file sent for it does not match its hash, or cannot be written there.
+    File,
 }
 
 /// The run to the agent, per component.
@@ -273,20 +323,46 @@ impl FromAgent {
 }
 
 impl Open {
+    /// The JSON, then (when a component has a file) a NUL and each file's bytes in the
+    /// components' order.
     pub fn encode(&self) -> Vec<u8> {
-        serde_json::to_vec(self).unwrap_or_default()
+        let mut out = serde_json::to_vec(self).unwrap_or_default();
+        let files: Vec<&SentFile> = self.files().collect();
+        if !files.is_empty() {
+            out.reserve(1 + files.iter().map(|f| f.bytes.len()).sum::<usize>());
+            out.push(FILES_START);
+            for f in files {
+                out.extend_from_slice(&f.bytes);
+            }
+        }
+        out
     }
 
-    /// A request, once it is one of this protocol with usable names.
-    pub fn decode(bytes: &[u8]) -> Result<Open, NetError> {
+    fn files(&self) -> impl Iterator<Item = &SentFile> {
+        self.components.iter().filter_map(|c| c.file.as_ref())
+    }
+
+    /// A request, once it is one of this protocol with usable names, and its files' sizes
+    /// add up (their hashes are the agent's to check, to name the component).
+    pub fn decode(request: &[u8]) -> Result<Open, NetError> {
         let malformed = |why: String| NetError::Malformed {
             kind: "open",
-            len: bytes.len(),
+            len: request.len(),
             why,
+        };
+        let (bytes, mut files) = match request.iter().position(|&b| b == FILES_START) {
+            Some(at) => (&request[..at], &request[at + 1..]),
+            None => (request, &[][..]),
         };
         if bytes.len() > MAX_OPEN_BYTES {
             return Err(malformed(format!(
                 "at most {MAX_OPEN_BYTES} bytes are read"
+            )));
+        }
+        if files.len() as u64 > MAX_SENT_BYTES {
+            return Err(malformed(format!(
+                "its files are {} bytes, beyond the {MAX_SENT_BYTES} an agent takes",
+                files.len()
             )));
         }
         // The protocol first, so that another version is named as such.
@@ -302,7 +378,7 @@ impl Open {
                 version.protocol
             )));
         }
-        let open: Open = serde_json::from_slice(bytes).map_err(|e| malformed(e.to_string()))?;
+        let mut open: Open = serde_json::from_slice(bytes).map_err(|e| malformed(e.to_string()))?;
         if !valid_key_part(&open.run) {
             return Err(malformed(format!("'{}' is not a run id", open.run)));
         }
@@ -332,6 +408,39 @@ impl Open {
                     )));
                 }
             }
+        }
+        for c in &mut open.components {
+            let name = &c.wiring.name;
+            let Some(file) = &mut c.file else { continue };
+            if !valid_file_name(&file.name) {
+                return Err(malformed(format!(
+                    "'{name}': {:?} is not a file name",
+                    file.name
+                )));
+            }
+            if file.argument >= c.arguments.len() {
+                return Err(malformed(format!(
+                    "'{name}': its file goes in argument {} of {}",
+                    file.argument,
+                    c.arguments.len()
+                )));
+            }
+            let size = usize::try_from(file.size)
+                .ok()
+                .filter(|&s| s <= files.len())
+                .ok_or_else(|| {
+                    malformed(format!(
+                        "'{name}': its file of {} bytes is cut short ({} left)",
+                        file.size,
+                        files.len()
+                    ))
+                })?;
+            let (mine, rest) = files.split_at(size);
+            file.bytes = mine.to_vec();
+            files = rest;
+        }
+        if !files.is_empty() {
+            return Err(malformed(format!("{} bytes after its files", files.len())));
         }
         Ok(open)
     }
@@ -436,9 +545,8 @@ mod tests {
         assert!(FromAgent::decode(b"Fnot json").is_err());
     }
 
-    #[test]
-    fn an_open_is_checked() {
-        let open = Open {
+    fn sample_open() -> Open {
+        Open {
             protocol: REMOTE_PROTOCOL,
             run: "r1-abc".into(),
             host: "ecu".into(),
@@ -468,8 +576,14 @@ mod tests {
                 startup_timeout_s: 10.0,
                 step_timeout_s: 5.0,
                 idle_timeout_s: 30.0,
+                file: None,
             }],
-        };
+        }
+    }
+
+    #[test]
+    fn an_open_is_checked() {
+        let open = sample_open();
         assert_eq!(Open::decode(&open.encode()).unwrap(), open);
         let mut bad = open.clone();
         bad.run = "a/b".into();
@@ -488,5 +602,47 @@ mod tests {
         assert!(Open::decode(&timeouts.encode()).is_err());
         assert!(Open::decode(b"{").is_err());
         assert!(Open::decode(b"[1,2]").is_err());
+    }
+
+    /// A file travels after the JSON and comes back whole; its size, name and argument
+    /// are checked (its hash is the agent's to check).
+    #[test]
+    fn an_open_carries_its_files() {
+        let mut open = Open::decode(&sample_open().encode()).unwrap();
+        let bytes: Vec<u8> = (0..=255u8).cycle().take(70_000).collect();
+        open.components[0].arguments = vec!["--fmu-copy".into(), "/here/x.fmu".into()];
+        open.components[0].file = Some(SentFile {
+            name: "x.fmu".into(),
+            size: bytes.len() as u64,
+            sha256: sha256_hex(&bytes),
+            argument: 1,
+            bytes: bytes.clone(),
+        });
+        let encoded = open.encode();
+        let decoded = Open::decode(&encoded).unwrap();
+        assert_eq!(decoded, open);
+        assert_eq!(decoded.components[0].file.as_ref().unwrap().bytes, bytes);
+        // Cut short, or with bytes left over.
+        assert!(Open::decode(&encoded[..encoded.len() - 1])
+            .unwrap_err()
+            .to_string()
+            .contains("cut short"));
+        let mut longer = encoded.clone();
+        longer.push(7);
+        assert!(Open::decode(&longer)
+            .unwrap_err()
+            .to_string()
+            .contains("after its files"));
+        for (name, argument) in [("../x.fmu", 1), ("a/b.fmu", 1), ("", 1), ("x.fmu", 2)] {
+            let mut bad = open.clone();
+            let file = bad.components[0].file.as_mut().unwrap();
+            file.name = name.into();
+            file.argument = argument;
+            assert!(Open::decode(&bad.encode()).is_err(), "{name} {argument}");
+        }
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
     }
 }

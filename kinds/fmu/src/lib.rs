@@ -23,7 +23,7 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use scenario::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry};
+use scenario::kinds::{ComponentKind, KindError, KindProvider, ProcessEntry, SentFileEntry};
 use scenario::{join, Context, Entry, Table};
 
 pub use component::FmuComponent;
@@ -159,6 +159,22 @@ impl FmuKind {
         })
     }
 
+    /// Unpacks `copy`, an archive of this process's own (the one an agent was sent), into
+    /// a private folder beside it, removed with the kind: not into the shared cache.
+    pub fn unpack_copy(copy: &Path) -> Result<FmuKind, FmuKindError> {
+        let options = fmi::UnpackOptions {
+            interrupted: Some(hosting::signals::interrupted),
+            parent_directory: copy.parent().map(Path::to_path_buf),
+            ..Default::default()
+        };
+        let started = std::time::Instant::now();
+        let fmu = fmi::Fmu::unpack_with(copy, &options)?;
+        Ok(FmuKind {
+            unpacked_in: started.elapsed(),
+            ..Self::from_fmu(fmu, copy)
+        })
+    }
+
     fn from_fmu(fmu: fmi::Fmu, source: &Path) -> FmuKind {
         let shown = source.file_name().map_or_else(
             || source.display().to_string(),
@@ -216,6 +232,8 @@ const KEYS: [&str; 6] = [
 /// The arguments that tell a component process where its FMU was unpacked.
 const FMU_DIR_ARG: &str = "--fmu-dir";
 const FMU_ARG: &str = "--fmu";
+/// On another host: the agent's copy of the archive, which the process unpacks itself.
+const FMU_COPY_ARG: &str = "--fmu-copy";
 
 /// `kind = "fmu"`: Co-Simulation FMUs, each unpacked and described when the scenario is
 /// read, so that its variables are checked like any kind's.
@@ -285,8 +303,11 @@ impl KindProvider for FmuKinds {
                 .ok_or_else(|| KindError(format!("missing {key}")))
         };
         let run = Run::from_arguments(arguments).map_err(|e| KindError(e.to_string()))?;
-        FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?)
-            .map(|kind| Arc::new(FmuKind { run, ..kind }) as Arc<dyn ComponentKind>)
+        let kind = match value(FMU_COPY_ARG) {
+            Ok(copy) => FmuKind::unpack_copy(&copy),
+            Err(_) => FmuKind::open_unpacked(&value(FMU_DIR_ARG)?, &value(FMU_ARG)?),
+        };
+        kind.map(|kind| Arc::new(FmuKind { run, ..kind }) as Arc<dyn ComponentKind>)
             .map_err(|e| KindError(e.to_string()))
     }
 }
@@ -325,6 +346,18 @@ impl ComponentKind for FmuKind {
         ];
         arguments.extend(self.run.to_arguments());
         ProcessEntry::Own { arguments }
+    }
+
+    /// The archive is sent; the agent's copy is unpacked by the component process (the
+    /// orchestrator's cache folder is not there).
+    fn on_another_host(&self) -> Option<SentFileEntry> {
+        let mut arguments = vec![FMU_COPY_ARG.into(), self.source.clone().into()];
+        arguments.extend(self.run.to_arguments());
+        Some(SentFileEntry {
+            file: self.source.clone(),
+            arguments,
+            file_argument: 1,
+        })
     }
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {

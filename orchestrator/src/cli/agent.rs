@@ -27,6 +27,8 @@ pub struct AgentArgs {
     #[arg(long)]
     insecure: bool,
     /// The component kinds this agent runs (comma-separated); any other is refused.
+    /// `fmu` runs the FMUs runs send: native code of the run's choosing, as this user
+    /// (so it is taken only with tls/, where only authenticated runs can send one).
     #[arg(
         long,
         value_name = "KIND[,KIND…]",
@@ -162,6 +164,12 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
         .collect();
     if allow.is_empty() {
         return Err("--allow names no kind".into());
+    }
+    if tls.is_none() && allow.iter().any(|k| k == kind_fmu::FMU_KIND) {
+        return Err(format!(
+            "--allow {}: an FMU is native code the run sends, run as this user; it is taken only from authenticated runs: listen on tls/ with --certificate, --key and --ca",
+            kind_fmu::FMU_KIND
+        ));
     }
     let known = scenario::kinds::names();
     if let Some(unknown) = allow.iter().find(|k| !known.contains(k)) {

@@ -106,6 +106,14 @@ pub trait ComponentKind: Send + Sync + std::fmt::Debug {
     /// How its component process is started.
     fn process(&self) -> ProcessEntry;
 
+    /// How its process is started on another host when it needs a file of this machine
+    /// there (an FMU's archive): the run sends the file to the agent, which starts
+    /// `orchestrator component` with these arguments, its copy's path in place of one.
+    /// `None`: [`Self::process`] serves there as here.
+    fn on_another_host(&self) -> Option<SentFileEntry> {
+        None
+    }
+
     /// The kind itself, for a command that needs what only its crate knows (the export
     /// of an FMU component copies its file); `None` for kinds no command looks into.
     fn as_any(&self) -> Option<&dyn std::any::Any> {
@@ -122,6 +130,18 @@ pub enum ProcessEntry {
     /// A program of its own (`COMMAND --launch FILE`), on iceoryx2's standard service
     /// (datagram events: the bindings for other languages speak only those).
     Program { command: Vec<String> },
+}
+
+/// A component process on another host that needs a file of this machine (see
+/// [`ComponentKind::on_another_host`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SentFileEntry {
+    /// The file here: its bytes are sent, its name kept.
+    pub file: std::path::PathBuf,
+    /// Its arguments after `orchestrator component --kind NAME`.
+    pub arguments: Vec<OsString>,
+    /// Which of them the agent replaces by the path of its copy of `file`.
+    pub file_argument: usize,
 }
 
 impl ProcessEntry {
