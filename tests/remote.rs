@@ -1,8 +1,10 @@
 //! Components on another machine: an `orchestrator agent` in one network namespace, the
 //! run in another, joined by a veth pair (192.0.2.1 and .2, TEST-NET), as two machines on
 //! a cable. hw4_s1 with the controller, then the plant, on the other host gives the log
-//! of the same run on one machine byte for byte; faults (a kind not allowed, a component
-//! or the agent killed, the link cut, the orchestrator killed) are named within bounds.
+//! of the same run on one machine byte for byte, and so does the Python controller (an
+//! external program, described and run on the agent); faults (a kind or a command not
+//! allowed, a component or the agent killed, the link cut, the orchestrator killed) are
+//! named within bounds.
 //! Skipped, saying why, where namespaces cannot be made (not root, no `ip`).
 
 mod common;
@@ -13,7 +15,9 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use common::{alive, children, config, scratch, send_signal, variant, wait_until, Bounded};
+use common::{
+    alive, children, config, repo, scratch, send_signal, variant, wait_until, write, Bounded,
+};
 
 const COMMAND_TIMEOUT: Duration = Duration::from_secs(20);
 const AGENT_ADDRESS: &str = "192.0.2.1";
@@ -154,14 +158,35 @@ impl Agent {
 
     /// An agent listening as `listen` says (`--listen …` and its TLS files).
     fn start_with(ns: &Namespaces, allow: &str, dir: &Path, listen: &[&str]) -> Agent {
+        let args: Vec<&str> = listen.iter().copied().chain(["--allow", allow]).collect();
+        Agent::launch(ns, dir, &args, None)
+    }
+
+    /// An agent on `tcp/` with `allow` (its `--allow…` options), the folder `path` first
+    /// on its `PATH` if given.
+    fn start_allowing(ns: &Namespaces, dir: &Path, allow: &[&str], path: Option<&Path>) -> Agent {
+        let listen = format!("tcp/{AGENT_ADDRESS}:7447");
+        let args: Vec<&str> = ["--listen", &listen, "--insecure"]
+            .into_iter()
+            .chain(allow.iter().copied())
+            .collect();
+        Agent::launch(ns, dir, &args, path)
+    }
+
+    fn launch(ns: &Namespaces, dir: &Path, args: &[&str], path: Option<&Path>) -> Agent {
         let work = dir.join("agent-work");
         let stderr = dir.join("agent.stderr");
-        let mut child = Command::new("ip")
+        let mut command = Command::new("ip");
+        if let Some(first) = path {
+            let path = std::env::var_os("PATH").unwrap_or_default();
+            let paths = std::iter::once(first.to_path_buf()).chain(std::env::split_paths(&path));
+            command.env("PATH", std::env::join_paths(paths).expect("PATH"));
+        }
+        let mut child = command
             .args(["netns", "exec", &ns.agent])
             .arg(env!("CARGO_BIN_EXE_orchestrator"))
             .arg("agent")
-            .args(listen)
-            .args(["--allow", allow])
+            .args(args)
             .arg("--work-dir")
             .arg(&work)
             .stdin(Stdio::null())
@@ -361,10 +386,33 @@ fn a_kind_not_allowed_is_refused_at_the_start() {
 fn fault_mid_run(name: &str, fault: impl FnOnce(&Namespaces, &mut Agent, u32), says: &[&str]) {
     let Some(ns) = namespaces() else { return };
     let dir = scratch(name);
-    let mut agent = Agent::start(&ns, &format!("{PLANT_KIND},{CONTROLLER_KIND}"), &dir);
+    let agent = Agent::start(&ns, &format!("{PLANT_KIND},{CONTROLLER_KIND}"), &dir);
     let config = remote_variant(&dir, "controller", "");
+    fault_in_run(
+        &ns,
+        &dir,
+        agent,
+        &config,
+        |a| a.component("controller"),
+        fault,
+        says,
+    );
+}
+
+/// As [`fault_mid_run`], with `agent` serving `config`'s remote controller, found among
+/// the agent's processes by `find`.
+fn fault_in_run(
+    ns: &Namespaces,
+    dir: &Path,
+    mut agent: Agent,
+    config: &Path,
+    find: impl Fn(&Agent) -> Option<u32>,
+    fault: impl FnOnce(&Namespaces, &mut Agent, u32),
+    says: &[&str],
+) {
+    let name = dir.display().to_string();
     let out = dir.join("out");
-    let mut run = orchestrator_in(&ns, &config, &out, &["--set", "run.stop_time=600"])
+    let mut run = orchestrator_in(ns, config, &out, &["--set", "run.stop_time=600"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -372,7 +420,7 @@ fn fault_mid_run(name: &str, fault: impl FnOnce(&Namespaces, &mut Agent, u32), s
     let mut component = None;
     assert!(
         wait_until(Duration::from_secs(60), || {
-            component = agent.component("controller");
+            component = find(&agent);
             component.is_some()
         }),
         "the remote controller did not start:\n{}",
@@ -381,7 +429,7 @@ fn fault_mid_run(name: &str, fault: impl FnOnce(&Namespaces, &mut Agent, u32), s
     let component = component.expect("found");
     stepping(&out, &agent);
     let at = Instant::now();
-    fault(&ns, &mut agent, component);
+    fault(ns, &mut agent, component);
     let ended = wait_until(STEP_TIMEOUT + Duration::from_secs(30), || {
         matches!(run.try_wait(), Ok(Some(_)))
     });
@@ -624,4 +672,218 @@ fn over_mutual_tls_the_log_is_the_same_and_a_stranger_gets_nothing() {
         "{stderr}"
     );
     assert!(agent.component("controller").is_none());
+}
+
+/// The `bin` folder of the virtual environment with iceoryx2's Python binding (made by
+/// tests/python_components.rs's helper if missing), for the agent's `PATH` only: the
+/// run's side has no Python with iceoryx2, so a program described or run there fails.
+fn python_bin() -> PathBuf {
+    let python = common::python::venv(
+        "python-venv-iceoryx2",
+        "requirements-iceoryx2.txt",
+        "iceoryx2's Python binding",
+    )
+    .unwrap_or_else(|e| panic!("the Python controller needs iceoryx2's Python binding:\n{e}"));
+    python
+        .parent()
+        .expect("the venv's bin folder")
+        .to_path_buf()
+}
+
+/// The Python controller's command line as python/hw4_s1_python resolves it, for
+/// `--allow-command`.
+fn python_command() -> String {
+    let script = repo()
+        .join("examples/python/vsc_sliding_mode.py")
+        .canonicalize()
+        .expect("the Python controller");
+    format!("python3 {}", script.display())
+}
+
+/// python/hw4_s1_python with its (Python) controller on the agent's host.
+fn python_remote(dir: &Path) -> PathBuf {
+    let host = format!("[hosts.ecu]\nendpoint = \"tcp/{AGENT_ADDRESS}:7447\"\n");
+    let text = format!(
+        "extends = {:?}\n{}\n",
+        config("python/hw4_s1_python").display().to_string(),
+        on_host(&host, "controller", "")
+    );
+    write(dir, "hw4_s1_python_remote.toml", &text)
+}
+
+/// The agent's process running the Python controller.
+fn python_process(agent: &Agent) -> Option<u32> {
+    children(agent.pid())
+        .into_iter()
+        .find(|(_, cmd)| cmd.contains("vsc_sliding_mode.py") && cmd.contains("--launch"))
+        .map(|(pid, _)| pid)
+}
+
+/// The Python controller, an external program, described and run on the agent (the
+/// run's side has no Python that could): hw4_s1 gives the log of the same scenario run
+/// on one machine byte for byte, with the same summary of its components and events.
+#[test]
+fn the_python_controller_on_the_agent_gives_the_local_log_byte_for_byte() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-python");
+    let bin = python_bin();
+    let local = dir.join("local");
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let local_path =
+        std::env::join_paths(std::iter::once(bin.clone()).chain(std::env::split_paths(&path)))
+            .expect("PATH");
+    let local_run = common::orchestrator()
+        .env("PATH", &local_path)
+        .arg(config("python/hw4_s1_python"))
+        .arg("--out")
+        .arg(&local)
+        .bounded_output()
+        .expect("the local run");
+    let local_code = local_run.status.code();
+    assert!(
+        matches!(local_code, Some(0 | 4)),
+        "{}",
+        String::from_utf8_lossy(&local_run.stderr)
+    );
+    let allowed = python_command();
+    let agent = Agent::start_allowing(&ns, &dir, &["--allow-command", &allowed], Some(&bin));
+    let remote = dir.join("remote");
+    let output = orchestrator_in(&ns, &python_remote(&dir), &remote, &[])
+        .bounded_output()
+        .expect("the remote run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        output.status.code(),
+        local_code,
+        "{stderr}\nagent:\n{}",
+        agent.stderr_text()
+    );
+    let local_log = std::fs::read(local.join("log.csv")).expect("local log");
+    let remote_log = std::fs::read(remote.join("log.csv")).expect("remote log");
+    assert!(local_log.len() > 1000);
+    assert!(
+        local_log == remote_log,
+        "log.csv differs with the Python controller remote"
+    );
+    let events = "transport  datagram events (external component 'controller'";
+    for (what, stdout) in [("local", &local_run.stdout), ("remote", &output.stdout)] {
+        let stdout = String::from_utf8_lossy(stdout);
+        assert!(stdout.contains(events), "{what}:\n{stdout}");
+    }
+    let (local_summary, remote_summary) = (summary_of(&local), summary_of(&remote));
+    assert_eq!(verdicts(&local_summary), verdicts(&remote_summary));
+    assert_eq!(remote_summary["events"], "datagram");
+    assert_eq!(
+        remote_summary["components"][3]["kind"],
+        "external vsc_sliding_mode"
+    );
+    // Their kinds, roles, design results and final outputs (not their times or pids).
+    let described = |summary: &serde_json::Value| -> Vec<String> {
+        let fields = [
+            "name",
+            "kind",
+            "role",
+            "calculated_parameters",
+            "final_outputs",
+        ];
+        let list = summary["components"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        list.iter()
+            .flat_map(|c| fields.map(|f| c[f].to_string()))
+            .collect()
+    };
+    assert_eq!(described(&local_summary), described(&remote_summary));
+    assert!(described(&remote_summary).len() >= 20);
+    let network = &remote_summary["network"]["ecu"];
+    eprintln!("the Python controller remote, network part of a hand-off: {network}");
+    assert!(
+        network["hand_offs"].as_u64().expect("hand-offs") >= 9_999,
+        "{network}"
+    );
+    let agent_log = agent.stderr_text();
+    assert!(
+        agent_log.contains("described 'controller' of host 'ecu'"),
+        "{agent_log}"
+    );
+    assert!(
+        wait_until(Duration::from_secs(10), || std::fs::read_dir(&agent.work)
+            .map(|d| d.count() == 0)
+            .unwrap_or(true)),
+        "the agent's work folder still holds a run"
+    );
+}
+
+/// A command the agent is not told to allow is refused when the scenario is loaded
+/// (where it would be described), naming the host, the component and the allowed
+/// commands; nothing is started there.
+#[test]
+fn an_external_program_not_allowed_is_refused_at_the_start() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-python-refused");
+    let agent = Agent::start_allowing(
+        &ns,
+        &dir,
+        &[
+            "--allow",
+            CONTROLLER_KIND,
+            "--allow-command",
+            "sh /opt/other.sh",
+        ],
+        None,
+    );
+    let output = orchestrator_in(&ns, &python_remote(&dir), &dir.join("out"), &[])
+        .bounded_output()
+        .expect("the run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    // A config error, as a program that cannot be described here is.
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    let expected = format!(
+        "host 'ecu' refuses component 'controller': command `{}` is not allowed there (allowed commands: `",
+        python_command()
+    );
+    for s in [
+        expected.as_str(),
+        "components.controller.command",
+        "sh /opt/other.sh`)",
+    ] {
+        assert!(stderr.contains(s), "no {s} in:\n{stderr}");
+    }
+    assert!(!dir.join("out").join("log.csv").exists());
+    assert!(
+        children(agent.pid()).is_empty(),
+        "the agent started {:?}",
+        children(agent.pid())
+    );
+    let left: Vec<_> = std::fs::read_dir(&agent.work)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "the agent's work folder holds {left:?}");
+}
+
+/// The Python controller killed, then stopped, on the agent: named with the host and
+/// the component within the step timeout + 1 s, as a remote built-in kind is.
+#[test]
+fn the_python_controller_on_the_agent_that_dies_or_hangs_is_named() {
+    for (signal, says) in [
+        ("KILL", &["died", "SIGKILL"][..]),
+        ("STOP", &["timed out"][..]),
+    ] {
+        let Some(ns) = namespaces() else { return };
+        let dir = scratch(&format!("remote-python-{signal}"));
+        let bin = python_bin();
+        let allowed = python_command();
+        let agent = Agent::start_allowing(&ns, &dir, &["--allow-command", &allowed], Some(&bin));
+        let config = python_remote(&dir);
+        fault_in_run(
+            &ns,
+            &dir,
+            agent,
+            &config,
+            python_process,
+            |_, _, component| send_signal(component, signal),
+            says,
+        );
+    }
 }

@@ -201,18 +201,20 @@ impl Bridge {
             .map_err(|e| setup("its private iceoryx2 root", &e))?;
         let files = RunFiles(prefix.clone());
         let (wiring, fed) = fed_wiring(&start.wiring);
-        let exchange = transport::create_master(
-            &prefix,
-            &wiring,
-            transport::EventFlavor::Semaphore,
-            strategy,
-        )
-        .map_err(|e| setup("its services", &e))?;
+        // iceoryx2's bindings for other languages speak datagram events only (as in a
+        // local run with an external component).
+        let events = if start.command.is_some() {
+            transport::EventFlavor::Datagram
+        } else {
+            transport::EventFlavor::Semaphore
+        };
+        let exchange = transport::create_master(&prefix, &wiring, events, strategy)
+            .map_err(|e| setup("its services", &e))?;
         let launch = transport::Launch {
             protocol: transport::samples::PROTOCOL_VERSION,
             prefix: prefix.as_str().to_string(),
             root: prefix.root().to_path_buf(),
-            events: transport::EventFlavor::Semaphore.as_str().to_string(),
+            events: events.as_str().to_string(),
             wait: strategy.as_str().to_string(),
             index: COMPONENT,
             master_pid: std::process::id(),
@@ -232,13 +234,24 @@ impl Bridge {
         let stderr = stderr_path(&self.folder, name);
         let stderr_file = File::create(&stderr)
             .map_err(|e| setup(&format!("cannot create {}", stderr.display()), &e))?;
-        let command = hosting::spawn::own_command(
-            &self.executable,
-            &start.role,
-            name,
-            &start.kind,
-            &start.arguments,
-        );
+        let (command, program) = match &start.command {
+            // Checked against the allowlist and resolved by the run's opening.
+            Some(argv) => {
+                let mut command = std::process::Command::new(&argv[0]);
+                command.args(&argv[1..]).current_dir(&self.folder);
+                (command, kind_external::shown_command(argv))
+            }
+            None => (
+                hosting::spawn::own_command(
+                    &self.executable,
+                    &start.role,
+                    name,
+                    &start.kind,
+                    &start.arguments,
+                ),
+                self.executable.display().to_string(),
+            ),
+        };
         let child = hosting::spawn::spawn(
             command,
             &launch_file,
@@ -249,10 +262,7 @@ impl Bridge {
         .map_err(|e| {
             (
                 Refusal::Died,
-                format!(
-                    "cannot start its process ({}): {e}",
-                    self.executable.display()
-                ),
+                format!("cannot start its process ({program}): {e}"),
             )
         })?;
         let mut private = Private {
@@ -278,7 +288,12 @@ impl Bridge {
             match private.exchange.take_status(COMPONENT) {
                 Ok(Some(status)) if status.kind == StatusKind::Ready => {
                     if status.fingerprint != self.start.fingerprint {
-                        return Err((Refusal::Transport, "its model description differs from the orchestrator's (the agent runs other code: the same build on both hosts?)".into()));
+                        let why = if self.start.command.is_some() {
+                            "its handshake's fingerprint is not that of the description it printed here when the scenario was loaded (did the program change since?)"
+                        } else {
+                            "its model description differs from the orchestrator's (the agent runs other code: the same build on both hosts?)"
+                        };
+                        return Err((Refusal::Transport, why.into()));
                     }
                     return Ok(());
                 }

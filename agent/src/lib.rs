@@ -2,17 +2,21 @@
 //! machine.
 //!
 //! It listens only where it is told (one zenoh locator; `tls/` with mutual
-//! authentication, or `tcp/` when explicitly insecure) and answers [`net::remote::OPEN_KEY`].
+//! authentication, or `tcp/` when explicitly insecure) and answers [`net::remote::OPEN_KEY`]
+//! and [`net::remote::DESCRIBE_KEY`] (an external program described where it runs).
 //! For each run that asks, on a thread of its own (several runs may be served at once):
-//! it refuses a kind not on its allowlist, makes a private work folder (0700), and starts
-//! each component as the orchestrator would (`orchestrator component …`) over a private
+//! it refuses a kind or a command not on its allowlists ([`allow`]), makes a private work
+//! folder (0700), and starts each component as the orchestrator would (`orchestrator
+//! component …`, or the external program as `COMMAND --launch FILE`) over a private
 //! iceoryx2 root of its own, where the agent is the component's master
 //! ([`bridge`]): it ticks its clock, publishes its inputs as they came over zenoh and
 //! sends its outputs back. When the run ends, or its orchestrator's presence goes (it was
 //! killed, or the link was lost), the agent kills the processes and removes their folder
 //! and shared-memory files.
 
+pub mod allow;
 mod bridge;
+mod describe;
 mod run;
 
 use std::path::PathBuf;
@@ -32,6 +36,8 @@ pub struct AgentConfig {
     pub tls: Option<LinkTls>,
     /// The kinds it runs.
     pub allow: Vec<String>,
+    /// The external programs it runs (and describes), whole command lines.
+    pub allow_commands: Vec<allow::AllowedCommand>,
     /// Where each run's private folder is made.
     pub work_dir: PathBuf,
     /// The orchestrator binary its components run as (`orchestrator component`).
@@ -64,7 +70,32 @@ pub fn serve(
         lease: config.lease,
     })?;
     let requests = link.answer(net::remote::OPEN_KEY)?;
+    let describes = link.answer(net::remote::DESCRIBE_KEY)?;
     ready();
+    let described = &describes;
+    let runs = std::thread::scope(|scope| {
+        // Descriptions on a thread of their own: one takes up to describe's timeout.
+        scope.spawn(move || describe::serve(config, described, stop, scope));
+        serve_runs(config, &link, &requests, stop)
+    });
+    // The runs end with the session: their orchestrators see this agent leave.
+    drop(requests);
+    drop(describes);
+    let _ = link.close();
+    for r in runs {
+        let _ = r.join();
+    }
+    Ok(())
+}
+
+/// Serves each run's opening on a thread of its own until `stop` says so; the runs'
+/// threads.
+fn serve_runs(
+    config: &AgentConfig,
+    link: &Link,
+    requests: &net::Requests,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<std::thread::JoinHandle<()>> {
     let mut runs = Vec::new();
     while !stop() {
         let request = match requests.next(POLL) {
@@ -87,13 +118,7 @@ pub fn serve(
             Err(e) => eprintln!("agent: cannot start a thread for a run: {e}"),
         }
     }
-    // The runs end with the session: their orchestrators see this agent leave.
-    drop(requests);
-    let _ = link.close();
-    for r in runs {
-        let _ = r.join();
-    }
-    Ok(())
+    runs
 }
 
 /// Makes `dir` (and its parents) and makes sure only this user can enter it.

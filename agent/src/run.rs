@@ -17,7 +17,7 @@ const WATCH_POLL: Duration = Duration::from_millis(100);
 
 /// Answers `request` and serves the run it opens; never panics on what it is sent.
 pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
-    let open = match Open::decode(&request.payload()) {
+    let mut open = match Open::decode(&request.payload()) {
         Ok(open) => open,
         Err(e) => {
             eprintln!("agent: refused a malformed request: {e}");
@@ -31,24 +31,17 @@ pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
         names(&open),
         open.host
     );
-    if let Some(c) = open
-        .components
-        .iter()
-        .find(|c| !config.allow.contains(&c.kind))
-    {
-        let detail = format!(
-            "kind '{}' is not allowed there (allowed: {})",
-            c.kind,
-            config.allow.join(", ")
-        );
-        eprintln!("agent: run {run}: refused '{}': {detail}", c.wiring.name);
-        refuse(
-            request,
-            Some(c.wiring.name.clone()),
-            Refusal::NotAllowed,
-            detail,
-        );
-        return;
+    for c in &mut open.components {
+        if let Err(detail) = allowed(config, c) {
+            eprintln!("agent: run {run}: refused '{}': {detail}", c.wiring.name);
+            refuse(
+                request,
+                Some(c.wiring.name.clone()),
+                Refusal::NotAllowed,
+                detail,
+            );
+            return;
+        }
     }
     if let Some(c) = open
         .components
@@ -74,6 +67,30 @@ pub(crate) fn serve_run(link: &Link, config: &AgentConfig, request: Request) {
         eprintln!("agent: run {run}: cannot remove {}: {e}", folder.display());
     }
     eprintln!("agent: run {run} is over, its folder and files removed");
+}
+
+/// Whether the agent runs `c`: its kind, or its program's command line, on the
+/// allowlists. An allowed command is replaced by what it resolves to here: what runs is
+/// what was checked.
+fn allowed(config: &AgentConfig, c: &mut remote::ComponentStart) -> Result<(), String> {
+    match &c.command {
+        Some(command) => {
+            let resolved = crate::allow::find(&config.allow_commands, command)
+                .ok_or_else(|| crate::describe::not_allowed(config, command))?;
+            c.command = Some(resolved.argv());
+            Ok(())
+        }
+        None if config.allow.contains(&c.kind) => Ok(()),
+        None => Err(format!(
+            "kind '{}' is not allowed there (allowed: {})",
+            c.kind,
+            if config.allow.is_empty() {
+                "none".to_string()
+            } else {
+                config.allow.join(", ")
+            }
+        )),
+    }
 }
 
 fn names(open: &Open) -> String {

@@ -127,6 +127,21 @@ fn kind_of(reason: Refusal) -> FaultKind {
     }
 }
 
+/// How a run links to host `spec`'s agent: it connects only, within `connect_timeout`.
+pub fn link_config(spec: &scenario::HostSpec, connect_timeout: Duration) -> LinkConfig {
+    LinkConfig {
+        listen: Vec::new(),
+        connect: vec![spec.endpoint.to_string()],
+        connect_timeout,
+        tls: spec.tls.as_ref().map(|t| LinkTls {
+            certificate: t.certificate.clone(),
+            key: t.key.clone(),
+            ca: t.ca.clone(),
+        }),
+        lease: LINK_LEASE,
+    }
+}
+
 /// A fresh id for the run's keys.
 fn run_id() -> String {
     let nanos = std::time::SystemTime::now()
@@ -168,17 +183,7 @@ impl Remotes {
                     })
                     .collect()
             };
-            let config = LinkConfig {
-                listen: Vec::new(),
-                connect: vec![spec.endpoint.to_string()],
-                connect_timeout: timeout,
-                tls: spec.tls.as_ref().map(|t| LinkTls {
-                    certificate: t.certificate.clone(),
-                    key: t.key.clone(),
-                    ca: t.ca.clone(),
-                }),
-                lease: LINK_LEASE,
-            };
+            let config = link_config(spec, timeout);
             // zenoh does not tell a refused handshake from silence: say what it may be.
             let tls_hint = if config.tls.is_some() {
                 " (over tls/ this is also what the agent refusing this run's certificate, or a certificate of the agent not made for this address, looks like)"
@@ -626,8 +631,6 @@ fn what(stage: Stage, instant: u64) -> String {
 enum Unstartable {
     #[error("its kind's argument {0:?} is not UTF-8")]
     NotUtf8(std::ffi::OsString),
-    #[error("an external program ({command}) is not run on other hosts: run it here (--set components.{component}.host=\"local\")")]
-    Program { command: String, component: String },
 }
 
 /// What host's agent needs to start scenario component `c`.
@@ -638,17 +641,17 @@ fn component_start(
     idle_timeout: Duration,
 ) -> Result<ComponentStart, Unstartable> {
     let spec = &scenario.components[c];
-    let arguments = match spec.kind.process() {
-        scenario::kinds::ProcessEntry::Own { arguments } => arguments
-            .into_iter()
-            .map(|a| a.into_string().map_err(Unstartable::NotUtf8))
-            .collect::<Result<Vec<_>, _>>()?,
-        scenario::kinds::ProcessEntry::Program { command } => {
-            return Err(Unstartable::Program {
-                command: command.join(" "),
-                component: spec.name.clone(),
-            })
-        }
+    let (arguments, command) = match spec.kind.process() {
+        scenario::kinds::ProcessEntry::Own { arguments } => (
+            arguments
+                .into_iter()
+                .map(|a| a.into_string().map_err(Unstartable::NotUtf8))
+                .collect::<Result<Vec<_>, _>>()?,
+            None,
+        ),
+        // The agent runs it if its allowlist has it (it described it when the scenario
+        // was loaded, see kind_external::remote).
+        scenario::kinds::ProcessEntry::Program { command } => (Vec::new(), Some(command)),
     };
     let parameters = scenario::params_file::to_string(&spec.parameters);
     Ok(ComponentStart {
@@ -656,6 +659,7 @@ fn component_start(
         kind: spec.kind.name().to_string(),
         role: spec.description.role.as_str().to_string(),
         arguments,
+        command,
         parameters,
         wiring: wiring.components[c].clone(),
         fingerprint: spec.kind.fingerprint(),

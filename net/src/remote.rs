@@ -28,6 +28,13 @@ pub const OPEN_KEY: &str = "simbench/agent/open";
 /// Largest [`Open`] an agent reads [bytes] (parameters of a few components).
 pub const MAX_OPEN_BYTES: usize = 4 << 20;
 
+/// The agent's queryable for [`Describe`]: an external program is described where it
+/// runs, when the run's scenario is loaded.
+pub const DESCRIBE_KEY: &str = "simbench/agent/describe";
+
+/// Largest [`Describe`] an agent reads [bytes] (a command line).
+pub const MAX_DESCRIBE_REQUEST_BYTES: usize = 64 << 10;
+
 pub fn to_component(run: &str, component: &str) -> String {
     format!("simbench/run/{run}/{component}/to")
 }
@@ -83,6 +90,11 @@ pub struct ComponentStart {
     pub role: String,
     /// The kind's arguments after `orchestrator component --instance N --kind K`.
     pub arguments: Vec<String>,
+    /// An external component's program and its arguments (then `kind` is `external` and
+    /// `arguments` empty): the agent runs it, if on its allowlist, as `COMMAND --launch
+    /// FILE` in place of `orchestrator component`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command: Option<Vec<String>>,
     /// Its parameter file (TOML), as the run wrote it.
     pub parameters: String,
     /// Its place in the run's dataflow (the agent feeds its inputs itself).
@@ -151,6 +163,102 @@ pub enum FromAgent {
     Terminated { message: String },
     /// What went wrong with it there.
     Fault { reason: Refusal, detail: String },
+}
+
+/// A run asks an agent to describe an external program there (`COMMAND --describe`),
+/// if the program is on its allowlist.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Describe {
+    pub protocol: u32,
+    /// The host's name in the run's scenario and the component's name, for messages.
+    pub host: String,
+    pub component: String,
+    /// The program and its arguments, as the scenario resolved them.
+    pub command: Vec<String>,
+}
+
+/// The agent's answer to a [`Describe`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum DescribeReply {
+    /// Exactly what the program printed (its fingerprint is of these bytes).
+    Described(Vec<u8>),
+    Refused {
+        reason: Refusal,
+        detail: String,
+    },
+}
+
+const DESCRIBED: u8 = b'D';
+const REFUSED: u8 = b'R';
+
+impl Describe {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).unwrap_or_default()
+    }
+
+    /// A request, once it is one of this protocol naming a program.
+    pub fn decode(bytes: &[u8]) -> Result<Describe, NetError> {
+        let malformed = |why: String| NetError::Malformed {
+            kind: "describe",
+            len: bytes.len(),
+            why,
+        };
+        if bytes.len() > MAX_DESCRIBE_REQUEST_BYTES {
+            return Err(malformed(format!(
+                "at most {MAX_DESCRIBE_REQUEST_BYTES} bytes are read"
+            )));
+        }
+        let describe: Describe =
+            serde_json::from_slice(bytes).map_err(|e| malformed(e.to_string()))?;
+        if describe.protocol != REMOTE_PROTOCOL {
+            return Err(malformed(format!(
+                "protocol {} where this agent speaks {REMOTE_PROTOCOL}",
+                describe.protocol
+            )));
+        }
+        if describe.command.first().is_none_or(|p| p.is_empty()) {
+            return Err(malformed("it names no program".into()));
+        }
+        Ok(describe)
+    }
+}
+
+impl DescribeReply {
+    /// The printed bytes as they are (a description need not be valid UTF-8 to be
+    /// refused the same way as here).
+    pub fn encode(&self) -> Vec<u8> {
+        match self {
+            DescribeReply::Described(printed) => {
+                let mut out = Vec::with_capacity(printed.len() + 1);
+                out.push(DESCRIBED);
+                out.extend_from_slice(printed);
+                out
+            }
+            DescribeReply::Refused { reason, detail } => {
+                let mut out = vec![REFUSED];
+                out.extend(serde_json::to_vec(&(reason, detail)).unwrap_or_default());
+                out
+            }
+        }
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<DescribeReply, NetError> {
+        let malformed = |why: String| NetError::Malformed {
+            kind: "describe reply",
+            len: bytes.len(),
+            why,
+        };
+        match bytes.split_first() {
+            Some((&DESCRIBED, printed)) => Ok(DescribeReply::Described(printed.to_vec())),
+            Some((&REFUSED, rest)) => {
+                let (reason, detail): (Refusal, String) = serde_json::from_slice(rest)
+                    .map_err(|e| malformed(format!("a refusal: {e}")))?;
+                Ok(DescribeReply::Refused { reason, detail })
+            }
+            _ => Err(malformed("not an answer of an agent".into())),
+        }
+    }
 }
 
 const TICK: u8 = b'T';
@@ -447,6 +555,7 @@ mod tests {
                 kind: "pid".into(),
                 role: "controller".into(),
                 arguments: vec![],
+                command: None,
                 parameters: "k = 1.0\n".into(),
                 wiring: ComponentWiring {
                     name: "controller".into(),
@@ -488,5 +597,39 @@ mod tests {
         assert!(Open::decode(&timeouts.encode()).is_err());
         assert!(Open::decode(b"{").is_err());
         assert!(Open::decode(b"[1,2]").is_err());
+    }
+
+    #[test]
+    fn a_describe_and_its_reply_round_trip_and_are_checked() {
+        let describe = Describe {
+            protocol: REMOTE_PROTOCOL,
+            host: "ecu".into(),
+            component: "controller".into(),
+            command: vec!["python3".into(), "/opt/x.py".into()],
+        };
+        assert_eq!(Describe::decode(&describe.encode()).unwrap(), describe);
+        let mut empty = describe.clone();
+        empty.command.clear();
+        assert!(Describe::decode(&empty.encode())
+            .unwrap_err()
+            .to_string()
+            .contains("no program"));
+        let mut other = describe;
+        other.protocol = 2;
+        assert!(Describe::decode(&other.encode())
+            .unwrap_err()
+            .to_string()
+            .contains("protocol 2"));
+        for reply in [
+            DescribeReply::Described(b"{\"kind\": \"x\"}\n\xff".to_vec()),
+            DescribeReply::Refused {
+                reason: Refusal::NotAllowed,
+                detail: "command `x` is not allowed there".into(),
+            },
+        ] {
+            assert_eq!(DescribeReply::decode(&reply.encode()).unwrap(), reply);
+        }
+        assert!(DescribeReply::decode(b"").is_err());
+        assert!(DescribeReply::decode(b"Rnot json").is_err());
     }
 }

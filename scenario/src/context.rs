@@ -12,6 +12,9 @@ pub struct Context<'a> {
     /// reference looks a name up here, in constant time (a scan per lookup made a config
     /// of many components and connections quadratic).
     components: std::collections::HashMap<String, usize>,
+    /// The scenario's `[hosts.NAME]`, once read: a kind whose program runs on another
+    /// host (an external one) is described there.
+    pub hosts: Vec<crate::model::HostSpec>,
 }
 
 impl<'a> Context<'a> {
@@ -20,6 +23,7 @@ impl<'a> Context<'a> {
             sources,
             errors: Vec::new(),
             components: std::collections::HashMap::new(),
+            hosts: Vec::new(),
         }
     }
 

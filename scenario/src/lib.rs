@@ -28,6 +28,7 @@ pub mod verdict;
 mod verdicts;
 mod wiring;
 
+pub use components::LOCAL_HOST;
 pub use context::{join, listed, Context};
 pub use document::{Document, Entry, Item, Node, Origin, Replaced, Sources, Table};
 pub use error::{ConfigError, ConfigErrors};

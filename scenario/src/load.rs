@@ -143,6 +143,7 @@ impl Scenario {
         let run = cx.run_settings(document.root.get("run"));
         cx.check_replaced(&document.replaced);
         let hosts = crate::hosts::read(&mut cx, document.root.get("hosts"));
+        cx.hosts = hosts.iter().map(|(h, _)| h.clone()).collect();
         let mut components = components::read(&mut cx, document.root.get("components"));
         check_hosts(&mut cx, &hosts, &components);
         wiring::connect(&mut cx, document.root.get("connections"), &mut components);

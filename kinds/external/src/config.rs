@@ -51,7 +51,12 @@ pub fn read(
         .and_then(|p| p.parent())
         .unwrap_or(std::path::Path::new("."));
     let words = resolve_command(&words, dir);
-    match ExternalKind::describe(&words) {
+    let described = match host_of(cx, table, path) {
+        Host::Here => ExternalKind::describe(&words),
+        Host::There(host) => ExternalKind::describe_on(&host, &entry.key, &words),
+        Host::Unknown => return None,
+    };
+    match described {
         Ok(kind) => Some(Arc::new(kind)),
         Err(e) => {
             cx.error(command.item.origin, &key, e.to_string());
@@ -59,3 +64,43 @@ pub fn read(
         }
     }
 }
+
+/// Where the program is described: where it runs.
+enum Host {
+    Here,
+    There(scenario::HostSpec),
+    /// A host the scenario has no table for (reported).
+    Unknown,
+}
+
+/// The component's host, by its `host` key (`--set` applied); an unknown one is
+/// reported here, since the component is not read further.
+fn host_of(cx: &mut Context, table: &Table, path: &str) -> Host {
+    let Some(entry) = table.get(HOST) else {
+        return Host::Here;
+    };
+    // Anything but a string is reported when the component's keys are read.
+    let Node::Str(name) = &entry.item.node else {
+        return Host::Here;
+    };
+    if name == scenario::LOCAL_HOST {
+        return Host::Here;
+    }
+    if let Some(host) = cx.hosts.iter().find(|h| &h.name == name) {
+        return Host::There(host.clone());
+    }
+    let known: Vec<&str> = cx.hosts.iter().map(|h| h.name.as_str()).collect();
+    let message = if known.is_empty() {
+        format!("unknown host '{name}' (an external program is described on its host); the scenario has no [hosts.NAME] table")
+    } else {
+        format!(
+            "unknown host '{name}' (an external program is described on its host); known hosts: {}",
+            known.join(", ")
+        )
+    };
+    cx.error(entry.item.origin, &join(path, HOST), message);
+    Host::Unknown
+}
+
+/// The key that puts a component on another host.
+const HOST: &str = "host";

@@ -22,7 +22,12 @@ const STDERR_QUOTED: usize = 2000;
 /// What the program wrote to stdout, if it exited 0 in time with a description of
 /// acceptable size; otherwise why not.
 pub fn run(command: &[String]) -> Result<Vec<u8>, DescribeError> {
-    run_within(command, DESCRIBE_TIMEOUT)
+    run_within(command, DESCRIBE_TIMEOUT, None)
+}
+
+/// As [`run`], in the folder `dir` (an agent's private folder for it).
+pub fn run_in(command: &[String], dir: &std::path::Path) -> Result<Vec<u8>, DescribeError> {
+    run_within(command, DESCRIBE_TIMEOUT, Some(dir))
 }
 
 /// Why `COMMAND --describe` gave no description. `stderr` is what the error quotes of
@@ -51,7 +56,11 @@ pub enum DescribeError {
     NothingPrinted { stderr: String },
 }
 
-fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, DescribeError> {
+fn run_within(
+    command: &[String],
+    timeout: Duration,
+    dir: Option<&std::path::Path>,
+) -> Result<Vec<u8>, DescribeError> {
     let Some((program, arguments)) = command.split_first() else {
         return Err(DescribeError::EmptyCommand);
     };
@@ -62,6 +71,9 @@ fn run_within(command: &[String], timeout: Duration) -> Result<Vec<u8>, Describe
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
+        if let Some(dir) = dir {
+            c.current_dir(dir);
+        }
         spawn::own_group_dying_with_parent(&mut c);
         c.spawn().map_err(|source| DescribeError::Start {
             program: program.clone(),
@@ -192,9 +204,13 @@ mod tests {
     fn a_program_that_hangs_is_killed_with_what_it_started() {
         let started = Instant::now();
         // A child that keeps stdout open: the group kill ends it too.
-        let e = run_within(&sh("sleep 600 & sleep 600"), Duration::from_millis(300))
-            .unwrap_err()
-            .to_string();
+        let e = run_within(
+            &sh("sleep 600 & sleep 600"),
+            Duration::from_millis(300),
+            None,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("did not finish within 0.3 s"), "{e}");
         assert!(started.elapsed() < Duration::from_secs(5));
     }

@@ -14,6 +14,7 @@ pub mod config;
 pub mod conformance;
 pub mod describe;
 pub mod json;
+pub mod remote;
 
 use std::ffi::OsString;
 use std::sync::Arc;
@@ -61,6 +62,9 @@ pub enum DescribeProblem {
     /// What it printed is not a valid one.
     #[error("{0}")]
     Description(json::DescriptionError),
+    /// Its host's agent did not describe it.
+    #[error("{0}")]
+    Remote(remote::RemoteDescribeError),
 }
 
 /// An external component's program, described.
@@ -82,12 +86,34 @@ impl ExternalKind {
             problem,
         };
         let printed = describe::run(command).map_err(|e| failed(DescribeProblem::Run(e)))?;
-        let description =
-            json::parse(&printed).map_err(|e| failed(DescribeProblem::Description(e)))?;
+        ExternalKind::of_printed(command, &printed)
+    }
+
+    /// Has host `host`'s agent run `command --describe` for component `component`, and
+    /// reads what it printed there as [`ExternalKind::describe`] reads it here.
+    pub fn describe_on(
+        host: &scenario::HostSpec,
+        component: &str,
+        command: &[String],
+    ) -> Result<ExternalKind, ExternalKindError> {
+        let printed =
+            remote::describe_on(host, component, command).map_err(|e| ExternalKindError {
+                command: shown_command(command),
+                problem: DescribeProblem::Remote(e),
+            })?;
+        ExternalKind::of_printed(command, &printed)
+    }
+
+    /// The program `command` that printed `printed` for `--describe`.
+    fn of_printed(command: &[String], printed: &[u8]) -> Result<ExternalKind, ExternalKindError> {
+        let description = json::parse(printed).map_err(|e| ExternalKindError {
+            command: shown_command(command),
+            problem: DescribeProblem::Description(e),
+        })?;
         Ok(ExternalKind {
             command: command.to_vec(),
             description,
-            fingerprint: fingerprint(&printed),
+            fingerprint: fingerprint(printed),
         })
     }
 

@@ -31,9 +31,14 @@ pub struct AgentArgs {
         long,
         value_name = "KIND[,KIND…]",
         value_delimiter = ',',
-        required_unless_present = "init"
+        required_unless_present_any = ["init", "allow_command"]
     )]
     allow: Vec<String>,
+    /// An external program this agent runs (and describes), repeatable: the whole command
+    /// line as a shell splits it, its program found on PATH, its arguments exactly;
+    /// `--describe` or `--launch FILE` comes after. Any other command is refused.
+    #[arg(long, value_name = "COMMAND")]
+    allow_command: Vec<String>,
     /// Where each run gets its private folder (0700); default: the user's runtime folder
     /// ($XDG_RUNTIME_DIR, else the temporary folder)/simbench-agent-UID.
     #[arg(long, value_name = "DIR")]
@@ -43,7 +48,7 @@ pub struct AgentArgs {
     #[arg(
         long,
         value_name = "DIR",
-        conflicts_with_all = ["listen", "certificate", "key", "ca", "insecure", "allow", "work_dir"]
+        conflicts_with_all = ["listen", "certificate", "key", "ca", "insecure", "allow", "allow_command", "work_dir"]
     )]
     init: Option<PathBuf>,
     /// With --init: the agent's name in scenarios (`[hosts.NAME]`).
@@ -78,8 +83,9 @@ pub fn agent(args: &AgentArgs) -> i32 {
                 println!("listening on {}", config.listen);
                 let _ = std::io::Write::flush(&mut std::io::stdout());
                 eprintln!(
-                    "agent: allowed kinds: {}; work folder {}",
+                    "agent: allowed kinds: {}; allowed commands: {}; work folder {}",
                     config.allow.join(", "),
+                    agent::allow::listed(&config.allow_commands),
                     config.work_dir.display()
                 );
             };
@@ -160,8 +166,22 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
         .map(|k| k.trim().to_string())
         .filter(|k| !k.is_empty())
         .collect();
-    if allow.is_empty() {
-        return Err("--allow names no kind".into());
+    let allow_commands = args
+        .allow_command
+        .iter()
+        .map(|c| {
+            agent::allow::AllowedCommand::parse(c)
+                .map_err(|e| format!("--allow-command {c:?}: {e}"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if allow.is_empty() && allow_commands.is_empty() {
+        return Err("--allow names no kind (and no --allow-command is given)".into());
+    }
+    if allow.iter().any(|k| k == kind_external::EXTERNAL_KIND) {
+        return Err(format!(
+            "--allow: '{}' programs are allowed each by its command line: --allow-command 'python3 /opt/ctl.py'",
+            kind_external::EXTERNAL_KIND
+        ));
     }
     let known = scenario::kinds::names();
     if let Some(unknown) = allow.iter().find(|k| !known.contains(k)) {
@@ -176,6 +196,7 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
         listen: listen.to_string(),
         tls,
         allow,
+        allow_commands,
         work_dir: args
             .work_dir
             .clone()
