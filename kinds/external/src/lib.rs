@@ -62,9 +62,9 @@ pub enum DescribeProblem {
     /// What it printed is not a valid one.
     #[error("{0}")]
     Description(json::DescriptionError),
-    /// Its host's agent did not describe it.
+    /// Its host's agent did not describe it (boxed: it is the largest, and rare).
     #[error("{0}")]
-    Remote(remote::RemoteDescribeError),
+    Remote(Box<remote::RemoteDescribeError>),
 }
 
 /// An external component's program, described.
@@ -99,7 +99,7 @@ impl ExternalKind {
         let printed =
             remote::describe_on(host, component, command).map_err(|e| ExternalKindError {
                 command: shown_command(command),
-                problem: DescribeProblem::Remote(e),
+                problem: DescribeProblem::Remote(Box::new(e)),
             })?;
         ExternalKind::of_printed(command, &printed)
     }
