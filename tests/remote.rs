@@ -887,3 +887,29 @@ fn the_python_controller_on_the_agent_that_dies_or_hangs_is_named() {
         );
     }
 }
+
+/// An external component on a host the scenario has no table for is named at load (its
+/// program would be described there), not described here; no namespaces needed.
+#[test]
+fn an_external_program_on_an_unknown_host_is_named_at_load() {
+    let dir = scratch("remote-python-unknown-host");
+    let text = format!(
+        "extends = {:?}\n[components.controller]\nhost = \"nowhere\"\n",
+        config("python/hw4_s1_python").display().to_string()
+    );
+    let config = write(&dir, "unknown_host.toml", &text);
+    let output = common::orchestrator()
+        .arg("check")
+        .arg(&config)
+        .bounded_output()
+        .expect("check");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    for s in [
+        "components.controller.host",
+        "unknown host 'nowhere' (an external program is described on its host)",
+        "no [hosts.NAME] table",
+    ] {
+        assert!(stderr.contains(s), "no {s} in:\n{stderr}");
+    }
+}
