@@ -913,3 +913,34 @@ fn an_external_program_on_an_unknown_host_is_named_at_load() {
         assert!(stderr.contains(s), "no {s} in:\n{stderr}");
     }
 }
+
+/// The agent's allowlist of commands is checked before it listens: `external` is no
+/// kind for `--allow`, and a command line that cannot be split or whose program is not
+/// found is named (exit 2, nothing bound).
+#[test]
+fn an_agent_refuses_a_command_allowlist_it_cannot_use() {
+    let dir = scratch("agent-allow-command");
+    for (allow, says) in [
+        (
+            &["--allow", "external"][..],
+            "--allow-command 'python3 /opt/ctl.py'",
+        ),
+        (&["--allow-command", "sh 'x"][..], "a quote is not closed"),
+        (
+            &["--allow-command", "no-such-program-here /x.py"][..],
+            "program 'no-such-program-here' is not found on the agent's PATH",
+        ),
+    ] {
+        let output = common::orchestrator()
+            .args(["agent", "--listen", "tcp/127.0.0.1:7447", "--insecure"])
+            .args(allow)
+            .arg("--work-dir")
+            .arg(dir.join("work"))
+            .bounded_output()
+            .expect("the agent");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{allow:?}: {stderr}");
+        assert!(stderr.contains(says), "{allow:?}: no {says} in:\n{stderr}");
+        assert!(output.stdout.is_empty(), "it listened: {allow:?}");
+    }
+}
