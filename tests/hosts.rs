@@ -96,9 +96,8 @@ fn a_component_on_a_known_host_passes_check() {
         "endpoint = \"tls/[2001:db8::7]:7447\"\ncertificate = \"run.pem\"\nkey = \"run.key\"\nca = \"ca.pem\"",
     );
     let dir = scratch("hosts_valid_tls");
-    for f in ["run.pem", "run.key", "ca.pem"] {
-        write(&dir, f, "-----BEGIN CERTIFICATE-----\n");
-    }
+    // Real keys: `check` reads the run's certificate's dates.
+    init_keys(&dir, &["2001:db8::7"]);
     let path = write(&dir, "scenario.toml", &tls);
     let output = orchestrator()
         .arg("check")
@@ -112,6 +111,20 @@ fn a_component_on_a_known_host_passes_check() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+}
+
+/// The keys of `agent --init` for host `ecu` in `dir` (as the library makes them).
+fn init_keys(dir: &std::path::Path, names: &[&str]) -> net::pki::Initialized {
+    net::pki::init(
+        dir,
+        &net::pki::AgentInit {
+            host: "ecu".into(),
+            names: names.iter().map(|n| n.to_string()).collect(),
+            port: 7447,
+            valid_for: net::pki::DEFAULT_VALIDITY,
+        },
+    )
+    .expect("init")
 }
 
 #[test]
@@ -314,5 +327,192 @@ fn a_remote_components_tunable_parameter_is_not_overridden() {
         Some(0),
         "{}",
         String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// `SCENARIO` with the driver on `ecu` over TLS with `certificate`, `key` and `ca`.
+fn over_tls(certificate: &str, key: &str) -> String {
+    with(DRIVER, "form = \"constant\"\nhost = \"ecu\"").replacen(
+        "endpoint = \"tcp/192.0.2.7:7447\"",
+        &format!("endpoint = \"tls/192.0.2.7:7447\"\ncertificate = \"{certificate}\"\nkey = \"{key}\"\nca = \"ca.pem\""),
+        1,
+    )
+}
+
+/// The real binary: `agent --init`, then `agent --issue-run` signs another run
+/// certificate with the same authority into another folder, prints where each file goes
+/// and the table, and a scenario beside those files passes `check`; it never replaces a
+/// file, and a certificate may not outlive its authority.
+#[test]
+fn agent_issue_run_signs_another_run_certificate_and_never_replaces_one() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("agent_issue_run");
+    let keys = dir.join("keys");
+    let init = orchestrator()
+        .args(["agent", "--init"])
+        .arg(&keys)
+        .args(["--host", "ecu", "--names", "192.0.2.7", "--days", "60"])
+        .bounded_output()
+        .expect("agent --init");
+    assert!(
+        init.status.success(),
+        "{}",
+        String::from_utf8_lossy(&init.stderr)
+    );
+    assert!(keys.join("agent.json").is_file());
+    let laptop = dir.join("laptop");
+    let issue = |days: &str| {
+        orchestrator()
+            .args(["agent", "--issue-run"])
+            .arg(&keys)
+            .args(["--name", "laptop-anna", "--days", days, "--out"])
+            .arg(&laptop)
+            .bounded_output()
+            .expect("agent --issue-run")
+    };
+    let issued = issue("20");
+    let stdout = String::from_utf8_lossy(&issued.stdout);
+    assert!(
+        issued.status.success(),
+        "{}",
+        String::from_utf8_lossy(&issued.stderr)
+    );
+    let table = "[hosts.ecu]\nendpoint = \"tls/192.0.2.7:7447\"\ncertificate = \"run-laptop-anna.pem\"\nkey = \"run-laptop-anna.key\"\nca = \"ca.pem\"\n";
+    for needle in [
+        table,
+        "run-laptop-anna.key",
+        "PRIVATE",
+        "no revocation",
+        "laptop",
+    ] {
+        assert!(stdout.contains(needle), "'{needle}' not in:\n{stdout}");
+    }
+    let key = laptop.join("run-laptop-anna.key");
+    assert_eq!(
+        std::fs::metadata(&key).unwrap().permissions().mode() & 0o777,
+        0o600
+    );
+    assert_eq!(
+        std::fs::read(laptop.join("ca.pem")).unwrap(),
+        std::fs::read(keys.join("ca.pem")).unwrap()
+    );
+    // The folder is all a run needs; its certificate ends within 30 days: a note.
+    let scenario = write(
+        &laptop,
+        "scenario.toml",
+        &over_tls("run-laptop-anna.pem", "run-laptop-anna.key"),
+    );
+    let checked = orchestrator()
+        .arg("check")
+        .arg(&scenario)
+        .bounded_output()
+        .expect("check");
+    let out = String::from_utf8_lossy(&checked.stdout);
+    assert_eq!(
+        checked.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&checked.stderr)
+    );
+    assert!(
+        out.contains("note: hosts.ecu: the run's certificate expires on")
+            && out.contains("--issue-run"),
+        "{out}"
+    );
+
+    // Again: refused, exit 2, the key untouched.
+    let before = std::fs::read(&key).unwrap();
+    let again = issue("20");
+    let why = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(again.status.code(), Some(2), "{why}");
+    assert!(
+        why.contains("exists already") && why.contains("nothing was written"),
+        "{why}"
+    );
+    assert_eq!(std::fs::read(&key).unwrap(), before);
+    // Longer than the authority (60 days): refused, nothing written.
+    let other = orchestrator()
+        .args(["agent", "--issue-run"])
+        .arg(&keys)
+        .args(["--name", "ci-runner-3", "--days", "90"])
+        .bounded_output()
+        .expect("agent --issue-run");
+    let why = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(other.status.code(), Some(2), "{why}");
+    assert!(why.contains("outlive its authority"), "{why}");
+    assert!(!keys.join("run-ci-runner-3.pem").exists());
+    // No --name: said so.
+    let unnamed = orchestrator()
+        .args(["agent", "--issue-run"])
+        .arg(&keys)
+        .bounded_output()
+        .expect("agent --issue-run");
+    let why = String::from_utf8_lossy(&unnamed.stderr);
+    assert_eq!(unnamed.status.code(), Some(2), "{why}");
+    assert!(why.contains("--name is missing"), "{why}");
+}
+
+/// A run certificate past its validity is named by `check` and by the run (before any
+/// connection, which over TLS would only time out), with the date it expired on.
+#[test]
+fn an_expired_run_certificate_is_named_at_check_and_at_run() {
+    let dir = scratch("hosts_expired");
+    let keys = init_keys(&dir, &["192.0.2.7"]);
+    let now = net::pki::now().unwrap();
+    let day = std::time::Duration::from_secs(24 * 3600);
+    let expired = net::pki::issue_run(
+        &keys.dir,
+        &net::pki::IssueRun {
+            name: "old".into(),
+            lifetime: net::pki::Lifetime::Between {
+                not_before: now - day * 10,
+                not_after: now - day * 2,
+            },
+            out: None,
+        },
+    )
+    .expect("an expired certificate");
+    let on = net::pki::day(expired.validity.not_after);
+    // A start-up timeout longer than the test's bound below: a refusal found only by
+    // waiting for the agent would take that long.
+    let text = over_tls("run-old.pem", "run-old.key").replacen(
+        "stop_time = 0.5",
+        "stop_time = 0.5\nstartup_timeout = 60",
+        1,
+    );
+    let path = write(&dir, "scenario.toml", &text);
+    let checked = orchestrator()
+        .arg("check")
+        .arg(&path)
+        .bounded_output()
+        .expect("check");
+    let stderr = String::from_utf8_lossy(&checked.stderr);
+    assert_eq!(checked.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("hosts.ecu: the run's certificate")
+            && stderr.contains(&format!("expired on {on}"))
+            && stderr.contains("--issue-run"),
+        "{stderr}"
+    );
+    let started = std::time::Instant::now();
+    let ran = orchestrator()
+        .arg(&path)
+        .arg("--out")
+        .arg(dir.join("runs"))
+        .bounded_output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert!(!ran.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("'driver'")
+            && stderr.contains("host 'ecu'")
+            && stderr.contains(&format!("expired on {on}")),
+        "{stderr}"
+    );
+    // Said before any wait for an answer (the start-up timeout is 60 s).
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(30),
+        "{:?}",
+        started.elapsed()
     );
 }

@@ -34,6 +34,28 @@ const FLOOR_ROUND_TRIPS: usize = 200;
 /// How long a component on another host gets to say it terminated.
 const TERMINATE_WAIT: Duration = Duration::from_secs(3);
 
+/// What to do about a run certificate past its validity.
+pub const RENEW_RUN_CERTIFICATE: &str = "ask whoever keeps the agent's authority for a new one (orchestrator agent --issue-run DIR --name WHO)";
+
+/// The run's own certificate for `spec` checked against this machine's clock (`None` for
+/// a tcp/ host, which has none): over TLS the agent's refusal of an expired certificate
+/// reaches the run only as a connect timeout, so what can be known here is said here.
+pub fn check_run_certificate(
+    spec: &scenario::HostSpec,
+) -> Result<Option<net::pki::Validity>, net::PkiError> {
+    let Some(tls) = &spec.tls else {
+        return Ok(None);
+    };
+    let now = net::pki::now()?;
+    net::pki::check_current(
+        &tls.certificate,
+        "the run's certificate",
+        RENEW_RUN_CERTIFICATE,
+        now,
+    )
+    .map(Some)
+}
+
 /// One host of the run: its link and what is known of its agent.
 struct Host {
     name: String,
@@ -168,6 +190,7 @@ impl Remotes {
                     })
                     .collect()
             };
+            check_run_certificate(spec).map_err(|e| names(e.to_string(), FaultKind::Transport))?;
             let config = LinkConfig {
                 listen: Vec::new(),
                 connect: vec![spec.endpoint.to_string()],

@@ -5,6 +5,17 @@
 //!
 //! Existing files are never replaced: a user's keys are not lost by running `--init`
 //! twice. Private keys are written readable by their owner only (0600).
+//!
+//! `agent --issue-run` ([`issue_run`]) signs more run certificates with the authority
+//! kept in that folder (one per operator or CI runner, each naming its holder), and
+//! [`validity_of`] / [`check_current`] read a certificate's dates so that an expired one
+//! is named before a link is tried.
+
+mod dates;
+mod issue;
+
+pub use dates::{check_current, now, validity_of, Validity};
+pub use issue::{issue_run, IssueRun, Issued, Lifetime, RUN_NAME_RULE};
 
 use std::fmt;
 use std::io::Write;
@@ -36,6 +47,9 @@ pub const AGENT_CERTIFICATE: &str = "agent.pem";
 pub const AGENT_KEY: &str = "agent.key";
 pub const RUN_CERTIFICATE: &str = "run.pem";
 pub const RUN_KEY: &str = "run.key";
+/// What `init` was asked (host, names, port): `issue_run` re-creates the authority's
+/// name from it and prints the same `[hosts.NAME]` table.
+pub const AGENT_RECORD: &str = "agent.json";
 
 /// What went wrong making the keys.
 #[derive(Debug, thiserror::Error)]
@@ -53,7 +67,7 @@ pub enum PkiError {
     #[error("a validity of {0:?} is not one: give at least a day, at most 100 years")]
     BadValidity(Duration),
     /// One of the files exists already: nothing was written.
-    #[error("{path} exists already: --init never replaces keys (move the folder's files away, or give another folder); nothing was written")]
+    #[error("{path} exists already: keys are never replaced (move it away, or give another folder); nothing was written")]
     Exists { path: PathBuf },
     /// Reading the folder or writing a file failed.
     #[error("{path}: {source}")]
@@ -64,6 +78,53 @@ pub enum PkiError {
     /// rcgen refused to make a key or a certificate.
     #[error("making {what}: {why}")]
     Generate { what: &'static str, why: String },
+    /// A run certificate's holder name that cannot be one.
+    #[error("'{0}' is not a name for a run certificate: {RUN_NAME_RULE}")]
+    BadRunName(String),
+    /// A file `issue_run` needs is not in the folder.
+    #[error("{path} is missing: {why}")]
+    Missing { path: PathBuf, why: &'static str },
+    /// A certificate, key or record that cannot be read as one.
+    #[error("{path}: not {what}: {why}")]
+    Unreadable {
+        path: PathBuf,
+        what: &'static str,
+        why: String,
+    },
+    /// The new certificate does not verify against the folder's `ca.pem`: its `ca.key`
+    /// or `agent.json` is not the one `--init` made with it.
+    #[error("{ca}: a certificate signed with {key} does not verify against it ({why}): the folder's ca.key or agent.json is not the one --init made with this ca.pem; nothing was written")]
+    NotThisAuthority {
+        ca: PathBuf,
+        key: PathBuf,
+        why: String,
+    },
+    /// The authority is past its end: nothing it signs is trusted any more.
+    #[error("{path}: the authority expired on {on} (UTC): a certificate it signs would be refused; make new keys with --init in another folder")]
+    AuthorityExpired { path: PathBuf, on: String },
+    /// A certificate would be valid after its authority's end.
+    #[error("a certificate valid until {until} would outlive its authority ({ca}, valid until {authority_until}, UTC): give fewer --days, or make new keys with --init")]
+    OutlivesAuthority {
+        ca: PathBuf,
+        until: String,
+        authority_until: String,
+    },
+    /// A certificate past its validity: the other side would refuse it.
+    #[error("{what} {path} expired on {on} (UTC): the other side refuses it; {remedy}")]
+    Expired {
+        what: &'static str,
+        path: PathBuf,
+        on: String,
+        remedy: &'static str,
+    },
+    /// A certificate whose validity has not begun (or a clock behind).
+    #[error("{what} {path} is valid only from {from} (UTC), and this machine's clock says {now}: the other side refuses it until then (or its clock is wrong)")]
+    NotYetValid {
+        what: &'static str,
+        path: PathBuf,
+        from: String,
+        now: String,
+    },
 }
 
 /// What to make the keys for.
@@ -84,8 +145,8 @@ pub struct AgentInit {
 /// Who must have a written file, and whether it must stay secret.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Holder {
-    /// Needed by no running process: it signs new certificates; whoever holds it can
-    /// make certificates the agent trusts.
+    /// Needed by no running process, only to sign new certificates (`issue_run`):
+    /// whoever holds the authority's key can make certificates the agent trusts.
     Authority,
     /// The agent's machine, and the machines of every run.
     Both,
@@ -163,12 +224,7 @@ impl Initialized {
 
 impl fmt::Display for Initialized {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let date = format!(
-            "{:04}-{:02}-{:02}",
-            self.not_after.year(),
-            self.not_after.month() as u8,
-            self.not_after.day()
-        );
+        let date = day(self.not_after);
         writeln!(
             f,
             "Keys for agent '{}' ({}) in {}:",
@@ -179,8 +235,11 @@ impl fmt::Display for Initialized {
         for w in &self.files {
             let name = w.path.file_name().unwrap_or_default().to_string_lossy();
             let role = match (w.holder, w.private) {
-                (Holder::Authority, _) => {
-                    "the authority's key, PRIVATE: signs certificates the agent trusts; no running process needs it: move it to offline storage (or delete it, then new keys mean a new --init)"
+                (Holder::Authority, true) => {
+                    "the authority's key, PRIVATE: signs certificates the agent trusts (agent --issue-run); no running process needs it: move it to offline storage with agent.json and ca.pem (or delete it, then new keys mean a new --init)"
+                }
+                (Holder::Authority, false) => {
+                    "what --init was asked (host, names, port): agent --issue-run reads it beside ca.key"
                 }
                 (Holder::Both, _) => "the authority's certificate: stays on the agent's machine, and is copied to the orchestrator's",
                 (Holder::Agent, false) => "the agent's certificate: stays on the agent's machine",
@@ -209,13 +268,18 @@ impl fmt::Display for Initialized {
         )?;
         writeln!(
             f,
-            "The certificates are valid until {date} (UTC). There is no revocation: if a key leaks, make new keys in another folder and replace all of them."
+            "The certificates are valid until {date} (UTC). More run certificates (one per operator or CI runner): orchestrator agent --issue-run {} --name WHO.",
+            self.dir.display()
+        )?;
+        writeln!(
+            f,
+            "There is no revocation: if a key leaks, make new keys in another folder and replace all of them."
         )
     }
 }
 
 /// Makes the authority, the agent's and a run's keys in `dir` (made if missing), never
-/// replacing a file: if any of the six exists, nothing is written.
+/// replacing a file: if any of the seven exists, nothing is written.
 pub fn init(dir: &Path, request: &AgentInit) -> Result<Initialized, PkiError> {
     if !valid_host_name(&request.host) {
         return Err(PkiError::BadHost(request.host.clone()));
@@ -238,6 +302,7 @@ pub fn init(dir: &Path, request: &AgentInit) -> Result<Initialized, PkiError> {
         (AGENT_KEY, Holder::Agent, true),
         (RUN_CERTIFICATE, Holder::Run, false),
         (RUN_KEY, Holder::Run, true),
+        (AGENT_RECORD, Holder::Authority, false),
     ];
     for (name, _, _) in files {
         let path = dir.join(name);
@@ -249,7 +314,18 @@ pub fn init(dir: &Path, request: &AgentInit) -> Result<Initialized, PkiError> {
     }
 
     let (not_before, not_after) = validity(request.valid_for)?;
-    let contents = make(request, not_before, not_after)?;
+    let mut contents = make(request, not_before, not_after)?;
+    let record = AgentRecord {
+        host: request.host.clone(),
+        names: request.names.clone(),
+        port: request.port,
+    };
+    contents.push(
+        serde_json::to_string_pretty(&record).map_err(|e| PkiError::Generate {
+            what: AGENT_RECORD,
+            why: e.to_string(),
+        })? + "\n",
+    );
 
     if !dir.exists() {
         std::fs::create_dir_all(dir).map_err(|source| PkiError::Io {
@@ -289,58 +365,31 @@ pub fn init(dir: &Path, request: &AgentInit) -> Result<Initialized, PkiError> {
             ..w
         })
         .collect();
-    let first = &request.names[0];
-    let address = match first.parse::<IpAddr>() {
-        Ok(IpAddr::V6(v6)) => format!("[{v6}]"),
-        _ => first.clone(),
-    };
     Ok(Initialized {
         dir,
         host: request.host.clone(),
-        endpoint: format!("tls/{address}:{}", request.port),
+        endpoint: endpoint_of(&request.names, request.port),
         names: request.names.clone(),
         files,
         not_after,
     })
 }
 
-/// The six files' PEM texts, in the order of `init`'s list.
+/// The PEM texts of the first six files, in the order of `init`'s list.
 fn make(
     request: &AgentInit,
     not_before: OffsetDateTime,
     not_after: OffsetDateTime,
 ) -> Result<Vec<String>, PkiError> {
-    let generate = |what: &'static str| {
-        KeyPair::generate().map_err(|e| PkiError::Generate {
-            what,
-            why: e.to_string(),
-        })
-    };
     let failed = |what: &'static str| {
         move |e: rcgen::Error| PkiError::Generate {
             what,
             why: e.to_string(),
         }
     };
-    let dated = |mut p: CertificateParams, cn: String| {
-        p.not_before = not_before;
-        p.not_after = not_after;
-        let mut dn = DistinguishedName::new();
-        dn.push(DnType::OrganizationName, "simbench");
-        dn.push(DnType::CommonName, cn);
-        p.distinguished_name = dn;
-        p.use_authority_key_identifier_extension = true;
-        p
-    };
 
     let ca_key = generate("the authority's key")?;
-    let mut ca = dated(
-        CertificateParams::default(),
-        format!("simbench agent '{}' authority", request.host),
-    );
-    // It signs end certificates only, no intermediate authority.
-    ca.is_ca = IsCa::Ca(BasicConstraints::Constrained(0));
-    ca.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign];
+    let ca = authority_params(&request.host, not_before, not_after);
     let ca_cert = ca
         .self_signed(&ca_key)
         .map_err(failed("the authority's certificate"))?;
@@ -352,6 +401,8 @@ fn make(
     let mut agent = dated(
         CertificateParams::new(request.names.clone()).map_err(failed("the agent's names"))?,
         format!("simbench agent {}", request.host),
+        not_before,
+        not_after,
     );
     agent.is_ca = IsCa::ExplicitNoCa;
     agent.key_usages = vec![KeyUsagePurpose::DigitalSignature];
@@ -361,16 +412,13 @@ fn make(
         .map_err(failed("the agent's certificate"))?;
 
     let run_key = generate("the run's key")?;
-    let mut run = dated(
-        CertificateParams::default(),
+    let run_cert = run_params(
         format!("simbench run for agent {}", request.host),
-    );
-    run.is_ca = IsCa::ExplicitNoCa;
-    run.key_usages = vec![KeyUsagePurpose::DigitalSignature];
-    run.extended_key_usages = vec![ExtendedKeyUsagePurpose::ClientAuth];
-    let run_cert = run
-        .signed_by(&run_key, &issuer)
-        .map_err(failed("the run's certificate"))?;
+        not_before,
+        not_after,
+    )
+    .signed_by(&run_key, &issuer)
+    .map_err(failed("the run's certificate"))?;
 
     Ok(vec![
         ca_cert.pem(),
@@ -380,6 +428,97 @@ fn make(
         run_cert.pem(),
         run_key.serialize_pem(),
     ])
+}
+
+fn generate(what: &'static str) -> Result<KeyPair, PkiError> {
+    KeyPair::generate().map_err(|e| PkiError::Generate {
+        what,
+        why: e.to_string(),
+    })
+}
+
+/// A certificate's dates and subject (organisation and common name).
+fn dated(
+    mut p: CertificateParams,
+    cn: String,
+    not_before: OffsetDateTime,
+    not_after: OffsetDateTime,
+) -> CertificateParams {
+    p.not_before = not_before;
+    p.not_after = not_after;
+    let mut dn = DistinguishedName::new();
+    dn.push(DnType::OrganizationName, "simbench");
+    dn.push(DnType::CommonName, cn);
+    p.distinguished_name = dn;
+    p.use_authority_key_identifier_extension = true;
+    p
+}
+
+/// The authority of agent `host`. `issue_run` signs with these parameters re-made from
+/// `agent.json` (an issuer is its name, key identifier method, key usages and key), so
+/// they must stay what `init` used.
+fn authority_params(
+    host: &str,
+    not_before: OffsetDateTime,
+    not_after: OffsetDateTime,
+) -> CertificateParams {
+    let mut ca = dated(
+        CertificateParams::default(),
+        format!("simbench agent '{host}' authority"),
+        not_before,
+        not_after,
+    );
+    // It signs end certificates only, no intermediate authority.
+    ca.is_ca = IsCa::Ca(BasicConstraints::Constrained(0));
+    ca.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign];
+    ca
+}
+
+/// A run's certificate: a TLS client's only.
+fn run_params(
+    cn: String,
+    not_before: OffsetDateTime,
+    not_after: OffsetDateTime,
+) -> CertificateParams {
+    let mut run = dated(CertificateParams::default(), cn, not_before, not_after);
+    run.is_ca = IsCa::ExplicitNoCa;
+    run.key_usages = vec![KeyUsagePurpose::DigitalSignature];
+    run.extended_key_usages = vec![ExtendedKeyUsagePurpose::ClientAuth];
+    run
+}
+
+/// What `init` was asked, kept beside the keys as [`AGENT_RECORD`].
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+struct AgentRecord {
+    host: String,
+    names: Vec<String>,
+    port: u16,
+}
+
+/// `tls/ADDRESS:PORT` for the first name (an IPv6 address bracketed).
+fn endpoint_of(names: &[String], port: u16) -> String {
+    let first = names.first().map(String::as_str).unwrap_or_default();
+    let address = match first.parse::<IpAddr>() {
+        Ok(IpAddr::V6(v6)) => format!("[{v6}]"),
+        _ => first.to_string(),
+    };
+    format!("tls/{address}:{port}")
+}
+
+/// A UTC date as the user reads it.
+pub fn day(t: OffsetDateTime) -> String {
+    format!("{:04}-{:02}-{:02}", t.year(), t.month() as u8, t.day())
+}
+
+/// A UTC instant to the second.
+pub fn instant(t: OffsetDateTime) -> String {
+    format!(
+        "{} {:02}:{:02}:{:02}",
+        day(t),
+        t.hour(),
+        t.minute(),
+        t.second()
+    )
 }
 
 /// From a little before now to `valid_for` after now.
@@ -474,17 +613,27 @@ mod tests {
     }
 
     #[test]
-    fn writes_six_files_keys_private_and_says_what_goes_where() {
+    fn writes_seven_files_keys_private_and_says_what_goes_where() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("keys");
         let done = init(&dir, &request()).expect("init");
         assert_eq!(done.endpoint, "tls/192.0.2.7:7447");
-        assert_eq!(done.files.len(), 6);
+        assert_eq!(done.files.len(), 7);
         for w in &done.files {
             let meta = std::fs::metadata(&w.path).unwrap();
             let mode = meta.permissions().mode() & 0o777;
             let text = std::fs::read_to_string(&w.path).unwrap();
-            if w.private {
+            if w.path.ends_with(AGENT_RECORD) {
+                let record: AgentRecord = serde_json::from_str(&text).expect(AGENT_RECORD);
+                assert_eq!(
+                    record,
+                    AgentRecord {
+                        host: "agent1".into(),
+                        names: vec!["192.0.2.7".into(), "agent1.lab".into()],
+                        port: DEFAULT_PORT,
+                    }
+                );
+            } else if w.private {
                 assert_eq!(mode, 0o600, "{}", w.path.display());
                 assert!(text.starts_with("-----BEGIN PRIVATE KEY-----"), "{text}");
             } else {
@@ -502,6 +651,7 @@ mod tests {
             "ca.key",
             "PRIVATE",
             "no revocation",
+            "--issue-run",
         ] {
             assert!(text.contains(needle), "'{needle}' not in:\n{text}");
         }
@@ -516,7 +666,7 @@ mod tests {
             matches!(&e, PkiError::Exists { path } if path.ends_with(RUN_KEY)),
             "{e}"
         );
-        assert!(e.to_string().contains("never replaces"), "{e}");
+        assert!(e.to_string().contains("never replaced"), "{e}");
         assert_eq!(
             std::fs::read_to_string(tmp.path().join(RUN_KEY)).unwrap(),
             "mine"

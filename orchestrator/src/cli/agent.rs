@@ -9,7 +9,11 @@ pub struct AgentArgs {
     /// The one zenoh locator to listen on: tls/ADDRESS:PORT (mutual TLS, needs
     /// --certificate, --key and --ca), or tcp/ADDRESS:PORT with --insecure. Nothing else
     /// is bound: no multicast scouting, no other interface.
-    #[arg(long, value_name = "LOCATOR", required_unless_present = "init")]
+    #[arg(
+        long,
+        value_name = "LOCATOR",
+        required_unless_present_any = ["init", "issue_run"]
+    )]
     listen: Option<String>,
     /// This agent's certificate (PEM), shown to the runs.
     #[arg(long, value_name = "FILE")]
@@ -31,7 +35,7 @@ pub struct AgentArgs {
         long,
         value_name = "KIND[,KIND…]",
         value_delimiter = ',',
-        required_unless_present = "init"
+        required_unless_present_any = ["init", "issue_run"]
     )]
     allow: Vec<String>,
     /// Where each run gets its private folder (0700); default: the user's runtime folder
@@ -61,14 +65,41 @@ pub struct AgentArgs {
     /// With --init: the port the agent will listen on.
     #[arg(long, requires = "init", default_value_t = 7447)]
     port: u16,
-    /// With --init: how many days the certificates are valid.
-    #[arg(long, requires = "init", default_value_t = 365)]
-    days: u64,
+    /// With --init: how many days the certificates are valid (default 365). With
+    /// --issue-run: the new certificate's (default 365, or until the authority's end if
+    /// sooner; never after it).
+    #[arg(long, value_name = "N")]
+    days: Option<u64>,
+    /// Instead of serving: sign one more run certificate with the authority --init left
+    /// in DIR (its ca.key, ca.pem and agent.json), for another operator or CI runner;
+    /// the agent admits it without a restart. Never replaces a file; prints which file
+    /// goes where and the [hosts.NAME] table.
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with_all = ["init", "listen", "certificate", "key", "ca", "insecure", "allow", "work_dir"]
+    )]
+    issue_run: Option<PathBuf>,
+    /// With --issue-run: who holds the certificate (its name says so, and its files are
+    /// run-WHO.pem and run-WHO.key), e.g. laptop-anna or ci-runner-3.
+    #[arg(long, value_name = "WHO", requires = "issue_run")]
+    name: Option<String>,
+    /// With --issue-run: the folder to write to (made if missing, with a copy of ca.pem,
+    /// so that it is all the run's machine needs); default DIR.
+    #[arg(long, value_name = "DIR2", requires = "issue_run")]
+    out: Option<PathBuf>,
 }
 
 pub fn agent(args: &AgentArgs) -> i32 {
     if let Some(dir) = &args.init {
         return init(dir, args);
+    }
+    if let Some(dir) = &args.issue_run {
+        return issue_run(dir, args);
+    }
+    if args.days.is_some() {
+        eprintln!("error: agent: --days is for --init or --issue-run");
+        return EXIT_CONFIG;
     }
     match config_of(args) {
         Ok(config) => {
@@ -108,7 +139,7 @@ fn init(dir: &std::path::Path, args: &AgentArgs) -> i32 {
         host: args.host.clone(),
         names: args.names.clone(),
         port: args.port,
-        valid_for: std::time::Duration::from_secs(args.days.saturating_mul(24 * 3600)),
+        valid_for: args.days.map_or(net::pki::DEFAULT_VALIDITY, days),
     };
     match net::pki::init(dir, &request) {
         Ok(made) => {
@@ -120,6 +151,35 @@ fn init(dir: &std::path::Path, args: &AgentArgs) -> i32 {
             EXIT_CONFIG
         }
     }
+}
+
+/// `agent --issue-run DIR --name WHO`: one more run certificate from DIR's authority.
+fn issue_run(dir: &std::path::Path, args: &AgentArgs) -> i32 {
+    let Some(name) = &args.name else {
+        eprintln!("error: agent --issue-run: --name is missing: who holds the certificate, e.g. --name laptop-anna");
+        return EXIT_CONFIG;
+    };
+    let request = net::pki::IssueRun {
+        name: name.clone(),
+        lifetime: args.days.map_or(net::pki::Lifetime::Default, |d| {
+            net::pki::Lifetime::For(days(d))
+        }),
+        out: args.out.clone(),
+    };
+    match net::pki::issue_run(dir, &request) {
+        Ok(issued) => {
+            print!("{issued}");
+            0
+        }
+        Err(e) => {
+            eprintln!("error: agent --issue-run: {e}");
+            EXIT_CONFIG
+        }
+    }
+}
+
+fn days(n: u64) -> std::time::Duration {
+    std::time::Duration::from_secs(n.saturating_mul(24 * 3600))
 }
 
 fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {

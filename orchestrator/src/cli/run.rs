@@ -190,6 +190,9 @@ pub fn check(args: &CheckArgs) -> i32 {
         eprintln!("{invalid}");
         return EXIT_CONFIG;
     }
+    let Some(expiring) = run_certificates(&scenario) else {
+        return EXIT_CONFIG;
+    };
     let verdicts = match scenario.verdicts.len() {
         0 => String::new(),
         1 => ", 1 verdict".to_string(),
@@ -202,7 +205,7 @@ pub fn check(args: &CheckArgs) -> i32 {
         scenario.run.steps,
         scenario.run.step_size
     );
-    for note in &scenario.notes {
+    for note in scenario.notes.iter().chain(&expiring) {
         println!("note: {note}");
     }
     let end = scenario.run.time(scenario.run.steps);
@@ -215,6 +218,46 @@ pub fn check(args: &CheckArgs) -> i32 {
         }
     }
     0
+}
+
+/// How soon before its end a run certificate is noted at `check`.
+const EXPIRY_NOTICE_DAYS: i64 = 30;
+
+/// The run's own certificate for each TLS host a component uses, against this machine's
+/// clock: an expired one (or one not yet valid) is an error, named here because the
+/// agent's refusal would reach the run only as a timeout; one near its end is a note.
+/// `None` after printing the errors.
+fn run_certificates(scenario: &scenario::Scenario) -> Option<Vec<String>> {
+    let used = |name: &str| {
+        (0..scenario.components.len()).any(|c| scenario.host_of(c).is_some_and(|h| h.name == name))
+    };
+    let mut notes = Vec::new();
+    let mut failed = false;
+    for spec in scenario.hosts.iter().filter(|h| used(&h.name)) {
+        match hosting::remote::check_run_certificate(spec) {
+            Ok(None) => {}
+            Ok(Some(validity)) => {
+                let left = net::pki::now()
+                    .map(|now| {
+                        (validity.not_after.unix_timestamp() - now.unix_timestamp()) / 86_400
+                    })
+                    .unwrap_or(i64::MAX);
+                if left < EXPIRY_NOTICE_DAYS {
+                    notes.push(format!(
+                        "hosts.{}: the run's certificate expires on {} (UTC), in {left} day(s); {}",
+                        spec.name,
+                        net::pki::day(validity.not_after),
+                        hosting::remote::RENEW_RUN_CERTIFICATE
+                    ));
+                }
+            }
+            Err(e) => {
+                eprintln!("error: hosts.{}: {e}", spec.name);
+                failed = true;
+            }
+        }
+    }
+    (!failed).then_some(notes)
 }
 
 pub fn describe(kind: Option<&str>, json: bool) -> i32 {
