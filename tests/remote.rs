@@ -625,3 +625,78 @@ fn over_mutual_tls_the_log_is_the_same_and_a_stranger_gets_nothing() {
     );
     assert!(agent.component("controller").is_none());
 }
+
+/// One row of bench's network table: its host and its figures (hand-offs, p50, p99,
+/// floor p50, floor p99, x floor, p99 x), read from the right (a hosting's label may hold
+/// spaces).
+fn network_row(line: &str) -> Option<(String, [f64; 7])> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    if words.len() < 9 {
+        return None;
+    }
+    let numbers: Vec<f64> = words[words.len() - 7..]
+        .iter()
+        .map(|w| w.parse().ok())
+        .collect::<Option<_>>()?;
+    let host = words[words.len() - 8].to_string();
+    Some((host, numbers.try_into().ok()?))
+}
+
+/// `bench CONFIG` of hw4_s1 with the controller on the agent's host prints, for each way
+/// it hosts the run, the network part of a hand-off to the host beside zenoh's own round
+/// trip over the same link measured in the same runs, and their ratio.
+#[test]
+fn bench_prints_the_network_part_beside_zenohs_floor() {
+    let Some(ns) = namespaces() else { return };
+    let dir = scratch("remote-bench");
+    let agent = Agent::start(&ns, &format!("{PLANT_KIND},{CONTROLLER_KIND}"), &dir);
+    // 2 s at 1 ms: two thousand hand-offs per run.
+    let config = remote_variant(&dir, "controller", "[run]\nstop_time = 2.0\n");
+    let mut command = Command::new("ip");
+    command
+        .args(["netns", "exec", &ns.run])
+        .arg(env!("CARGO_BIN_EXE_orchestrator"))
+        .arg("bench")
+        .arg(&config)
+        .args([
+            "--quick",
+            "--rounds",
+            "2",
+            "--components",
+            "0",
+            "--steps",
+            "1000",
+        ])
+        .current_dir(common::repo());
+    let output = command.bounded_output().expect("bench");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}\nagent:\n{}",
+        String::from_utf8_lossy(&output.stderr),
+        agent.stderr_text()
+    );
+    eprintln!("{stdout}");
+    let table = stdout
+        .split("network part of a hand-off to another host")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no network table:\n{stdout}"));
+    let rows: Vec<(String, String, [f64; 7])> = table
+        .lines()
+        .skip(2)
+        .map_while(|l| network_row(l).map(|(host, n)| (l.to_string(), host, n)))
+        .collect();
+    // defaults, the sources in-process, in-process (the controller stays remote).
+    assert_eq!(rows.len(), 3, "{table}");
+    assert!(rows[0].0.starts_with("defaults"), "{table}");
+    for (line, host, n) in &rows {
+        let [hand_offs, p50, p99, floor_p50, floor_p99, ratio, ratio_p99] = *n;
+        assert_eq!(host, "ecu", "{line}");
+        // Two rounds of two thousand steps each.
+        assert!((3998.0..=4002.0).contains(&hand_offs), "{line}");
+        assert!(0.0 < p50 && p50 <= p99, "{line}");
+        assert!(0.0 < floor_p50 && floor_p50 <= floor_p99, "{line}");
+        assert!((ratio - p50 / floor_p50).abs() < 0.01, "{line}");
+        assert!((ratio_p99 - p99 / floor_p99).abs() < 0.01, "{line}");
+    }
+}

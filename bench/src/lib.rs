@@ -7,6 +7,8 @@
 //! * the bench's own dataflow for 1, 2 and 4 components, and for the scenario given, as a
 //!   user runs them ([`scenario`]), for every way of waiting ([`candidates`]) and at the
 //!   defaults, beside the floor chain of the same length and in-process hosting;
+//! * for a scenario with components on other hosts, per host the network part of each
+//!   hand-off beside zenoh's own round trip over the same link, measured in the same run;
 //! * the cost of the end-to-end check (CRC) of the scenario's samples, per step;
 //! * with `--realtime`, real-time pacing instead: wake-up latency and a soak ([`realtime`]);
 //! * with `--fixed-cost`, what a run costs besides its steps, start to exit ([`fixed_cost`]);
@@ -127,10 +129,7 @@ fn measure_config(
         for (i, hosting) in hostings.iter().enumerate() {
             let measured = scenario::run_once(path, hosting, round)?;
             match &mut runs[i] {
-                Some(m) => {
-                    m.step_latency.merge(&measured.step_latency);
-                    m.real_time_factor = m.real_time_factor.max(measured.real_time_factor);
-                }
+                Some(m) => m.merge(measured),
                 None => runs[i] = Some(measured),
             }
             if !matches!(hosting, Hosting::InProcess) {
@@ -216,8 +215,49 @@ fn measure_config(
             a.p50_us / b.p50_us.max(1e-3)
         );
     }
+    print_network(&hostings, &runs);
     print_integrity_cost(&scenario, runs.first().and_then(|m| m.as_ref()));
     Ok(())
+}
+
+/// Per hosting and other host: the network part of each hand-off (its round trip minus
+/// the remote component's compute time), beside zenoh's own round trip over the same link
+/// measured in the same runs, the baseline it is a ratio to.
+fn print_network(hostings: &[Hosting], runs: &[Option<Measured>]) {
+    let rows: Vec<(String, &hosting::remote::NetworkFigures)> = hostings
+        .iter()
+        .zip(runs)
+        .filter_map(|(h, m)| m.as_ref().map(|m| (h.label(), m)))
+        .flat_map(|(label, m)| m.network.iter().map(move |n| (label.clone(), n)))
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    println!(
+        "network part of a hand-off to another host (round trip minus its compute) beside zenoh's round trip over the same link, in the same runs:"
+    );
+    println!(
+        "{:<34} {:<12} {:>9} {:>8} {:>8}  {:>10} {:>10} {:>8} {:>8}",
+        "hosting", "host", "hand-offs", "p50", "p99", "floor p50", "floor p99", "x floor", "p99 x"
+    );
+    for (label, n) in rows {
+        if n.hand_off_times.count() == 0 || n.floor_times.count() == 0 {
+            println!("{label:<34} {:<12} {:>9}  (nothing measured)", n.host, 0);
+            continue;
+        }
+        let (p, f) = (n.hand_off_times.percentiles(), n.floor_times.percentiles());
+        println!(
+            "{label:<34} {:<12} {:>9} {:>8.2} {:>8.2}  {:>10.2} {:>10.2} {:>8.2} {:>8.2}",
+            n.host,
+            n.hand_off_times.count(),
+            p.p50_us,
+            p.p99_us,
+            f.p50_us,
+            f.p99_us,
+            p.p50_us / f.p50_us.max(1e-9),
+            p.p99_us / f.p99_us.max(1e-9)
+        );
+    }
 }
 
 /// The candidate the defaults amount to, for their floor: the scenario's own events and

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use engine::execution::{self, Ending, RunOptions};
 use hosting::latency::LatencyRecorder;
+use hosting::remote::NetworkFigures;
 use scenario::Scenario;
 
 use crate::candidates::Candidate;
@@ -64,6 +65,26 @@ pub struct Measured {
     pub real_time_factor: f64,
     /// What the defaults chose (`semaphore blocking, CPUs [1]`), for the defaults row.
     pub transport: String,
+    /// Per other host: the network part of its hand-offs beside zenoh's floor measured
+    /// over the same link in the same run (empty when every component is local).
+    pub network: Vec<NetworkFigures>,
+}
+
+impl Measured {
+    /// Adds another round's figures to these.
+    pub fn merge(&mut self, other: Measured) {
+        self.step_latency.merge(&other.step_latency);
+        self.real_time_factor = self.real_time_factor.max(other.real_time_factor);
+        for n in other.network {
+            match self.network.iter_mut().find(|m| m.host == n.host) {
+                Some(m) => {
+                    m.hand_off_times.merge(&n.hand_off_times);
+                    m.floor_times.merge(&n.floor_times);
+                }
+                None => self.network.push(n),
+            }
+        }
+    }
 }
 
 fn scratch(round: usize) -> PathBuf {
@@ -106,6 +127,7 @@ pub fn run_once(config: &Path, hosting: &Hosting, round: usize) -> Result<Measur
         step_latency: report.step_latency,
         real_time_factor: s.real_time_factor,
         transport: format!("{} {}, CPUs {cpus}", s.events, s.wait),
+        network: report.network,
     })
 }
 

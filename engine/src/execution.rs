@@ -304,6 +304,8 @@ pub struct RunReport {
     pub ending: Ending,
     /// Every step's exchange time, for a caller that merges several runs' (the bench).
     pub step_latency: LatencyRecorder,
+    /// Per other host, the network part of its hand-offs and zenoh's floor (the bench).
+    pub network: Vec<hosting::remote::NetworkFigures>,
 }
 
 /// Runs a validated scenario. Fails only when the run folder cannot be written; every
@@ -573,6 +575,7 @@ pub fn execute(scenario: &Scenario, options: &RunOptions) -> Result<RunReport, E
         summary,
         ending,
         step_latency: outcome.step_latency,
+        network: hosted.network,
     })
 }
 
@@ -640,6 +643,7 @@ fn ended_before_start(
         summary,
         ending: Ending::of(Some(&stop)),
         step_latency: outcome.step_latency,
+        network: Vec::new(),
     }
 }
 

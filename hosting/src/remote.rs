@@ -29,7 +29,8 @@ pub const LINK_LEASE: Duration = Duration::from_secs(1);
 const REPORT_SLACK: Duration = Duration::from_millis(500);
 /// How often a wait looks at the agent's presence.
 const PRESENCE_POLL: Duration = Duration::from_millis(50);
-/// Round trips of zenoh's floor measured at the start over each host's link.
+/// Round trips of zenoh's floor measured over each host's link at the start, and again
+/// after the last step (the machine's load then counts as much as at the start).
 const FLOOR_ROUND_TRIPS: usize = 200;
 /// How long a component on another host gets to say it terminated.
 const TERMINATE_WAIT: Duration = Duration::from_secs(3);
@@ -45,8 +46,12 @@ struct Host {
     lost: Option<String>,
     /// Per hand-off: its round trip minus the component's compute time [ns].
     network: LatencyRecorder,
-    /// zenoh's own round trips over the link, measured at the start.
+    /// zenoh's own round trips over the link, measured at the start and at the end.
     floor: LatencyRecorder,
+    /// The name its floor is measured under, and the payloads' sizes (a tick's, an
+    /// answer's).
+    floor_name: String,
+    floor_sizes: net::floor::Sizes,
 }
 
 /// One component on another host.
@@ -84,8 +89,9 @@ pub struct Answer {
     pub ended: Option<String>,
 }
 
-/// The network part of the hand-offs to one host, for the summary.
-#[derive(Debug, Clone, PartialEq)]
+/// The network part of the hand-offs to one host, for the summary (and its samples, for
+/// a caller that merges several runs': the bench).
+#[derive(Debug, Clone)]
 pub struct NetworkFigures {
     pub host: String,
     pub endpoint: String,
@@ -93,10 +99,14 @@ pub struct NetworkFigures {
     /// Round trip minus the remote component's compute time [µs].
     pub p50_us: f64,
     pub p99_us: f64,
-    /// zenoh's own round trip over the same link, measured at the start [µs].
+    /// zenoh's own round trip over the same link, measured at the start and the end [µs].
     pub floor_p50_us: f64,
     pub floor_p99_us: f64,
     pub floor_round_trips: u64,
+    /// Each hand-off's network part.
+    pub hand_off_times: LatencyRecorder,
+    /// Each of zenoh's round trips.
+    pub floor_times: LatencyRecorder,
 }
 
 impl NetworkFigures {
@@ -209,13 +219,19 @@ impl Remotes {
                 lost: None,
                 network: LatencyRecorder::new(),
                 floor: LatencyRecorder::new(),
+                floor_name: remote::floor_name(&run),
+                floor_sizes: net::floor::Sizes::SMALLEST,
             });
             let mut starts = Vec::new();
+            let mut sizes = net::floor::Sizes::SMALLEST;
             for &c in &on_host {
                 starts.push(
                     component_start(scenario, wiring, c, idle_timeout)
                         .map_err(|why| names(why.to_string(), FaultKind::Transport))?,
                 );
+                let hand_off = hand_off_sizes(&wiring.components[c]);
+                sizes.ping = sizes.ping.max(hand_off.ping);
+                sizes.pong = sizes.pong.max(hand_off.pong);
                 let name = &scenario.components[c].name;
                 let link = &remotes.hosts[host].link;
                 let ports = link
@@ -246,7 +262,7 @@ impl Remotes {
                 host: spec.name.clone(),
                 components: starts,
             };
-            remotes.open(host, &open, timeout, &names)?;
+            remotes.open(host, &open, sizes, timeout, &names)?;
         }
         Ok(remotes)
     }
@@ -257,6 +273,7 @@ impl Remotes {
         &mut self,
         h: usize,
         open: &Open,
+        sizes: net::floor::Sizes,
         timeout: Duration,
         names: &dyn Fn(String, FaultKind) -> Vec<Fault>,
     ) -> Result<(), Vec<Fault>> {
@@ -312,10 +329,12 @@ impl Remotes {
                 std::thread::sleep(Duration::from_millis(2));
             }
         }
-        let floor = net::floor::round_trips(
+        // Like for like: the payloads of its largest tick and answer.
+        let floor = net::floor::round_trips_sized(
             &host.link,
             &remote::floor_name(&open.run),
             FLOOR_ROUND_TRIPS,
+            sizes,
             // Each round trip within the step timeout: a link lost meanwhile is named soon.
             deadline
                 .saturating_duration_since(Instant::now())
@@ -332,7 +351,33 @@ impl Remotes {
         for t in floor {
             host.floor.record(t);
         }
+        host.floor_sizes = sizes;
         Ok(())
+    }
+
+    /// zenoh's floor again over the link of each host whose components all still run.
+    /// A failure is left to the termination that follows to name.
+    fn floor_at_end(&mut self) {
+        for (h, host) in self.hosts.iter_mut().enumerate() {
+            let live = self
+                .components
+                .iter()
+                .filter(|c| c.host == h)
+                .all(|c| !c.terminated);
+            if host.lost.is_some() || !live || host.floor.count() == 0 {
+                continue;
+            }
+            let floor = net::floor::round_trips_sized(
+                &host.link,
+                &host.floor_name,
+                FLOOR_ROUND_TRIPS,
+                host.floor_sizes,
+                self.step_timeout,
+            );
+            for t in floor.into_iter().flatten() {
+                host.floor.record(t);
+            }
+        }
     }
 
     /// The place of scenario component `c` among the remote ones.
@@ -526,6 +571,7 @@ impl Remotes {
 
     /// Terminates every remote component still there; what went wrong doing so.
     pub fn terminate(&mut self) -> Vec<Fault> {
+        self.floor_at_end();
         let mut faults = Vec::new();
         let mut asked = Vec::new();
         for r in 0..self.components.len() {
@@ -601,8 +647,41 @@ impl Remotes {
                 floor_p50_us: quantile(&h.floor, 0.5),
                 floor_p99_us: quantile(&h.floor, 0.99),
                 floor_round_trips: h.floor.count(),
+                hand_off_times: h.network.clone(),
+                floor_times: h.floor.clone(),
             })
             .collect()
+    }
+}
+
+/// The bytes of a step's tick to a component wired as `wiring` and of its answer.
+fn hand_off_sizes(wiring: &transport::wiring::ComponentWiring) -> net::floor::Sizes {
+    let clock = Clock {
+        alive: 0,
+        step: 0,
+        time: 0.0,
+        step_size: 0.0,
+        op: Op::Step as u32,
+        continuous: 0,
+        crc: 0,
+        reserved: 0,
+    };
+    let mut tick = Vec::new();
+    ToAgent::Tick {
+        clock,
+        inputs: Some((OutputHeader::default(), vec![0.0; wiring.inputs.len()])),
+    }
+    .encode(&mut tick);
+    let mut answer = Vec::new();
+    FromAgent::Output {
+        header: OutputHeader::default(),
+        values: vec![0.0; wiring.outputs],
+        ended: None,
+    }
+    .encode(&mut answer);
+    net::floor::Sizes {
+        ping: tick.len(),
+        pong: answer.len(),
     }
 }
 
