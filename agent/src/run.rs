@@ -293,6 +293,7 @@ mod tests {
             kind: "fmu".into(),
             role: "fmu".into(),
             arguments: vec!["--fmu-copy".into(), "/the/run's/x.fmu".into()],
+            command: None,
             parameters: String::new(),
             wiring: ComponentWiring {
                 name: "ball".into(),
