@@ -8,7 +8,7 @@ use iceoryx2::service::Service;
 
 use crate::error::TransportError;
 use crate::ports::{
-    block_on_at_most, port_error, service_error, service_name, ClockWriter, OutputReader,
+    block_on, block_on_at_most, port_error, service_error, service_name, ClockWriter, OutputReader,
     OutputSample, OutputWriter, Status, StatusReader, Waker, Woken, BUFFER, CLOCK, MASTER, OUT,
     STATUS, WAKE,
 };
@@ -178,6 +178,13 @@ impl<S: Service> MasterExchange for ShieldedMaster<S> {
             },
         );
     }
+}
+
+/// Whether the calling thread runs at `SCHED_FIFO` or `SCHED_RR`.
+fn real_time_thread() -> bool {
+    // SAFETY: sched_getscheduler of the calling thread (pid 0) reads, changes nothing.
+    let policy = unsafe { nix::libc::sched_getscheduler(0) };
+    policy == nix::libc::SCHED_FIFO || policy == nix::libc::SCHED_RR
 }
 
 /// The longest the master blocks before it looks at its deadlines again by itself.
@@ -373,6 +380,13 @@ impl<S: Service> MasterExchange for MasterPorts<S> {
         if spell.polls() {
             std::thread::yield_now();
             return Ok(Woken::Notified);
+        }
+        // Under a real-time policy, blocking only: iceoryx2's timed wait on semaphore
+        // events polls with sched_yield, which at SCHED_FIFO leaves the components of
+        // lower priority on this CPU nothing (a run on one CPU stalled at every step).
+        // There the watchdog's wake-up alone ends the wait.
+        if real_time_thread() {
+            return block_on(&self.listener, &self.listener_service);
         }
         // Bounded: the watchdog's wake-ups travel through the run's shared memory, and
         // memory another process altered can swallow them; the master then still looks
