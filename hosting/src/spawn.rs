@@ -59,7 +59,8 @@ pub fn own_command(
     command
 }
 
-/// How a component process of a paced run is scheduled: its `SCHED_FIFO` priority, and
+/// How a component process of a paced run is scheduled: its `SCHED_FIFO` priority, given
+/// by the master once every component is connected (see [`crate::processes::raise`]), and
 /// whether it locks its memory (told by [`crate::realtime::MEMLOCK_ENV`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Realtime {
@@ -68,7 +69,8 @@ pub struct Realtime {
 }
 
 /// Starts `command` as a component process told `launch`, its stderr into `stderr`,
-/// pinned to `cpus` if given, scheduled as `realtime` says.
+/// pinned to `cpus` if given, at normal scheduling (its start-up, whatever it polls, must
+/// not hold a CPU at `SCHED_FIFO`), locking its memory if `realtime` says.
 pub fn spawn(
     mut command: Command,
     launch: &Path,
@@ -88,18 +90,17 @@ pub fn spawn(
         command.env(crate::realtime::MEMLOCK_ENV, "1");
     }
     // SAFETY: between fork and exec only async-signal-safe calls are made (setpgid,
-    // sched_setaffinity, sched_setscheduler, prctl, getppid, _exit), and the closure
+    // sched_setscheduler, sched_setaffinity, prctl, getppid, _exit), and the closure
     // allocates nothing.
     unsafe {
         command.pre_exec(move || {
             let _ = nix::unistd::setpgid(Pid::from_raw(0), Pid::from_raw(0));
+            // A child inherits its parent's policy: one forked by a master at FIFO 40
+            // would start there, and a spinning start-up would hold the master's CPU.
+            crate::realtime::set_normal();
             if let Some(set) = &cpus {
                 nix::sched::sched_setaffinity(Pid::from_raw(0), set)
                     .map_err(std::io::Error::from)?;
-            }
-            if let Some(priority) = realtime.priority {
-                // The orchestrator probed that it may; a refusal leaves normal scheduling.
-                let _ = crate::realtime::set_fifo(priority);
             }
             nix::sys::prctl::set_pdeathsig(Signal::SIGKILL).map_err(std::io::Error::from)?;
             if nix::unistd::getppid().as_raw() as u32 != master {

@@ -8,7 +8,7 @@ use transport::samples::{Stage, StatusKind};
 use transport::wiring::Wiring;
 use transport::Spell;
 
-use super::super::late::{seconds, timeout_detail, ProcessLoad, ProcessState};
+use super::super::late::{process_detail, seconds, timeout_detail, ProcessLoad};
 use super::super::watchdog::TICK;
 use super::super::{EndRequest, Fault, FaultKind};
 use super::os::describe_exit;
@@ -68,10 +68,12 @@ impl Processes {
             if Instant::now() >= deadline {
                 for &c in &waiting {
                     let pid = self.process(c).child.id();
+                    // It started within the wait: all it did, it did while waited for.
+                    let during = Some((ProcessLoad::of(pid), timeout));
                     let detail = format!(
-                        "did not connect within the start-up timeout of {} s (pid {pid} is {})",
+                        "did not connect within the start-up timeout of {} s ({})",
                         seconds(timeout),
-                        ProcessState::of(pid).describe()
+                        process_detail(pid, during)
                     );
                     faults.push(self.fault(c, FaultKind::TimedOut, detail));
                 }

@@ -176,6 +176,11 @@ impl Processes {
         timed(&mut phases.handshake_s, || {
             backend.await_ready(scenario.run.startup_timeout)
         })?;
+        if let Some(priority) = launch.realtime.priority {
+            for process in &backend.processes {
+                super::os::raise(process.child.id(), priority);
+            }
+        }
         // Every file of the run exists now: none of them is anyone else's business.
         transport::make_run_files_private(launch.prefix);
         Ok(backend)

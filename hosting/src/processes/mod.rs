@@ -46,7 +46,7 @@ use super::watchdog::Watchdog;
 use super::{Backend, EndRequest, Fault, FaultKind, Placement, StepRequest};
 use crate::latency::LatencyRecorder;
 
-pub use os::{cpu_set, describe_exit, pin_current_thread};
+pub use os::{cpu_set, describe_exit, pin_current_thread, raise};
 pub use wiring::wiring_of;
 
 /// How long components get to terminate cleanly before they are killed.

@@ -58,12 +58,24 @@ pub fn pin_current_thread(cpus: &[usize]) -> nix::Result<()> {
     }
 }
 
-/// Frees process `pid` (0: the orchestrator) from the run: each of its threads back at
-/// normal scheduling and on the CPUs the orchestrator had before it pinned the run. A
-/// killed process still has to run its exit: at `SCHED_FIFO`, or pinned to a CPU that a
-/// real-time task of another program holds, it would wait for that CPU as long as the
-/// task holds it, and so would the orchestrator reaping it.
-pub fn release(pid: u32) {
+/// Puts every thread of component process `pid` under `SCHED_FIFO` at `priority`: done by
+/// the master once every component has connected, so that no start-up (an interpreter's
+/// imports, an FMU's instantiation, a poll for a service another component is making)
+/// runs at a priority that keeps the others on its CPU from starting. A refusal leaves it
+/// at normal scheduling.
+pub fn raise(pid: u32, priority: u8) {
+    let param = nix::libc::sched_param {
+        sched_priority: i32::from(priority),
+    };
+    for tid in threads_of(pid) {
+        // SAFETY: a valid sched_param for a thread of the orchestrator's own child.
+        unsafe { nix::libc::sched_setscheduler(tid as i32, nix::libc::SCHED_FIFO, &param) };
+    }
+}
+
+/// The threads of process `pid` (0: the orchestrator); the process alone where they
+/// cannot be listed (one gone already has nothing to change).
+fn threads_of(pid: u32) -> Vec<u32> {
     let tasks = if pid == 0 {
         "/proc/self/task".to_string()
     } else {
@@ -77,14 +89,20 @@ pub fn release(pid: u32) {
                 .collect()
         })
         .unwrap_or_default();
-    // A process gone already has nothing to free; one whose threads cannot be listed is
-    // at least freed by its main thread.
-    let threads = if threads.is_empty() {
+    if threads.is_empty() {
         vec![pid]
     } else {
         threads
-    };
-    for tid in threads {
+    }
+}
+
+/// Frees process `pid` (0: the orchestrator) from the run: each of its threads back at
+/// normal scheduling and on the CPUs the orchestrator had before it pinned the run. A
+/// killed process still has to run its exit: at `SCHED_FIFO`, or pinned to a CPU that a
+/// real-time task of another program holds, it would wait for that CPU as long as the
+/// task holds it, and so would the orchestrator reaping it.
+pub fn release(pid: u32) {
+    for tid in threads_of(pid) {
         crate::realtime::set_normal_of(tid);
         if let Some(set) = BEFORE_PINNING.get() {
             let _ = nix::sched::sched_setaffinity(Pid::from_raw(tid as i32), set);
