@@ -644,7 +644,8 @@ fn ended_before_start(
 }
 
 /// The CPUs of the run and why: the list the config gives, none for `any`, and for
-/// `auto` (process hosting) the one CPU the orchestrator runs on, if it may use it.
+/// `auto` (process hosting) one CPU that no other program's real-time task holds (on such
+/// a CPU the run would get nothing), the one the orchestrator runs on if it can.
 fn resolve_cpus(scenario: &Scenario) -> (Vec<usize>, &'static str) {
     match &scenario.run.cpus {
         CpuPlacement::Cpus(cpus) => (cpus.clone(), "the config"),
@@ -652,10 +653,17 @@ fn resolve_cpus(scenario: &Scenario) -> (Vec<usize>, &'static str) {
         CpuPlacement::Auto if scenario.all_in_process() => (Vec::new(), "the OS (one process)"),
         CpuPlacement::Auto => {
             let usable = scenario::usable_cpus();
-            let here = nix::sched::sched_getcpu()
-                .ok()
-                .filter(|c| usable.contains(c));
-            match here.or_else(|| usable.first().copied()) {
+            let held = hosting::rt_tasks::held_cpus();
+            let free: Vec<usize> = usable
+                .iter()
+                .copied()
+                .filter(|c| !held.contains(c))
+                .collect();
+            let here = nix::sched::sched_getcpu().ok().filter(|c| free.contains(c));
+            let choice = here
+                .or_else(|| free.first().copied())
+                .or_else(|| usable.first().copied());
+            match choice {
                 Some(cpu) => (vec![cpu], "auto: one CPU for the whole lockstep chain"),
                 None => (Vec::new(), "the OS (no usable CPU found)"),
             }

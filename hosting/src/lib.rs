@@ -13,6 +13,7 @@ pub mod phases;
 pub mod processes;
 pub mod realtime;
 pub mod remote;
+pub mod rt_tasks;
 pub mod signals;
 pub mod spawn;
 pub mod start;
