@@ -45,19 +45,51 @@ fn privileged() -> bool {
         .is_some_and(|caps| caps & (1 << 23) != 0)
 }
 
-/// The tests of this file run in parallel threads, and a run at SCHED_FIFO owns its CPU:
-/// a chain at priority 40 on CPU 0 (or the spinner below) leaves nothing of it to a run
-/// beside it, which then times out. Runs that take real-time priority hold the CPUs
-/// alone; the others share them.
-static CPUS: std::sync::RwLock<()> = std::sync::RwLock::new(());
+/// A run at SCHED_FIFO owns its CPU: a chain at priority 40 on CPU 0 (or the spinners
+/// below) leaves nothing of it to a run beside it, which then times out. So the tests of
+/// this file that take real-time priority hold the CPUs alone, the others share them: a
+/// lock file of the machine, so that it holds across the threads of this binary and
+/// across two runs of the suite on one machine.
+struct CpuLock(#[allow(dead_code)] nix::fcntl::Flock<std::fs::File>);
 
-fn holding_the_cpus() -> std::sync::RwLockWriteGuard<'static, ()> {
-    CPUS.write()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
+fn cpu_lock(exclusive: bool) -> CpuLock {
+    use nix::fcntl::{Flock, FlockArg};
+    let path = std::env::temp_dir().join("simbench-tests-realtime.lock");
+    let how = if exclusive {
+        FlockArg::LockExclusiveNonblock
+    } else {
+        FlockArg::LockSharedNonblock
+    };
+    let started = std::time::Instant::now();
+    loop {
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .or_else(|_| std::fs::File::open(&path))
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        match Flock::lock(file, how) {
+            Ok(lock) => return CpuLock(lock),
+            Err((_, nix::errno::Errno::EWOULDBLOCK)) => {}
+            Err((_, e)) => panic!("flock {}: {e}", path.display()),
+        }
+        assert!(
+            started.elapsed().as_secs() < 900,
+            "waited 15 min for {} (held by another real-time test on this machine)",
+            path.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
 }
 
-fn sharing_the_cpus() -> std::sync::RwLockReadGuard<'static, ()> {
-    CPUS.read().unwrap_or_else(|poisoned| poisoned.into_inner())
+fn holding_the_cpus() -> CpuLock {
+    cpu_lock(true)
+}
+
+fn sharing_the_cpus() -> CpuLock {
+    cpu_lock(false)
 }
 
 fn have(program: &str) -> bool {
@@ -453,6 +485,33 @@ impl Drop for KillOnDrop {
     }
 }
 
+/// Waits at most 120 s for `run` (its stderr piped) to end, looking at `meanwhile` every
+/// 20 ms; its exit status and stderr. `hung` is the failure if it does not end.
+fn ended(
+    mut run: KillOnDrop,
+    hung: &str,
+    mut meanwhile: impl FnMut(),
+) -> (std::process::ExitStatus, String) {
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = run.0.try_wait().unwrap() {
+            break status;
+        }
+        assert!(started.elapsed().as_secs() < 120, "{hung}");
+        meanwhile();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    use std::io::Read;
+    run.0
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    (status, stderr)
+}
+
 /// A component that describes itself, then spins for ever instead of connecting.
 /// A program that describes itself and then, for the run, spins without ever connecting.
 fn spinner() -> String {
@@ -469,8 +528,9 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
         eprintln!("skipped: needs root and python3");
         return;
     }
-    // The whole run on CPU 0: the master at FIFO 40, the components at 39, one of which
-    // never blocks. The master outranks it, times it out and kills it.
+    // The whole run on CPU 0 with real-time priority, one component spinning instead of
+    // connecting: it is raised to FIFO only once connected, so it spins at normal
+    // priority, and the master times it out and kills it.
     let dir = scratch("fifo-spinner");
     let program = toml::Value::String(spinner()).to_string();
     let config = write(
@@ -498,26 +558,11 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut run = KillOnDrop(child);
-    let started = std::time::Instant::now();
-    let status = loop {
-        if let Some(status) = run.0.try_wait().unwrap() {
-            break status;
-        }
-        assert!(
-            started.elapsed().as_secs() < 120,
-            "the run hung beside its spinning component"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    let mut stderr = String::new();
-    use std::io::Read;
-    run.0
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
+    let (status, stderr) = ended(
+        KillOnDrop(child),
+        "the run hung beside its spinning component",
+        || {},
+    );
     assert_eq!(status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("spinner"), "{stderr}");
     let summary: serde_json::Value =
@@ -525,23 +570,19 @@ fn a_component_spinning_under_sched_fifo_cannot_hang_the_run() {
     assert_eq!(summary["status"], "failed");
 }
 
-/// Waits (at most 60 s) until a child of process `argv[1]` runs at SCHED_FIFO, then holds
-/// CPU 0 at SCHED_FIFO 39 for at most 20 s.
+/// Waits (at most 60 s) until the run's log `argv[1]` holds 16 KiB (the run steps, its
+/// components at SCHED_FIFO), then holds CPU 0 at SCHED_FIFO 39 for at most 20 s.
 const CPU_HOLDER: &str = r#"
 import os, sys, time
-parent, deadline = int(sys.argv[1]), time.time() + 60
-def a_child_at_fifo():
-    for p in filter(str.isdigit, os.listdir('/proc')):
-        try:
-            fields = open(f'/proc/{p}/stat').read().rsplit(')', 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == parent and fields[38] == '1':
-            return True
-    return False
-while not a_child_at_fifo():
+log, deadline = sys.argv[1], time.time() + 60
+def size():
+    try:
+        return os.path.getsize(log)
+    except OSError:
+        return 0
+while size() < 16384:
     if time.time() > deadline:
-        sys.exit('no component of the run took SCHED_FIFO within 60 s')
+        sys.exit('the run logged no 16 KiB within 60 s')
     time.sleep(0.01)
 os.sched_setaffinity(0, {0})
 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(39))
@@ -557,7 +598,7 @@ fn a_component_starved_by_another_real_time_task_names_that_task() {
         return;
     }
     let _cpus = holding_the_cpus();
-    // The run on CPU 0, its components at FIFO 39; once they are, another process takes
+    // The run on CPU 0, its components at FIFO 39; once it steps, another process takes
     // CPU 0 at FIFO 39 too and does not yield it for 20 s: the component waiting for a CPU
     // is named with the task that holds it, and the run ends while it still holds it.
     let dir = scratch("fifo-holder");
@@ -578,41 +619,93 @@ fn a_component_starved_by_another_real_time_task_names_that_task() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    let log = dir.join("run").join("log.csv");
     let holder = std::process::Command::new("python3")
-        .args(["-c", CPU_HOLDER, &run.id().to_string()])
+        .arg("-c")
+        .arg(CPU_HOLDER)
+        .arg(&log)
         .spawn()
         .unwrap();
     let holder_pid = holder.id();
     let mut holder = KillOnDrop(holder);
-    let mut run = KillOnDrop(run);
-    let started = std::time::Instant::now();
-    let status = loop {
-        if let Some(status) = run.0.try_wait().unwrap() {
-            break status;
-        }
-        assert!(
-            started.elapsed().as_secs() < 120,
-            "the run went on beside a task holding its CPU"
-        );
-        // Its components are killed off that CPU: none waits for it to end.
-        if let Some(ended) = holder.0.try_wait().unwrap() {
-            panic!("the run ended only once the CPU was free again (the holder {ended})");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    let mut stderr = String::new();
-    use std::io::Read;
-    run.0
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
+    let (status, stderr) = ended(
+        KillOnDrop(run),
+        "the run went on beside a task holding its CPU",
+        || {
+            // Its components are killed off that CPU: none waits for it to end.
+            if let Some(ended) = holder.0.try_wait().unwrap() {
+                panic!("the run ended only once the CPU was free again (the holder {ended})");
+            }
+        },
+    );
     assert_eq!(status.code(), Some(1), "{stderr}");
     assert!(
         stderr.contains(&format!(
             "the machine did not schedule it; CPU 0 is held by pid {holder_pid} (python3) at SCHED_FIFO 39"
         )),
         "{stderr}"
+    );
+}
+
+/// Holds CPU 0 at SCHED_FIFO 39 for at most 20 s.
+const CPU_0_HOLDER: &str = r#"
+import os, time
+os.sched_setaffinity(0, {0})
+os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(39))
+end = time.time() + 20
+while time.time() < end:
+    pass
+"#;
+
+/// Whether `pid` runs at SCHED_FIFO on CPU 0 (fields 39 and 41 of its stat).
+fn fifo_on_cpu_0(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            let fields: Vec<String> = s
+                .rsplit_once(')')?
+                .1
+                .split_whitespace()
+                .map(String::from)
+                .collect();
+            Some(fields.get(36)? == "0" && fields.get(38)? == "1")
+        })
+        .unwrap_or(false)
+}
+
+#[test]
+fn automatic_placement_passes_over_a_cpu_another_real_time_task_holds() {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if !privileged() || !have("python3") || cpus < 2 {
+        eprintln!("skipped: needs root, python3 and two CPUs");
+        return;
+    }
+    let _cpus = holding_the_cpus();
+    let holder = KillOnDrop(
+        std::process::Command::new("python3")
+            .args(["-c", CPU_0_HOLDER])
+            .spawn()
+            .unwrap(),
+    );
+    let started = std::time::Instant::now();
+    while !fifo_on_cpu_0(holder.0.id()) {
+        assert!(
+            started.elapsed().as_secs() < 30,
+            "the holder did not take CPU 0 at SCHED_FIFO within 30 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let name = config("hw1_step_50kph");
+    let placed = run(&name, &["--set", "run.stop_time=0.3", "-q"]);
+    placed.assert_ok();
+    let summary = placed.summary();
+    assert_eq!(
+        summary["cpus_chosen_by"],
+        "auto: one CPU for the whole lockstep chain"
+    );
+    let chosen = summary["cpus"].as_array().unwrap();
+    assert!(
+        chosen.len() == 1 && chosen[0] != 0,
+        "placed on {chosen:?} beside the task holding CPU 0"
     );
 }
