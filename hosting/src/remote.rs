@@ -818,9 +818,7 @@ fn component_start(
             };
             (utf8(entry.arguments)?, None, Some(file))
         }
-        (None, scenario::kinds::ProcessEntry::Own { arguments }) => {
-            (utf8(arguments)?, None, None)
-        }
+        (None, scenario::kinds::ProcessEntry::Own { arguments }) => (utf8(arguments)?, None, None),
     };
     let parameters = scenario::params_file::to_string(&spec.parameters);
     Ok(ComponentStart {
