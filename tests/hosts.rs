@@ -516,3 +516,59 @@ fn an_expired_run_certificate_is_named_at_check_and_at_run() {
         started.elapsed()
     );
 }
+
+/// An agent given a certificate past its dates says so and does not listen: every run's
+/// handshake would refuse it, which a run sees only as silence.
+#[test]
+fn an_agent_with_an_expired_certificate_says_so_and_does_not_listen() {
+    let dir = scratch("hosts_agent_expired");
+    let keys = init_keys(&dir, &["192.0.2.7"]);
+    let now = net::pki::now().unwrap();
+    let day = std::time::Duration::from_secs(24 * 3600);
+    let expired = net::pki::issue_run(
+        &keys.dir,
+        &net::pki::IssueRun {
+            name: "old".into(),
+            lifetime: net::pki::Lifetime::Between {
+                not_before: now - day * 10,
+                not_after: now - day * 2,
+            },
+            out: None,
+        },
+    )
+    .expect("an expired certificate");
+    let on = net::pki::day(expired.validity.not_after);
+    let agent = |certificate: &str, key: &str| {
+        orchestrator()
+            .args([
+                "agent",
+                "--listen",
+                "tls/127.0.0.1:7447",
+                "--allow",
+                "nonlinear_bicycle",
+            ])
+            .arg("--certificate")
+            .arg(keys.dir.join(certificate))
+            .arg("--key")
+            .arg(keys.dir.join(key))
+            .arg("--ca")
+            .arg(keys.dir.join(net::pki::CA_CERTIFICATE))
+            .arg("--work-dir")
+            .arg(dir.join("agent-work"))
+            .bounded_output()
+            .expect("agent")
+    };
+    let refused = agent("run-old.pem", "run-old.key");
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the agent's certificate (--certificate)")
+            && stderr.contains(&format!("expired on {on}"))
+            && stderr.contains("--init"),
+        "{stderr}"
+    );
+    assert!(
+        !String::from_utf8_lossy(&refused.stdout).contains("listening on"),
+        "it did not listen"
+    );
+}

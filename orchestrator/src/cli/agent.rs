@@ -190,6 +190,22 @@ fn days(n: u64) -> std::time::Duration {
     std::time::Duration::from_secs(n.saturating_mul(24 * 3600))
 }
 
+/// What to do about the agent's own certificate or authority past its dates.
+const RENEW_AGENT_KEYS: &str = "make new keys with `orchestrator agent --init NEWDIR` and give the runs its new ca.pem and run certificates";
+
+/// The agent's certificate and its authority are valid now: an agent past its dates
+/// would be refused by every run's handshake, which the run sees only as silence.
+fn check_dates(certificate: &std::path::Path, ca: &std::path::Path) -> Result<(), String> {
+    let now = net::pki::now().map_err(|e| e.to_string())?;
+    for (path, what) in [
+        (certificate, "the agent's certificate (--certificate)"),
+        (ca, "the agent's authority (--ca)"),
+    ] {
+        net::pki::check_current(path, what, RENEW_AGENT_KEYS, now).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
     // clap requires --listen without --init.
     let listen = args.listen.as_deref().unwrap_or_default();
@@ -203,6 +219,7 @@ fn config_of(args: &AgentArgs) -> Result<agent::AgentConfig, String> {
                     listen
                 ));
             };
+            check_dates(certificate, ca)?;
             Some(net::LinkTls {
                 certificate: certificate.clone(),
                 key: key.clone(),
