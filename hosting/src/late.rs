@@ -160,15 +160,9 @@ fn holders_of_its_cpus(pid: u32) -> String {
     let Ok(allowed) = nix::sched::sched_getaffinity(nix::unistd::Pid::from_raw(pid as i32)) else {
         return String::new();
     };
-    let own = [pid, std::process::id()];
-    let mut held: Vec<crate::rt_tasks::RealTimeTask> = crate::rt_tasks::real_time_tasks()
-        .into_iter()
-        .filter(|t| t.running && !own.contains(&t.pid))
+    crate::rt_tasks::holders(&[pid, std::process::id()])
+        .iter()
         .filter(|t| allowed.is_set(t.cpu).unwrap_or(false))
-        .collect();
-    held.sort_by_key(|t| (t.cpu, t.pid));
-    held.dedup_by_key(|t| t.cpu);
-    held.iter()
         .map(|t| {
             format!(
                 "; CPU {} is held by pid {} ({}) at {} {}",

@@ -129,11 +129,18 @@ pub fn locking_refused(errno: i32, facts: &Facts) -> String {
 /// Puts the calling thread under `SCHED_FIFO` at `priority`; the errno on failure.
 /// Async-signal-safe (one system call): also used between `fork` and `exec`.
 pub fn set_fifo(priority: u8) -> Result<(), i32> {
+    set_fifo_of(0, priority)
+}
+
+/// Puts thread `tid` (0: the calling thread) under `SCHED_FIFO` at `priority`; the errno
+/// of a refusal.
+pub fn set_fifo_of(tid: u32, priority: u8) -> Result<(), i32> {
     let param = libc::sched_param {
         sched_priority: i32::from(priority),
     };
-    // SAFETY: a valid sched_param; pid 0 is the calling thread.
-    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+    let tid = libc::pid_t::try_from(tid).map_err(|_| libc::ESRCH)?;
+    // SAFETY: a valid sched_param for a thread id.
+    if unsafe { libc::sched_setscheduler(tid, libc::SCHED_FIFO, &param) } == 0 {
         Ok(())
     } else {
         Err(std::io::Error::last_os_error().raw_os_error().unwrap_or(0))

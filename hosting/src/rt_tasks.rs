@@ -76,15 +76,22 @@ pub fn real_time_tasks() -> Vec<RealTimeTask> {
 
 /// The CPUs on which a task of another process runs at a real-time policy now.
 pub fn held_cpus() -> Vec<usize> {
-    let own = std::process::id();
-    let mut cpus: Vec<usize> = real_time_tasks()
+    holders(&[std::process::id()])
         .into_iter()
-        .filter(|t| t.running && t.pid != own)
         .map(|t| t.cpu)
+        .collect()
+}
+
+/// One running real-time task per CPU that has one, by CPU (the lowest pid where
+/// several), leaving out the processes `except`.
+pub fn holders(except: &[u32]) -> Vec<RealTimeTask> {
+    let mut held: Vec<RealTimeTask> = real_time_tasks()
+        .into_iter()
+        .filter(|t| t.running && !except.contains(&t.pid))
         .collect();
-    cpus.sort_unstable();
-    cpus.dedup();
-    cpus
+    held.sort_by_key(|t| (t.cpu, t.pid));
+    held.dedup_by_key(|t| t.cpu);
+    held
 }
 
 #[cfg(test)]

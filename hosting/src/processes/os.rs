@@ -64,12 +64,8 @@ pub fn pin_current_thread(cpus: &[usize]) -> nix::Result<()> {
 /// runs at a priority that keeps the others on its CPU from starting. A refusal leaves it
 /// at normal scheduling.
 pub fn raise(pid: u32, priority: u8) {
-    let param = nix::libc::sched_param {
-        sched_priority: i32::from(priority),
-    };
     for tid in threads_of(pid) {
-        // SAFETY: a valid sched_param for a thread of the orchestrator's own child.
-        unsafe { nix::libc::sched_setscheduler(tid as i32, nix::libc::SCHED_FIFO, &param) };
+        let _ = crate::realtime::set_fifo_of(tid, priority);
     }
 }
 
