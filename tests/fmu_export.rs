@@ -608,6 +608,270 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
     );
 }
 
+/// The recorded values of one action of tests/python/fmu_tune.py, by name.
+type Values = BTreeMap<String, f64>;
+
+/// One action of an instance driven by tests/python/fmu_tune.py, as its report gives it.
+struct Record {
+    action: serde_json::Value,
+    /// "ok", or the exception FMPy raised for the failed call.
+    status: String,
+    log: Vec<String>,
+    values: Values,
+}
+
+impl Record {
+    fn is_step(&self) -> bool {
+        self.action.get("step").is_some()
+    }
+}
+
+fn records(instance: &serde_json::Value) -> Vec<Record> {
+    instance
+        .as_array()
+        .expect("an instance's actions")
+        .iter()
+        .map(|r| Record {
+            action: r["action"].clone(),
+            status: r["status"].as_str().expect("status").to_string(),
+            log: r["log"]
+                .as_array()
+                .expect("log")
+                .iter()
+                .map(|l| l.as_str().expect("a line").to_string())
+                .collect(),
+            values: r["values"]
+                .as_object()
+                .expect("values")
+                .iter()
+                .map(|(name, b)| (name.clone(), f64::from_bits(b.as_u64().expect("bits"))))
+                .collect(),
+        })
+        .collect()
+}
+
+/// sliding_mode_yaw's command (docs/MODELS.md, HW4) from what the FMU reports:
+/// `M_z = M_z_eq − I_z K sat(s/Φ)` limited to `±M_z_max`, in the model's order of
+/// operations, so it must hold bit for bit; and the mode, 1 outside the boundary layer.
+fn sliding_mode_law(v: &Values) -> (f64, f64) {
+    let wanted = v["M_z_eq"] - v["I_z"] * v["K"] * (v["s"] / v["Phi"]).clamp(-1.0, 1.0);
+    let mode = if v["s"].abs() > v["Phi"] { 1.0 } else { 2.0 };
+    (wanted.max(-v["M_z_max"]).min(v["M_z_max"]), mode)
+}
+
+/// The variability of each real parameter in an FMU's description.
+fn parameter_variability(fmu: &Path) -> BTreeMap<String, String> {
+    let bytes = std::fs::read(fmu).expect("the FMU");
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).expect("a zip");
+    let mut xml = String::new();
+    archive
+        .by_name("modelDescription.xml")
+        .expect("modelDescription.xml")
+        .read_to_string(&mut xml)
+        .expect("UTF-8");
+    let document = roxmltree::Document::parse(&xml).expect("XML");
+    document
+        .descendants()
+        .filter(|n| n.attribute("causality") == Some("parameter"))
+        // FMI 2: a ScalarVariable with a Real; FMI 3: a Float64.
+        .filter(|n| n.has_tag_name("Float64") || n.children().any(|c| c.has_tag_name("Real")))
+        .map(|n| {
+            let name = n.attribute("name").expect("a name").to_string();
+            (name, n.attribute("variability").unwrap_or("").to_string())
+        })
+        .collect()
+}
+
+/// An FMU of sliding_mode_yaw (hw4_s1's controller) driven by FMPy's low-level API
+/// with fixed inputs: K, Phi and M_z_max set between steps change M_z at the next step
+/// exactly as the law says, and the old values give the old M_z back; a fixed
+/// parameter set while stepping and a tunable value the model refuses are fmiError
+/// with the reason logged, the value unchanged. FMPy validates both descriptions.
+#[test]
+fn tunable_parameters_are_set_between_steps_through_fmpy() {
+    let python = common::fmu::fmpy_python();
+    let dir = scratch("fmu-tunable");
+    register_builtin_kinds();
+    let scenario = Scenario::load(&common::config("hw4_s1")).expect("hw4_s1 loads");
+    let controller = scenario
+        .components
+        .iter()
+        .find(|c| c.name == "controller")
+        .expect("the controller");
+    assert_eq!(controller.kind.name(), "sliding_mode_yaw");
+    let real = |name: &str| controller.parameters.real(name).expect("a real parameter");
+    let (k, phi, m_z_max, v_x) = (real("K"), real("Phi"), real("M_z_max"), real("v_x"));
+    let tunable: Vec<String> = controller
+        .description
+        .tunables()
+        .map(|v| v.name.clone())
+        .collect();
+    assert_eq!(tunable, ["K", "Phi", "rho", "M_z_max"]);
+    let set = |name: &str, value: f64| serde_json::json!({ "set": name, "value": value });
+    let step = |n: u32| serde_json::json!({ "step": n });
+    // Fixed inputs: s = gamma − gamma_des outside the boundary layer, the command
+    // within its limit.
+    let inputs = serde_json::json!({ "beta": 0.0, "gamma": 0.2, "delta_f": 0.02, "mu": 0.85 });
+    let tuning = vec![
+        step(3),
+        set("K", 2.5),
+        step(1),
+        set("Phi", 1.0),
+        step(1),
+        set("M_z_max", 10.0),
+        step(1),
+        set("K", k),
+        set("Phi", phi),
+        set("M_z_max", m_z_max),
+        step(1),
+    ];
+    let fixed = vec![step(1), set("v_x", v_x * 2.0), step(1)];
+    let refused = vec![step(1), set("K", -1.0), step(1)];
+    let record = [
+        "time", "K", "Phi", "rho", "M_z_max", "I_z", "v_x", "M_z", "M_z_eq", "s", "mode",
+    ];
+    for fmi in ["2", "3"] {
+        let fmu = dir.join(format!("sliding_mode_yaw-{fmi}.fmu"));
+        export("sliding_mode_yaw", fmi, &settings_of(controller), &fmu);
+        let variability = parameter_variability(&fmu);
+        for (name, v) in &variability {
+            let expected = if tunable.contains(name) {
+                "tunable"
+            } else {
+                "fixed"
+            };
+            assert_eq!(v, expected, "FMI {fmi}: {name}");
+        }
+        assert!(variability.contains_key("v_x") && variability.contains_key("K"));
+        let job = dir.join(format!("tune-{fmi}.json"));
+        let report = dir.join(format!("tune-{fmi}.report.json"));
+        let text = serde_json::json!({
+            "fmu": fmu,
+            "step_size": scenario.run.step_size,
+            "inputs": inputs,
+            "record": record,
+            "instances": [tuning, fixed, refused],
+        });
+        std::fs::write(&job, text.to_string()).expect("job");
+        let output = Command::new(&python)
+            .arg(repo().join("tests/python/fmu_tune.py"))
+            .arg(&job)
+            .arg(&report)
+            .bounded_output()
+            .expect("python runs");
+        assert!(
+            output.status.success(),
+            "FMI {fmi}: fmu_tune.py failed:\n{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("JSON");
+        assert_eq!(
+            report["problems"],
+            serde_json::json!([]),
+            "FMI {fmi}: FMPy's validation"
+        );
+        let instances = report["instances"].as_array().expect("instances");
+
+        let run = records(&instances[0]);
+        for (i, r) in run.iter().enumerate() {
+            assert_eq!(r.status, "ok", "FMI {fmi}, action {i}: {:?}", r.log);
+            if r.is_step() {
+                let (m_z, mode) = sliding_mode_law(&r.values);
+                assert_eq!(
+                    r.values["M_z"].to_bits(),
+                    m_z.to_bits(),
+                    "FMI {fmi}, action {i}: M_z {} where the law gives {m_z} ({:?})",
+                    r.values["M_z"],
+                    r.values
+                );
+                assert_eq!(r.values["mode"], mode, "FMI {fmi}, action {i}: mode");
+            }
+        }
+        let m_z = |i: usize| run[i].values["M_z"];
+        assert_eq!(run[0].values["K"], k);
+        assert!(m_z(0).abs() < m_z_max, "M_z(0) = {} saturates", m_z(0));
+        assert!(
+            run[0].values["s"].abs() > 1.1 * phi && run[0].values["s"].abs() < 1.0,
+            "s = {} is not outside the default layer and inside the wide one",
+            run[0].values["s"]
+        );
+        // A set takes effect at the next step: the outputs are those of the last one.
+        assert_eq!(run[1].values["K"], 2.5, "FMI {fmi}: K reads as set");
+        assert_eq!(
+            m_z(1).to_bits(),
+            m_z(0).to_bits(),
+            "FMI {fmi}: before the step"
+        );
+        assert!(m_z(2) != m_z(0), "FMI {fmi}: K = 2.5 changes nothing");
+        assert!(m_z(2).abs() < m_z_max, "FMI {fmi}: M_z(K = 2.5) saturates");
+        assert!(m_z(4) != m_z(2), "FMI {fmi}: Phi = 1 changes nothing");
+        assert_eq!(m_z(6).abs(), 10.0, "FMI {fmi}: the new limit");
+        assert_eq!(
+            m_z(10).to_bits(),
+            m_z(0).to_bits(),
+            "FMI {fmi}: the old values give the old command"
+        );
+        assert_eq!(run[10].values["time"], 7.0 * scenario.run.step_size);
+        println!(
+            "FMI {fmi}: M_z = {} (K {k}), {} (K 2.5), {} (Phi 1), {} (M_z_max 10), {} (back)",
+            m_z(0),
+            m_z(2),
+            m_z(4),
+            m_z(6),
+            m_z(10)
+        );
+
+        for (actions, variable, old, message) in [
+            (
+                &instances[1],
+                "v_x",
+                v_x,
+                "fmiSetReal: 'v_x' (parameter) cannot be set in Step: fixed parameters and start values are fixed once initialised (the tunable parameters can: K, Phi, rho, M_z_max)",
+            ),
+            (
+                &instances[2],
+                "K",
+                k,
+                "fmiSetReal: sliding_mode_yaw refuses K = -1 while stepping: parameter K = -1",
+            ),
+        ] {
+            let r = records(actions);
+            let setter = if fmi == "2" {
+                "fmi2SetReal"
+            } else {
+                "fmi3SetFloat64"
+            };
+            let message = message.replace("fmiSetReal", setter);
+            assert_eq!(r[0].status, "ok");
+            assert!(
+                r[1].status.contains("status 3 (error)"),
+                "FMI {fmi}: setting {variable} while stepping: {}",
+                r[1].status
+            );
+            assert!(
+                r[1].log.iter().any(|l| l.contains(&message)),
+                "FMI {fmi}: wanted '{message}' in {:?}",
+                r[1].log
+            );
+            assert_eq!(r[1].values[variable], old, "FMI {fmi}: {variable} unchanged");
+            assert_eq!(
+                r[1].values["M_z"].to_bits(),
+                r[0].values["M_z"].to_bits(),
+                "FMI {fmi}: the outputs unchanged"
+            );
+            // fmiError: the instance is in its error state, as the standard has it.
+            assert!(
+                r[2].status.contains("status 3 (error)")
+                    && r[2].log.iter().any(|l| l.contains("cannot step in Error")),
+                "FMI {fmi}: a step after the error: {} {:?}",
+                r[2].status,
+                r[2].log
+            );
+        }
+    }
+}
+
 /// Every real parameter, input and state of the kind with a plausible range carries its
 /// finite ends as `min` / `max`; every input has a finite start.
 fn assert_ranges(fmu: &Path, spec: &ComponentSpec, name: &str) {

@@ -5,7 +5,8 @@
 //! the C boundary. An error becomes `fmi2Error` with its message sent to the importer's
 //! logger (errors and warnings are always logged; debug messages only with logging on),
 //! and leaves the instance in its error state, where only getters, `fmi2Reset` and
-//! `fmi2FreeInstance` are of use. Model Exchange, FMU states, directional and input
+//! `fmi2FreeInstance` are of use. `fmi2SetReal` sets a tunable parameter also between
+//! `fmi2DoStep` calls. Model Exchange, FMU states, directional and input
 //! derivatives and asynchronous steps are not supported: those functions exist (an
 //! importer may look every symbol up) and return `fmi2Error`.
 //!
@@ -482,7 +483,7 @@ macro_rules! unsupported {
         pub unsafe extern "C" fn $name(c: Fmi2Component, $($arg: $ty),*) -> Fmi2Status {
             $(let _ = $arg;)*
             with_instance(c, stringify!($name), |_| {
-                Err(CallError::Unsupported("Co-Simulation, fixed parameters, no FMU state"))
+                Err(CallError::Unsupported("Co-Simulation, no FMU state"))
             })
         }
     )*};

@@ -4,7 +4,8 @@
 //! registry, every other pointer before use, panics are caught, an error becomes
 //! `fmi3Error` with its message sent through `logMessage` and leaves the instance in its
 //! error state. Supported: Co-Simulation without event mode, `Float64` getters and
-//! setters, getters of the constants (`Int64`, `Boolean`, `String`). Everything else of
+//! setters (a tunable parameter also in Step Mode), getters of the constants (`Int64`,
+//! `Boolean`, `String`). Everything else of
 //! the API (Model Exchange, Scheduled Execution, clocks, other types, FMU states,
 //! derivatives, configuration mode) exists and returns `fmi3Error`.
 //!
@@ -515,7 +516,7 @@ macro_rules! unsupported {
         pub unsafe extern "C" fn $name(instance: Fmi3Instance, $($arg: $ty),*) -> Fmi3Status {
             $(let _ = $arg;)*
             with_instance(instance, stringify!($name), |_| {
-                Err(CallError::Unsupported("Co-Simulation without event mode, scalars, fixed parameters, no FMU state"))
+                Err(CallError::Unsupported("Co-Simulation without event mode, scalars, no FMU state"))
             })
         }
     )*};

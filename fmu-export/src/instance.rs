@@ -8,7 +8,7 @@ use cosim::{Component, Kind, ModelDescription, Parameters, Value, VariableType};
 
 use cosim::ComponentError;
 
-use crate::layout::{self, Binding, FmiValue, FmiVariable, LayoutError};
+use crate::layout::{self, Binding, FmiValue, FmiVariable, LayoutError, Variability};
 use crate::settings::{self, Settings, SettingsError, SETTINGS_FILE};
 use crate::FmiVersion;
 
@@ -59,7 +59,7 @@ pub enum InstanceError {
     EnterInitialization(State),
     #[error("cannot exit initialisation mode in {0:?}")]
     ExitInitialization(State),
-    #[error("cannot step in {0:?}: initialise first")]
+    #[error("cannot step in {0:?}: {hint}", hint = step_hint(*.0))]
     StepState(State),
     #[error("cannot step from t = {t} by h = {h}")]
     Step { t: f64, h: f64 },
@@ -91,11 +91,20 @@ pub enum InstanceError {
         variable: String,
         causality: &'static str,
     },
-    #[error("'{variable}' ({causality}) cannot be set in {state:?}{}", if *state == State::Step { ": parameters and start values are fixed once initialised" } else { "" })]
+    #[error("'{variable}' ({causality}) cannot be set in {state:?}{}", if *state == State::Step { fixed_once_initialised(tunable) } else { String::new() })]
     NotSettableNow {
         variable: String,
         causality: &'static str,
         state: State,
+        /// The FMU's tunable parameters, which can be set while stepping.
+        tunable: Vec<String>,
+    },
+    #[error("{kind} refuses {variable} = {value} while stepping: {source}")]
+    Retune {
+        kind: &'static str,
+        variable: String,
+        value: f64,
+        source: ComponentError,
     },
     #[error("'{0}' is not a real")]
     NotReal(String),
@@ -111,6 +120,25 @@ pub enum InstanceError {
     BadEscape(String),
     #[error("resource location '{0}' is not UTF-8")]
     NotUtf8(String),
+}
+
+/// What to do about a step refused in `state`.
+fn step_hint(state: State) -> &'static str {
+    if state == State::Error {
+        "a call failed (reset or free the instance)"
+    } else {
+        "initialise first"
+    }
+}
+
+/// Why a parameter or start value cannot change while stepping, and what can.
+fn fixed_once_initialised(tunable: &[String]) -> String {
+    let which = if tunable.is_empty() {
+        "this FMU has no tunable parameter".to_string()
+    } else {
+        format!("the tunable parameters can: {}", tunable.join(", "))
+    };
+    format!(": fixed parameters and start values are fixed once initialised ({which})")
 }
 
 pub struct Instance {
@@ -395,14 +423,29 @@ impl Instance {
     }
 
     /// Sets a real: a parameter or a state start before initialisation ends, an input at
-    /// any time before termination.
+    /// any time before termination, a tunable parameter also while stepping (the
+    /// component takes it for its next step; if it refuses, nothing changes).
     pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), InstanceError> {
         let v = self.variable(vr)?;
-        let settable = match v.binding {
+        let settable = match &v.binding {
             Binding::Input(_) => matches!(
                 self.state,
                 State::Instantiated | State::Initialization | State::Step
             ),
+            Binding::Parameter(name)
+                if v.variability == Variability::Tunable && self.state == State::Step =>
+            {
+                let name = name.clone();
+                self.component
+                    .set_tunable(&name, x)
+                    .map_err(|source| InstanceError::Retune {
+                        kind: self.kind.name,
+                        variable: name,
+                        value: x,
+                        source,
+                    })?;
+                true
+            }
             Binding::Parameter(_) | Binding::Output { state: true, .. } => {
                 self.before_initialization_ends()
             }
@@ -414,10 +457,17 @@ impl Instance {
             }
         };
         if !settable {
+            let v = self.variable(vr)?;
             return Err(InstanceError::NotSettableNow {
                 variable: v.name.clone(),
                 causality: v.causality.as_str(),
                 state: self.state,
+                tunable: self
+                    .variables
+                    .iter()
+                    .filter(|v| v.variability == Variability::Tunable)
+                    .map(|v| v.name.clone())
+                    .collect(),
             });
         }
         self.values[vr as usize] = x;

@@ -2,8 +2,10 @@
 //! at export: the one list both the XML and the library index by value reference.
 //!
 //! * `time` (value reference 0), the independent variable.
-//! * Real parameters: FMI parameters, variability fixed, start = the value at export,
-//!   settable before initialisation ends. NaN marks an optional parameter left unset.
+//! * Real parameters: FMI parameters, start = the value at export, settable before
+//!   initialisation ends. NaN marks an optional parameter left unset. One the kind marks
+//!   tunable ([`cosim::Variable::is_tunable`]) has variability tunable and may also be set
+//!   between steps; the others are fixed.
 //! * Integer, boolean, choice, table and file parameters cannot be FMI reals: they are
 //!   fixed at export (`--set`, else their default) and appear as constants (causality
 //!   local) whose description says so.
@@ -48,6 +50,7 @@ impl FmiCausality {
 pub enum Variability {
     Constant,
     Fixed,
+    Tunable,
     Discrete,
     Continuous,
 }
@@ -57,6 +60,7 @@ impl Variability {
         match self {
             Variability::Constant => "constant",
             Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
             Variability::Discrete => "discrete",
             Variability::Continuous => "continuous",
         }
@@ -242,9 +246,14 @@ pub fn variables(
                 };
                 let text = format!("{}{}", v.description, unset(x));
                 let binding = Binding::Parameter(v.name.clone());
+                let variability = if v.is_tunable() {
+                    Variability::Tunable
+                } else {
+                    Variability::Fixed
+                };
                 push(
                     FmiCausality::Parameter,
-                    Variability::Fixed,
+                    variability,
                     Some(Initial::Exact),
                     real,
                     text,

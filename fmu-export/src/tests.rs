@@ -8,6 +8,7 @@ use std::sync::Mutex;
 
 use crate::fmi3::*;
 use crate::instance::{Instance, State};
+use crate::layout::{FmiCausality, Initial, Variability};
 use crate::package;
 use crate::FmiVersion;
 
@@ -38,9 +39,39 @@ impl Drop for Scratch {
 /// Exports lane_keeping, unpacks its resources into a fresh folder; returns the folder
 /// and the token of the description.
 fn unpacked(version: FmiVersion, name: &str) -> (Scratch, String) {
-    crate::register_builtin_kinds();
     let settings: Vec<String> = SETTINGS.iter().map(|s| s.to_string()).collect();
-    let fmu = package::export("lane_keeping", &settings, version, b"library").unwrap();
+    unpacked_kind("lane_keeping", &settings, version, name)
+}
+
+/// HW4's controller: the vehicle of configs/base/hw3_vehicle.toml at 100 km/h.
+fn sliding_mode_settings() -> Vec<String> {
+    let table = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/sat_table.csv");
+    let mut settings: Vec<String> = [
+        "m=2450",
+        "I_z=4331.6",
+        "L=2.85",
+        "l_f=1.07",
+        "C_f=73305",
+        "C_r=58850",
+        "v_x=27.77777777777778",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    settings.push(format!("sat_table={:?}", table.display().to_string()));
+    settings
+}
+
+/// Exports `kind` with `settings`, unpacks its resources into a fresh folder; returns the
+/// folder and the token of the description.
+fn unpacked_kind(
+    kind: &str,
+    settings: &[String],
+    version: FmiVersion,
+    name: &str,
+) -> (Scratch, String) {
+    crate::register_builtin_kinds();
+    let fmu = package::export(kind, settings, version, b"library").unwrap();
     let dir = std::env::temp_dir().join(format!("simbench-fmu-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(fmu.bytes)).unwrap();
@@ -124,6 +155,140 @@ fn an_instance_runs_the_lifecycle_and_refuses_calls_out_of_order() {
         "{refused}"
     );
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn the_kinds_tunable_parameters_are_tunable_in_the_fmu_and_only_those() {
+    crate::register_builtin_kinds();
+    let lane_keeping: Vec<String> = SETTINGS.iter().map(|s| s.to_string()).collect();
+    for (kind, settings, tunable) in [
+        (
+            "sliding_mode_yaw",
+            sliding_mode_settings(),
+            &["K", "Phi", "rho", "M_z_max"][..],
+        ),
+        ("lane_keeping", lane_keeping, &[][..]),
+    ] {
+        for version in [FmiVersion::V2, FmiVersion::V3] {
+            let fmu = package::export(kind, &settings, version, b"library").unwrap();
+            let parameters: Vec<_> = fmu
+                .variables
+                .iter()
+                .filter(|v| v.causality == FmiCausality::Parameter)
+                .collect();
+            let marked: Vec<&str> = parameters
+                .iter()
+                .filter(|v| v.variability == Variability::Tunable)
+                .map(|v| v.name.as_str())
+                .collect();
+            assert_eq!(marked, tunable, "{kind} {version:?}");
+            for v in &parameters {
+                assert_eq!(v.initial, Some(Initial::Exact), "{}", v.name);
+                if !tunable.contains(&v.name.as_str()) {
+                    assert_eq!(v.variability, Variability::Fixed, "{}", v.name);
+                }
+            }
+            // Nothing else is tunable: not a calculated parameter, a constant or a port.
+            let anywhere = fmu
+                .variables
+                .iter()
+                .filter(|v| v.variability == Variability::Tunable)
+                .count();
+            assert_eq!(anywhere, tunable.len());
+            let xml = &fmu.model_description;
+            assert_eq!(
+                xml.matches("variability=\"tunable\"").count(),
+                tunable.len(),
+                "{kind} {version:?}"
+            );
+            for name in tunable {
+                let at = xml.find(&format!("name=\"{name}\"")).unwrap();
+                let element = &xml[at..at + xml[at..].find('>').unwrap()];
+                assert!(
+                    element.contains(
+                        "causality=\"parameter\" variability=\"tunable\" initial=\"exact\""
+                    ),
+                    "{element}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_tunable_parameter_set_while_stepping_acts_from_the_next_step() {
+    let (dir, token) = unpacked_kind(
+        "sliding_mode_yaw",
+        &sliding_mode_settings(),
+        FmiVersion::V2,
+        "tunable",
+    );
+    let mut fmu = Instance::new(&dir.join("resources"), &token, FmiVersion::V2).unwrap();
+    let vr = |fmu: &Instance, name: &str| vr(fmu, name);
+    let (k, phi, i_z, v_x) = (
+        vr(&fmu, "K"),
+        vr(&fmu, "Phi"),
+        vr(&fmu, "I_z"),
+        vr(&fmu, "v_x"),
+    );
+    let (m_z, m_z_eq, s) = (vr(&fmu, "M_z"), vr(&fmu, "M_z_eq"), vr(&fmu, "s"));
+    // Before initialisation ends a tunable parameter is a start value like the others.
+    fmu.set_real(phi, 1.0).unwrap();
+    fmu.setup(0.0).unwrap();
+    fmu.enter_initialization().unwrap();
+    for (name, x) in [
+        ("beta", 0.0),
+        ("gamma", 0.2),
+        ("delta_f", 0.02),
+        ("mu", 0.85),
+    ] {
+        fmu.set_real(vr(&fmu, name), x).unwrap();
+    }
+    fmu.exit_initialization().unwrap();
+    let h = 0.001;
+    let law = |fmu: &mut Instance| {
+        let sat = (fmu.get_real(s).unwrap() / fmu.get_real(phi).unwrap()).clamp(-1.0, 1.0);
+        fmu.get_real(m_z_eq).unwrap() - fmu.get_real(i_z).unwrap() * fmu.get_real(k).unwrap() * sat
+    };
+    fmu.do_step(0.0, h).unwrap();
+    let before = fmu.get_real(m_z).unwrap();
+    assert_eq!(before, law(&mut fmu));
+    fmu.set_real(k, 3.0).unwrap();
+    assert_eq!(fmu.get_real(k).unwrap(), 3.0, "reads as set");
+    assert_eq!(
+        fmu.get_real(m_z).unwrap(),
+        before,
+        "the outputs of the last step"
+    );
+    fmu.do_step(h, h).unwrap();
+    let after = fmu.get_real(m_z).unwrap();
+    assert_eq!(after, law(&mut fmu));
+    // M_z_eq and s do not depend on K: M_z moves by -I_z ΔK s/Φ (ΔK = 1, Φ = 1).
+    let moved = -fmu.get_real(i_z).unwrap() * fmu.get_real(s).unwrap();
+    assert!(moved.abs() > 1.0, "{moved}");
+    assert!(
+        ((after - before) - moved).abs() <= 1e-9 * before.abs().max(1.0),
+        "{before} -> {after}, expected a move of {moved}"
+    );
+    // Refused by the model: nothing changes, the next step is as before.
+    let refused = fmu.set_real(k, -1.0).unwrap_err().to_string();
+    assert!(
+        refused.starts_with("sliding_mode_yaw refuses K = -1 while stepping: parameter K = -1"),
+        "{refused}"
+    );
+    assert_eq!(fmu.get_real(k).unwrap(), 3.0);
+    fmu.do_step(2.0 * h, h).unwrap();
+    assert_eq!(fmu.get_real(m_z).unwrap(), after, "the model kept K = 3");
+    // A fixed parameter stays fixed, and says what can be tuned.
+    let fixed = fmu.set_real(v_x, 10.0).unwrap_err().to_string();
+    assert_eq!(
+        fixed,
+        "'v_x' (parameter) cannot be set in Step: fixed parameters and start values are fixed once initialised (the tunable parameters can: K, Phi, rho, M_z_max)"
+    );
+    fmu.terminate().unwrap();
+    assert!(fmu.set_real(k, 2.0).is_err(), "not once terminated");
+    fmu.reset();
+    assert_eq!(fmu.get_real(k).unwrap(), 2.0, "reset: the exported value");
 }
 
 static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
