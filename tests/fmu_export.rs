@@ -872,6 +872,122 @@ fn tunable_parameters_are_set_between_steps_through_fmpy() {
     }
 }
 
+/// Timed overrides of the controller's tunable parameters in hw4_s1 (the bench calls
+/// `fmi2SetReal` / `fmi3SetFloat64` between steps on an FMU).
+const TUNED: &str = r#"
+[[overrides]]
+at = 2.0
+signal = "controller.K"
+value = 5.0
+
+[[overrides]]
+at = 4.0
+signal = "controller.Phi"
+value = 0.2
+
+[[overrides]]
+at = 6.0
+signal = "controller.M_z_max"
+value = 3000.0
+"#;
+
+/// A run that completes (its verdicts may fail by design); its log.
+fn completed_log(config: &Path, dir: &Path) -> Vec<u8> {
+    let output = orchestrator()
+        .arg(config)
+        .args(["--in-process", "-q", "--out"])
+        .arg(dir)
+        .bounded_output()
+        .expect("the orchestrator runs");
+    assert!(
+        matches!(output.status.code(), Some(0) | Some(common::EXIT_VERDICT)),
+        "{} failed:\n{}",
+        config.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    std::fs::read(dir.join("log.csv")).expect("log.csv")
+}
+
+/// hw4_s1's controller exported, FMI 2 and 3, and run back as `kind = "fmu"` with timed
+/// overrides of K, Phi and M_z_max: the bench sets the exported FMU's tunable parameters
+/// mid-run, and the log is the built-in controller's with the same overrides, byte for
+/// byte (and not the log without them).
+#[test]
+fn an_exported_controller_tuned_mid_run_gives_the_built_in_controllers_log() {
+    let dir = scratch("fmu-tuned-run");
+    register_builtin_kinds();
+    let hw4 = common::config("hw4_s1");
+    let scenario = Scenario::load(&hw4).expect("hw4_s1 loads");
+    let controller = scenario
+        .components
+        .iter()
+        .find(|c| c.name == "controller")
+        .expect("the controller");
+    let extends = format!("extends = {:?}\n", hw4.display().to_string());
+    let tuned = common::write(&dir, "hw4_tuned.toml", &format!("{extends}{TUNED}"));
+    let built_in = completed_log(&tuned, &dir.join("built-in"));
+    let plain = completed_log(&hw4, &dir.join("plain"));
+    assert!(built_in != plain, "the overrides change nothing");
+    let sat_table = repo().join("configs/sat_table.csv");
+    for fmi in ["2", "3"] {
+        let fmu = dir.join(format!("controller-{fmi}.fmu"));
+        export("sliding_mode_yaw", fmi, &settings_of(controller), &fmu);
+        let config = common::write(
+            &dir,
+            &format!("hw4_fmu_{fmi}.toml"),
+            &format!(
+                r#"connections = [
+    "driver.delta_f -> plant.delta_f",
+    "road.mu -> plant.mu",
+    "plant.beta -> controller.beta",
+    "plant.gamma -> controller.gamma",
+    "driver.delta_f -> controller.delta_f",
+    "road.mu -> controller.mu",
+    "controller.M_z -> plant.M_z",
+]
+[run]
+stop_time = 10.0
+[components.plant]
+kind = "nonlinear_bicycle"
+m = 2450
+I_z = 4331.6
+L = 2.85
+l_f = 1.070
+C_f = 73305
+C_r = 58850
+v_x_kph = 100
+sat_table = {:?}
+[components.plant.start]
+beta = 0.3
+gamma = 0.3
+mu = 0.85
+[components.driver]
+kind = "steering_maneuver"
+form = "constant"
+initial_deg = 6
+[components.road]
+kind = "road_friction"
+form = "ramp"
+initial = 0.85
+target = 0.5
+start_time = 5.0
+end_time = 5.5
+[components.controller]
+kind = "fmu"
+fmu = {:?}
+{TUNED}"#,
+                sat_table.display().to_string(),
+                fmu.display().to_string(),
+            ),
+        );
+        let imported = completed_log(&config, &dir.join(format!("fmu-{fmi}")));
+        assert!(
+            imported == built_in,
+            "FMI {fmi}: the exported controller's log with the overrides differs from the built-in's"
+        );
+    }
+}
+
 /// Every real parameter, input and state of the kind with a plausible range carries its
 /// finite ends as `min` / `max`; every input has a finite start.
 fn assert_ranges(fmu: &Path, spec: &ComponentSpec, name: &str) {
