@@ -458,6 +458,20 @@ fn fmpy_validates_every_kind_and_matches_the_bench() {
             .collect();
         if !exact {
             assert_ranges(&fmu, spec, &name);
+            // The kind's tunable real parameters are tunable in the FMU, the others fixed.
+            let tunable: Vec<&str> = spec
+                .description
+                .tunables()
+                .map(|v| v.name.as_str())
+                .collect();
+            for (parameter, variability) in parameter_variability(&fmu) {
+                let expected = if tunable.contains(&parameter.as_str()) {
+                    "tunable"
+                } else {
+                    "fixed"
+                };
+                assert_eq!(variability, expected, "{name}: {parameter}");
+            }
             // The FMU alone, every input at the start it declares (none NaN): it simulates.
             let own: Vec<String> = settings_of(spec)
                 .into_iter()
