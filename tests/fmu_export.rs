@@ -140,6 +140,11 @@ fn settings_of(spec: &ComponentSpec) -> Vec<String> {
 }
 
 fn export(kind: &str, version: &str, settings: &[String], out: &Path) -> Vec<u8> {
+    export_saying(kind, version, settings, out).0
+}
+
+/// The FMU, and what export-fmu said of it.
+fn export_saying(kind: &str, version: &str, settings: &[String], out: &Path) -> (Vec<u8>, String) {
     let output = orchestrator()
         .args(["export-fmu", kind, "--fmi", version, "--out"])
         .arg(out)
@@ -151,7 +156,10 @@ fn export(kind: &str, version: &str, settings: &[String], out: &Path) -> Vec<u8>
         "export-fmu {kind} failed:\n{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    std::fs::read(out).expect("the FMU")
+    (
+        std::fs::read(out).expect("the FMU"),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+    )
 }
 
 /// A bench run of a shipped config, every output logged.
@@ -746,7 +754,8 @@ fn tunable_parameters_are_set_between_steps_through_fmpy() {
     ];
     for fmi in ["2", "3"] {
         let fmu = dir.join(format!("sliding_mode_yaw-{fmi}.fmu"));
-        export("sliding_mode_yaw", fmi, &settings_of(controller), &fmu);
+        let (_, said) = export_saying("sliding_mode_yaw", fmi, &settings_of(controller), &fmu);
+        assert!(said.contains("parameters (4 tunable)"), "{said}");
         let variability = parameter_variability(&fmu);
         for (name, v) in &variability {
             let expected = if tunable.contains(name) {

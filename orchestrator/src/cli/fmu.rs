@@ -109,11 +109,12 @@ pub fn export(args: &ExportArgs) -> i32 {
         fmu.variables.iter().filter(|v| keep(v)).count()
     };
     println!(
-        "{}: FMI {} Co-Simulation FMU of {}: {} parameters, {} fixed at export, {} calculated parameters, {} inputs, {} outputs",
+        "{}: FMI {} Co-Simulation FMU of {}: {} parameters ({} tunable), {} fixed at export, {} calculated parameters, {} inputs, {} outputs",
         args.out.display(),
         version.as_str(),
         fmu.model_identifier,
         count(&|v| v.causality == FmiCausality::Parameter),
+        count(&|v| v.variability == simbench_fmu::layout::Variability::Tunable),
         count(&|v| v.binding == Binding::Constant),
         count(&|v| v.causality == FmiCausality::CalculatedParameter),
         count(&|v| v.causality == FmiCausality::Input),
