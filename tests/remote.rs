@@ -682,25 +682,45 @@ fn over_mutual_tls_the_log_is_the_same_and_a_stranger_gets_nothing() {
             == std::fs::read(remote.join("log.csv")).expect("remote log"),
         "log.csv differs over TLS"
     );
-    // A stranger: its own authority signed its certificate; it trusts the agent's.
+    // A stranger: its own authority signed its certificate; it trusts the agent's. And a
+    // run that trusts another authority than the agent's. Each is told at once which side
+    // refused which certificate, not after the start-up timeout (60 s here) that zenoh's
+    // connect alone would take to say only that time ran out.
     let other = init_keys(&dir, "other-keys");
-    let stranger_dir = scratch("remote-tls-stranger");
-    let stranger = variant(
-        &stranger_dir,
-        "hw4_s1",
-        &on_host(&tls_host(&other, &keys), "controller", ""),
-    );
-    let started = Instant::now();
-    let output = orchestrator_in(&ns, &stranger, &stranger_dir.join("out"), &[])
-        .bounded_output()
-        .expect("the stranger's run");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    eprintln!("a stranger refused in {:?}: {stderr}", started.elapsed());
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("'ecu'") && stderr.contains("refusing this run's certificate"),
-        "{stderr}"
-    );
+    let patient = "[run]\nstartup_timeout = 60\n";
+    for (name, host, says) in [
+        (
+            "stranger",
+            tls_host(&other, &keys),
+            "its agent refused this run's certificate",
+        ),
+        (
+            "distrustful",
+            tls_host(&keys, &other),
+            "this run does not trust the agent's certificate",
+        ),
+    ] {
+        let run_dir = scratch(&format!("remote-tls-{name}"));
+        let config = variant(&run_dir, "hw4_s1", &on_host(&host, "controller", patient));
+        let started = Instant::now();
+        let output = orchestrator_in(&ns, &config, &run_dir.join("out"), &[])
+            .bounded_output()
+            .expect("the run");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        eprintln!("{name} refused in {:?}: {stderr}", started.elapsed());
+        assert_eq!(output.status.code(), Some(1), "{name}: {stderr}");
+        assert!(
+            stderr.contains("'controller'")
+                && stderr.contains("host 'ecu'")
+                && stderr.contains(says),
+            "{name}: {stderr}"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{name}: refused after {:?}",
+            started.elapsed()
+        );
+    }
     assert!(agent.component("controller").is_none());
 }
 

@@ -176,6 +176,31 @@ pub fn link_config(spec: &scenario::HostSpec, connect_timeout: Duration) -> Link
     }
 }
 
+/// How long the handshake before zenoh's connect may take at most (it takes a few
+/// milliseconds; zenoh's connect, bounded by the start-up timeout, follows in any case).
+const HANDSHAKE_WAIT: Duration = Duration::from_secs(2);
+
+/// One TLS handshake with the agent as zenoh's will be: `Err` with what each side
+/// refused, which zenoh would only report as a connect timeout.
+fn refused_handshake(
+    spec: &scenario::HostSpec,
+    tls: &LinkTls,
+    timeout: Duration,
+) -> Result<(), String> {
+    let address = format!("{}:{}", spec.endpoint.address, spec.endpoint.port);
+    match net::probe::handshake(&address, tls, timeout.min(HANDSHAKE_WAIT)) {
+        Ok(net::probe::Handshake::RefusedByAgent(alert)) => Err(format!(
+            "its agent refused this run's certificate ({alert}): it is not signed by the agent's authority, or is past its dates there; ask whoever keeps the agent's authority for one (orchestrator agent --issue-run DIR --name WHO)"
+        )),
+        Ok(net::probe::Handshake::AgentNotTrusted(why)) => Err(format!(
+            "this run does not trust the agent's certificate ({why}): it is not signed by the authority in ca, or not made for {}",
+            spec.endpoint.address
+        )),
+        Ok(net::probe::Handshake::Accepted | net::probe::Handshake::Inconclusive(_)) => Ok(()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// A fresh id for the run's keys.
 fn run_id() -> String {
     let nanos = std::time::SystemTime::now()
@@ -219,6 +244,10 @@ impl Remotes {
             };
             check_run_certificate(spec).map_err(|e| names(e.to_string(), FaultKind::Transport))?;
             let config = link_config(spec, timeout);
+            if let Some(tls) = &config.tls {
+                refused_handshake(spec, tls, timeout)
+                    .map_err(|why| names(why, FaultKind::Transport))?;
+            }
             // zenoh does not tell a refused handshake from silence: say what it may be.
             let tls_hint = if config.tls.is_some() {
                 " (over tls/ this is also what the agent refusing this run's certificate, or a certificate of the agent not made for this address, looks like)"

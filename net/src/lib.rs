@@ -12,12 +12,15 @@
 //! * [`floor`]: zenoh's own round-trip time over a link, the floor a remote hand-off is
 //!   measured against;
 //! * [`pki`]: the certificate authority and the agent's and a run's certificates that
-//!   `orchestrator agent --init` makes for mutual TLS.
+//!   `orchestrator agent --init` makes for mutual TLS;
+//! * [`probe`]: one TLS handshake with an agent before zenoh connects, which tells a
+//!   refused certificate from silence.
 
 mod error;
 pub mod floor;
 pub mod link;
 pub mod pki;
+pub mod probe;
 pub mod remote;
 pub mod wire;
 
