@@ -224,6 +224,8 @@ impl Bridge {
                 timing: Timing::Discrete,
                 outputs: start.wiring.inputs.len(),
             }],
+            // A remote component's tunable parameters are not set mid-run.
+            overrides: None,
         };
         let launch_file = launch_path(&self.folder, name);
         launch

@@ -17,6 +17,7 @@ import binascii
 import collections
 import ctypes
 import json
+import math
 import os
 import stat
 import struct
@@ -172,6 +173,13 @@ class Component:
         """One step over [t, t + h) with the inputs held; returns the outputs (or an
         EndSimulation holding them, to ask to end the simulation)."""
         raise NotImplementedError
+
+    def set_tunable(self, name, value):
+        """Takes a new value (SI) of a parameter its description marks `"tunable": true`,
+        between two steps, keeping its state; raise ComponentError to refuse it (the run
+        then ends naming the component and the parameter). Called just before the step
+        the override applies from (docs/PROTOCOL.md, section 2.3)."""
+        raise ComponentError(f"'{name}' is not a tunable parameter of this component")
 
     def terminate(self):
         pass
@@ -397,6 +405,76 @@ class Ports:
         self.listener.timed_wait(iox.Duration.from_secs_f64(seconds))
 
 
+class LiveOverrides:
+    """The overrides of this component's tunable parameters, from the run's live file
+    (the launch file's `overrides`, docs/PROTOCOL.md section 2.3): lines
+    `step,component,p,index,value` appended by the master before it ticks `step`; read
+    before each step, one fstat per step when nothing is new."""
+
+    def __init__(self, path, component, tunables):
+        self.path = path
+        self.file = open(path, "rb")
+        self.component = component
+        # (name, value before any override: what a release sets back, or None).
+        self.tunables = tunables
+        self.partial = b""
+        self.pending = []  # (step, index, value or None)
+
+    def due(self, step):
+        """The parameters to set before step `step`: [(name, value)], the last value of
+        each, in the order they were last set (as the bench's own components take them)."""
+        size = os.fstat(self.file.fileno()).st_size
+        if size > self.file.tell():
+            self.partial += self.file.read(size - self.file.tell())
+            *lines, self.partial = self.partial.split(b"\n")
+            for raw in lines:
+                self.pending.append(self.parse(raw.decode("utf-8", errors="replace")))
+        now = [o for o in self.pending if o[0] <= step]
+        if not now:
+            return []
+        self.pending = [o for o in self.pending if o[0] > step]
+        order = []
+        for _, index, value in now:
+            name, before = self.tunables[index]
+            if value is None:
+                if before is None:
+                    raise ComponentError(
+                        f"release of parameter {name}: it had no value before the override to return to"
+                    )
+                value = before
+            order = [o for o in order if o[0] != name] + [(name, value)]
+        return order
+
+    def parse(self, line):
+        fields = line.split(",")
+        bad = ProtocolError(f"bad line in {self.path}: '{line}'")
+        if len(fields) != 5:
+            raise bad
+        try:
+            step, component, index = int(fields[0]), int(fields[1]), int(fields[3])
+            value = None if fields[4] == "release" else float(fields[4])
+        except ValueError:
+            raise bad from None
+        if component != self.component:
+            return (math.inf, 0, None)  # another component's: never due
+        if fields[2] != "p" or not 0 <= index < len(self.tunables):
+            raise ProtocolError(
+                f"{self.path}: '{line}': this component has no tunable parameter {fields[2]} {index}"
+            )
+        return (step, index, value)
+
+
+def tunables_of(description, parameters):
+    """The tunable parameters of a description, in order, each with its value before any
+    override (the parameters file's, or the start value)."""
+    out = []
+    for v in description["variables"]:
+        if v.get("tunable") and v.get("causality") == "parameter":
+            given = parameters.get(v["name"], v.get("start"))
+            out.append((v["name"], None if given is None else float(given)))
+    return out
+
+
 class Producer:
     """A component this one reads: its samples not yet used, and how far it got."""
 
@@ -438,7 +516,7 @@ class Producer:
 class Session:
     """One component serving one run, from the launch file to Terminate."""
 
-    def __init__(self, component, launch, fingerprint_value):
+    def __init__(self, component, launch, fingerprint_value, tunables=()):
         self.component = component
         self.launch = launch
         self.wiring = launch["wiring"]
@@ -466,6 +544,9 @@ class Session:
         self.idle_timeout = min(max(launch["idle_timeout"], 0.1), 86400.0)
         self.polls = launch["wait"] == "yield"
         self.last_tick = time.monotonic()
+        self.overrides = None
+        if launch.get("overrides"):
+            self.overrides = LiveOverrides(launch["overrides"], launch["index"], tunables)
 
     # -- liveness ------------------------------------------------------------------
 
@@ -553,11 +634,23 @@ class Session:
                     tick,
                     instant,
                     at,
-                    lambda: self.component.do_step(tick.time, tick.step_size, inputs),
+                    lambda: self.step(tick, inputs),
                     continuous_stage,
                 )
             else:
                 self.wait(in_flight=readiness == "in flight")
+
+    def step(self, tick, inputs):
+        """Step `tick.step`, after the tunable parameters overridden from it on are set."""
+        if self.overrides is not None:
+            for name, value in self.overrides.due(tick.step):
+                try:
+                    self.component.set_tunable(name, value)
+                except Exception as e:
+                    raise ComponentError(
+                        f"setting parameter {name} = {value!r}: {str(e) or type(e).__name__}"
+                    ) from None
+        return self.component.do_step(tick.time, tick.step_size, inputs)
 
     def gather(self, step):
         """Whether everything step `step` needs is here, and its inputs if so."""
@@ -700,7 +793,12 @@ def main(component, argv=None):
         except Exception as e:
             print(f"{name}: refuses its parameters: {e}", file=sys.stderr)
             return EXIT_SETUP_FAILED
-        session = Session(component, launch, fingerprint(text.encode("utf-8")))
+        session = Session(
+            component,
+            launch,
+            fingerprint(text.encode("utf-8")),
+            tunables_of(component.describe(), parameters),
+        )
         session.serve()
         return EXIT_TERMINATED
     except (ProtocolError, OSError, KeyError, ValueError, tomllib.TOMLDecodeError) as e:

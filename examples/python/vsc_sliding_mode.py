@@ -26,12 +26,17 @@ STANDARD_GRAVITY = 9.80665
 MODE_OFF, MODE_REACHING, MODE_BOUNDARY_LAYER = 0.0, 1.0, 2.0
 
 
-def _real(name, unit, description, start=None, optional=False):
+def _real(name, unit, description, start=None, optional=False, tunable=None):
+    """A real parameter; `tunable=(low, high)`: an override may set it between steps,
+    within that range (the built-in's)."""
     v = {"name": name, "causality": "parameter", "type": "real", "unit": unit}
     if start is not None:
         v["start"] = start
     if optional:
         v["optional"] = True
+    if tunable is not None:
+        v["range"] = list(tunable)
+        v["tunable"] = True
     v["description"] = description
     return v
 
@@ -73,10 +78,11 @@ DESCRIPTION = {
             "start": "nonlinear",
             "description": "model whose tire yaw moment M_z_eq cancels: the HW3 tires or the linear single track",
         },
-        _real("K", "rad/s^2", "sliding gain", start=2.0),
-        _real("Phi", "rad/s", "boundary layer width", start=0.05),
-        _real("rho", "1/s", "body slip weight of s2 (negative)", start=-2.0),
-        _real("M_z_max", "N*m", "yaw moment limit", start=10000.0),
+        # Tunable as the built-in's, with its ranges.
+        _real("K", "rad/s^2", "sliding gain", start=2.0, tunable=(0.0, 1e4)),
+        _real("Phi", "rad/s", "boundary layer width", start=0.05, tunable=(1e-6, 100.0)),
+        _real("rho", "1/s", "body slip weight of s2 (negative)", start=-2.0, tunable=(-1e3, 0.0)),
+        _real("M_z_max", "N*m", "yaw moment limit", start=10000.0, tunable=(0.0, 1e6)),
         {
             "name": "enabled",
             "causality": "parameter",
@@ -217,6 +223,29 @@ class SlidingModeYaw(Component):
             raise ComponentError(
                 f"v_x = {self.v_x} m/s is above the critical speed: the reference model has no steady state"
             )
+
+    def set_tunable(self, name, value):
+        """K, Phi, rho or M_z_max between steps, checked as set_parameters checks them;
+        the state (there is none besides the parameters) stays."""
+        x = float(value)
+        if name == "K":
+            if not (math.isfinite(x) and x >= 0.0):
+                raise ComponentError(f"parameter 'K' must be >= 0, got {x}")
+            self.k = x
+        elif name in ("Phi", "M_z_max"):
+            x = _positive({name: x}, name)
+            if name == "Phi":
+                self.phi = x
+            else:
+                self.m_z_max = x
+        elif name == "rho":
+            if not math.isfinite(x):
+                raise ComponentError(f"parameter 'rho' must be finite, got {x}")
+            if self.surface == "s2" and x >= 0.0:
+                raise ComponentError(f"surface s2 needs rho < 0, got {x}")
+            self.rho = x
+        else:
+            super().set_tunable(name, value)
 
     def l_r(self):
         return self.l - self.l_f

@@ -200,6 +200,11 @@ impl LiveWriter {
         Ok(LiveWriter { path, file })
     }
 
+    /// Where the file is.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     /// Appends `o`'s line; written (not buffered) when this returns.
     pub fn write(&mut self, o: &Override) -> Result<(), HeldError> {
         self.file

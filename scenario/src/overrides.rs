@@ -171,7 +171,7 @@ impl OverrideTable {
                 let reachable = |port: Port| {
                     if program {
                         Err(format!(
-                            "component '{}' is a program of its own, which the bench cannot reach into",
+                            "component '{}' is a program of its own, which the bench cannot reach into (only its tunable parameters can be overridden)",
                             spec.name
                         ))
                     } else {
@@ -193,7 +193,9 @@ impl OverrideTable {
                             "component '{}' runs on host '{host}', and a tunable parameter is set only on components of this machine (its inputs and outputs can be overridden)",
                             spec.name
                         )),
-                        None => reachable(Port::Parameter(i)),
+                        // A program reads its tunable parameters' lines of the live
+                        // file itself (docs/PROTOCOL.md, section 2.3).
+                        None => Ok(Port::Parameter(i)),
                     };
                     variables.push((v.name.clone(), port));
                 }

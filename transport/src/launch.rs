@@ -43,6 +43,11 @@ pub struct Launch {
     pub wiring: ComponentWiring,
     /// The components it reads, with what a reader must know of each.
     pub producers: Vec<ProducerInfo>,
+    /// The run's live file of overrides (`docs/PROTOCOL.md`, section 2.3): named only to a
+    /// component that declares a tunable parameter, in a run that can have overrides, so
+    /// that a component of another language without one never sees the key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overrides: Option<PathBuf>,
 }
 
 /// A component whose outputs another one reads.
@@ -143,6 +148,7 @@ mod tests {
                 timing: Timing::Continuous,
                 outputs: 9,
             }],
+            overrides: Some("/tmp/run dir/overrides.live".into()),
         };
         let dir = std::env::temp_dir().join(format!("launch-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

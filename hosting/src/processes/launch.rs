@@ -110,6 +110,7 @@ impl Processes {
             }
             let told = Told {
                 dir: &dir,
+                live: live.as_ref().map(|l| l.path()),
                 index,
                 flavor,
                 strategy,
@@ -191,6 +192,8 @@ impl Processes {
 /// in the scenario, how the run waits and on which CPUs.
 struct Told<'a> {
     dir: &'a Path,
+    /// The run's live file of overrides, if it can have any.
+    live: Option<&'a Path>,
     index: usize,
     flavor: transport::EventFlavor,
     strategy: WaitStrategy,
@@ -244,6 +247,12 @@ fn start_one(
         parameters: params_path.clone(),
         wiring: component_wiring,
         producers,
+        // A program reads its tunable parameters' overrides from it; a built-in component
+        // process finds it beside its launch file, for its inputs and outputs too.
+        overrides: told
+            .live
+            .filter(|_| spec.description.tunables().next().is_some())
+            .map(Path::to_path_buf),
     };
     file.write(&launch_path)
         .map_err(|e| fault(FaultKind::Unwritable, e.to_string()))?;

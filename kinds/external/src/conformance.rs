@@ -10,9 +10,11 @@
 //! 3. a few steps with known inputs (the inputs' start values) and, at the last instant,
 //!    the step only discrete components take; every sample's stage, instant, time,
 //!    length, CRC and alive counter, and the wake-up of the master after it;
-//! 4. `Terminate`: its `Terminated` report and exit code 0;
-//! 5. in a second process, a tick whose CRC is wrong, which it must refuse;
-//! 6. in a third, silence, after which it must give up by itself (the idle timeout).
+//! 4. its tunable parameters, if it declares any: each set to its own value before step 1
+//!    and released before step 2 through the run's live file, both steps taken;
+//! 5. `Terminate`: its `Terminated` report and exit code 0;
+//! 6. in a second process, a tick whose CRC is wrong, which it must refuse;
+//! 7. in a third, silence, after which it must give up by itself (the idle timeout).
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -142,6 +144,9 @@ struct Session {
     inputs: Vec<f64>,
     timing: Timing,
     exit: Option<std::process::ExitStatus>,
+    /// The live file of overrides, in the first process of a component with tunable
+    /// parameters: each one's index among them, name and value given.
+    live: Option<(hosting::overrides::LiveWriter, Vec<(usize, String, f64)>)>,
 }
 
 /// Why a probe session could not start, or its component did not answer as due: the
@@ -184,6 +189,25 @@ enum ProbeError {
     /// The process ended (how, with its stderr's last line) while a sample was due.
     #[error("its process {end}")]
     Ended { end: String },
+    #[error("{0}")]
+    Live(String),
+}
+
+/// The tunable parameters of `spec` that have a value to set (given or a default): their
+/// index among the tunable ones, name and value.
+fn tunables_given(spec: &ComponentSpec) -> Vec<(usize, String, f64)> {
+    spec.description
+        .tunables()
+        .enumerate()
+        .filter_map(|(i, v)| {
+            let x = match spec.parameters.get(&v.name).or(v.start.as_ref()) {
+                Some(cosim::Value::Real(x)) => *x,
+                Some(cosim::Value::Integer(n)) => *n as f64,
+                _ => return None,
+            };
+            Some((i, v.name.clone(), x))
+        })
+        .collect()
 }
 
 /// Index of the component in the probe's wiring (the feed is 0).
@@ -249,6 +273,22 @@ impl Session {
                 source,
             }
         })?;
+        // Where a run has it: beside the launch file, where the bench's own component
+        // processes look, and named in the launch file for a program.
+        let live_path = dir.join(hosting::overrides::LIVE_FILE);
+        let _ = std::fs::remove_file(&live_path);
+        let settable = tunables_given(spec);
+        let live = if label == "lifecycle" && !settable.is_empty() {
+            let writer = hosting::overrides::LiveWriter::create(dir).map_err(|source| {
+                ProbeError::WriteParameters {
+                    path: live_path.clone(),
+                    source,
+                }
+            })?;
+            Some((writer, settable))
+        } else {
+            None
+        };
         let launch = Launch {
             protocol: transport::samples::PROTOCOL_VERSION,
             prefix: prefix.as_str().to_string(),
@@ -265,6 +305,7 @@ impl Session {
                 timing: Timing::Discrete,
                 outputs: n_inputs,
             }],
+            overrides: live.as_ref().map(|_| live_path.clone()),
         };
         launch.write(&launch_path)?;
         let stderr = File::create(&stderr_path).map_err(|source| ProbeError::CreateStderr {
@@ -288,7 +329,38 @@ impl Session {
             inputs: spec.input_starts.clone(),
             timing,
             exit: None,
+            live,
         })
+    }
+
+    /// Writes the live file's lines that set every tunable parameter to its value given
+    /// (or release it: `value` false) from step `k` on; what was written, for the report.
+    fn retune(&mut self, k: u64, set: bool) -> Result<Option<String>, ProbeError> {
+        let Some((writer, tunables)) = &mut self.live else {
+            return Ok(None);
+        };
+        let mut shown = Vec::new();
+        for (index, name, value) in tunables.iter() {
+            let o = scenario::overrides::Override {
+                step: k,
+                signal: name.clone(),
+                target: scenario::overrides::Target {
+                    component: DUT,
+                    port: scenario::overrides::Port::Parameter(*index),
+                },
+                value: set.then_some(*value),
+                who: "check-component".into(),
+            };
+            writer
+                .write(&o)
+                .map_err(|e| ProbeError::Live(e.to_string()))?;
+            shown.push(if set {
+                format!("{name} = {value}")
+            } else {
+                name.clone()
+            });
+        }
+        Ok(Some(shown.join(", ")))
     }
 
     /// How the process ended, if it did, with the tail of its stderr.
@@ -574,6 +646,8 @@ fn lifecycle(spec: &ComponentSpec, options: &CheckOptions) -> Vec<Outcome> {
         .map(|(v, x)| format!("{} = {x}", v.name))
         .collect::<Vec<_>>()
         .join(", ");
+    // Set before step 1 and released before step 2, when both come before the last instant.
+    let mut tuned: Vec<String> = Vec::new();
     for k in 0..=options.steps {
         let last = k == options.steps;
         let time = time_of(options, k);
@@ -582,6 +656,17 @@ fn lifecycle(spec: &ComponentSpec, options: &CheckOptions) -> Vec<Outcome> {
         } else {
             format!("step {k}")
         };
+        if (k == 1 || k == 2) && k + 1 <= options.steps {
+            match session.retune(k, k == 1) {
+                Ok(Some(written)) if k == 1 => tuned.push(format!("set {written} before step 1")),
+                Ok(Some(written)) => tuned.push(format!("released {written} before step 2")),
+                Ok(None) => {}
+                Err(e) => {
+                    outcomes.push(fail("tunables", e));
+                    return outcomes;
+                }
+            }
+        }
         if let Err(e) = session.tick_step(k, time, h, !last, false) {
             outcomes.push(fail(&name, e));
             return outcomes;
@@ -615,7 +700,22 @@ fn lifecycle(spec: &ComponentSpec, options: &CheckOptions) -> Vec<Outcome> {
         let ok = outcome.passed;
         outcomes.push(outcome);
         if !ok {
+            if !tuned.is_empty() {
+                outcomes.push(fail(
+                    "tunables",
+                    format!("{}: {name} was not taken", tuned.join("; ")),
+                ));
+            }
             return outcomes;
+        }
+        if k == 2 && !tuned.is_empty() {
+            outcomes.push(pass(
+                "tunables",
+                format!(
+                    "{} (docs/PROTOCOL.md, section 2.3): both steps taken",
+                    tuned.join("; ")
+                ),
+            ));
         }
     }
     outcomes.push(terminate(&mut session, options));

@@ -38,6 +38,8 @@ struct DescribedVariable {
     #[serde(default)]
     range: Option<[f64; 2]>,
     #[serde(default)]
+    tunable: bool,
+    #[serde(default)]
     description: String,
 }
 
@@ -120,6 +122,8 @@ pub enum VariableError {
     RangeMisplaced,
     #[error("its range [{low}, {high}] is empty")]
     RangeEmpty { low: f64, high: f64 },
+    #[error("only a real parameter can be tunable (an override sets it between steps)")]
+    TunableNotRealParameter,
     /// The variable's own words for why its start is out of its range.
     #[error("its start: {0}")]
     StartOutOfRange(String),
@@ -266,6 +270,12 @@ fn variable(v: DescribedVariable) -> Result<Variable, VariableError> {
     if v.optional {
         variable = variable.optional();
     }
+    if v.tunable {
+        if variable.causality != Causality::Parameter || variable.ty != VariableType::Real {
+            return Err(VariableError::TunableNotRealParameter);
+        }
+        variable = variable.tunable();
+    }
     if let Some([low, high]) = v.range {
         if variable.ty != VariableType::Real || variable.causality == Causality::Output {
             return Err(VariableError::RangeMisplaced);
@@ -343,7 +353,7 @@ mod tests {
       "protocol": 3, "kind": "p_controller", "role": "controller", "timing": "discrete",
       "summary": "M_z = K (gamma_ref - gamma)",
       "variables": [
-        {"name": "K", "causality": "parameter", "unit": "N*m/(rad/s)", "start": 1000.0, "range": [0, 1e7], "description": "gain"},
+        {"name": "K", "causality": "parameter", "unit": "N*m/(rad/s)", "start": 1000.0, "range": [0, 1e7], "tunable": true, "description": "gain"},
         {"name": "mode", "causality": "parameter", "type": "choice", "choices": ["a", "b"], "start": "b"},
         {"name": "map", "causality": "parameter", "type": "file"},
         {"name": "limit", "causality": "parameter", "optional": true},
@@ -362,6 +372,8 @@ mod tests {
         assert_eq!(d.outputs().count(), 1);
         assert_eq!(d.variables[0].start, Some(Value::Real(1000.0)));
         assert_eq!(d.variables[0].range, Some((0.0, 1e7)));
+        let tunable: Vec<&str> = d.tunables().map(|v| v.name.as_str()).collect();
+        assert_eq!(tunable, ["K"], "only what is declared tunable");
         assert_eq!(
             d.variables[1].ty,
             VariableType::Choice(vec!["a".into(), "b".into()])
@@ -427,6 +439,16 @@ mod tests {
                 "its start: K = 1000 N*m/(rad/s) is outside its plausible range 0 to 10",
             ),
             (r#""name": "map""#, r#""name": "2map""#, "not a name"),
+            (
+                r#""type": "file"}"#,
+                r#""type": "file", "tunable": true}"#,
+                "variables[2] 'map': only a real parameter can be tunable",
+            ),
+            (
+                r#""unit": "rad/s"}"#,
+                r#""unit": "rad/s", "tunable": true}"#,
+                "variables[4] 'gamma': only a real parameter can be tunable",
+            ),
             (
                 r#""unit": "N*m"}"#,
                 r#""unit": "N*m", "start": 0}"#,
