@@ -165,6 +165,144 @@ fn the_python_controller_reproduces_the_rust_controller_byte_for_byte() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `controller.K` overridden to 6 from 2 s and released at 3 s, over `base`.
+fn with_k_overridden(dir: &Path, name: &str, base: &str) -> PathBuf {
+    write(
+        dir,
+        &format!("{name}.toml"),
+        &format!(
+            "extends = {:?}\n\n[[overrides]]\nat = 2.0\nsignal = \"controller.K\"\nvalue = 6.0\n\n[[overrides]]\nat = 3.0\nsignal = \"controller.K\"\nrelease = true\n",
+            config(base).display().to_string()
+        ),
+    )
+}
+
+/// The Python controller declares K, Phi, rho and M_z_max tunable like the built-in: with
+/// `controller.K` overridden from 2 s and released at 3 s, its log equals the built-in's
+/// with the same override byte for byte (the tolerance of the test above: none), also
+/// re-run from the recorded overrides.csv with the sources hosted in the orchestrator;
+/// the log differs from the run without the override from 2 s on, and only there. A
+/// value the controller refuses ends the run naming the component and the parameter,
+/// and an input of a program, which the bench cannot reach into, is refused at load.
+#[test]
+fn the_python_controller_takes_an_override_of_its_gain_like_the_built_in() {
+    let dir = scratch("python-tunable");
+    let py_config = with_k_overridden(&dir, "python", "python/hw4_s1_python");
+    let rs_config = with_k_overridden(&dir, "rust", "hw4_s1");
+    let py_out = dir.join("python");
+    let py = run_in(&mut with_python(), &py_config, &py_out, &[]);
+    assert_ok(&py, "the Python controller with K overridden");
+    let launch = std::fs::read_to_string(py_out.join("components/controller.launch.toml"))
+        .expect("launch file");
+    assert!(
+        launch.contains("overrides = ") && launch.contains("overrides.live"),
+        "the launch file names the live file:\n{launch}"
+    );
+    let rs_out = dir.join("rust");
+    let rs = run_in(&mut orchestrator(), &rs_config, &rs_out, &[]);
+    assert_ok(&rs, "the built-in controller with K overridden");
+    let records = std::fs::read_to_string(py_out.join("overrides.csv")).expect("overrides.csv");
+    assert_eq!(
+        records,
+        "step,time,signal,value,who\n2000,2,controller.K,6.0,scenario\n3000,3,controller.K,release,scenario\n"
+    );
+    let same = |a: &Path, b: &Path, what: &str| {
+        let (x, y) = (
+            std::fs::read(a.join("log.csv")).expect("log"),
+            std::fs::read(b.join("log.csv")).expect("log"),
+        );
+        if x != y {
+            let (a, b) = (Log::read(&a.join("log.csv")), Log::read(&b.join("log.csv")));
+            panic!(
+                "{what}: the logs differ (rows {} and {}); worst differences:\n{}",
+                a.rows.len(),
+                b.rows.len(),
+                worst_differences(&a, &b)
+            );
+        }
+    };
+    same(&py_out, &rs_out, "Python and built-in, K overridden");
+    // The same overrides from the recorded file, the sources in the orchestrator.
+    let replay_out = dir.join("python-replayed");
+    let recorded = py_out.join("overrides.csv");
+    let replayed = run_in(
+        &mut with_python(),
+        &config("python/hw4_s1_python"),
+        &replay_out,
+        &[
+            "--overrides",
+            recorded.to_str().expect("UTF-8"),
+            "--set",
+            "components.driver.hosting=\"in-process\"",
+            "--set",
+            "components.road.hosting=\"in-process\"",
+        ],
+    );
+    assert_ok(
+        &replayed,
+        "the Python controller re-run with the recorded overrides",
+    );
+    same(&py_out, &replay_out, "re-run from overrides.csv");
+    // The override changed the log from its step on, and not before.
+    let plain_out = dir.join("python-plain");
+    let plain = run_in(
+        &mut with_python(),
+        &config("python/hw4_s1_python"),
+        &plain_out,
+        &[],
+    );
+    assert_ok(&plain, "the Python controller without overrides");
+    let (overridden, plain) = (
+        Log::read(&py_out.join("log.csv")),
+        Log::read(&plain_out.join("log.csv")),
+    );
+    let first = overridden
+        .column("controller.M_z")
+        .iter()
+        .zip(plain.column("controller.M_z"))
+        .position(|(a, b)| a.to_bits() != b.to_bits())
+        .expect("the override changed M_z");
+    assert_eq!(first, 2000, "M_z changes at the override's step");
+    // A value the controller refuses (s2 needs rho < 0) ends the run, named.
+    let refused = write(
+        &dir,
+        "refused.toml",
+        &format!(
+            "extends = {:?}\n\n[[overrides]]\nat = 1.0\nsignal = \"controller.rho\"\nvalue = 0.0\n",
+            config("python/hw4_s2_python").display().to_string()
+        ),
+    );
+    let output = run_in(&mut with_python(), &refused, &dir.join("refused"), &[]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !matches!(output.status.code(), Some(0) | Some(EXIT_VERDICT)),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(
+            "component 'controller' failed: setting parameter rho = 0.0: surface s2 needs rho < 0"
+        ),
+        "{stderr}"
+    );
+    // Its inputs stay out of reach: refused when the config is loaded.
+    let input = write(
+        &dir,
+        "input.toml",
+        &format!(
+            "extends = {:?}\n\n[[overrides]]\nat = 1.0\nsignal = \"controller.beta\"\nvalue = 0.0\n",
+            config("python/hw4_s1_python").display().to_string()
+        ),
+    );
+    let output = run_in(&mut with_python(), &input, &dir.join("input"), &[]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("only its tunable parameters can be overridden"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn check_component(args: &[&str]) -> Output {
     with_python()
         .arg("check-component")
@@ -173,7 +311,8 @@ fn check_component(args: &[&str]) -> Output {
         .expect("orchestrator runs")
 }
 
-fn assert_all_passed(output: &Output, what: &str) {
+/// `tunable`: the component declares tunable parameters, which the check sets.
+fn assert_all_passed(output: &Output, what: &str, tunable: bool) {
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(
         output.status.code(),
@@ -198,7 +337,16 @@ fn assert_all_passed(output: &Output, what: &str) {
             "{what}: no pass for '{step}':\n{stdout}"
         );
     }
-    assert!(stdout.contains("11 passed, 0 failed"), "{what}:\n{stdout}");
+    assert_eq!(
+        stdout.contains("PASS  tunables"),
+        tunable,
+        "{what}: the tunables check:\n{stdout}"
+    );
+    let passed = if tunable { 12 } else { 11 };
+    assert!(
+        stdout.contains(&format!("{passed} passed, 0 failed")),
+        "{what}:\n{stdout}"
+    );
 }
 
 #[test]
@@ -209,7 +357,7 @@ fn check_component_passes_the_python_controller_and_built_in_kinds() {
         "--component",
         "controller",
     ]);
-    assert_all_passed(&python, "the Python controller from its config");
+    assert_all_passed(&python, "the Python controller from its config", true);
     let settings = [
         "--set",
         "m=2450",
@@ -237,12 +385,12 @@ fn check_component_passes_the_python_controller_and_built_in_kinds() {
     let mut args: Vec<&str> = settings.to_vec();
     args.extend(["--", "python3", "examples/python/vsc_sliding_mode.py"]);
     let python = check_component(&args);
-    assert_all_passed(&python, "the Python controller from its command");
+    assert_all_passed(&python, "the Python controller from its command", true);
     // The same inputs give the Rust controller's outputs.
     let mut args: Vec<&str> = vec!["--kind", "sliding_mode_yaw"];
     args.extend(settings);
     let rust = check_component(&args);
-    assert_all_passed(&rust, "sliding_mode_yaw");
+    assert_all_passed(&rust, "sliding_mode_yaw", true);
     let step0 = |o: &Output| {
         String::from_utf8_lossy(&o.stdout)
             .lines()
@@ -258,7 +406,7 @@ fn check_component_passes_the_python_controller_and_built_in_kinds() {
     assert_eq!(step0(&python), step0(&rust));
     // A continuous kind: it must not step at the last instant.
     let plant = check_component(&["--config", "configs/hw4_s1.toml", "--component", "plant"]);
-    assert_all_passed(&plant, "nonlinear_bicycle");
+    assert_all_passed(&plant, "nonlinear_bicycle", false);
     assert!(String::from_utf8_lossy(&plant.stdout).contains("nothing published"));
 }
 

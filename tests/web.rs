@@ -955,6 +955,29 @@ fn the_page_overrides_a_tunable_parameter() {
         }),
         "the run never started stepping"
     );
+    // The page's override picker offers the tunable parameters beside the signals, with
+    // units, and not a parameter that is not tunable.
+    let signals = http(&at, "GET", "/api/live/signals", &[], "").json();
+    let offered = signals["overridable"].as_array().expect("overridable");
+    let find = |name: &str| offered.iter().find(|o| o["name"] == name).cloned();
+    let k = find("controller.K").unwrap_or_else(|| panic!("controller.K not offered: {signals}"));
+    assert_eq!(
+        (&k["what"], &k["unit"]),
+        (&json!("tunable parameter"), &json!("rad/s^2")),
+        "{k}"
+    );
+    assert!(
+        find("controller.v_x").is_none(),
+        "a fixed parameter offered"
+    );
+    assert!(
+        find("road.mu").is_some_and(|o| o["what"] == "output"),
+        "{signals}"
+    );
+    assert!(
+        find("plant.delta_f").is_some_and(|o| o["what"] == "input"),
+        "{signals}"
+    );
     let refused =
         control(json!({"command": "set_override", "signal": "controller.v_x", "value": 20.0}));
     assert!(

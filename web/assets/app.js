@@ -257,8 +257,16 @@ async function command(name) {
 async function startLive(info) {
   const signals = await getJson("/api/live/signals");
   live.signals = signals.signals;
-  const names = $("signal-names");
-  for (const s of live.signals) names.appendChild(new Option(s.name));
+  // What an override can hold: inputs, outputs and tunable parameters, with units.
+  const overridable = new Map(signals.overridable.map((o) => [o.name, o]));
+  for (const o of signals.overridable) {
+    const label = `${o.what} [${o.unit}]${o.description ? ` ${o.description}` : ""}`;
+    $("override-names").appendChild(new Option(label, o.name));
+  }
+  $("override-signal").addEventListener("input", () => {
+    const o = overridable.get($("override-signal").value);
+    $("override-unit").textContent = o ? o.unit : "";
+  });
   for (const b of document.querySelectorAll("button[data-command]")) {
     const name = b.dataset.command;
     if (!info.controls[name]) {

@@ -48,6 +48,44 @@ pub struct LiveSignal {
     output: usize,
 }
 
+/// What the page's override picker offers: a variable an override of this run can hold
+/// (an input, an output or a tunable parameter), from the components' descriptions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overridable {
+    pub name: String,
+    pub unit: String,
+    /// `input`, `output` or `tunable parameter`.
+    pub what: &'static str,
+    pub description: String,
+}
+
+/// Every variable of the scenario's components that the run accepts an override of, in
+/// the components' order, each component's inputs, then outputs, then tunable parameters.
+fn overridables(scenario: &Scenario) -> Vec<Overridable> {
+    let table = scenario.override_table();
+    scenario
+        .components
+        .iter()
+        .flat_map(|spec| {
+            let d = &spec.description;
+            let inputs = d.inputs().map(|v| (v, "input"));
+            let outputs = d.outputs().map(|v| (v, "output"));
+            let tunables = d.tunables().map(|v| (v, "tunable parameter"));
+            inputs
+                .chain(outputs)
+                .chain(tunables)
+                .map(|(v, what)| Overridable {
+                    name: format!("{}.{}", spec.name, v.name),
+                    unit: v.unit.to_string(),
+                    what,
+                    description: v.description.to_string(),
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|o| table.target(&o.name).is_ok())
+        .collect()
+}
+
 /// The steps between two hand-overs reduced to min/max pairs: for each bucket two
 /// points, its first and last time, each signal's extremes in the order they came (one
 /// point for a bucket of one step).
@@ -84,6 +122,7 @@ pub struct Feed {
     signals: Vec<LiveSignal>,
     /// Signals of the run beyond [`MAX_SIGNALS`], not fed.
     signals_left_out: usize,
+    overridable: Vec<Overridable>,
     components: Vec<(String, String, String)>,
     verdicts: Vec<VerdictSpec>,
     /// What is known of the verdicts before the end.
@@ -131,6 +170,7 @@ impl Feed {
             scenario: scenario.name.clone(),
             signals,
             signals_left_out: left_out,
+            overridable: overridables(scenario),
             components: scenario
                 .components
                 .iter()
@@ -188,7 +228,11 @@ impl Feed {
         self.ended.load(Ordering::Acquire)
     }
 
-    /// The signals, for the page's picker.
+    pub fn overridable(&self) -> &[Overridable] {
+        &self.overridable
+    }
+
+    /// The signals, for the page's picker, and what its override picker offers.
     pub fn signals_json(&self) -> Value {
         let list: Vec<Value> = self
             .signals
@@ -198,7 +242,14 @@ impl Feed {
                 json!({"index": i, "name": s.name, "unit": s.unit, "description": s.description})
             })
             .collect();
-        json!({"signals": list, "left_out": self.signals_left_out})
+        let overridable: Vec<Value> = self
+            .overridable
+            .iter()
+            .map(|o| {
+                json!({"name": o.name, "unit": o.unit, "what": o.what, "description": o.description})
+            })
+            .collect();
+        json!({"signals": list, "left_out": self.signals_left_out, "overridable": overridable})
     }
 
     /// The run's state now.

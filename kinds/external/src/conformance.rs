@@ -146,8 +146,12 @@ struct Session {
     exit: Option<std::process::ExitStatus>,
     /// The live file of overrides, in the first process of a component with tunable
     /// parameters: each one's index among them, name and value given.
-    live: Option<(hosting::overrides::LiveWriter, Vec<(usize, String, f64)>)>,
+    live: Option<(hosting::overrides::LiveWriter, Vec<Settable>)>,
 }
+
+/// A tunable parameter the check sets: its index among the tunable ones, its name and
+/// the value it was given.
+type Settable = (usize, String, f64);
 
 /// Why a probe session could not start, or its component did not answer as due: the
 /// reason a check fails with.
@@ -195,7 +199,7 @@ enum ProbeError {
 
 /// The tunable parameters of `spec` that have a value to set (given or a default): their
 /// index among the tunable ones, name and value.
-fn tunables_given(spec: &ComponentSpec) -> Vec<(usize, String, f64)> {
+fn tunables_given(spec: &ComponentSpec) -> Vec<Settable> {
     spec.description
         .tunables()
         .enumerate()
@@ -656,7 +660,7 @@ fn lifecycle(spec: &ComponentSpec, options: &CheckOptions) -> Vec<Outcome> {
         } else {
             format!("step {k}")
         };
-        if (k == 1 || k == 2) && k + 1 <= options.steps {
+        if (k == 1 || k == 2) && k < options.steps {
             match session.retune(k, k == 1) {
                 Ok(Some(written)) if k == 1 => tuned.push(format!("set {written} before step 1")),
                 Ok(Some(written)) => tuned.push(format!("released {written} before step 2")),
