@@ -263,27 +263,40 @@ fn the_python_controller_takes_an_override_of_its_gain_like_the_built_in() {
         .position(|(a, b)| a.to_bits() != b.to_bits())
         .expect("the override changed M_z");
     assert_eq!(first, 2000, "M_z changes at the override's step");
-    // A value the controller refuses (s2 needs rho < 0) ends the run, named.
-    let refused = write(
-        &dir,
-        "refused.toml",
-        &format!(
-            "extends = {:?}\n\n[[overrides]]\nat = 1.0\nsignal = \"controller.rho\"\nvalue = 0.0\n",
-            config("python/hw4_s2_python").display().to_string()
+    // A value the controller refuses (s2 needs rho < 0), or one outside the range it
+    // declares, ends the run at the override's step, naming the component and parameter.
+    let refusals = [
+        (
+            "python/hw4_s2_python",
+            "rho",
+            "0.0",
+            "at step 1000 (t = 1 s): component 'controller' failed: setting parameter rho = 0.0: surface s2 needs rho < 0",
         ),
-    );
-    let output = run_in(&mut with_python(), &refused, &dir.join("refused"), &[]);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        !matches!(output.status.code(), Some(0) | Some(EXIT_VERDICT)),
-        "{stderr}"
-    );
-    assert!(
-        stderr.contains(
-            "component 'controller' failed: setting parameter rho = 0.0: surface s2 needs rho < 0"
+        (
+            "python/hw4_s1_python",
+            "K",
+            "20000.0",
+            "at step 1000 (t = 1 s): component 'controller' failed: setting parameter K = 20000.0: parameter K = 20000.0 is outside its plausible range 0.0 to 10000.0",
         ),
-        "{stderr}"
-    );
+    ];
+    for (i, (base, signal, value, expected)) in refusals.into_iter().enumerate() {
+        let refused = write(
+            &dir,
+            &format!("refused-{i}.toml"),
+            &format!(
+                "extends = {:?}\n\n[[overrides]]\nat = 1.0\nsignal = \"controller.{signal}\"\nvalue = {value}\n",
+                config(base).display().to_string()
+            ),
+        );
+        let out = dir.join(format!("refused-{i}"));
+        let output = run_in(&mut with_python(), &refused, &out, &[]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            !matches!(output.status.code(), Some(0) | Some(EXIT_VERDICT)),
+            "{stderr}"
+        );
+        assert!(stderr.contains(expected), "{stderr}");
+    }
     // Its inputs stay out of reach: refused when the config is loaded.
     let input = write(
         &dir,

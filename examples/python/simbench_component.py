@@ -415,13 +415,13 @@ class LiveOverrides:
         self.path = path
         self.file = open(path, "rb")
         self.component = component
-        # (name, value before any override: what a release sets back, or None).
+        # (name, value before any override: what a release sets back, or None, range).
         self.tunables = tunables
         self.partial = b""
         self.pending = []  # (step, index, value or None)
 
     def due(self, step):
-        """The parameters to set before step `step`: [(name, value)], the last value of
+        """The parameters to set before step `step`: [(name, value, range)], the last value of
         each, in the order they were last set (as the bench's own components take them)."""
         size = os.fstat(self.file.fileno()).st_size
         if size > self.file.tell():
@@ -435,14 +435,14 @@ class LiveOverrides:
         self.pending = [o for o in self.pending if o[0] > step]
         order = []
         for _, index, value in now:
-            name, before = self.tunables[index]
+            name, before, within = self.tunables[index]
             if value is None:
                 if before is None:
                     raise ComponentError(
                         f"release of parameter {name}: it had no value before the override to return to"
                     )
                 value = before
-            order = [o for o in order if o[0] != name] + [(name, value)]
+            order = [o for o in order if o[0] != name] + [(name, value, within)]
         return order
 
     def parse(self, line):
@@ -466,12 +466,12 @@ class LiveOverrides:
 
 def tunables_of(description, parameters):
     """The tunable parameters of a description, in order, each with its value before any
-    override (the parameters file's, or the start value)."""
+    override (the parameters file's, or the start value) and its range (or None)."""
     out = []
     for v in description["variables"]:
         if v.get("tunable") and v.get("causality") == "parameter":
             given = parameters.get(v["name"], v.get("start"))
-            out.append((v["name"], None if given is None else float(given)))
+            out.append((v["name"], None if given is None else float(given), v.get("range")))
     return out
 
 
@@ -643,8 +643,14 @@ class Session:
     def step(self, tick, inputs):
         """Step `tick.step`, after the tunable parameters overridden from it on are set."""
         if self.overrides is not None:
-            for name, value in self.overrides.due(tick.step):
+            for name, value, within in self.overrides.due(tick.step):
                 try:
+                    if within is not None and not within[0] <= value <= within[1]:
+                        # As the bench's own kinds: outside the declared range is refused.
+                        raise ComponentError(
+                            f"parameter {name} = {value!r} is outside its plausible range "
+                            f"{within[0]!r} to {within[1]!r}"
+                        )
                     self.component.set_tunable(name, value)
                 except Exception as e:
                     raise ComponentError(

@@ -8,7 +8,9 @@
 //! (`components/overrides.live`, [`LIVE_FILE`]): the master appends an override's line
 //! before it ticks the step the override applies from, and the process reads the lines
 //! new since its last step before each step (one `fstat` per step; the file exists only
-//! in runs that can have overrides). The tick, sent after the write, orders the two.
+//! in runs that can have overrides). The tick, sent after the write, orders the two. A
+//! program in another language that declares tunable parameters reads the same file
+//! (its launch file names it, `overrides`) for its `p` lines (docs/PROTOCOL.md, 2.3).
 
 use std::fs::File;
 use std::io::{Read, Write};
