@@ -409,11 +409,11 @@ class LiveOverrides:
     """The overrides of this component's tunable parameters, from the run's live file
     (the launch file's `overrides`, docs/PROTOCOL.md section 2.3): lines
     `step,component,p,index,value` appended by the master before it ticks `step`; read
-    before each step, one fstat per step when nothing is new."""
+    before each step, one read(2) at the end of the file when nothing is new (~1 us)."""
 
     def __init__(self, path, component, tunables):
         self.path = path
-        self.file = open(path, "rb")
+        self.fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
         self.component = component
         # (name, value before any override: what a release sets back, or None, range).
         self.tunables = tunables
@@ -423,12 +423,17 @@ class LiveOverrides:
     def due(self, step):
         """The parameters to set before step `step`: [(name, value, range)], the last value of
         each, in the order they were last set (as the bench's own components take them)."""
-        size = os.fstat(self.file.fileno()).st_size
-        if size > self.file.tell():
-            self.partial += self.file.read(size - self.file.tell())
+        while True:
+            more = os.read(self.fd, 65536)
+            if not more:
+                break
+            self.partial += more
+        if b"\n" in self.partial:
             *lines, self.partial = self.partial.split(b"\n")
             for raw in lines:
                 self.pending.append(self.parse(raw.decode("utf-8", errors="replace")))
+        if not self.pending:
+            return []
         now = [o for o in self.pending if o[0] <= step]
         if not now:
             return []
