@@ -14,7 +14,7 @@ pub struct Context<'a> {
     components: std::collections::HashMap<String, usize>,
     /// The scenario's `[hosts.NAME]`, once read: a kind whose program runs on another
     /// host (an external one) is described there.
-    pub hosts: Vec<crate::model::HostSpec>,
+    pub hosts: Vec<crate::host_spec::HostSpec>,
 }
 
 impl<'a> Context<'a> {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::context::{join, Context};
 use crate::document::{Entry, Origin, Table};
-use crate::model::{HostSpec, HostTls, Locator, LocatorProtocol};
+use crate::host_spec::{HostSpec, HostTls, Locator, LocatorProtocol};
 
 const ENDPOINT: &str = "endpoint";
 const CERTIFICATE: &str = "certificate";

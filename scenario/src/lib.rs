@@ -9,6 +9,7 @@ mod context;
 pub mod document;
 pub mod error;
 mod held;
+mod host_spec;
 mod hosts;
 pub mod inputs_file;
 pub mod kinds;

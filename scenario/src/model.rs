@@ -8,6 +8,7 @@ use std::time::Duration;
 use cosim::{ModelDescription, Parameters};
 use transport::{EventFlavor, WaitStrategy};
 
+pub use crate::host_spec::{HostSpec, HostTls, Locator, LocatorProtocol};
 use crate::plan::InputSource;
 
 use crate::plan::Plan;
@@ -27,55 +28,6 @@ impl Hosting {
             Hosting::Processes => "processes",
             Hosting::InProcess => "in-process",
         }
-    }
-}
-
-/// `[hosts.NAME]`: another machine, where an `orchestrator agent` listens.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct HostSpec {
-    pub name: String,
-    /// Where its agent listens.
-    pub endpoint: Locator,
-    /// The run's side of mutual TLS; `Some` exactly for a `tls/` endpoint.
-    pub tls: Option<HostTls>,
-}
-
-/// The files of the run's side of mutual TLS with an agent (PEM, absolute or relative to
-/// the working directory, as resolved against the config file).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct HostTls {
-    /// The run's certificate, shown to the agent.
-    pub certificate: std::path::PathBuf,
-    /// Its private key.
-    pub key: std::path::PathBuf,
-    /// The authority whose signature the agent's certificate must carry.
-    pub ca: std::path::PathBuf,
-}
-
-/// A zenoh locator the bench links over: `tls/ADDRESS:PORT` or `tcp/ADDRESS:PORT`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Locator {
-    pub protocol: LocatorProtocol,
-    /// An IPv4 address, a bracketed IPv6 address (`[2001:db8::1]`) or a host name.
-    pub address: String,
-    pub port: u16,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LocatorProtocol {
-    /// Plain TCP: neither authenticated nor encrypted (a closed lab network only).
-    Tcp,
-    /// TLS with mutual certificate authentication.
-    Tls,
-}
-
-impl std::fmt::Display for Locator {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let protocol = match self.protocol {
-            LocatorProtocol::Tcp => "tcp",
-            LocatorProtocol::Tls => "tls",
-        };
-        write!(f, "{protocol}/{}:{}", self.address, self.port)
     }
 }
 
